@@ -1,0 +1,126 @@
+"""elastica-bvp: command line. Bad input exits 2 with one line on stderr."""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2, no usage dump
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        sys.exit(2)
+
+
+def _fail(msg: str) -> int:
+    sys.stderr.write(f"elastica-bvp: error: {msg}\n")
+    return 2
+
+
+def _fmt(v):
+    return "-" if v is None else (f"{v:.10g}" if isinstance(v, float) else str(v))
+
+
+def cmd_linear(args) -> int:
+    from . import linear
+    from .result import to_json
+    for opt, val in (("--phi-deg", args.phi_deg), ("--mu", args.mu), ("--k", args.k)):
+        if val is not None and not math.isfinite(val) and not (opt == "--k" and val == math.inf):
+            return _fail(f"argument {opt}: must be finite, got {val!r}")
+    if not 0.0 < args.phi_deg <= 180.0:
+        return _fail(f"argument --phi-deg: must be in (0, 180], got {args.phi_deg!r}")
+    if args.mu is not None and args.mu < 0:
+        return _fail(f"argument --mu: must be >= 0, got {args.mu!r}")
+    if args.k is not None and args.k < 0:
+        return _fail(f"argument --k: must be >= 0, got {args.k!r}")
+    out = linear.summary(np.radians(args.phi_deg), args.mu, args.k)
+    if args.json:
+        print(to_json(out))
+        return 0
+    C, Ci = out["C"], out["C_inv"]
+    print(f"linear theory at Phi = {out['phi_deg']:g} deg (units L = B = 1)")
+    print(f"  C      = [[{C[0][0]:.10g}, {C[0][1]:.10g}], [{C[1][0]:.10g}, {C[1][1]:.10g}]]")
+    print(f"  C^-1   = [[{Ci[0][0]:.10g}, {Ci[0][1]:.10g}], [{Ci[1][0]:.10g}, {Ci[1][1]:.10g}]]")
+    rows = [("K_pin", out["K_pin"]), ("K_unfold = K_+(mu)", out["K_unfold"]),
+            ("K_fold = K_-(mu)", out["K_fold"]), ("K_spring = K_el(k)", out["K_spring"]),
+            (f"dx/dy (k = {0 if args.k is None else args.k:g})", out["dx_over_dy"]),
+            ("fx/fy pinned = -C_xy/C_xx", out["fx_over_fy_pinned"]),
+            ("mu unfolding-pinning = C_xy/C_xx", out["mu_unfold_pin"]),
+            ("mu folding-pinning = -C_xy/C_xx", out["mu_fold_pin"]),
+            (f"phase at mu = {_fmt(args.mu)}", out["phase"]),
+            ("Phi_c [deg]", out["phi_c_deg"]), ("mu_c = 4/(3 pi)", out["mu_c"])]
+    w = max(len(r[0]) for r in rows)
+    for name, v in rows:
+        print(f"  {name:<{w}}  {_fmt(v)}")
+    return 0
+
+
+def _progress_printer():
+    if not sys.stderr.isatty():
+        return None
+
+    def show(lam, n):
+        sys.stderr.write(f"\r  control = {lam:.6g}   points = {n}   ")
+        sys.stderr.flush()
+    return show
+
+
+def cmd_run(args) -> int:
+    from .result import to_json, write_outputs
+    from .runner import run
+    from .scene import load_scene
+    try:
+        scene = load_scene(args.scene)
+    except ValueError as exc:
+        return _fail(str(exc))
+    progress = None if args.quiet else _progress_printer()
+    result = run(scene, progress=progress)
+    if progress:
+        sys.stderr.write("\n")
+    try:
+        out = write_outputs(result, args.out, figures=not args.no_figures)
+    except ValueError as exc:
+        return _fail(str(exc))
+    if args.json:
+        print(to_json({"summary": result.summary(), "events": result.events}))
+    else:
+        s = result.summary()
+        print(f"{scene.source}: {s['message']} (status {s['status']})")
+        print(f"  model: {s['model']}; {s['points']} points in {s['wall_time_s']:.3g} s; "
+              f"max residual {s['max_residual']:.2e} (tol {scene.tol:g})")
+        for e in result.events:
+            if e["kind"] == "snap":
+                print(f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
+                      f"{e['P_after']:.8g}, dx {e['dx_before']:.6g} -> {e['dx_after']:.6g}")
+            else:
+                print(f"  {e['kind']} at dy = {e['dy']:.8g}, P = {e['P']:.8g}")
+        print(f"  wrote {out}/: points.csv events.json summary.json"
+              + ("" if args.no_figures else " force.png shapes.png"))
+    return 0 if result.success else 1
+
+
+def main(argv=None) -> int:
+    ap = _Parser(prog="elastica-bvp", description="Exact elastica continuation of arches "
+                 "in frictional contact (units L = B = 1, angles in degrees).")
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    lp = sub.add_parser("linear", help="linear theory: compliance, stiffnesses, phase")
+    lp.add_argument("--phi-deg", type=float, required=True, help="half-opening angle, (0, 180]")
+    lp.add_argument("--mu", type=float, help="friction coefficient, >= 0")
+    lp.add_argument("--k", type=float, help="spring stiffness k L^3/B, >= 0")
+    lp.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    lp.set_defaults(fn=cmd_linear)
+    rp = sub.add_parser("run", help="follow a scene's loading path")
+    rp.add_argument("scene", help="scene TOML file")
+    rp.add_argument("--out", required=True, help="output folder (written atomically)")
+    rp.add_argument("--json", action="store_true", help="print summary and events as JSON")
+    rp.add_argument("--quiet", action="store_true", help="no progress line")
+    rp.add_argument("--no-figures", action="store_true", help="skip force.png and shapes.png")
+    rp.set_defaults(fn=cmd_run)
+    args = ap.parse_args(argv)
+    return args.fn(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,99 @@
+"""The planar inextensible elastica of one rod segment, and its shooting map.
+
+Units: L = B = 1. Arc length s runs from the indented point (s = 0) to an
+end (s = 1) of the half arch. The state is ``y = (theta, kappa, x, z)``:
+
+    theta' = kappa
+    kappa' = f_x sin(theta) + f_y cos(theta)        (paper Eq. 5)
+    x'     = cos(theta)
+    z'     = -sin(theta)
+
+``(f_x, f_y)`` is the substrate's force on the end at s = 1 (f_x > 0 outward),
+constant along the segment since no load acts between s = 0 and s = 1; theta
+is measured clockwise from +x, as in the paper. The end is moment-free:
+``kappa(1) = phi`` (the natural curvature).
+
+The shooting map integrates from the end, where all but ``theta(1)`` is known,
+back to the indented point, together with the variational equations in
+``q = (theta_L, f_x, f_y)``: a smooth map with an exact Jacobian.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+
+def rhs(s, y, fx, fy):
+    """Elastica right-hand side; y has shape (4,) or (4, m) (collocation)."""
+    th, ka = y[0], y[1]
+    c, sn = np.cos(th), np.sin(th)
+    return np.array([ka, fx * sn + fy * c, c, -sn])
+
+
+def _rhs_var(s, Y, fx, fy):
+    """Elastica plus its variational equations in (theta_L, f_x, f_y)."""
+    th, ka = Y[0], Y[1]
+    c, sn = np.cos(th), np.sin(th)
+    V = Y[4:].reshape(4, 3)
+    dth = V[0]
+    dV = np.empty((4, 3))
+    dV[0] = V[1]
+    dV[1] = (fx * c - fy * sn) * dth
+    dV[1, 1] += sn
+    dV[1, 2] += c
+    dV[2] = -sn * dth
+    dV[3] = -c * dth
+    out = np.empty(16)
+    out[:4] = (ka, fx * sn + fy * c, c, -sn)
+    out[4:] = dV.ravel()
+    return out
+
+
+@dataclass(frozen=True)
+class Shot:
+    """End of one shooting integration from s = 1 back to s = 0.
+
+    ``y0`` is the state at s = 0 relative to the end (x, z measured from the
+    end's position), ``dy0`` its derivative with respect to
+    ``(theta_L, f_x, f_y)``, shape (4, 3); ``nfev`` the right-hand-side count.
+    """
+
+    y0: np.ndarray
+    dy0: np.ndarray
+    nfev: int
+    sol: object = None
+
+
+# DOP853 is the cheapest explicit pair at the tight tolerances we use; the
+# problem is not stiff for the forces where shooting is chosen.
+_METHOD = "DOP853"
+
+
+def shoot(phi: float, q, rtol: float, dense: bool = False) -> Shot:
+    """Integrate the segment from its moment-free end (s = 1) to s = 0.
+
+    q = (theta_L, f_x, f_y). ``rtol`` is passed to the integrator, with an
+    absolute tolerance of the same size: every state is O(1) or O(phi).
+    """
+    th_L, fx, fy = (float(v) for v in q)
+    Y1 = np.zeros(16)
+    Y1[0], Y1[1] = th_L, phi
+    Y1[4 + 0] = 1.0  # d theta(1) / d theta_L
+    sol = solve_ivp(_rhs_var, (1.0, 0.0), Y1, method=_METHOD, rtol=rtol, atol=rtol,
+                    args=(fx, fy), dense_output=dense)
+    if sol.status != 0:
+        raise FloatingPointError(f"shooting integration failed: {sol.message}")
+    Y0 = sol.y[:, -1]
+    return Shot(y0=Y0[:4].copy(), dy0=Y0[4:].reshape(4, 3).copy(), nfev=sol.nfev,
+                sol=sol.sol if dense else None)
+
+
+def shape(phi: float, q, rtol: float = 1e-10, n: int = 201):
+    """Shape of the segment, s from 0 to 1: arrays s, theta, x, z relative to the end."""
+    th_L, fx, fy = (float(v) for v in q)
+    s = np.linspace(1.0, 0.0, n)
+    sol = solve_ivp(rhs, (1.0, 0.0), [th_L, phi, 0.0, 0.0], method=_METHOD, rtol=rtol,
+                    atol=rtol, args=(fx, fy), t_eval=s)
+    return sol.t[::-1], sol.y[0, ::-1], sol.y[2, ::-1], sol.y[3, ::-1]

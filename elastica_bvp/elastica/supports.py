@@ -1,0 +1,88 @@
+"""How an end meets the substrate: supports, their modes and the friction law.
+
+Each support contributes one horizontal condition ``h(obs) = 0`` to the model,
+which depends on its current *mode*:
+
+==============  ===========================  ==================================
+mode            condition                    used by
+==============  ===========================  ==================================
+``stuck``       ``dx - dx_stick = 0``        friction ends that stick; pinned
+``slip_out``    ``f_x + mu f_y = 0``         friction ends sliding outward
+``slip_in``     ``f_x - mu f_y = 0``         friction ends sliding inward
+``spring``      ``f_x + k dx = 0``           spring ends (paper Eq. 19)
+``free``        ``f_x = 0``                  frictionless ends
+==============  ===========================  ==================================
+
+Amontons-Coulomb, quasi-static (these rules define the answers):
+
+* a stuck end stays put while ``|f_x| <= mu f_y``; it starts to slip, in the
+  direction that ``f_x`` pushes it, when ``|f_x|`` reaches ``mu f_y``;
+* a slipping end carries ``f_x = -mu f_y sign(v)`` and sticks again when its
+  velocity ``v`` (along the loading) reverses; a reversal of the loading
+  reverses it, so slipping ends re-stick at every turning waypoint;
+* contact is unilateral: ``f_y >= 0``. Friction, frictionless and spring ends
+  lift off when ``f_y`` returns to 0; pinned ends are hinges and hold either way.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+SUPPORTS = ("friction", "pinned", "spring", "frictionless")
+
+
+@dataclass(frozen=True)
+class Support:
+    kind: str
+    mu: float = 0.0
+    k: float = 0.0
+
+    @property
+    def has_friction(self) -> bool:
+        return self.kind == "friction"
+
+    @property
+    def unilateral(self) -> bool:
+        return self.kind != "pinned"
+
+    def initial_mode(self) -> str:
+        return {"friction": "stuck", "pinned": "stuck", "spring": "spring",
+                "frictionless": "free"}[self.kind]
+
+    def condition(self, mode: str, obs: dict, grad: dict, dx_stick: float):
+        """Horizontal condition of this end and its gradient in the unknowns."""
+        if mode == "stuck":
+            return obs["dx"] - dx_stick, grad["dx"]
+        if mode == "slip_out":
+            return obs["fx"] + self.mu * obs["fy"], grad["fx"] + self.mu * grad["fy"]
+        if mode == "slip_in":
+            return obs["fx"] - self.mu * obs["fy"], grad["fx"] - self.mu * grad["fy"]
+        if mode == "spring":
+            return obs["fx"] + self.k * obs["dx"], grad["fx"] + self.k * grad["dx"]
+        if mode == "free":
+            return obs["fx"], grad["fx"]
+        raise ValueError(f"unknown mode {mode!r}")
+
+    def friction_margin(self, obs: dict) -> dict[str, float]:
+        """For a stuck friction end: how far each slip direction is from onset (>= 0 is stuck)."""
+        return {"slip_out": self.mu * obs["fy"] + obs["fx"],
+                "slip_in": self.mu * obs["fy"] - obs["fx"]}
+
+
+def slip_sign(mode: str) -> int:
+    """+1 for outward slip, -1 for inward, 0 otherwise."""
+    return {"slip_out": 1, "slip_in": -1}.get(mode, 0)
+
+
+def state_name(mode: str, kind: str) -> str:
+    """The points table's ``state`` column: stuck | slip_out | slip_in | lifted (or the support)."""
+    if mode in ("slip_out", "slip_in", "stuck", "lifted"):
+        return mode
+    return {"spring": "spring", "free": "sliding_free"}[mode]
+
+
+def check_finite(name: str, value: float) -> float:
+    if not np.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return value

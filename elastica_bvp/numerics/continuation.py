@@ -1,0 +1,236 @@
+"""Pseudo-arclength continuation: a generic engine that knows nothing of arches.
+
+A *problem* supplies, for unknowns ``u`` in R^n (the last one or any named
+one being the control):
+
+* ``scale`` (n,) and ``residual_scale`` (n-1,): typical sizes, so that the
+  engine works in O(1) variables and the tolerance means the same thing for
+  every component;
+* ``residual_jacobian(u) -> (G, J)``: G in R^(n-1), J = dG/du of shape (n-1, n);
+* optionally ``correct(u_pred, tangent, step) -> (u, info)``, a corrector of its
+  own (collocation uses scipy's solve_bvp); Newton is used otherwise.
+
+The engine provides the tangent predictor, the Newton corrector on the
+arclength-bordered system, adaptive steps with a tangent-angle guard against
+branch jumping, fold detection (sign change of the control component of the
+tangent) and user events, all localised to ``tol`` in arclength. It is stepped
+by the caller (``step()``), who decides what an event means.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+# Settings with their reasons; every one is overridable per engine.
+MAX_NEWTON = 8          # quadratic convergence needs ~3; more means a bad predictor
+MAX_ANGLE = 0.15        # rad between successive tangents: beyond, the step may jump branches
+GROW, SHRINK = 1.5, 0.5  # step-size factors after an easy step / a failure
+EASY_ITERS = 3          # a step that converged within this many iterations may grow
+
+
+class ContinuationError(RuntimeError):
+    """The engine cannot make progress: step size below ds_min."""
+
+
+@dataclass
+class Event:
+    """A scalar function of (u, tangent) whose sign change stops a step.
+
+    ``direction``: +1 triggers only on - to +, -1 only on + to -, 0 on both.
+    """
+
+    name: str
+    fn: Callable[[np.ndarray, np.ndarray], float]
+    direction: int = 0
+
+
+@dataclass
+class Point:
+    u: np.ndarray
+    tangent: np.ndarray          # unit tangent in scaled variables
+    newton_iters: int
+    residual: float              # max |G_i| / residual_scale_i after correction
+    info: dict = field(default_factory=dict)
+
+
+@dataclass
+class StepResult:
+    point: Point
+    event: str | None = None     # name of the located event, None for a plain step
+    arclength: float = 0.0       # scaled arclength of this step
+
+
+def tangent(problem, u, t_prev):
+    """Unit null vector of the scaled Jacobian at u, oriented along t_prev (scaled)."""
+    s = np.asarray(problem.scale, dtype=float)
+    _, J = problem.residual_jacobian(u)
+    A = np.vstack([J * s / np.asarray(problem.residual_scale)[:, None], t_prev])
+    b = np.zeros(len(u))
+    b[-1] = 1.0
+    t = np.linalg.solve(A, b)
+    t /= np.linalg.norm(t)
+    return t if t @ t_prev >= 0 else -t
+
+
+class Continuation:
+    """Follow the solution curve G(u) = 0 from ``u0``.
+
+    ``direction`` orients the first tangent: its dot product with the tangent
+    is made positive (in scaled variables).
+    """
+
+    def __init__(self, problem, u0, direction, *, tol: float, ds: float, ds_min: float,
+                 ds_max: float, events=(), control_index: int = -1, max_angle: float = MAX_ANGLE,
+                 detect_folds: bool = True, disarm_at_start: bool = True):
+        self.p = problem
+        self.s = np.asarray(problem.scale, dtype=float)
+        self.rs = np.asarray(problem.residual_scale, dtype=float)
+        self.tol = tol
+        self.ds, self.ds_min, self.ds_max = ds, ds_min, ds_max
+        self.max_angle = max_angle
+        self.ci = control_index
+        self.events = list(events)
+        if detect_folds:
+            self.events.append(Event("fold", lambda u, t: t[self.ci], 0))
+        self.n_corrections = 0
+        u0 = np.asarray(u0, dtype=float)
+        t0 = self.tangent(u0, np.asarray(direction, dtype=float) / self.s)
+        self.point = Point(u0, t0, 0, self._res(u0))
+        self._g = [self._eval(e, self.point) for e in self.events]
+        if disarm_at_start:
+            # An event that is zero at the start (the point we restart from was
+            # located on it) is armed by the sign it takes next, not by noise.
+            self._g = [0.0 if abs(g) < 100 * tol else g for g in self._g]
+
+    # -- the three verbs -------------------------------------------------
+    def tangent(self, u, t_prev):
+        return tangent(self.p, u, t_prev)
+
+    def correct(self, u_pred, t):
+        """Newton on [G(u); t.(u - u_pred)/scale] = 0. Returns (u, iters) or None."""
+        self.n_corrections += 1
+        if hasattr(self.p, "correct"):
+            out = self.p.correct(u_pred, t, self.tol)
+            return None if out is None else (out[0], out[1].get("iters", 1), out[1])
+        w = u_pred / self.s
+        w_pred = w.copy()
+        prev = np.inf
+        for it in range(1, MAX_NEWTON + 1):
+            try:
+                G, J = self.p.residual_jacobian(w * self.s)
+            except (FloatingPointError, ValueError):
+                return None
+            F = np.append(G / self.rs, t @ (w - w_pred))
+            A = np.vstack([J * self.s / self.rs[:, None], t])
+            try:
+                dw = np.linalg.solve(A, -F)
+            except np.linalg.LinAlgError:
+                return None
+            w = w + dw
+            step = np.max(np.abs(dw))
+            if not np.all(np.isfinite(w)) or step > 2 * prev + 1e-14:
+                return None   # diverging: let the step size shrink
+            prev = step
+            if step <= 0.1 * self.tol:
+                return w * self.s, it, {}
+        return None
+
+    # -- stepping ----------------------------------------------------------
+    def _res(self, u):
+        G, _ = self.p.residual_jacobian(u)
+        return float(np.max(np.abs(G / self.rs)))
+
+    def _point_at(self, base: Point, sigma: float):
+        out = self.correct(base.u + sigma * base.tangent * self.s, base.tangent)
+        if out is None:
+            return None
+        u, iters, info = out
+        t = self.tangent(u, base.tangent)
+        return Point(u, t, iters, self._res(u), info)
+
+    @staticmethod
+    def _eval(ev: Event, pt: Point) -> float:
+        return float(ev.fn(pt.u, pt.tangent))
+
+    def _triggered(self, ev, g0, g1):
+        if g0 == 0.0:
+            return False
+        if np.sign(g0) == np.sign(g1) and g1 != 0.0:
+            return False
+        return ev.direction == 0 or np.sign(g1 - g0) == ev.direction
+
+    def step(self) -> StepResult:
+        """Take one accepted step; stop at the first event inside it, located to tol."""
+        base = self.point
+        while True:
+            if self.ds < self.ds_min:
+                raise ContinuationError(
+                    f"step size {self.ds:.3g} below ds_min={self.ds_min:.3g}: the corrector "
+                    f"does not converge (residual {base.residual:.3g}) near u={base.u}")
+            new = self._point_at(base, self.ds)
+            if new is None:
+                self.ds *= SHRINK
+                continue
+            angle = np.arccos(np.clip(new.tangent @ base.tangent, -1.0, 1.0))
+            if angle > self.max_angle and self.ds > self.ds_min * 1.01:
+                self.ds = max(self.ds * SHRINK, self.ds_min)
+                continue
+            break
+        used = self.ds
+        if new.newton_iters <= EASY_ITERS and angle < 0.5 * self.max_angle:
+            self.ds = min(self.ds * GROW, self.ds_max)
+        g1 = [self._eval(e, new) for e in self.events]
+        hits = [i for i, e in enumerate(self.events) if self._triggered(e, self._g[i], g1[i])]
+        if not hits:
+            # A disarmed event (zero at the start) arms once clearly off zero.
+            self._g = [g if (g0 != 0.0 or abs(g) >= 100 * self.tol) else 0.0
+                       for g0, g in zip(self._g, g1)]
+            self.point = new
+            return StepResult(new, None, used)
+        # Locate each hit; the earliest one along the arc wins.
+        best = None
+        for i in hits:
+            sig, pt = self._locate(self.events[i], base, used, self._g[i], g1[i], new)
+            if best is None or sig < best[0]:
+                best = (sig, pt, i)
+        sig, pt, i = best
+        g_at = [self._eval(e, pt) for e in self.events]
+        # The located event is set to the sign it takes past the point, so it
+        # does not fire again; others keep their value at the located point.
+        g_at[i] = np.sign(g1[i]) * 1e-300 if g1[i] != 0 else 0.0
+        self._g = g_at
+        self.point = pt
+        return StepResult(pt, self.events[i].name, sig)
+
+    def _locate(self, ev, base, ds, g0, g1, new):
+        """Illinois regula falsi on the arclength sigma in (0, ds), to tol."""
+        a, b, ga, gb = 0.0, ds, g0, g1
+        pb, side = new, 0
+        for _ in range(60):
+            if b - a <= self.tol:
+                break
+            m = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
+            if not (a < m < b):
+                m = 0.5 * (a + b)
+            pm = self._point_at(base, m)
+            if pm is None:
+                m = 0.5 * (a + b)
+                pm = self._point_at(base, m)
+                if pm is None:
+                    break
+            gm = self._eval(ev, pm)
+            if gm == 0.0:
+                return m, pm
+            if np.sign(gm) == np.sign(gb):
+                b, gb, pb = m, gm, pm
+                if side == -1:
+                    ga *= 0.5
+                side = -1
+            else:
+                a, ga = m, gm
+                if side == 1:
+                    gb *= 0.5
+                side = 1
+        return b, pb

@@ -1,0 +1,96 @@
+"""Figures of a run: force-displacement with events, and shapes. Matplotlib, no screen."""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from . import linear  # noqa: E402
+
+_EVENT_STYLE = {"stick_to_slip": ("o", "tab:orange"), "slip_to_stick": ("s", "tab:green"),
+                "fold": ("D", "tab:purple"), "lift_off": ("v", "tab:gray"),
+                "method_switch": ("x", "k")}
+
+
+def _linear_slope(scene):
+    """The linear theory's small-indentation slope for the scene's first branch."""
+    phi = scene.phi
+    if scene.support == "pinned":
+        return float(linear.K_pin(phi)), "K_pin"
+    if scene.support == "spring":
+        return float(linear.K_el(phi, scene.k)), f"K_el(k={scene.k:g})"
+    mu = scene.mu if scene.support == "friction" else 0.0
+    ph = linear.phase(phi, mu)
+    if ph == "pinning":
+        return float(linear.K_pin(phi)), "K_pin"
+    K = linear.K_plus(phi, mu) if ph == "unfolding" else linear.K_minus(phi, mu)
+    return float(K), "K_+" if ph == "unfolding" else "K_-"
+
+
+def force_figure(result):
+    sc = result.scene
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+    pts = result.points
+    dy, P = pts["dy"], pts["P"]
+    if sc.control == "displacement":
+        x, y, xl, yl = dy, P, r"$\Delta_y/L$", r"$PL^2/B$"
+    else:
+        x, y, xl, yl = dy, P, r"$\Delta_y/L$", r"$PL^2/B$"
+    # break the line at snaps so that jumps are drawn as jumps, not as slopes
+    cuts = [i for i, r in enumerate(pts.rows) if r.get("landing")]
+    start = 0
+    for j, c in enumerate(cuts + [len(x)]):
+        ax.plot(x[start:c], y[start:c], "-", color="tab:blue", lw=1.8,
+                label="exact elastica" if j == 0 else None)
+        start = c
+    for k, br in enumerate(result.unstable):
+        ax.plot(br["dy"], br["P"], ":", color="0.55", lw=1.2,
+                label="unstable branch (snap)" if k == 0 else None)
+    for e in result.events:
+        if e["kind"] == "snap":
+            xs = e["dy_snap"]
+            ax.annotate("", xy=(xs, e["P_after"]), xytext=(xs, e["P_before"]),
+                        arrowprops=dict(arrowstyle="->", color="tab:red", lw=1.5))
+            ax.plot([xs], [e["P_before"]], "o", color="tab:red", ms=5)
+            ax.text(xs, e["P_before"], f"  snap, ΔP={e['force_drop']:.3g}", color="tab:red",
+                    va="bottom", fontsize=8)
+        elif e["kind"] in _EVENT_STYLE:
+            m, c = _EVENT_STYLE[e["kind"]]
+            ax.plot([e["dy"]], [e["P"]], m, color=c, ms=6, mfc="none")
+    for kind, (m, c) in _EVENT_STYLE.items():
+        if any(e["kind"] == kind for e in result.events):
+            ax.plot([], [], m, color=c, mfc="none", label=kind.replace("_", " "))
+    K, name = _linear_slope(sc)
+    xm = 0.25 * float(np.nanmax(dy)) if len(dy) else 0.0
+    ax.plot([0, xm], [0, K * xm], "--", color="k", lw=1, label=f"linear theory, {name}={K:.4g}")
+    ax.set_xlabel(xl)
+    ax.set_ylabel(yl)
+    title = sc.name or f"Φ = {sc.phi_deg:g}°, {sc.support}" + (
+        f", μ = {sc.mu:g}" if sc.mu is not None else "") + (
+        f", k = {sc.k:g}" if sc.k is not None else "")
+    ax.set_title(title + ("" if result.success else f"  [status {result.status}]"), fontsize=10)
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=min(0.0, float(np.nanmin(P)) if len(P) else 0.0))
+    ax.legend(fontsize=8, loc="best")
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def shapes_figure(result, count: int = 6):
+    fig, ax = plt.subplots(figsize=(6.4, 3.8), constrained_layout=True)
+    dy = result.points["dy"]
+    targets = np.linspace(0.0, float(np.nanmax(dy)), count)
+    cmap = plt.get_cmap("viridis")
+    for i, (x, y) in enumerate(result.shapes(targets)):
+        j = int(np.argmin(np.abs(dy - targets[i])))
+        ax.plot(x, y, color=cmap(i / max(count - 1, 1)), lw=1.6,
+                label=rf"$\Delta_y/L$ = {dy[j]:.3g} ({result.points.rows[j]['state']})")
+    ax.axhline(0.0, color="k", lw=2)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x / L")
+    ax.set_ylabel("y / L")
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title("shapes (exact elastica)", fontsize=10)
+    return fig

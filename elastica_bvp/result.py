@@ -1,0 +1,167 @@
+"""Results of a run: the points table, events, shapes, status; CSV/JSON writers.
+
+Every row carries its own evidence: ``residual`` is the largest scaled
+residual of the three equations re-evaluated by an independent integration
+100x tighter than the solve; collocation rows add ``mesh_rms`` (solve_bvp's
+largest relative rms residual on the mesh) and ``nodes``.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import pathlib
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+COLUMNS = ("dy", "P", "fx", "fy", "dx", "fx_over_fy", "state", "theta_L", "residual",
+           "method", "newton_iters", "mesh_rms", "nodes", "landing")
+
+
+class Points:
+    """A small column table: ``pts["P"]`` is an array, ``pts.rows`` a list of dicts."""
+
+    def __init__(self, rows):
+        self.rows = [dict(r) for r in rows]
+        for r in self.rows:
+            r["fx_over_fy"] = r["fx"] / r["fy"] if r["fy"] > 0 else float("nan")
+
+    def __len__(self):
+        return len(self.rows)
+
+    def __getitem__(self, col):
+        vals = [r.get(col) for r in self.rows]
+        if all(isinstance(v, (int, float, np.floating)) and not isinstance(v, bool) or v is None
+               for v in vals) and any(v is not None for v in vals):
+            return np.array([np.nan if v is None else float(v) for v in vals])
+        return np.array(vals, dtype=object)
+
+    @property
+    def columns(self):
+        return [c for c in COLUMNS if any(c in r for r in self.rows)]
+
+
+@dataclass
+class Result:
+    """What ``elastica_bvp.run`` returns, with scipy-style status and message.
+
+    ``status``: 0 path completed, 1 ended at lift-off, < 0 failed (see
+    ``protocol.TERMINATION_MESSAGES``). ``success`` is ``status >= 0``.
+    """
+
+    scene: object
+    points: Points
+    events: list
+    status: int
+    message: str
+    model: str
+    effects: dict
+    solver: dict
+    wall_time: float
+    unstable: list = field(default_factory=list)
+    _states: list = field(default_factory=list, repr=False)
+    _shape_fn: object = field(default=None, repr=False)
+
+    @property
+    def success(self) -> bool:
+        return self.status >= 0
+
+    def shapes(self, dy=None, n: int = 101):
+        """(x, y) of the full arch at the stored point nearest to each dy.
+
+        ``dy`` a number gives one (x, y); a sequence gives a list; None gives all
+        stored points. Coordinates in units of L, the substrate is y = 0.
+        """
+        dys = self.points["dy"]
+        if dy is None:
+            idx = range(len(dys))
+        elif np.ndim(dy) == 0:
+            return self._shape_fn(self._states[int(np.argmin(np.abs(dys - dy)))], n)
+        else:
+            idx = [int(np.argmin(np.abs(dys - d))) for d in dy]
+        return [self._shape_fn(self._states[i], n) for i in idx]
+
+    def summary(self) -> dict:
+        res = self.points["residual"]
+        return {
+            "scene": self.scene.as_dict(),
+            "model": self.model,
+            "effects": self.effects,
+            "solver": self.solver,
+            "points": len(self.points),
+            "max_residual": float(np.max(res)) if len(res) else None,
+            "events": {k: sum(e["kind"] == k for e in self.events)
+                       for k in sorted({e["kind"] for e in self.events})},
+            "wall_time_s": round(self.wall_time, 4),
+            "status": self.status,
+            "success": self.success,
+            "message": self.message,
+        }
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def to_json(obj) -> str:
+    return json.dumps(_jsonable(obj), indent=2)
+
+
+def write_csv(points: Points, path):
+    cols = points.columns
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for r in points.rows:
+            row = []
+            for c in cols:
+                v = r.get(c, "")
+                if isinstance(v, (float, np.floating)):
+                    v = "" if not math.isfinite(v) else repr(float(v))
+                row.append(v)
+            w.writerow(row)
+
+
+def write_outputs(result: Result, out_dir, figures=True):
+    """Write points.csv, events.json, summary.json and the figures to out_dir.
+
+    Files are written into a temporary sibling folder that is renamed into place
+    only when everything is written: out_dir is complete or untouched.
+    """
+    out = pathlib.Path(out_dir)
+    if out.exists() and (not out.is_dir() or (any(out.iterdir())
+                                             and not (out / "summary.json").exists())):
+        raise ValueError(f"--out {out}: exists and is not an elastica-bvp output folder; "
+                         "refusing to overwrite it")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        write_csv(result.points, tmp / "points.csv")
+        (tmp / "events.json").write_text(to_json(result.events) + "\n")
+        (tmp / "summary.json").write_text(to_json(result.summary()) + "\n")
+        if figures:
+            from . import plots
+            plots.force_figure(result).savefig(tmp / "force.png", dpi=130)
+            plots.shapes_figure(result).savefig(tmp / "shapes.png", dpi=130)
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out

@@ -1,0 +1,181 @@
+"""Scenes: a TOML description of an arch, its ends, its load and the solver.
+
+Everything is validated before any solve; every error is a ``ValueError``
+whose one-line message names the key. Units: L = B = 1, angles in degrees.
+
+Example
+-------
+>>> from elastica_bvp import load_scene
+>>> s = load_scene({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+...                 "load": {"path": [0.0, 0.6]}})
+>>> s.support, s.mu, s.method, s.tol
+('friction', 0.4, 'auto', 1e-08)
+>>> load_scene({"arch": {"phi_deg": 200}})
+Traceback (most recent call last):
+...
+ValueError: arch.phi_deg must be in (0, 180) degrees, got 200
+"""
+from __future__ import annotations
+
+import math
+import pathlib
+import tomllib
+from dataclasses import asdict, dataclass, field
+
+from .elastica.supports import SUPPORTS
+
+CONTROLS = ("displacement", "force")
+METHODS = ("auto", "shooting", "collocation")
+TOL_RANGE = (1e-12, 1e-3)   # below: beyond double precision; above: not worth a continuation
+
+# key -> (type, default, description); None default = required where it applies
+SCHEMA = {
+    "name": (str, "", "free text naming the scene"),
+    "description": (str, "", "free text"),
+    "arch.phi_deg": (float, None, "half-opening angle Phi of the stress-free arc, degrees, in (0, 180)"),
+    "ends.support": (str, "friction", "friction | pinned | spring | frictionless"),
+    "ends.mu": (float, None, "static friction coefficient (support = friction), >= 0"),
+    "ends.k": (float, None, "horizontal spring stiffness k L^3/B (support = spring), >= 0"),
+    "load.control": (str, "displacement", "displacement (waypoints of dy/L) | force (of P L^2/B)"),
+    "load.path": (list, [0.0, 0.3], "control waypoints, starting at 0"),
+    "solver.method": (str, "auto", "collocation | shooting | auto"),
+    "solver.tol": (float, 1e-8, f"one tolerance for discretisation and corrector, in [{TOL_RANGE[0]:g}, {TOL_RANGE[1]:g}]"),
+}
+SECTIONS = {k.split(".")[0] for k in SCHEMA if "." in k}
+
+
+@dataclass(frozen=True)
+class Scene:
+    phi_deg: float
+    support: str = "friction"
+    mu: float | None = None
+    k: float | None = None
+    control: str = "displacement"
+    path: tuple = (0.0, 0.3)
+    method: str = "auto"
+    tol: float = 1e-8
+    name: str = ""
+    description: str = ""
+    source: str = field(default="<dict>", compare=False)
+
+    @property
+    def phi(self) -> float:
+        return math.radians(self.phi_deg)
+
+    @property
+    def height(self) -> float:
+        """Height of the indented point above the substrate, (1 - cos phi)/phi."""
+        return (1.0 - math.cos(self.phi)) / self.phi
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["path"] = list(self.path)
+        return d
+
+
+def _number(key, v):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ValueError(f"{key} must be a number, got {type(v).__name__} {v!r}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise ValueError(f"{key} must be finite, got {v!r}")
+    return v
+
+
+def _choice(key, v, options):
+    if not isinstance(v, str):
+        raise ValueError(f"{key} must be a string, one of {' | '.join(options)}; got {v!r}")
+    if v not in options:
+        raise ValueError(f"{key} must be one of {' | '.join(options)}, got {v!r}")
+    return v
+
+
+def _flatten(raw: dict) -> dict:
+    flat = {}
+    for top, val in raw.items():
+        if top in SECTIONS:
+            if not isinstance(val, dict):
+                raise ValueError(f"[{top}] must be a table, got {type(val).__name__}")
+            for k, v in val.items():
+                flat[f"{top}.{k}"] = v
+        else:
+            flat[top] = val
+    for key in flat:
+        if key not in SCHEMA:
+            sect = key.split(".")[0]
+            known = sorted(k for k in SCHEMA if k.startswith(sect + ".")) or sorted(SCHEMA)
+            raise ValueError(f"unknown key {key!r} (known: {', '.join(known)})")
+    return flat
+
+
+def load_scene(src) -> Scene:
+    """Read and validate a scene from a TOML file path or a dict."""
+    if isinstance(src, Scene):
+        return src
+    source = "<dict>"
+    if isinstance(src, (str, pathlib.Path)):
+        source = str(src)
+        try:
+            text = pathlib.Path(src).read_text()
+        except OSError as exc:
+            raise ValueError(f"cannot read scene file {source}: {exc.strerror or exc}") from None
+        try:
+            src = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"scene file {source} is not valid TOML: {exc}") from None
+    if not isinstance(src, dict):
+        raise ValueError(f"a scene is a TOML file or a dict, got {type(src).__name__}")
+    f = _flatten(src)
+    out = {"source": source}
+    for key in ("name", "description"):
+        if key in f:
+            if not isinstance(f[key], str):
+                raise ValueError(f"{key} must be a string, got {f[key]!r}")
+            out[key] = f[key]
+
+    if "arch.phi_deg" not in f:
+        raise ValueError("arch.phi_deg is required: the half-opening angle in degrees, in (0, 180)")
+    phi_deg = _number("arch.phi_deg", f["arch.phi_deg"])
+    if not 0.0 < phi_deg < 180.0:
+        raise ValueError(f"arch.phi_deg must be in (0, 180) degrees, got {f['arch.phi_deg']!r}")
+    out["phi_deg"] = phi_deg
+
+    support = _choice("ends.support", f.get("ends.support", "friction"), SUPPORTS)
+    out["support"] = support
+    for key, needed in (("ends.mu", "friction"), ("ends.k", "spring")):
+        if key in f:
+            if support != needed:
+                raise ValueError(f"{key} applies to ends.support = {needed!r} only, "
+                                 f"not {support!r}")
+            v = _number(key, f[key])
+            if v < 0:
+                raise ValueError(f"{key} must be >= 0, got {v!r}")
+            out[key.split(".")[1]] = v
+        elif support == needed:
+            raise ValueError(f"{key} is required with ends.support = {needed!r}")
+
+    control = _choice("load.control", f.get("load.control", "displacement"), CONTROLS)
+    out["control"] = control
+    path = f.get("load.path", [0.0, 0.3])
+    if not isinstance(path, list) or len(path) < 2:
+        raise ValueError(f"load.path must be a list of at least two waypoints, got {path!r}")
+    path = [_number(f"load.path[{i}]", v) for i, v in enumerate(path)]
+    if path[0] != 0.0:
+        raise ValueError(f"load.path[0] must be 0 (the stress-free arch), got {path[0]!r}")
+    h = (1.0 - math.cos(math.radians(phi_deg))) / math.radians(phi_deg)
+    for i, v in enumerate(path):
+        if v < 0:
+            raise ValueError(f"load.path[{i}] must be >= 0 (contact is unilateral), got {v!r}")
+        if control == "displacement" and v >= h:
+            raise ValueError(f"load.path[{i}] = {v!r} reaches the height of the indented point, "
+                             f"(1 - cos Phi)/Phi = {h:.6g}: the indenter would touch the substrate")
+        if i and v == path[i - 1]:
+            raise ValueError(f"load.path[{i}] repeats the previous waypoint {v!r}")
+    out["path"] = tuple(path)
+
+    out["method"] = _choice("solver.method", f.get("solver.method", "auto"), METHODS)
+    tol = _number("solver.tol", f.get("solver.tol", 1e-8))
+    if not TOL_RANGE[0] <= tol <= TOL_RANGE[1]:
+        raise ValueError(f"solver.tol must be in [{TOL_RANGE[0]:g}, {TOL_RANGE[1]:g}], got {tol!r}")
+    out["tol"] = tol
+    return Scene(**out)
