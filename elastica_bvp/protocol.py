@@ -37,6 +37,8 @@ MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
 TERMINATION_MESSAGES = {
     0: "The loading path was followed to its last waypoint.",
     1: "The run ended at lift-off: the contact force returned to zero.",
+    2: "The run stopped at a contact (self or substrate) that the half-arch model does "
+       "not follow; the path up to it is exact.",
     -1: "The continuation stalled: the step size fell below ds_min.",
     -2: "A snap found no landing on the continued branch.",
     -3: "The maximum number of steps was reached.",
@@ -47,8 +49,9 @@ class Driver:
     """Follow a half-arch model along waypoints; collects points and events."""
 
     def __init__(self, model: HalfArch, waypoints, tol: float, progress=None,
-                 fallback: bool = False):
+                 fallback: bool = False, contacts=("substrate",)):
         self.m = model
+        self.contacts = tuple(contacts)
         self.fallback = fallback
         self.sup = model.support
         self.tol = tol
@@ -93,6 +96,9 @@ class Driver:
             ev.append(Event("slip_to_stick", lambda u, t: sgn * self._rate(prob, u, t, "dx"), -1))
         if self.sup.unilateral:
             ev.append(Event("lift_off", lambda u, t: u[2], -1))
+        for kind in self.contacts:
+            ev.append(Event(f"{kind}_contact",
+                            lambda u, t, kind=kind: prob.contact_gaps(u)[kind], -1))
         return ev
 
     @staticmethod
@@ -207,6 +213,10 @@ class Driver:
                     prob = prob.with_mode("stuck", prob.observe(u)["dx"])
                     self._event("slip_to_stick", prob, u, reason="slip velocity reversed")
                     break
+                if st.event.endswith("_contact"):
+                    self._event(st.event, prob, u, gaps=prob.contact_gaps(u))
+                    self.status = 2
+                    return prob, u
                 if st.event == "lift_off":
                     self._event("lift_off", prob, u)
                     self.status = 1
@@ -244,7 +254,8 @@ class Driver:
                             P_before=before["P"], P_after=after["P"],
                             dx_before=before["dx"], dx_after=after["dx"],
                             force_drop=before["P"] - after["P"])
-                self._record(prob, v, info={"landing": True})
+                self._record(prob, v, info={"landing": True, "newton_iters":
+                                            st.point.newton_iters, **st.point.info})
                 return prob, v
             if st.event == "fold":
                 continue

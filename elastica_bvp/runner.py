@@ -32,11 +32,19 @@ def build_model(scene):
         excluded.append("lift-off: pinned ends are bilateral hinges")
     included.append(f"snap rule under {scene.control} control: jump at fixed control at a "
                     "fold or an unstable slip")
-    excluded.append("self-contact and contact of interior points with the substrate: not "
-                    "modelled yet (full-arch model)")
+    contacts = ["substrate"]
+    if scene.phi_deg > 90.0:
+        contacts.append("self")
+    else:
+        excluded.append("self-contact check: the arc is shallower than a semicircle "
+                        "(phi <= 90 deg), its halves cannot cross the symmetry axis")
+    included.append("contact checks (" + ", ".join(contacts) + "): the run stops, "
+                    "located to tol, where the arch would touch " +
+                    " or ".join({"substrate": "the substrate", "self": "itself"}[c]
+                                for c in contacts))
     excluded.append("antisymmetric (sidesway) stability: not checked yet; symmetric branch only")
-    effects = {"included": included, "excluded": excluded}
-    return model, effects
+    effects = {"included": included, "excluded": excluded, "contacts": contacts}
+    return model, effects, contacts
 
 
 def run(scene, progress=None) -> Result:
@@ -51,9 +59,9 @@ def run(scene, progress=None) -> Result:
     (0, 'pinned')
     """
     scene = load_scene(scene)
-    model, effects = build_model(scene)
+    model, effects, contacts = build_model(scene)
     drv = Driver(model, scene.path, scene.tol, progress=progress,
-                 fallback=(scene.method == "auto")).run()
+                 fallback=(scene.method == "auto"), contacts=contacts).run()
     states = [row.pop("_u") for row in drv.points]
     for branch in drv.unstable:
         for row in branch:

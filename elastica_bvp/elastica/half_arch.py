@@ -122,6 +122,23 @@ class HalfArch:
         """d(name)/du, for events that need a rate along the tangent."""
         return self.evaluate(u)[1][name]
 
+    def contact_gaps(self, u, n: int = 121):
+        """Signed gaps, both > 0 while the arch is clear of contact:
+
+        * ``self``: min over s of x(s)/s, the distance of the half arch from the
+          symmetry axis (where its mirror image lies) relative to s; it tends to
+          1 at s = 0 and equals the ends' half gap at s = 1;
+        * ``substrate``: min over s of y(s)/(1 - s); it tends to sin(theta_L)
+          at the end.
+        """
+        s, th, x, z = ode.shape(self.phi, u[:3], rtol=self.rtol, n=n)
+        xe = self.x0 + float(self.observe(u)["dx"])
+        xa = xe + x
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gx = np.where(s > 0, xa / np.where(s > 0, s, 1.0), 1.0)
+            gz = np.where(s < 1, z / np.where(s < 1, 1.0 - s, 1.0), np.sin(th[-1]))
+        return {"self": float(np.min(gx)), "substrate": float(np.min(gz))}
+
     def shape(self, u, n: int = 101):
         """Full arch (mirror of the half) in substrate coordinates: x, y arrays."""
         s, th, x, z = ode.shape(self.phi, u[:3], rtol=max(self.rtol, 1e-10), n=n)

@@ -1,0 +1,132 @@
+"""The exact elastica against the linear theory, the paper's Phi = 110 deg cases,
+and tolerance honesty (tol vs tol/100, collocation vs shooting)."""
+import math
+
+import numpy as np
+import pytest
+
+from elastica_bvp import linear, run
+
+DY_SMALL = 1e-5   # nonlinear correction there < 4e-4 at 20 deg (issue 3)
+TOL = 1e-10
+
+
+def scene(phi_deg, support, path, tol=TOL, method="shooting", **ends):
+    return {"arch": {"phi_deg": phi_deg}, "ends": {"support": support, **ends},
+            "load": {"path": list(path)}, "solver": {"method": method, "tol": tol}}
+
+
+def end_slope(r):
+    assert r.status == 0, r.message
+    P, dy = r.points["P"][-1], r.points["dy"][-1]
+    assert dy == pytest.approx(DY_SMALL, rel=1e-6)
+    return P / dy
+
+
+@pytest.mark.parametrize("phi_deg", [20, 60, 110, 160])
+def test_small_indentation_pinned_and_springs(phi_deg):
+    phi = math.radians(phi_deg)
+    r = run(scene(phi_deg, "pinned", [0, DY_SMALL]))
+    assert end_slope(r) == pytest.approx(float(linear.K_pin(phi)), rel=1e-3)
+    # on the pinned branch Fx/Fy -> -C_xy/C_xx
+    ratio = r.points["fx"][-1] / r.points["fy"][-1]
+    assert ratio == pytest.approx(float(linear.fx_over_fy_pinned(phi)), rel=1e-3, abs=1e-6)
+    for k in (1.0, 100.0):
+        r = run(scene(phi_deg, "spring", [0, DY_SMALL], k=k))
+        assert end_slope(r) == pytest.approx(float(linear.K_el(phi, k)), rel=1e-3)
+    r = run(scene(phi_deg, "frictionless", [0, DY_SMALL]))
+    assert end_slope(r) == pytest.approx(float(linear.K_el(phi, 0.0)), rel=1e-3)
+
+
+@pytest.mark.parametrize("phi_deg,mu", [(20, 0.5), (60, 0.2), (110, 0.2), (160, 0.05),
+                                        (110, 0.4), (160, 0.3)])
+def test_small_indentation_friction_picks_the_linear_phase(phi_deg, mu):
+    phi = math.radians(phi_deg)
+    r = run(scene(phi_deg, "friction", [0, DY_SMALL], mu=mu))
+    phase = linear.phase(phi, mu)
+    K = {"pinning": linear.K_pin(phi), "unfolding": linear.K_plus(phi, mu),
+         "folding": linear.K_minus(phi, mu)}[phase]
+    assert end_slope(r) == pytest.approx(float(K), rel=1e-3)
+    state = r.points["state"][-1]
+    assert state == {"pinning": "stuck", "unfolding": "slip_out", "folding": "slip_in"}[phase]
+
+
+def test_110_mu02_unfolds_with_friction_saturated():
+    r = run(scene(110, "friction", [0, 0.6], tol=1e-8, mu=0.2))
+    assert r.status == 0, r.message
+    pts = r.points
+    slip = pts["state"][1:] == "slip_out"
+    assert slip.all()
+    ratio = np.abs(pts["fx"][1:] / pts["fy"][1:])
+    assert np.max(np.abs(ratio - 0.2)) < 10 * 1e-8
+    assert np.all(np.diff(pts["dx"]) > 0)            # ends move outward throughout
+    assert not any(e["kind"] == "snap" for e in r.events)
+
+
+def test_110_mu04_pinned_then_snaps_and_pinned_part_is_hinge_hinge():
+    tol = 1e-8
+    r = run(scene(110, "friction", [0, 0.2, 0.6], tol=tol, mu=0.4))
+    assert r.status == 0, r.message
+    snaps = [e for e in r.events if e["kind"] == "snap"]
+    assert len(snaps) == 1
+    s = snaps[0]
+    assert s["P_after"] < s["P_before"] and s["dx_before"] == pytest.approx(0, abs=10 * tol)
+    assert s["dx_after"] > 0.1
+    pts = r.points
+    dy = pts["dy"]
+    before, after = dy < s["dy_snap"] - 1e-9, dy > s["dy_snap"] + 1e-9
+    assert (pts["state"][before] == "stuck").all()
+    assert np.all(np.abs(pts["dx"][before]) < 10 * tol)
+    ratio = np.abs(pts["fx"] / np.where(pts["fy"] > 0, pts["fy"], np.nan))
+    assert np.all(ratio[before][1:] <= 0.4 + 10 * tol)
+    assert np.max(np.abs(ratio[after] - 0.4)) < 10 * tol      # slips at |Fx/Fy| = mu after
+    # the snap starts where the hinge-hinge branch reaches |Fx/Fy| = mu: an independent run
+    hh = run(scene(110, "pinned", [0, 0.2, s["dy_snap"]], tol=tol))
+    assert hh.status == 0
+    i = int(np.argmin(np.abs(hh.points["dy"] - 0.2)))
+    j = int(np.argmin(np.abs(dy - 0.2)))
+    assert pts["P"][j] == pytest.approx(hh.points["P"][i], rel=10 * tol)
+    assert hh.points["P"][-1] == pytest.approx(s["P_before"], rel=10 * tol)
+    assert abs(hh.points["fx"][-1] / hh.points["fy"][-1]) == pytest.approx(0.4, rel=10 * tol)
+
+
+@pytest.mark.parametrize("method", ["shooting", "collocation"])
+def test_tolerance_is_honest(method):
+    tol = 1e-6
+    path = [0, 0.15, 0.45]
+    a = run(scene(110, "friction", path, tol=tol, method=method, mu=0.4))
+    b = run(scene(110, "friction", path, tol=tol / 100, method=method, mu=0.4))
+    for r in (a, b):
+        assert r.status == 0, r.message
+    fscale = 0.1 * float(linear.K_pin(math.radians(110)))    # the solver's force scale
+    for w in path[1:]:
+        Pa = a.points["P"][np.argmin(np.abs(a.points["dy"] - w))]
+        Pb = b.points["P"][np.argmin(np.abs(b.points["dy"] - w))]
+        assert abs(Pa - Pb) <= 10 * tol * max(abs(Pb), fscale)
+    sa = [e for e in a.events if e["kind"] == "snap"][0]
+    sb = [e for e in b.events if e["kind"] == "snap"][0]
+    assert abs(sa["dy_snap"] - sb["dy_snap"]) <= 10 * tol
+    assert abs(sa["P_after"] - sb["P_after"]) <= 10 * tol * max(sb["P_after"], fscale)
+
+
+def test_collocation_and_shooting_agree():
+    tol = 1e-8
+    path = [0, 0.1, 0.3, 0.5]
+    sh = run(scene(110, "friction", path, tol=tol, method="shooting", mu=0.4))
+    co = run(scene(110, "friction", path, tol=tol, method="collocation", mu=0.4))
+    assert sh.status == co.status == 0
+    assert set(co.points["method"]) == {"collocation"}
+    assert np.all(co.points["nodes"][1:] < 5000)         # the mesh is managed, not grown
+    for w in path[1:]:
+        i, j = (int(np.argmin(np.abs(r.points["dy"] - w))) for r in (sh, co))
+        assert co.points["P"][j] == pytest.approx(sh.points["P"][i], rel=10 * tol)
+        assert co.points["dx"][j] == pytest.approx(sh.points["dx"][i], abs=10 * tol)
+
+
+def test_every_point_carries_evidence():
+    r = run(scene(110, "friction", [0, 0.5], tol=1e-8, mu=0.4))
+    assert np.all(np.isfinite(r.points["residual"]))
+    assert np.max(r.points["residual"]) <= 1e-8
+    x, y = r.shapes(0.3)
+    assert x.shape == y.shape and abs(y[0]) < 1e-8 and abs(y[-1]) < 1e-8
+    assert np.all(y >= -1e-8)         # no penetration of the substrate along this path
