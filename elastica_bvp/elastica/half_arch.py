@@ -92,6 +92,7 @@ class HalfArch:
         y0, d0 = shot.y0, shot.dy0
         obs = {"theta0": y0[0], "theta_L": u[0], "fx": u[1], "fy": u[2],
                "dx": -y0[2] - self.x0, "dy": self.h - y0[3], "P": 2.0 * u[2], "lam": u[3]}
+        obs = {k: float(v) for k, v in obs.items()}
         g = {"theta0": np.append(d0[0], 0.0), "fx": np.array([0.0, 1.0, 0.0, 0.0]),
              "fy": np.array([0.0, 0.0, 1.0, 0.0]), "dx": np.append(-d0[2], 0.0),
              "dy": np.append(-d0[3], 0.0), "lam": np.array([0.0, 0.0, 0.0, 1.0])}
