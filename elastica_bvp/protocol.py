@@ -240,6 +240,9 @@ class Driver:
                                 lambda v, tt: sgn * self._rate(prob, v, tt, "dx"), -1))
         if self.sup.unilateral:
             events.append(Event("lift_off", lambda v, tt: v[2], -1))
+        for kind in self.contacts:
+            events.append(Event(f"{kind}_contact",
+                                lambda v, tt, kind=kind: prob.contact_gaps(v)[kind], -1))
         eng = self._engine(prob, u, t, events, folds=True)
         length = 0.0
         while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
@@ -259,6 +262,12 @@ class Driver:
                 return prob, v
             if st.event == "fold":
                 continue
+            if st.event and st.event.endswith("_contact"):
+                self._event(st.event, prob, v, gaps=prob.contact_gaps(v), during="snap")
+                self.status = 2
+                self.message = (f"{TERMINATION_MESSAGES[2]} The jump from control "
+                                f"{lam_star:.6g} reaches this contact before any landing.")
+                return prob, v
             if st.event in ("slip_reversal", "lift_off"):
                 self.status = -2
                 self.message = (f"{TERMINATION_MESSAGES[-2]} The jump from control "

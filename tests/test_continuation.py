@@ -130,3 +130,52 @@ def test_every_point_carries_evidence():
     x, y = r.shapes(0.3)
     assert x.shape == y.shape and abs(y[0]) < 1e-8 and abs(y[-1]) < 1e-8
     assert np.all(y >= -1e-8)         # no penetration of the substrate along this path
+
+
+def test_force_control_folds_are_found_and_the_jump_is_honest():
+    """A shallow hinged arch has a limit point in P. Under force control the run
+    locates it as a fold, and the jump finds no landing before the indented
+    point reaches the substrate: it stops there and says so."""
+    tol = 1e-8
+    r = run({"arch": {"phi_deg": 30}, "ends": {"support": "pinned"},
+             "load": {"control": "force", "path": [0, 6, 8]}, "solver": {"tol": tol}})
+    folds = [e for e in r.events if e["kind"] == "fold"]
+    assert len(folds) == 1 and r.status == 2
+    assert r.events[-1]["kind"] == "substrate_contact"
+    assert r.events[-1]["dy"] == pytest.approx((1 - math.cos(math.radians(30))) / math.radians(30),
+                                               abs=1e-6)
+    f = folds[0]
+    # independent check under displacement control: P(dy) has its maximum at the fold,
+    # so P is even about it, P(dy_f -+ eps) = P_f - c eps^2 + O(eps^3)
+    eps = 1e-3
+    d = run({"arch": {"phi_deg": 30}, "ends": {"support": "pinned"},
+             "load": {"path": [0, f["dy"] - eps, f["dy"] + eps]}, "solver": {"tol": tol}})
+    Pm = d.points["P"][np.argmin(np.abs(d.points["dy"] - (f["dy"] - eps)))]
+    Pp = d.points["P"][-1]
+    c = (f["P"] - 0.5 * (Pm + Pp)) / eps**2
+    assert c > 0
+    assert abs(Pm - Pp) < 0.05 * c * eps**2 + 100 * tol   # odd part O(eps^3): the slope vanishes
+
+
+def test_auto_hands_over_to_collocation_when_shooting_stalls(monkeypatch):
+    """solver.method = auto: where the shooting corrector cannot converge, the
+    collocation corrector continues from the last good point."""
+    from elastica_bvp.numerics import continuation as cont
+
+    orig = cont.Continuation.correct
+
+    def stalling(self, u_pred, t):
+        if not hasattr(self.p, "correct") and u_pred[2] > 4.0:   # fy > 4: pretend ill-conditioned
+            return None
+        return orig(self, u_pred, t)
+
+    monkeypatch.setattr(cont.Continuation, "correct", stalling)
+    tol = 1e-8
+    r = run(scene(110, "pinned", [0, 0.2], tol=tol, method="auto"))
+    assert r.status == 0, r.message
+    assert [e["kind"] for e in r.events] == ["method_switch"]
+    methods = r.points["method"]
+    assert methods[0] == "shooting" and methods[-1] == "collocation"
+    monkeypatch.setattr(cont.Continuation, "correct", orig)
+    ref = run(scene(110, "pinned", [0, 0.2], tol=tol, method="shooting"))
+    assert r.points["P"][-1] == pytest.approx(ref.points["P"][-1], rel=10 * tol)
