@@ -1,8 +1,10 @@
-"""Loading protocols: waypoints of the control, friction switching and the snap rule.
+"""Loading protocols: waypoints of the control, friction switching, snaps, branch points.
 
 The driver walks a list of control waypoints (dy under displacement control,
 P under force control). Between waypoints it continues the current branch by
-pseudo-arclength; an event ends a stretch and is acted on here:
+pseudo-arclength; an event ends a stretch and is acted on here. Every
+end-specific event carries ``end`` ("left", "right", or "both" on the half
+arch, whose one end stands for two):
 
 * ``stick_to_slip``: a stuck end reached ``|f_x| = mu f_y``; its condition is
   switched to slip in the direction ``f_x`` pushes it, and the run restarts
@@ -10,12 +12,19 @@ pseudo-arclength; an event ends a stretch and is acted on here:
 * ``slip_to_stick``: a slipping end's velocity reversed, or the loading did
   (a turning waypoint); the end sticks where it is.
 * ``snap``: the admissible path turns back in the control. That is a fold of
-  the current branch, or a slip that can only start backwards ("unstable
-  slip"). The arch jumps at fixed control to the next admissible equilibrium on
-  the continued branch at the same control, and loading continues from there.
-  The unstable stretch followed to find the landing is kept apart
-  (``Result.unstable``): it is never reported as an equilibrium path.
+  the current branch, a slip that can only start backwards ("unstable
+  slip"), or a subcritical branch point. The arch jumps at fixed control to
+  the next admissible equilibrium on the continued branch at the same control,
+  and loading continues from there. The unstable stretch followed to find the
+  landing is kept apart (``Result.unstable``): it is never reported as an
+  equilibrium path. Ends may start or stop slipping during the jump.
+* ``branch_point``: a symmetric state loses stability to an antisymmetric
+  (sidesway) mode. By default the run switches onto the bifurcating branch
+  (the full arch); with ``follow = "symmetric"`` it records the point and
+  stays on the symmetric branch, which is then unstable past it.
 * ``lift_off``: ``f_y`` returned to 0 at a unilateral end; the run ends.
+* ``substrate_contact`` / ``self_contact``: the arch would touch the substrate
+  away from its ends, or itself; the run stops there (status 2).
 """
 from __future__ import annotations
 
@@ -23,22 +32,23 @@ import time
 
 import numpy as np
 
-from .elastica.half_arch import DISPLACEMENT, HalfArch
+from .elastica.full_arch import FullArch
 from .elastica.supports import slip_sign, state_name
-from .numerics.continuation import Continuation, ContinuationError, Event, tangent
+from .numerics.continuation import Continuation, ContinuationError, Event, newton, tangent
 
-# Step sizes in scaled arclength (unknowns divided by their phi-scaling).
+# Step sizes in scaled arclength (unknowns divided by their natural sizes).
 DS_START, DS_MAX = 0.02, 0.08
 DS_MIN = 1e-10
 MAX_STEPS = 20000       # per run: beyond, the path is not going anywhere
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
+BRANCH_OFFSET = 1e-3    # scaled distance along the sidesway mode to land on the new branch
 
 # status codes, scipy style
 TERMINATION_MESSAGES = {
     0: "The loading path was followed to its last waypoint.",
     1: "The run ended at lift-off: the contact force returned to zero.",
-    2: "The run stopped at a contact (self or substrate) that the half-arch model does "
-       "not follow; the path up to it is exact.",
+    2: "The run stopped at a contact (self or substrate) that the model does not "
+       "follow; the path up to it is exact.",
     -1: "The continuation stalled: the step size fell below ds_min.",
     -2: "A snap found no landing on the continued branch.",
     -3: "The maximum number of steps was reached.",
@@ -46,102 +56,154 @@ TERMINATION_MESSAGES = {
 
 
 class Driver:
-    """Follow a half-arch model along waypoints; collects points and events."""
+    """Follow an arch model along waypoints; collects points and events."""
 
-    def __init__(self, model: HalfArch, waypoints, tol: float, progress=None,
-                 fallback: bool = False, contacts=("substrate",)):
+    def __init__(self, model, waypoints, tol: float, progress=None, fallback: bool = False,
+                 contacts=("substrate",), follow: str = "bifurcating"):
         self.m = model
-        self.contacts = tuple(contacts)
-        self.fallback = fallback
-        self.sup = model.support
         self.tol = tol
         self.wp = [float(w) for w in waypoints]
         self.progress = progress
+        self.fallback = fallback
+        self.contacts = tuple(contacts)
+        self.follow = follow
         self.points, self.events, self.unstable = [], [], []
         self.steps = 0
         self.status, self.message = None, None
+        self.models_used = [type(model).__name__]
 
     # -- recording -----------------------------------------------------------
+    def _end_label(self, prob, end):
+        return "both" if prob.symmetric else end
+
     def _record(self, prob, u, branch="stable", info=None):
         obs = prob.observe(u)
-        row = {"dy": obs["dy"], "P": obs["P"], "fx": obs["fx"], "fy": obs["fy"],
-               "dx": obs["dx"], "theta_L": obs["theta_L"],
-               "state": state_name(prob.mode, self.sup.kind) if self.sup.kind != "pinned"
-               else "pinned",
+        row = {"dy": obs["dy"], "P": obs["P"], "fx": obs["fx_right"], "fy": obs["fy_right"],
+               "dx": obs["dx_right"], "theta_end": obs["theta_end_right"], "Q": obs["Q"],
+               "x_p": obs["x_p"], "model": "half" if prob.symmetric else "full",
                "residual": prob.verified_residual(u), "method": prob.method,
-               "_u": np.array(u, dtype=float)}
+               "_u": np.array(u, dtype=float), "_model": prob}
+        for end in ("left", "right"):
+            src = "right" if prob.symmetric else end
+            for k in ("fx", "fy", "dx"):
+                row[f"{k}_{end}"] = obs[f"{k}_{end}"]
+            row[f"state_{end}"] = state_name(prob.modes[src], prob.supports[src].kind)
+        row["state"] = row["state_right"]
         if info:
             row.update(info)
         (self.points if branch == "stable" else self.unstable[-1]).append(row)
         return row
 
-    def _event(self, kind, prob, u, **extra):
+    def _event(self, kind, prob, u, end=None, **extra):
         obs = prob.observe(u)
-        ev = {"kind": kind, "dy": obs["dy"], "P": obs["P"], "fx": obs["fx"], "fy": obs["fy"],
-              "dx": obs["dx"]}
+        ev = {"kind": kind, "dy": obs["dy"], "P": obs["P"]}
+        if end is not None:
+            ev["end"] = self._end_label(prob, end)
+            e = "right" if prob.symmetric else end
+            ev.update(fx=obs[f"fx_{e}"], fy=obs[f"fy_{e}"], dx=obs[f"dx_{e}"])
+        else:
+            ev.update(fx=obs["fx_right"], fy=obs["fy_right"], dx=obs["dx_right"])
         ev.update(extra)
         self.events.append(ev)
         return ev
 
-    # -- events of a mode ------------------------------------------------------
-    def _events(self, prob, d, target):
-        ci = 3
-        ev = [Event("waypoint", lambda u, t: d * (target - u[ci]), -1)]
-        if self.sup.has_friction and prob.mode == "stuck":
-            mu = self.sup.mu
-            ev.append(Event("slip_out", lambda u, t: mu * u[2] + u[1], -1))
-            ev.append(Event("slip_in", lambda u, t: mu * u[2] - u[1], -1))
-        sgn = slip_sign(prob.mode)
-        if sgn:
-            ev.append(Event("slip_to_stick", lambda u, t: sgn * self._rate(prob, u, t, "dx"), -1))
-        if self.sup.unilateral:
-            ev.append(Event("lift_off", lambda u, t: u[2], -1))
-        for kind in self.contacts:
-            ev.append(Event(f"{kind}_contact",
-                            lambda u, t, kind=kind: prob.contact_gaps(u)[kind], -1))
-        return ev
-
+    # -- events of a model ------------------------------------------------------
     @staticmethod
     def _rate(prob, u, t, name):
         """d(name)/d(sigma) along the scaled tangent t."""
         return float(prob.gradient(u, name) @ (t * prob.scale))
 
-    def _engine(self, prob, u, t, events, ds=DS_START, folds=True):
+    def _end_events(self, prob):
+        ev = []
+        for end in prob.ends:
+            sup, mode = prob.supports[end], prob.modes[end]
+            obs = prob.observe
+            if sup.has_friction and mode == "stuck":
+                mu = sup.mu
+                ev.append(Event(f"slip_out:{end}", lambda u, t, e=end, mu=mu:
+                                mu * obs(u)[f"fy_{e}"] + obs(u)[f"fx_{e}"], -1))
+                ev.append(Event(f"slip_in:{end}", lambda u, t, e=end, mu=mu:
+                                mu * obs(u)[f"fy_{e}"] - obs(u)[f"fx_{e}"], -1))
+            sgn = slip_sign(mode)
+            if sgn:
+                ev.append(Event(f"slip_to_stick:{end}", lambda u, t, e=end, sgn=sgn:
+                                sgn * self._rate(prob, u, t, f"dx_{e}"), -1))
+            if sup.unilateral:
+                ev.append(Event(f"lift_off:{end}", lambda u, t, e=end: obs(u)[f"fy_{e}"], -1))
+        for kind in self.contacts:
+            ev.append(Event(f"{kind}_contact",
+                            lambda u, t, kind=kind: prob.contact_gaps(u)[kind], -1))
+        if prob.symmetric and prob.indenter is not None:
+            ev.append(Event("branch_point", lambda u, t: prob.antisymmetric_det(u), 0))
+        elif not prob.symmetric:
+            ev.append(Event("branch_point", lambda u, t: self._bordered_det(prob, u, t), 0))
+        return ev
+
+    @staticmethod
+    def _bordered_det(prob, u, t):
+        """Sign of det [J; t] (scaled): constant through folds, flips at branch points."""
+        _, J = prob.residual_jacobian(u)
+        return float(np.linalg.det(np.vstack([J * prob.scale / prob.residual_scale[:, None], t])))
+
+    def _engine(self, prob, u, t, events, ds=DS_START):
         return Continuation(prob, u, t * prob.scale, tol=self.tol, ds=ds, ds_min=DS_MIN,
-                            ds_max=DS_MAX, events=events, detect_folds=folds)
+                            ds_max=DS_MAX, events=events, detect_folds=True)
 
     # -- mode selection ----------------------------------------------------------
-    def _settle(self, prob, u, d):
-        """Choose the admissible mode at u for loading direction d.
+    def _settle(self, prob, u, d, t=None, last=None):
+        """Choose the admissible modes at u for loading direction d.
 
         Returns (problem, tangent, stable): stable is False when the admissible
-        motion can only start against the loading (a snap is due).
+        motion can only start against the loading (a snap is due). ``last`` is
+        the end whose mode changed last: its motion orients the tangent.
         """
-        hint = np.zeros(4)
-        hint[3] = d
-        for _ in range(3):
-            t = tangent(prob, u, hint / prob.scale)
-            if prob.mode == "stuck" and self.sup.has_friction:
-                obs = prob.observe(u)
-                fy_s = prob.scale[2]
-                for slip, g in self.sup.friction_margin(obs).items():
-                    gp = {"slip_out": self.sup.mu * t[2] + t[1],
-                          "slip_in": self.sup.mu * t[2] - t[1]}[slip]
-                    if g <= 100 * self.tol * fy_s and gp < 0:
-                        prob = prob.with_mode(slip)
-                        self._event("stick_to_slip", prob, u, direction=slip)
+        hint = np.zeros(len(u))
+        hint[-1] = d
+        for _ in range(4 * len(prob.ends) + 2):
+            t = tangent(prob, u, (hint / prob.scale) if t is None else t)
+            changed = False
+            obs = prob.observe(u)
+            for end in prob.ends:
+                sup = prob.supports[end]
+                if not (sup.has_friction and prob.modes[end] == "stuck"):
+                    continue
+                i_fx, i_fy = self._force_index(prob, end)
+                for slip, g, gp in (("slip_out", sup.mu * obs[f"fy_{end}"] + obs[f"fx_{end}"],
+                                     sup.mu * t[i_fy] * prob.scale[i_fy] + t[i_fx] * prob.scale[i_fx]),
+                                    ("slip_in", sup.mu * obs[f"fy_{end}"] - obs[f"fx_{end}"],
+                                     sup.mu * t[i_fy] * prob.scale[i_fy] - t[i_fx] * prob.scale[i_fx])):
+                    if g <= 100 * self.tol * prob.f and gp < 0:
+                        prob = prob.with_modes({end: slip})
+                        self._event("stick_to_slip", prob, u, end=end, direction=slip)
+                        last, changed = end, True
                         break
-                else:
-                    return prob, t, True
+                if changed:
+                    break
+            if changed:
+                t = None
                 continue
-            sgn = slip_sign(prob.mode)
-            if sgn:
-                # orient by the physical motion: the end moves the way it slips
-                if sgn * self._rate(prob, u, t, "dx") < 0:
-                    t = -t
-                return prob, t, bool(t[3] * d > 0)
-            return prob, t, True
+            slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
+            if not slipping:
+                return prob, t, True
+            lead = last if last in slipping else slipping[0]
+            if slip_sign(prob.modes[lead]) * self._rate(prob, u, t, f"dx_{lead}") < 0:
+                t = -t
+            for end in slipping:
+                if end != lead and slip_sign(prob.modes[end]) * self._rate(prob, u, t, f"dx_{end}") < 0:
+                    prob = prob.with_modes({end: "stuck"}, {end: obs[f"dx_{end}"]})
+                    self._event("slip_to_stick", prob, u, end=end, reason="would reverse")
+                    changed = True
+            if changed:
+                t = None
+                continue
+            return prob, t, bool(t[-1] * d > 0)
         return prob, t, True
+
+    @staticmethod
+    def _force_index(prob, end):
+        if prob.symmetric:
+            return 1, 2
+        return (1, 2) if end == "right" else (4, 5)
 
     # -- the run -------------------------------------------------------------------
     def run(self):
@@ -154,9 +216,8 @@ class Driver:
         try:
             for target in self.wp[1:]:
                 d = 1 if target > lam else -1
-                if prev_d and d != prev_d and slip_sign(prob.mode):
-                    prob = prob.with_mode("stuck", prob.observe(u)["dx"])
-                    self._event("slip_to_stick", prob, u, reason="loading reversed")
+                if prev_d and d != prev_d:
+                    prob = self._restick(prob, u, "loading reversed")
                 prev_d = d
                 prob, u = self._segment(prob, u, d, target)
                 if self.status is not None:
@@ -171,16 +232,27 @@ class Driver:
         self.wall_time = time.perf_counter() - t0
         return self
 
+    def _restick(self, prob, u, reason):
+        obs = prob.observe(u)
+        for end in prob.ends:
+            if slip_sign(prob.modes[end]):
+                prob = prob.with_modes({end: "stuck"}, {end: obs[f"dx_{end}"]})
+                self._event("slip_to_stick", prob, u, end=end, reason=reason)
+        return prob
+
     def _segment(self, prob, u, d, target):
         """Load from u toward target; returns the problem and point where it ended."""
+        last = None
         while True:
-            prob, t, stable = self._settle(prob, u, d)
+            prob, t, stable = self._settle(prob, u, d, last=last)
+            last = None
             if not stable:
                 prob, u = self._snap(prob, u, t, d, cause="unstable slip")
                 if self.status is not None:
                     return prob, u
                 continue
-            eng = self._engine(prob, u, t, self._events(prob, d, target))
+            eng = self._engine(prob, u, t, [Event("waypoint", lambda v, tt: d * (target - v[-1]), -1)]
+                               + self._end_events(prob))
             while True:
                 if self.steps >= MAX_STEPS:
                     self.status = -3
@@ -188,7 +260,8 @@ class Driver:
                 try:
                     st = eng.step()
                 except ContinuationError:
-                    if not (self.fallback and prob.method == "shooting"):
+                    if not (self.fallback and prob.method == "shooting"
+                            and hasattr(prob, "as_collocation")):
                         raise
                     # solver.method = "auto": collocation takes over where the
                     # shooting corrector stalls (large forces: ill-conditioned IVP)
@@ -200,80 +273,151 @@ class Driver:
                 self._record(prob, u, info={"newton_iters": st.point.newton_iters,
                                             **st.point.info})
                 if self.progress:
-                    self.progress(prob.observe(u)["lam"], len(self.points))
-                if st.event is None:
+                    self.progress(float(u[-1]), len(self.points))
+                ev = st.event
+                if ev is None:
                     continue
-                if st.event == "waypoint":
+                kind, _, end = ev.partition(":")
+                if kind == "waypoint":
                     return prob, u
-                if st.event in ("slip_out", "slip_in"):
-                    prob = prob.with_mode(st.event)
-                    self._event("stick_to_slip", prob, u, direction=st.event)
+                if kind in ("slip_out", "slip_in"):
+                    prob = prob.with_modes({end: kind})
+                    self._event("stick_to_slip", prob, u, end=end, direction=kind)
+                    last = end
                     break
-                if st.event == "slip_to_stick":
-                    prob = prob.with_mode("stuck", prob.observe(u)["dx"])
-                    self._event("slip_to_stick", prob, u, reason="slip velocity reversed")
+                if kind == "slip_to_stick":
+                    prob = prob.with_modes({end: "stuck"}, {end: prob.observe(u)[f"dx_{end}"]})
+                    self._event("slip_to_stick", prob, u, end=end, reason="slip velocity reversed")
                     break
-                if st.event.endswith("_contact"):
-                    self._event(st.event, prob, u, gaps=prob.contact_gaps(u))
+                if kind.endswith("_contact"):
+                    self._event(kind, prob, u, gaps=prob.contact_gaps(u))
                     self.status = 2
                     return prob, u
-                if st.event == "lift_off":
-                    self._event("lift_off", prob, u)
+                if kind == "lift_off":
+                    self._event("lift_off", prob, u, end=end)
                     self.status = 1
                     return prob, u
-                if st.event == "fold":
+                if kind == "fold":
                     self._event("fold", prob, u)
                     prob, u = self._snap(prob, u, st.point.tangent, d, cause="fold")
                     if self.status is not None:
                         return prob, u
                     break
+                if kind == "branch_point":
+                    prob, u, t_new = self._branch(prob, u, st.point.tangent, d)
+                    if self.status is not None:
+                        return prob, u
+                    if t_new is None:          # stayed on the symmetric branch
+                        eng.point = st.point   # carry on with the same engine
+                        continue
+                    if t_new[-1] * d < 0:      # subcritical: the new branch turns back
+                        prob, u = self._snap(prob, u, t_new, d, cause="branch point",
+                                             lam_star=self.events[-1]["dy" if prob.control
+                                                                      == "displacement" else "P"])
+                        if self.status is not None:
+                            return prob, u
+                    break
 
-    def _snap(self, prob, u, t, d, cause):
+    # -- branch points ---------------------------------------------------------------
+    def _branch(self, prob, u, t, d):
+        """Record a branch point at u; switch onto the bifurcating branch unless told not to.
+
+        Returns (problem, point, tangent on the new branch or None).
+        """
+        if prob.symmetric:
+            v = prob.antisymmetric_mode(u)
+            # deterministic choice between the two mirror-image branches:
+            # the one whose load point moves toward +x (or right end outward)
+            key = v[3] if abs(v[3]) > 1e-12 * np.linalg.norm(v) else -v[0]
+            v = v if key >= 0 else -v
+            self._event("branch_point", prob, u, symmetry="antisymmetric",
+                        followed=self.follow)
+            if self.follow == "symmetric":
+                return prob, u, None
+            full, uf = FullArch.from_half(prob, u)
+            phi_dir = FullArch.antisymmetric_tangent(v)
+        else:
+            self._event("branch_point", prob, u, symmetry="none (full arch)",
+                        followed="current")
+            return prob, u, None
+        self.models_used.append("FullArch")
+        w = phi_dir / full.scale
+        w /= np.linalg.norm(w)
+        # one corrector step off the branch point along the mode: the hyperplane
+        # orthogonal to the mode misses the symmetric branch, so Newton lands on
+        # the bifurcating one
+        out = newton(full, uf + BRANCH_OFFSET * w * full.scale, w, self.tol)
+        if out is None:
+            self.status = -1
+            self.message = f"{TERMINATION_MESSAGES[-1]} Could not switch branch at the branch point."
+            return full, uf, None
+        u1 = out[0]
+        t1 = tangent(full, u1, w)
+        self._record(full, u1, info={"newton_iters": out[1]})
+        return full, u1, t1
+
+    # -- snaps -----------------------------------------------------------------------
+    def _snap(self, prob, u, t, d, cause, lam_star=None):
         """Jump at fixed control from u to the next equilibrium on the continued branch."""
         before = prob.observe(u)
-        lam_star = before["lam"]
+        lam_star = before["lam"] if lam_star is None else lam_star
         self.unstable.append([])
-        events = [Event("landing", lambda v, tt: d * (v[3] - lam_star), +1)]
-        sgn = slip_sign(prob.mode)
-        if sgn:
-            events.append(Event("slip_reversal",
-                                lambda v, tt: sgn * self._rate(prob, v, tt, "dx"), -1))
-        if self.sup.unilateral:
-            events.append(Event("lift_off", lambda v, tt: v[2], -1))
-        for kind in self.contacts:
-            events.append(Event(f"{kind}_contact",
-                                lambda v, tt, kind=kind: prob.contact_gaps(v)[kind], -1))
-        eng = self._engine(prob, u, t, events, folds=True)
-        length = 0.0
-        while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
-            st = eng.step()
-            self.steps += 1
-            length += st.arclength
-            v = st.point.u
-            self._record(prob, v, branch="unstable")
-            if st.event == "landing":
-                after = prob.observe(v)
-                self._event("snap", prob, v, cause=cause, dy_snap=before["dy"],
-                            P_before=before["P"], P_after=after["P"],
-                            dx_before=before["dx"], dx_after=after["dx"],
-                            force_drop=before["P"] - after["P"])
-                self._record(prob, v, info={"landing": True, "newton_iters":
-                                            st.point.newton_iters, **st.point.info})
-                return prob, v
-            if st.event == "fold":
+        while True:
+            events = [Event("landing", lambda v, tt: d * (v[-1] - lam_star), +1)]
+            events += [e for e in self._end_events(prob) if not e.name.startswith("branch")]
+            eng = self._engine(prob, u, t, events)
+            length = 0.0
+            switched = False
+            while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
+                st = eng.step()
+                self.steps += 1
+                length += st.arclength
+                v = st.point.u
+                self._record(prob, v, branch="unstable")
+                kind, _, end = (st.event or "").partition(":")
+                if kind == "landing":
+                    after = prob.observe(v)
+                    ev = self._event("snap", prob, v, cause=cause, dy_snap=before["dy"],
+                                     P_before=before["P"], P_after=after["P"],
+                                     dx_before=before["dx_right"], dx_after=after["dx_right"],
+                                     force_drop=before["P"] - after["P"])
+                    if not prob.symmetric or not self.m.symmetric:
+                        ev.update(dx_left_before=before["dx_left"], dx_left_after=after["dx_left"],
+                                  dx_right_before=before["dx_right"],
+                                  dx_right_after=after["dx_right"])
+                    self._record(prob, v, info={"landing": True, "newton_iters":
+                                                st.point.newton_iters, **st.point.info})
+                    return prob, v
+                if kind in ("", "fold"):
+                    continue
+                if kind in ("slip_out", "slip_in"):
+                    prob = prob.with_modes({end: kind})
+                    t = self._oriented(prob, v, st.point.tangent, end, slip_sign(kind))
+                    u, switched = v, True
+                    break
+                if kind == "slip_to_stick":
+                    prob = prob.with_modes({end: "stuck"}, {end: prob.observe(v)[f"dx_{end}"]})
+                    t = tangent(prob, v, st.point.tangent)
+                    u, switched = v, True
+                    break
+                if kind.endswith("_contact"):
+                    self._event(kind, prob, v, gaps=prob.contact_gaps(v), during="snap")
+                    self.status = 2
+                    self.message = (f"{TERMINATION_MESSAGES[2]} The jump from control "
+                                    f"{lam_star:.6g} reaches this contact before any landing.")
+                    return prob, v
+                if kind == "lift_off":
+                    self.status = -2
+                    self.message = (f"{TERMINATION_MESSAGES[-2]} The jump from control "
+                                    f"{lam_star:.6g} met lift-off before landing.")
+                    return prob, v
+            if switched:
                 continue
-            if st.event and st.event.endswith("_contact"):
-                self._event(st.event, prob, v, gaps=prob.contact_gaps(v), during="snap")
-                self.status = 2
-                self.message = (f"{TERMINATION_MESSAGES[2]} The jump from control "
-                                f"{lam_star:.6g} reaches this contact before any landing.")
-                return prob, v
-            if st.event in ("slip_reversal", "lift_off"):
-                self.status = -2
-                self.message = (f"{TERMINATION_MESSAGES[-2]} The jump from control "
-                                f"{lam_star:.6g} met {st.event} before landing.")
-                return prob, v
-        self.status = -2
-        self.message = (f"{TERMINATION_MESSAGES[-2]} Searched {length:.3g} of scaled "
-                        f"arclength from control {lam_star:.6g}.")
-        return prob, u
+            self.status = -2
+            self.message = (f"{TERMINATION_MESSAGES[-2]} Searched {length:.3g} of scaled "
+                            f"arclength from control {lam_star:.6g}.")
+            return prob, u
+
+    def _oriented(self, prob, u, t_prev, end, sgn):
+        t = tangent(prob, u, t_prev)
+        return t if sgn * self._rate(prob, u, t, f"dx_{end}") >= 0 else -t

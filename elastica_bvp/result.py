@@ -18,8 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-COLUMNS = ("dy", "P", "fx", "fy", "dx", "fx_over_fy", "state", "theta_L", "residual",
-           "method", "newton_iters", "mesh_rms", "nodes", "landing")
+COLUMNS = ("dy", "P", "fx", "fy", "dx", "fx_over_fy", "state", "theta_end", "Q", "x_p",
+           "fx_left", "fy_left", "dx_left", "state_left",
+           "fx_right", "fy_right", "dx_right", "state_right",
+           "model", "residual", "method", "newton_iters", "mesh_rms", "nodes", "landing")
 
 
 class Points:

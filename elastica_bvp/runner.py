@@ -1,12 +1,15 @@
 """run(scene): assemble the smallest model the scene needs, follow its path.
 
-Simulate only what the scene calls for: the symmetric scene (centred load,
-identical ends) runs on the half arch; friction events exist only for
-friction ends; lift-off only for unilateral ends (not for pinned hinges).
-The run reports what it included and what it left out, with why.
+Simulate only what the scene calls for: a symmetric scene (centred load,
+identical ends) runs on the half arch unless ``solver.model = "full"``;
+friction events exist only for friction ends; lift-off only for unilateral
+ends (not for pinned hinges or clamps); the self-contact check only where the
+arc is deep enough for its halves to meet. The run reports what it included
+and what it left out, with why.
 """
 from __future__ import annotations
 
+from .elastica.full_arch import FullArch
 from .elastica.half_arch import HalfArch, HalfArchCollocation
 from .elastica.supports import Support
 from .protocol import Driver
@@ -14,37 +17,66 @@ from .result import Points, Result
 from .scene import load_scene
 
 
+def _support(end: dict) -> Support:
+    return Support(end["support"], mu=end["mu"] or 0.0, k=end["k"] or 0.0)
+
+
 def build_model(scene):
-    """The physics model for a scene, and a description of what it includes."""
-    sup = Support(scene.support, mu=scene.mu or 0.0, k=scene.k or 0.0)
-    cls = HalfArchCollocation if scene.method == "collocation" else HalfArch
-    model = cls(scene.phi, sup, scene.control, scene.tol, sup.initial_mode())
-    included = ["elastica: exact inextensible, moment-free ends, natural curvature phi/L"]
+    """The physics model for a scene, what it includes, and its contact checks."""
+    half = scene.symmetric and scene.model != "full"
+    sups = {"left": _support(scene.left), "right": _support(scene.right)}
+    if half:
+        cls = HalfArchCollocation if scene.method == "collocation" else HalfArch
+        model = cls(scene.phi, sups["right"], scene.control, scene.tol,
+                    indenter=scene.indenter)
+        name = "half_arch (symmetric scene: centred load, identical ends)"
+    else:
+        model = FullArch(scene.phi, sups, scene.control, scene.tol, scene.s_e, scene.indenter)
+        why = ("off-centre load" if scene.offset else
+               "different ends" if scene.left != scene.right else "asked for")
+        name = f"full_arch ({why})"
+    included = ["elastica: exact inextensible; moment-free ends with natural curvature phi/L"
+                + ("; clamped ends keep their angle" if any(s.kind == "clamped"
+                                                           for s in sups.values()) else "")]
     excluded = []
-    if sup.has_friction:
-        included.append(f"Amontons-Coulomb friction at the ends (mu = {scene.mu:g}): "
-                        "stick/slip switching events")
-    else:
-        excluded.append(f"friction events: ends are {scene.support}")
-    if sup.unilateral:
-        included.append("unilateral contact at the ends: lift-off event at f_y = 0")
-    else:
-        excluded.append("lift-off: pinned ends are bilateral hinges")
+    ends = ("left", "right") if not half else ("both",)
+    for label in ends:
+        sup = sups["right" if label == "both" else label]
+        where = "both ends" if label == "both" else f"{label} end"
+        if sup.has_friction:
+            included.append(f"Amontons-Coulomb friction at the {where} (mu = {sup.mu:g}): "
+                            "stick/slip events")
+        else:
+            excluded.append(f"friction events at the {where}: {sup.kind}")
+        if sup.unilateral:
+            included.append(f"unilateral contact at the {where}: lift-off at f_y = 0")
+        else:
+            excluded.append(f"lift-off at the {where}: a {sup.kind} end holds both ways")
     included.append(f"snap rule under {scene.control} control: jump at fixed control at a "
-                    "fold or an unstable slip")
+                    "fold, an unstable slip or a subcritical branch point")
+    included.append(f"indenter {scene.indenter}: " + ("horizontal position fixed, reaction Q "
+                    "reported" if scene.indenter == "held" else "frictionless contact, Q = 0"))
+    if half:
+        included.append("antisymmetric (sidesway) stability of every symmetric state; at a "
+                        "branch point " + ("the run stays on the symmetric branch (follow = "
+                                           "symmetric)" if scene.follow == "symmetric" else
+                                           "the run switches to the full arch"))
+    else:
+        included.append("branch points by the sign of the bordered Jacobian's determinant")
     contacts = ["substrate"]
     if scene.phi_deg > 90.0:
         contacts.append("self")
     else:
         excluded.append("self-contact check: the arc is shallower than a semicircle "
-                        "(phi <= 90 deg), its halves cannot cross the symmetry axis")
+                        "(phi <= 90 deg), its two halves cannot meet")
     included.append("contact checks (" + ", ".join(contacts) + "): the run stops, "
-                    "located to tol, where the arch would touch " +
-                    " or ".join({"substrate": "the substrate", "self": "itself"}[c]
-                                for c in contacts))
-    excluded.append("antisymmetric (sidesway) stability: not checked yet; symmetric branch only")
+                    "located to tol, where the arch would touch "
+                    + " or ".join({"substrate": "the substrate", "self": "itself"}[c]
+                                  for c in contacts))
+    excluded.append("contact followed past its onset (rolling or lying on the substrate, "
+                    "ends pressed together): the run stops there")
     effects = {"included": included, "excluded": excluded, "contacts": contacts}
-    return model, effects, contacts
+    return model, name, effects, contacts
 
 
 def run(scene, progress=None) -> Result:
@@ -59,19 +91,23 @@ def run(scene, progress=None) -> Result:
     (0, 'pinned')
     """
     scene = load_scene(scene)
-    model, effects, contacts = build_model(scene)
+    model, name, effects, contacts = build_model(scene)
     drv = Driver(model, scene.path, scene.tol, progress=progress,
-                 fallback=(scene.method == "auto"), contacts=contacts).run()
-    states = [row.pop("_u") for row in drv.points]
+                 fallback=(scene.method == "auto"), contacts=contacts,
+                 follow=scene.follow).run()
+    states = [(row.pop("_model"), row.pop("_u")) for row in drv.points]
     for branch in drv.unstable:
         for row in branch:
             row.pop("_u", None)
-    solver = {"method": scene.method, "tol": scene.tol,
+            row.pop("_model", None)
+    if "FullArch" in drv.models_used and isinstance(model, HalfArch):
+        name += "; full_arch from the branch point on"
+    solver = {"method": scene.method, "tol": scene.tol, "model": scene.model,
+              "follow": scene.follow,
               "methods_used": sorted({r["method"] for r in drv.points}),
               "integrator_rtol": model.rtol, "steps": drv.steps}
     return Result(scene=scene, points=Points(drv.points), events=drv.events,
-                  status=drv.status, message=drv.message,
-                  model="half_arch (symmetric scene: centred load, identical ends)",
+                  status=drv.status, message=drv.message, model=name,
                   effects=effects, solver=solver, wall_time=drv.wall_time,
                   unstable=[Points(b) for b in drv.unstable if b],
-                  _states=states, _shape_fn=lambda u, n: model.shape(u, n))
+                  _states=states, _shape_fn=lambda st, n: st[0].shape(st[1], n))

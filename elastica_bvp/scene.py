@@ -8,8 +8,8 @@ Example
 >>> from elastica_bvp import load_scene
 >>> s = load_scene({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
 ...                 "load": {"path": [0.0, 0.6]}})
->>> s.support, s.mu, s.method, s.tol
-('friction', 0.4, 'auto', 1e-08)
+>>> s.support, s.mu, s.method, s.tol, s.symmetric
+('friction', 0.4, 'auto', 1e-08, True)
 >>> load_scene({"arch": {"phi_deg": 200}})
 Traceback (most recent call last):
 ...
@@ -33,27 +33,43 @@ SCHEMA = {
     "name": (str, "", "free text naming the scene"),
     "description": (str, "", "free text"),
     "arch.phi_deg": (float, None, "half-opening angle Phi of the stress-free arc, degrees, in (0, 180)"),
-    "ends.support": (str, "friction", "friction | pinned | spring | frictionless"),
+    "ends.support": (str, "friction", "friction | pinned | spring | frictionless | clamped"),
     "ends.mu": (float, None, "static friction coefficient (support = friction), >= 0"),
     "ends.k": (float, None, "horizontal spring stiffness k L^3/B (support = spring), >= 0"),
+    "ends.left.*": (dict, None, "[ends.left]: support, mu, k of the left end (override [ends])"),
+    "ends.right.*": (dict, None, "[ends.right]: the same for the right end"),
     "load.control": (str, "displacement", "displacement (waypoints of dy/L) | force (of P L^2/B)"),
     "load.path": (list, [0.0, 0.3], "control waypoints, starting at 0"),
+    "load.offset": (float, 0.0, "e/R: arc distance of the indenter from the centre over R = L/Phi, "
+                    "toward the right end when positive"),
+    "load.indenter": (str, "held", "held (its horizontal position is fixed, reaction Q) | "
+                      "free (frictionless point contact, Q = 0)"),
     "solver.method": (str, "auto", "collocation | shooting | auto"),
     "solver.tol": (float, 1e-8, f"one tolerance for discretisation and corrector, in [{TOL_RANGE[0]:g}, {TOL_RANGE[1]:g}]"),
+    "solver.model": (str, "auto", "auto (half arch while the scene is symmetric) | half | full"),
+    "solver.follow": (str, "bifurcating", "at a branch point: bifurcating (switch onto the new "
+                      "branch) | symmetric (stay, e.g. to reproduce the paper)"),
 }
-SECTIONS = {k.split(".")[0] for k in SCHEMA if "." in k}
+SECTIONS = {"arch", "ends", "load", "solver"}
+END_KEYS = ("support", "mu", "k")
+INDENTERS = ("held", "free")
+MODELS = ("auto", "half", "full")
+FOLLOWS = ("bifurcating", "symmetric")
 
 
 @dataclass(frozen=True)
 class Scene:
     phi_deg: float
-    support: str = "friction"
-    mu: float | None = None
-    k: float | None = None
+    left: dict = field(default_factory=lambda: {"support": "friction", "mu": None, "k": None})
+    right: dict = field(default_factory=lambda: {"support": "friction", "mu": None, "k": None})
     control: str = "displacement"
     path: tuple = (0.0, 0.3)
+    offset: float = 0.0
+    indenter: str = "held"
     method: str = "auto"
     tol: float = 1e-8
+    model: str = "auto"
+    follow: str = "bifurcating"
     name: str = ""
     description: str = ""
     source: str = field(default="<dict>", compare=False)
@@ -64,8 +80,32 @@ class Scene:
 
     @property
     def height(self) -> float:
-        """Height of the indented point above the substrate, (1 - cos phi)/phi."""
-        return (1.0 - math.cos(self.phi)) / self.phi
+        """Height of the indented point above the substrate."""
+        s_e = self.s_e
+        return (math.cos(self.phi * s_e) - math.cos(self.phi)) / self.phi
+
+    @property
+    def s_e(self) -> float:
+        """Arc coordinate of the indenter, e/L = offset / Phi (s in [-1, 1])."""
+        return self.offset / self.phi
+
+    @property
+    def symmetric(self) -> bool:
+        """Centred load and identical ends: the half arch can represent it."""
+        return self.offset == 0.0 and self.left == self.right
+
+    # the common end's properties (the right end's when the ends differ)
+    @property
+    def support(self) -> str:
+        return self.right["support"]
+
+    @property
+    def mu(self):
+        return self.right["mu"]
+
+    @property
+    def k(self):
+        return self.right["k"]
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -97,15 +137,51 @@ def _flatten(raw: dict) -> dict:
             if not isinstance(val, dict):
                 raise ValueError(f"[{top}] must be a table, got {type(val).__name__}")
             for k, v in val.items():
-                flat[f"{top}.{k}"] = v
+                if top == "ends" and k in ("left", "right"):
+                    if not isinstance(v, dict):
+                        raise ValueError(f"[ends.{k}] must be a table, got {type(v).__name__}")
+                    for kk, vv in v.items():
+                        if kk not in END_KEYS:
+                            raise ValueError(f"unknown key 'ends.{k}.{kk}' (known: "
+                                             + ", ".join(f"ends.{k}.{e}" for e in END_KEYS) + ")")
+                        flat[f"ends.{k}.{kk}"] = vv
+                else:
+                    flat[f"{top}.{k}"] = v
         else:
             flat[top] = val
     for key in flat:
-        if key not in SCHEMA:
+        if key not in SCHEMA and not key.startswith(("ends.left.", "ends.right.")):
             sect = key.split(".")[0]
             known = sorted(k for k in SCHEMA if k.startswith(sect + ".")) or sorted(SCHEMA)
             raise ValueError(f"unknown key {key!r} (known: {', '.join(known)})")
     return flat
+
+
+def _end(f: dict, side: str) -> dict:
+    """Validate one end: [ends.<side>] keys override the shared [ends] ones."""
+    pre = f"ends.{side}."
+    own = {k: f[pre + k] for k in END_KEYS if pre + k in f}
+
+    def name(k):
+        return pre + k if k in own else f"ends.{k}"
+
+    support = _choice(name("support"), own.get("support", f.get("ends.support", "friction")),
+                      SUPPORTS)
+    out = {"support": support, "mu": None, "k": None}
+    for key, needed in (("mu", "friction"), ("k", "spring")):
+        if key in own and support != needed:
+            raise ValueError(f"{pre + key} applies to support = {needed!r} only, "
+                             f"not {support!r}")
+        val = own.get(key, f.get(f"ends.{key}") if support == needed else None)
+        if val is None:
+            if support == needed:
+                raise ValueError(f"{name(key)} is required with support = {needed!r}")
+            continue
+        v = _number(name(key), val)
+        if v < 0:
+            raise ValueError(f"{name(key)} must be >= 0, got {v!r}")
+        out[key] = v
+    return out
 
 
 def load_scene(src) -> Scene:
@@ -140,19 +216,11 @@ def load_scene(src) -> Scene:
         raise ValueError(f"arch.phi_deg must be in (0, 180) degrees, got {f['arch.phi_deg']!r}")
     out["phi_deg"] = phi_deg
 
-    support = _choice("ends.support", f.get("ends.support", "friction"), SUPPORTS)
-    out["support"] = support
-    for key, needed in (("ends.mu", "friction"), ("ends.k", "spring")):
-        if key in f:
-            if support != needed:
-                raise ValueError(f"{key} applies to ends.support = {needed!r} only, "
-                                 f"not {support!r}")
-            v = _number(key, f[key])
-            if v < 0:
-                raise ValueError(f"{key} must be >= 0, got {v!r}")
-            out[key.split(".")[1]] = v
-        elif support == needed:
-            raise ValueError(f"{key} is required with ends.support = {needed!r}")
+    out["left"], out["right"] = _end(f, "left"), _end(f, "right")
+    for key, needed in (("mu", "friction"), ("k", "spring")):
+        if f"ends.{key}" in f and all(out[e]["support"] != needed for e in ("left", "right")):
+            raise ValueError(f"ends.{key} applies to support = {needed!r} only, "
+                             f"not {out['right']['support']!r}")
 
     control = _choice("load.control", f.get("load.control", "displacement"), CONTROLS)
     out["control"] = control
@@ -162,13 +230,20 @@ def load_scene(src) -> Scene:
     path = [_number(f"load.path[{i}]", v) for i, v in enumerate(path)]
     if path[0] != 0.0:
         raise ValueError(f"load.path[0] must be 0 (the stress-free arch), got {path[0]!r}")
-    h = (1.0 - math.cos(math.radians(phi_deg))) / math.radians(phi_deg)
+    phi = math.radians(phi_deg)
+    offset = _number("load.offset", f.get("load.offset", 0.0))
+    if not abs(offset / phi) < 1.0:
+        raise ValueError(f"load.offset = {offset!r} puts the indenter off the arch: "
+                         f"|e/R| must be below Phi = {phi:.6g} rad")
+    out["offset"] = offset
+    out["indenter"] = _choice("load.indenter", f.get("load.indenter", "held"), INDENTERS)
+    h = (math.cos(offset) - math.cos(phi)) / phi     # phi * s_e = offset
     for i, v in enumerate(path):
         if v < 0:
             raise ValueError(f"load.path[{i}] must be >= 0 (contact is unilateral), got {v!r}")
         if control == "displacement" and v >= h:
             raise ValueError(f"load.path[{i}] = {v!r} reaches the height of the indented point, "
-                             f"(1 - cos Phi)/Phi = {h:.6g}: the indenter would touch the substrate")
+                             f"{h:.6g}: the indenter would touch the substrate")
         if i and v == path[i - 1]:
             raise ValueError(f"load.path[{i}] repeats the previous waypoint {v!r}")
     out["path"] = tuple(path)
@@ -178,4 +253,13 @@ def load_scene(src) -> Scene:
     if not TOL_RANGE[0] <= tol <= TOL_RANGE[1]:
         raise ValueError(f"solver.tol must be in [{TOL_RANGE[0]:g}, {TOL_RANGE[1]:g}], got {tol!r}")
     out["tol"] = tol
+    out["model"] = _choice("solver.model", f.get("solver.model", "auto"), MODELS)
+    out["follow"] = _choice("solver.follow", f.get("solver.follow", "bifurcating"), FOLLOWS)
+    sym = offset == 0.0 and out["left"] == out["right"]
+    if out["model"] == "half" and not sym:
+        raise ValueError("solver.model = 'half' needs a symmetric scene (load.offset = 0 and "
+                         "identical ends)")
+    if out["method"] == "collocation" and (out["model"] == "full" or not sym):
+        raise ValueError("solver.method = 'collocation' is available on the half arch only; "
+                         "use 'shooting' or 'auto' for this scene")
     return Scene(**out)

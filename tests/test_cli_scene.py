@@ -104,14 +104,12 @@ def test_unreadable_scene(tmp_path):
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
-def test_examples_run_coarse(path, tmp_path):
+def test_examples_run_coarse(path):
+    import tomllib
+
     from elastica_bvp import run
-    sc = load_scene(path).as_dict()
-    sc = {"arch": {"phi_deg": sc["phi_deg"]},
-          "ends": {k: v for k, v in (("support", sc["support"]), ("mu", sc["mu"]), ("k", sc["k"]))
-                   if v is not None},
-          "load": {"control": sc["control"], "path": sc["path"]},
-          "solver": {"tol": 1e-5}}
-    r = run(sc)
+    raw = tomllib.loads(path.read_text())
+    raw.setdefault("solver", {})["tol"] = 1e-5      # coarse: the examples must run, fast
+    r = run(raw)
     assert r.success, r.message
     assert max(r.points["residual"]) <= 1e-5

@@ -1,6 +1,7 @@
 """The symmetric arch, solved on its right half (theta(0) = 0 at the indenter).
 
-Unknowns ``u = (theta_L, f_x, f_y, lam)``: the end's tangent angle, the
+Unknowns ``u = (q0, f_x, f_y, lam)``: the end's free parameter (its tangent
+angle for a moment-free end, its curvature for a clamped one), the
 substrate's force on the right end, and the control ``lam`` (dy under
 displacement control, P = 2 f_y under force control). The three equations:
 
@@ -8,120 +9,117 @@ displacement control, P = 2 f_y under force control). The three equations:
     support condition (supports.py)      one per mode of the end
     dy(q) - lam = 0   or   2 f_y - lam    the control
 
-``q = (theta_L, f_x, f_y)`` fixes the whole shape through the initial-value
-problem from the moment-free end, so an arclength constraint on u alone is a
-constraint on the solution: this is why the scalar unknowns suffice.
+``q = (q0, f_x, f_y)`` fixes the whole shape through the initial-value
+problem from the end, so an arclength constraint on u alone is a constraint
+on the solution: this is why the scalar unknowns suffice.
 
 Geometry: the undeformed half arch spans ``x0 = sin(phi)/phi`` and rises
 ``h = (1 - cos phi)/phi``; ``dx`` is the outward displacement of the end and
 ``dy`` the drop of the indented point (paper Eqs. 1-2).
+
+Symmetric states can lose stability to antisymmetric (sidesway) modes, which
+the half arch cannot represent. ``antisymmetric_det`` is the determinant of the
+full arch's Jacobian restricted to antisymmetric perturbations, assembled from
+the same shot at no extra integration: its sign change is a symmetry-breaking
+branch point.
 """
 from __future__ import annotations
-
-from functools import lru_cache
 
 import numpy as np
 
 from . import ode
-from .supports import Support
-
-DISPLACEMENT, FORCE = "displacement", "force"
+from .arch import DISPLACEMENT, FORCE, ArchModel, Segment, integrator_rtol  # noqa: F401
 
 
-def integrator_rtol(tol: float) -> float:
-    """Integration tolerance for a requested tol: 100x tighter, so that the
-    integration error does not count against the corrector's tolerance; not
-    below DOP853's floor of 100 machine epsilons."""
-    return max(1e-2 * tol, 3e-14)
-
-
-class HalfArch:
-    """Physics of the half arch for one support mode; a problem for the engine.
+class HalfArch(ArchModel):
+    """Physics of the half arch for one set of modes; a problem for the engine.
 
     Corrected by Newton on the shooting map (``method = "shooting"``).
+    The one end ``"right"`` stands for both: the left one is its mirror image.
     """
 
-    method = "shooting"
+    ends = ("right",)
+    symmetric = True
 
-    def __init__(self, phi: float, support: Support, control: str, tol: float,
-                 mode: str, dx_stick: float = 0.0):
-        self.phi, self.support, self.control, self.tol = phi, support, control, tol
-        self.mode, self.dx_stick = mode, dx_stick
-        self.x0 = np.sin(phi) / phi
-        self.h = (1.0 - np.cos(phi)) / phi
-        self.rtol = integrator_rtol(tol)
-        # Typical sizes, so that one tol means the same for every unknown and
-        # shallow arches (phi -> 0) are as well scaled as deep ones: angles
-        # ~ min(phi, 1), displacements ~ the height h (dy <= h), forces ~ a
-        # tenth of the linear pinned stiffness times h.
-        from ..linear import K_pin   # linear theory sits beside, not above, physics
-        ang, a = min(phi, 1.0), self.h
-        f = 0.1 * float(K_pin(phi)) * a
-        lam = a if control == DISPLACEMENT else 2 * f
-        self.scale = np.array([ang, f, f, lam])
-        horiz = a if mode == "stuck" else (f * (1 + support.k * a / f) if mode == "spring" else f)
-        self.residual_scale = np.array([ang, horiz, lam])
-        self._cache = {}
+    def __init__(self, phi, support, control, tol, mode=None, dx_stick=0.0, indenter="held"):
+        super().__init__(phi, {"right": support}, control, tol,
+                         None if mode is None else {"right": mode}, {"right": dx_stick})
+        self.support = support
+        self.indenter = indenter
+        self.seg = Segment(phi, 1.0, support)
+        self._rescale()
 
-    def with_mode(self, mode: str, dx_stick: float = 0.0) -> "HalfArch":
-        return HalfArch(self.phi, self.support, self.control, self.tol, mode, dx_stick)
+    def _rescale(self):
+        self.scale = np.array([self.ang, self.f, self.f, self.lam_scale])
+        self.residual_scale = np.array([self.ang, self.horizontal_scale("right"),
+                                        self.lam_scale])
 
-    def as_collocation(self, u) -> "HalfArchCollocation":
-        """The same problem corrected by collocation, seeded with the solution at u."""
-        from ..numerics.collocation import Corrector
-        s, th, x, z = ode.shape(self.phi, u[:3], rtol=self.rtol, n=201)
-        kappa = np.gradient(th, s)
-        kappa[-1] = self.phi
-        new = HalfArchCollocation(self.phi, self.support, self.control, self.tol, self.mode,
-                                  self.dx_stick)
-        new.corrector = Corrector(new._bvp, s, np.vstack([th, kappa, x, z]), self.tol)
-        return new
+    @property
+    def mode(self):
+        return self.modes["right"]
 
     def undeformed(self) -> np.ndarray:
-        return np.array([self.phi, 0.0, 0.0, 0.0])
+        return np.array([self.seg.end_param0(), 0.0, 0.0, 0.0])
 
-    # -- evaluation --------------------------------------------------------
-    def evaluate(self, u, rtol: float | None = None):
-        """Observables and their gradients in u at the point u."""
-        rtol = self.rtol if rtol is None else rtol
-        key = (tuple(np.asarray(u, dtype=float)), rtol)
-        hit = self._cache.get(key)
-        if hit is not None:
-            return hit
-        shot = ode.shoot(self.phi, u[:3], rtol)
+    def _evaluate(self, u, rtol):
+        shot = self.seg.shoot(u[:3], rtol)
         y0, d0 = shot.y0, shot.dy0
-        obs = {"theta0": y0[0], "theta_L": u[0], "fx": u[1], "fy": u[2],
-               "dx": -y0[2] - self.x0, "dy": self.h - y0[3], "P": 2.0 * u[2], "lam": u[3]}
-        obs = {k: float(v) for k, v in obs.items()}
-        g = {"theta0": np.append(d0[0], 0.0), "fx": np.array([0.0, 1.0, 0.0, 0.0]),
-             "fy": np.array([0.0, 0.0, 1.0, 0.0]), "dx": np.append(-d0[2], 0.0),
-             "dy": np.append(-d0[3], 0.0), "lam": np.array([0.0, 0.0, 0.0, 1.0])}
-        g["P"] = 2.0 * g["fy"]
-        out = (obs, g, shot.nfev)
-        if len(self._cache) > 64:
-            self._cache.clear()
-        self._cache[key] = out
-        return out
+        free_theta = self.seg.free == "theta"
+        obs = {"theta0": y0[0], "kappa0": y0[1], "fx_right": u[1], "fy_right": u[2],
+               "dx_right": -y0[2] - self.x0, "dy": self.h - y0[3], "P": 2.0 * u[2],
+               "lam": u[3], "Q": 0.0, "x_p": 0.0,
+               "theta_end_right": u[0] if free_theta else self.phi,
+               "kappa_end_right": self.phi if free_theta else u[0]}
+        for k in ("fx", "fy", "dx", "theta_end", "kappa_end"):
+            obs[f"{k}_left"] = obs[f"{k}_right"]
+        e = np.eye(4)
+        g = {"theta0": np.append(d0[0], 0.0), "kappa0": np.append(d0[1], 0.0),
+             "fx_right": e[1], "fy_right": e[2], "dx_right": np.append(-d0[2], 0.0),
+             "dy": np.append(-d0[3], 0.0), "lam": e[3], "P": 2.0 * e[2],
+             "_d0": d0}
+        return obs, g
 
-    def residual_jacobian(self, u, rtol: float | None = None):
-        obs, g, _ = self.evaluate(u, rtol)
-        h, dh = self.support.condition(self.mode, obs, g, self.dx_stick)
-        c = "dy" if self.control == DISPLACEMENT else "P"
-        G = np.array([obs["theta0"], h, obs[c] - obs["lam"]])
-        J = np.vstack([g["theta0"], dh, g[c] - g["lam"]])
-        return G, J
+    def _equations(self, obs, g):
+        return [(obs["theta0"], g["theta0"]), self.end_condition("right", obs, g),
+                self.control_equation(obs, g)]
 
-    def verified_residual(self, u) -> float:
-        """Residual re-evaluated by an independent, 100x tighter integration."""
-        G, _ = self.residual_jacobian(u, rtol=max(self.rtol * 1e-2, 3e-14))
-        return float(np.max(np.abs(G / self.residual_scale)))
+    # -- symmetry breaking --------------------------------------------------------
+    def antisymmetric_matrix(self, u):
+        """Scaled Jacobian of the full arch on antisymmetric perturbations.
 
-    def observe(self, u) -> dict:
-        return dict(self.evaluate(u)[0])
+        Unknowns (dq0, dfx, dfy, dx_p) with the left end's perturbation minus
+        the right one's (each in its own mirrored frame) and the load point's
+        horizontal shift dx_p; rows: curvature continuity, equal heights of the
+        ends, the end condition, and the indenter (held: dx_p = 0; free: the
+        horizontal reaction Q = 0).
+        """
+        obs, g = self.evaluate(u)
+        d0 = g["_d0"]
+        z = np.zeros(4)
+        gg = {"fx_right": np.array([0.0, 1.0, 0.0, 0.0]), "fy_right": np.array([0.0, 0.0, 1.0, 0.0]),
+              "dx_right": np.append(-d0[2], 1.0)}
+        _, dh = self.end_condition("right", obs, gg)
+        ind = np.array([0.0, 0.0, 0.0, 1.0]) if self.indenter == "held" else gg["fx_right"]
+        A = np.vstack([np.append(d0[1], 0.0), np.append(d0[3], 0.0), dh, ind]) + z
+        cs = np.array([self.ang, self.f, self.f, self.a])
+        rs = np.array([1.0, self.a, self.horizontal_scale("right"),
+                       self.a if self.indenter == "held" else self.f])
+        return A * cs / rs[:, None], cs
 
-    def gradient(self, u, name: str) -> np.ndarray:
-        """d(name)/du, for events that need a rate along the tangent."""
-        return self.evaluate(u)[1][name]
+    def antisymmetric_det(self, u) -> float:
+        return float(np.linalg.det(self.antisymmetric_matrix(u)[0]))
+
+    def antisymmetric_mode(self, u):
+        """Unit null vector (unscaled) of the antisymmetric matrix: the sidesway mode."""
+        A, cs = self.antisymmetric_matrix(u)
+        v = np.linalg.svd(A)[2][-1] * cs
+        return v / np.linalg.norm(v / cs)
+
+    # -- shapes and contact -------------------------------------------------------------
+    def _half_shape(self, u, n, rtol=None):
+        s, th, ka, x, z = self.seg.shape(u[:3], rtol or max(self.rtol, 1e-10), n)
+        xe = self.x0 + float(self.observe(u)["dx_right"])    # right end's abscissa
+        return s, th, xe + x, z
 
     def contact_gaps(self, u, n: int = 121):
         """Signed gaps, both > 0 while the arch is clear of contact:
@@ -129,12 +127,10 @@ class HalfArch:
         * ``self``: min over s of x(s)/s, the distance of the half arch from the
           symmetry axis (where its mirror image lies) relative to s; it tends to
           1 at s = 0 and equals the ends' half gap at s = 1;
-        * ``substrate``: min over s of y(s)/(1 - s); it tends to sin(theta_L)
-          at the end.
+        * ``substrate``: min over s of y(s)/(1 - s); it tends to sin(theta_end)
+          at the end, and is the indented point's height at s = 0.
         """
-        s, th, x, z = ode.shape(self.phi, u[:3], rtol=self.rtol, n=n)
-        xe = self.x0 + float(self.observe(u)["dx"])
-        xa = xe + x
+        s, th, xa, z = self._half_shape(u, n, self.rtol)
         with np.errstate(divide="ignore", invalid="ignore"):
             gx = np.where(s > 0, xa / np.where(s > 0, s, 1.0), 1.0)
             gz = np.where(s < 1, z / np.where(s < 1, 1.0 - s, 1.0), np.sin(th[-1]))
@@ -142,16 +138,17 @@ class HalfArch:
 
     def shape(self, u, n: int = 101):
         """Full arch (mirror of the half) in substrate coordinates: x, y arrays."""
-        s, th, x, z = ode.shape(self.phi, u[:3], rtol=max(self.rtol, 1e-10), n=n)
-        xe = self.x0 + float(self.observe(u)["dx"])    # right end's abscissa
-        xr, yr = xe + x, z                               # end at (xe, 0)
+        s, th, xr, yr = self._half_shape(u, n)
         return np.concatenate([-xr[::-1], xr[1:]]), np.concatenate([yr[::-1], yr[1:]])
 
-
-@lru_cache(maxsize=None)
-def height(phi: float) -> float:
-    """Height of the indented point above the substrate, (1 - cos phi)/phi."""
-    return (1.0 - np.cos(phi)) / phi
+    def as_collocation(self, u) -> "HalfArchCollocation":
+        """The same problem corrected by collocation, seeded with the solution at u."""
+        from ..numerics.collocation import Corrector
+        s, th, ka, x, z = self.seg.shape(u[:3], self.rtol, 201)
+        new = HalfArchCollocation(self.phi, self.support, self.control, self.tol, self.mode,
+                                  self.dx_stick["right"], indenter=self.indenter)
+        new.corrector = Corrector(new._bvp, s, np.vstack([th, ka, x, z]), self.tol)
+        return new
 
 
 class HalfArchCollocation(HalfArch):
@@ -168,11 +165,12 @@ class HalfArchCollocation(HalfArch):
     def __init__(self, *args, corrector=None, **kw):
         super().__init__(*args, **kw)
         from ..numerics.collocation import BVP, Corrector
+        self._iq = 0 if self.seg.free == "theta" else 1   # which end value is unknown
         self._bvp = BVP(self._fun, self._fun_jac, self._bc, self._bc_jac,
-                        lambda ya, yb, p: np.array([yb[0], p[0], p[1], p[2]]),
+                        lambda ya, yb, p: np.array([yb[self._iq], p[0], p[1], p[2]]),
                         self._select_jac, lambda u: np.asarray(u[1:4], dtype=float))
         if corrector is None:
-            # the stress-free arc on a mesh fine enough for 4th-order collocation at tol
+            # the stress-free arc on a mesh fine enough for collocation at tol
             n = int(min(400, max(21, 4.0 / self.tol ** 0.25)))
             s = np.linspace(0.0, 1.0, n)
             y0 = np.vstack([self.phi * s, np.full_like(s, self.phi),
@@ -182,9 +180,12 @@ class HalfArchCollocation(HalfArch):
         corrector.bvp = self._bvp
         self.corrector = corrector
 
-    def with_mode(self, mode, dx_stick=0.0):
-        return HalfArchCollocation(self.phi, self.support, self.control, self.tol, mode,
-                                   dx_stick, corrector=self.corrector)
+    def with_modes(self, modes=None, dx_stick=None):
+        new = super().with_modes(modes, dx_stick)
+        new._bvp = self._bvp.__class__(new._fun, new._fun_jac, new._bc, new._bc_jac,
+                                       self._bvp.select, new._select_jac, self._bvp.p_from_u)
+        new.corrector.bvp = new._bvp
+        return new
 
     def correct(self, u_pred, t, tol):
         return self.corrector.correct(u_pred, t, self.scale)
@@ -212,28 +213,29 @@ class HalfArchCollocation(HalfArch):
     def _obs_z(self, ya, yb, p):
         """Observables and their gradients in z = (ya, yb, p) (11 entries)."""
         e = np.eye(11)
-        obs = {"fx": p[0], "fy": p[1], "dx": -ya[2] - self.x0, "dy": self.h - ya[3],
-               "P": 2 * p[1], "lam": p[2]}
-        g = {"fx": e[8], "fy": e[9], "dx": -e[2], "dy": -e[3], "P": 2 * e[9], "lam": e[10]}
+        obs = {"fx_right": p[0], "fy_right": p[1], "dx_right": -ya[2] - self.x0,
+               "dy": self.h - ya[3], "P": 2 * p[1], "lam": p[2]}
+        g = {"fx_right": e[8], "fy_right": e[9], "dx_right": -e[2], "dy": -e[3], "P": 2 * e[9],
+             "lam": e[10]}
         return obs, g
 
     def _bc(self, ya, yb, p):
         obs, g = self._obs_z(ya, yb, p)
-        h, _ = self.support.condition(self.mode, obs, g, self.dx_stick)
-        c = "dy" if self.control == DISPLACEMENT else "P"
-        return np.array([ya[0], yb[1] - self.phi, yb[2], yb[3], h, obs[c] - obs["lam"]])
+        h, _ = self.end_condition("right", obs, g)
+        c, _ = self.control_equation(obs, g)
+        # the end's known value: kappa = phi (moment-free) or theta = phi (clamped)
+        return np.array([ya[0], yb[1 - self._iq] - self.phi, yb[2], yb[3], h, c])
 
     def _bc_jac(self, ya, yb, p):
         obs, g = self._obs_z(ya, yb, p)
-        _, dh = self.support.condition(self.mode, obs, g, self.dx_stick)
-        c = "dy" if self.control == DISPLACEMENT else "P"
+        _, dh = self.end_condition("right", obs, g)
+        _, dc = self.control_equation(obs, g)
         e = np.eye(11)
-        rows = np.vstack([e[0], e[5], e[6], e[7], dh, g[c] - g["lam"]])
+        rows = np.vstack([e[0], e[5 - self._iq], e[6], e[7], dh, dc])
         return rows[:, :4], rows[:, 4:8], rows[:, 8:]
 
-    @staticmethod
-    def _select_jac():
+    def _select_jac(self):
         Ja, Jb, Jp = np.zeros((4, 4)), np.zeros((4, 4)), np.zeros((4, 3))
-        Jb[0, 0] = 1.0
+        Jb[0, self._iq] = 1.0
         Jp[1:, :] = np.eye(3)
         return Ja, Jb, Jp

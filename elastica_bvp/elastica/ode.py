@@ -71,17 +71,36 @@ class Shot:
 _METHOD = "DOP853"
 
 
-def shoot(phi: float, q, rtol: float, dense: bool = False) -> Shot:
-    """Integrate the segment from its moment-free end (s = 1) to s = 0.
+def _end_state(phi: float, q, free: str, theta_end: float):
+    """State at the end and the variational seed for the end's free parameter.
 
-    q = (theta_L, f_x, f_y). ``rtol`` is passed to the integrator, with an
-    absolute tolerance of the same size: every state is O(1) or O(phi).
+    A moment-free end (``free = "theta"``) has kappa = phi and an unknown angle
+    q[0]; a clamped end (``free = "kappa"``) has the angle ``theta_end`` and an
+    unknown curvature q[0] (its moment reaction is kappa - phi).
     """
-    th_L, fx, fy = (float(v) for v in q)
     Y1 = np.zeros(16)
-    Y1[0], Y1[1] = th_L, phi
-    Y1[4 + 0] = 1.0  # d theta(1) / d theta_L
-    sol = solve_ivp(_rhs_var, (1.0, 0.0), Y1, method=_METHOD, rtol=rtol, atol=rtol,
+    if free == "theta":
+        Y1[0], Y1[1] = q[0], phi
+        Y1[4 + 0] = 1.0          # d theta(end) / d q0
+    elif free == "kappa":
+        Y1[0], Y1[1] = theta_end, q[0]
+        Y1[4 + 3] = 1.0          # d kappa(end) / d q0
+    else:
+        raise ValueError(f"free must be 'theta' or 'kappa', got {free!r}")
+    return Y1
+
+
+def shoot(phi: float, q, rtol: float, dense: bool = False, length: float = 1.0,
+          free: str = "theta", theta_end: float = 0.0) -> Shot:
+    """Integrate a segment of the given length from its end back to the load point.
+
+    q = (q0, f_x, f_y), q0 being the end's free parameter (see ``_end_state``).
+    ``rtol`` is passed to the integrator, with an absolute tolerance of the same
+    size: every state is O(1) or O(phi).
+    """
+    fx, fy = float(q[1]), float(q[2])
+    Y1 = _end_state(phi, [float(q[0])], free, theta_end)
+    sol = solve_ivp(_rhs_var, (length, 0.0), Y1, method=_METHOD, rtol=rtol, atol=rtol,
                     args=(fx, fy), dense_output=dense)
     if sol.status != 0:
         raise FloatingPointError(f"shooting integration failed: {sol.message}")
@@ -90,10 +109,14 @@ def shoot(phi: float, q, rtol: float, dense: bool = False) -> Shot:
                 sol=sol.sol if dense else None)
 
 
-def shape(phi: float, q, rtol: float = 1e-10, n: int = 201):
-    """Shape of the segment, s from 0 to 1: arrays s, theta, x, z relative to the end."""
-    th_L, fx, fy = (float(v) for v in q)
-    s = np.linspace(1.0, 0.0, n)
-    sol = solve_ivp(rhs, (1.0, 0.0), [th_L, phi, 0.0, 0.0], method=_METHOD, rtol=rtol,
+def shape(phi: float, q, rtol: float = 1e-10, n: int = 201, length: float = 1.0,
+          free: str = "theta", theta_end: float = 0.0):
+    """Shape of a segment from the load point (s = 0) to its end (s = length):
+    arrays s, theta, kappa, x, z, with x and z measured from the end."""
+    fx, fy = float(q[1]), float(q[2])
+    Y1 = _end_state(phi, [float(q[0])], free, theta_end)[:4]
+    s = np.linspace(length, 0.0, n)
+    sol = solve_ivp(rhs, (length, 0.0), Y1, method=_METHOD, rtol=rtol,
                     atol=rtol, args=(fx, fy), t_eval=s)
-    return sol.t[::-1], sol.y[0, ::-1], sol.y[2, ::-1], sol.y[3, ::-1]
+    y = sol.y[:, ::-1]
+    return sol.t[::-1], y[0], y[1], y[2], y[3]

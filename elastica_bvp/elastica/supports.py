@@ -6,7 +6,7 @@ which depends on its current *mode*:
 ==============  ===========================  ==================================
 mode            condition                    used by
 ==============  ===========================  ==================================
-``stuck``       ``dx - dx_stick = 0``        friction ends that stick; pinned
+``stuck``       ``dx - dx_stick = 0``        friction ends that stick; pinned; clamped
 ``slip_out``    ``f_x + mu f_y = 0``         friction ends sliding outward
 ``slip_in``     ``f_x - mu f_y = 0``         friction ends sliding inward
 ``spring``      ``f_x + k dx = 0``           spring ends (paper Eq. 19)
@@ -21,15 +21,18 @@ Amontons-Coulomb, quasi-static (these rules define the answers):
   velocity ``v`` (along the loading) reverses; a reversal of the loading
   reverses it, so slipping ends re-stick at every turning waypoint;
 * contact is unilateral: ``f_y >= 0``. Friction, frictionless and spring ends
-  lift off when ``f_y`` returns to 0; pinned ends are hinges and hold either way.
+  lift off when ``f_y`` returns to 0; pinned ends are hinges and clamped ends
+  clamps: both hold either way.
+
+Every end but a clamped one is moment-free (curvature = phi, its natural
+value); a clamped end keeps its position and its tangent angle (theta = phi)
+and carries a moment reaction.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
-SUPPORTS = ("friction", "pinned", "spring", "frictionless")
+SUPPORTS = ("friction", "pinned", "spring", "frictionless", "clamped")
 
 
 @dataclass(frozen=True)
@@ -44,10 +47,10 @@ class Support:
 
     @property
     def unilateral(self) -> bool:
-        return self.kind != "pinned"
+        return self.kind not in ("pinned", "clamped")
 
     def initial_mode(self) -> str:
-        return {"friction": "stuck", "pinned": "stuck", "spring": "spring",
+        return {"friction": "stuck", "pinned": "stuck", "clamped": "stuck", "spring": "spring",
                 "frictionless": "free"}[self.kind]
 
     def condition(self, mode: str, obs: dict, grad: dict, dx_stick: float):
@@ -76,13 +79,10 @@ def slip_sign(mode: str) -> int:
 
 
 def state_name(mode: str, kind: str) -> str:
-    """The points table's ``state`` column: stuck | slip_out | slip_in | lifted (or the support)."""
+    """The points table's ``state`` column: stuck | slip_out | slip_in | lifted,
+    or the support's own name for ends that have no friction states."""
+    if kind in ("pinned", "clamped"):
+        return kind
     if mode in ("slip_out", "slip_in", "stuck", "lifted"):
         return mode
     return {"spring": "spring", "free": "sliding_free"}[mode]
-
-
-def check_finite(name: str, value: float) -> float:
-    if not np.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return value

@@ -74,6 +74,38 @@ def tangent(problem, u, t_prev):
     return t if t @ t_prev >= 0 else -t
 
 
+def newton(problem, u_pred, t, tol):
+    """Newton on [G(u); t.(u - u_pred)/scale] = 0 (t: unit tangent, scaled).
+
+    Returns (u, iterations, {}) or None when it diverges or does not converge
+    within MAX_NEWTON iterations to a step below tol/10.
+    """
+    s = np.asarray(problem.scale, dtype=float)
+    rs = np.asarray(problem.residual_scale, dtype=float)
+    w = u_pred / s
+    w_pred = w.copy()
+    prev = np.inf
+    for it in range(1, MAX_NEWTON + 1):
+        try:
+            G, J = problem.residual_jacobian(w * s)
+        except (FloatingPointError, ValueError):
+            return None
+        F = np.append(G / rs, t @ (w - w_pred))
+        A = np.vstack([J * s / rs[:, None], t])
+        try:
+            dw = np.linalg.solve(A, -F)
+        except np.linalg.LinAlgError:
+            return None
+        w = w + dw
+        step = np.max(np.abs(dw))
+        if not np.all(np.isfinite(w)) or step > 2 * prev + 1e-14:
+            return None   # diverging: let the step size shrink
+        prev = step
+        if step <= 0.1 * tol:
+            return w * s, it, {}
+    return None
+
+
 class Continuation:
     """Follow the solution curve G(u) = 0 from ``u0``.
 
@@ -109,33 +141,12 @@ class Continuation:
         return tangent(self.p, u, t_prev)
 
     def correct(self, u_pred, t):
-        """Newton on [G(u); t.(u - u_pred)/scale] = 0. Returns (u, iters) or None."""
+        """One correction, by the problem's own corrector if it has one."""
         self.n_corrections += 1
         if hasattr(self.p, "correct"):
             out = self.p.correct(u_pred, t, self.tol)
             return None if out is None else (out[0], out[1].get("iters", 1), out[1])
-        w = u_pred / self.s
-        w_pred = w.copy()
-        prev = np.inf
-        for it in range(1, MAX_NEWTON + 1):
-            try:
-                G, J = self.p.residual_jacobian(w * self.s)
-            except (FloatingPointError, ValueError):
-                return None
-            F = np.append(G / self.rs, t @ (w - w_pred))
-            A = np.vstack([J * self.s / self.rs[:, None], t])
-            try:
-                dw = np.linalg.solve(A, -F)
-            except np.linalg.LinAlgError:
-                return None
-            w = w + dw
-            step = np.max(np.abs(dw))
-            if not np.all(np.isfinite(w)) or step > 2 * prev + 1e-14:
-                return None   # diverging: let the step size shrink
-            prev = step
-            if step <= 0.1 * self.tol:
-                return w * self.s, it, {}
-        return None
+        return newton(self.p, u_pred, t, self.tol)
 
     # -- stepping ----------------------------------------------------------
     def _res(self, u):

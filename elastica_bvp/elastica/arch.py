@@ -1,0 +1,133 @@
+"""What the half- and full-arch models share: geometry, scaling, evaluation.
+
+A model is a problem for the continuation engine (``scale``,
+``residual_scale``, ``residual_jacobian``) plus the physics the protocol needs:
+per-end observables (``fx_right``, ``fy_left``, ``dx_right``, ...), their
+gradients in the unknowns, shapes, and contact gaps.
+
+Each model owns its ends' modes (``stuck``, ``slip_out``, ... see supports.py);
+``with_modes`` returns the same model under other boundary conditions, which is
+how a mode switch restarts the continuation (COCO's "one segment per mode").
+"""
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from . import ode
+
+DISPLACEMENT, FORCE = "displacement", "force"
+
+
+def integrator_rtol(tol: float) -> float:
+    """Integration tolerance for a requested tol: 100x tighter, so that the
+    integration error does not count against the corrector's tolerance; not
+    below DOP853's floor of 100 machine epsilons."""
+    return max(1e-2 * tol, 3e-14)
+
+
+class Segment:
+    """The rod between the load point and one end, shot from the end."""
+
+    def __init__(self, phi, length, support):
+        self.phi, self.length, self.support = phi, length, support
+        self.free = "kappa" if support.kind == "clamped" else "theta"
+
+    def end_param0(self) -> float:
+        """The end's free parameter on the stress-free arc: theta = phi or kappa = phi."""
+        return self.phi
+
+    def shoot(self, q, rtol):
+        return ode.shoot(self.phi, q, rtol, length=self.length, free=self.free,
+                         theta_end=self.phi)
+
+    def shape(self, q, rtol, n):
+        return ode.shape(self.phi, q, rtol=rtol, n=n, length=self.length, free=self.free,
+                         theta_end=self.phi)
+
+
+class ArchModel:
+    """Base of the half and full arch. Subclasses define ``ends``, the unknowns
+    (``undeformed``), ``_evaluate`` and ``_equations``."""
+
+    method = "shooting"
+    ends: tuple = ()
+    symmetric = False
+
+    def __init__(self, phi, supports: dict, control, tol, modes=None, dx_stick=None):
+        self.phi, self.supports, self.control, self.tol = phi, dict(supports), control, tol
+        self.modes = dict(modes or {e: s.initial_mode() for e, s in self.supports.items()})
+        self.dx_stick = dict(dx_stick or {e: 0.0 for e in self.supports})
+        self.x0 = np.sin(phi) / phi
+        self.h = (1.0 - np.cos(phi)) / phi
+        self.rtol = integrator_rtol(tol)
+        # Typical sizes, so that one tol means the same for every unknown and
+        # shallow arches (phi -> 0) are as well scaled as deep ones: angles
+        # ~ min(phi, 1), displacements ~ the height h (dy <= h), forces ~ a
+        # tenth of the linear pinned stiffness times h.
+        from ..linear import K_pin   # linear theory sits beside, not above, physics
+        self.ang, self.a = min(phi, 1.0), self.h
+        self.f = 0.1 * float(K_pin(phi)) * self.a
+        self.lam_scale = self.a if control == DISPLACEMENT else 2 * self.f
+        self._cache = {}
+
+    # -- modes ------------------------------------------------------------------
+    def with_modes(self, modes=None, dx_stick=None):
+        new = copy.copy(self)
+        new.modes = {**self.modes, **(modes or {})}
+        new.dx_stick = {**self.dx_stick, **(dx_stick or {})}
+        new._cache = {}
+        new._rescale()
+        return new
+
+    def horizontal_scale(self, end):
+        mode = self.modes[end]
+        if mode == "stuck":
+            return self.a
+        if mode == "spring":
+            return self.f + self.supports[end].k * self.a
+        return self.f
+
+    # -- evaluation ------------------------------------------------------------------
+    def evaluate(self, u, rtol=None):
+        """Observables and their gradients in u at the point u (cached)."""
+        rtol = self.rtol if rtol is None else rtol
+        key = (tuple(np.asarray(u, dtype=float)), rtol)
+        hit = self._cache.get(key)
+        if hit is None:
+            obs, g = self._evaluate(np.asarray(u, dtype=float), rtol)
+            hit = ({k: float(v) for k, v in obs.items()}, g)
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = hit
+        return hit
+
+    def residual_jacobian(self, u, rtol=None):
+        obs, g = self.evaluate(u, rtol)
+        rows = self._equations(obs, g)
+        return np.array([r[0] for r in rows]), np.vstack([r[1] for r in rows])
+
+    def end_condition(self, end, obs, g):
+        sup = self.supports[end]
+        o = {"fx": obs[f"fx_{end}"], "fy": obs[f"fy_{end}"], "dx": obs[f"dx_{end}"]}
+        gg = {"fx": g[f"fx_{end}"], "fy": g[f"fy_{end}"], "dx": g[f"dx_{end}"]}
+        return sup.condition(self.modes[end], o, gg, self.dx_stick[end])
+
+    def control_equation(self, obs, g):
+        c = "dy" if self.control == DISPLACEMENT else "P"
+        return obs[c] - obs["lam"], g[c] - g["lam"]
+
+    def verified_residual(self, u) -> float:
+        """Residual re-evaluated by an independent, 100x tighter integration."""
+        G, _ = self.residual_jacobian(u, rtol=max(self.rtol * 1e-2, 3e-14))
+        return float(np.max(np.abs(G / self.residual_scale)))
+
+    def observe(self, u) -> dict:
+        return dict(self.evaluate(u)[0])
+
+    def gradient(self, u, name: str) -> np.ndarray:
+        return self.evaluate(u)[1][name]
+
+    def lam_index(self) -> int:
+        return len(self.scale) - 1

@@ -1,0 +1,142 @@
+"""The full arch, s in [-1, 1], loaded at s_e = e/L (off-centre when e != 0).
+
+The load point splits the rod into a right segment (length 1 - s_e) and a
+left one (length 1 + s_e). Each is shot from its own end to the load point
+in its own frame; the left frame is the mirror image (x -> -x), so that both
+ends have "outward" as +x, the same ODE and the same support conditions.
+In the mirrored frame the tangent angle is -theta and the curvature the same.
+
+Unknowns ``u = (q_R, fx_R, fy_R, q_L, fx_L, fy_L, x_p, lam)``: each end's free
+parameter and substrate force, the load point's abscissa, and the control.
+Seven equations:
+
+    theta_R(s_e) + theta_L(s_e) = 0        tangent continuity (mirrored angles)
+    kappa_R(s_e) - kappa_L(s_e) = 0        no point moment at the indenter
+    z_R(s_e) - z_L(s_e) = 0                both ends on the substrate y = 0
+    control                                 dy - lam (or P - lam), P = fy_R + fy_L
+    right end condition, left end condition (supports.py)
+    indenter: held  x_p - x_p0 = 0          (the paper's displaced node)
+              free  fx_R - fx_L = 0         (no horizontal reaction, Q = 0)
+
+Q = fx_L - fx_R is the indenter's horizontal force on the rod (positive to +x).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .arch import ArchModel, Segment
+
+ENDS = ("left", "right")
+
+
+class FullArch(ArchModel):
+    ends = ENDS
+    symmetric = False
+
+    def __init__(self, phi, supports: dict, control, tol, s_e=0.0, indenter="held",
+                 modes=None, dx_stick=None):
+        super().__init__(phi, supports, control, tol, modes, dx_stick)
+        if not -1.0 < s_e < 1.0:
+            raise ValueError(f"the load point s_e = {s_e!r} must lie inside the arch, (-1, 1)")
+        self.s_e, self.indenter = s_e, indenter
+        self.seg = {"right": Segment(phi, 1.0 - s_e, supports["right"]),
+                    "left": Segment(phi, 1.0 + s_e, supports["left"])}
+        self.x_p0 = np.sin(phi * s_e) / phi
+        self.z_p0 = (np.cos(phi * s_e) - np.cos(phi)) / phi
+        self._rescale()
+
+    def _rescale(self):
+        f, a, ang = self.f, self.a, self.ang
+        self.scale = np.array([ang, f, f, ang, f, f, a, self.lam_scale])
+        self.residual_scale = np.array([
+            ang, 1.0, a, self.lam_scale, self.horizontal_scale("right"),
+            self.horizontal_scale("left"), a if self.indenter == "held" else f])
+
+    def undeformed(self):
+        return np.array([self.seg["right"].end_param0(), 0.0, 0.0,
+                         self.seg["left"].end_param0(), 0.0, 0.0, self.x_p0, 0.0])
+
+    @classmethod
+    def from_half(cls, half, u_half):
+        """The full-arch model and unknowns of a symmetric half-arch state."""
+        sup = half.supports["right"]
+        full = cls(half.phi, {"left": sup, "right": sup}, half.control, half.tol, 0.0,
+                   half.indenter, modes={e: half.modes["right"] for e in ENDS},
+                   dx_stick={e: half.dx_stick["right"] for e in ENDS})
+        q = np.asarray(u_half[:3], dtype=float)
+        return full, np.concatenate([q, q, [0.0, u_half[3]]])
+
+    @staticmethod
+    def antisymmetric_tangent(v):
+        """Full-arch direction of a half-arch antisymmetric mode (dq, dfx, dfy, dx_p)."""
+        return np.array([v[0], v[1], v[2], -v[0], -v[1], -v[2], v[3], 0.0])
+
+    def _evaluate(self, u, rtol):
+        R = self.seg["right"].shoot(u[0:3], rtol)
+        L = self.seg["left"].shoot(u[3:6], rtol)
+        x_p = u[6]
+        obs = {"theta_R0": R.y0[0], "theta_L0": L.y0[0], "kappa_R0": R.y0[1],
+               "kappa_L0": L.y0[1], "z_R": R.y0[3], "z_L": L.y0[3],
+               "fx_right": u[1], "fy_right": u[2], "fx_left": u[4], "fy_left": u[5],
+               "dx_right": x_p - R.y0[2] - self.x0, "dx_left": -(x_p + L.y0[2]) - self.x0,
+               "dy": self.z_p0 - R.y0[3], "P": u[2] + u[5], "lam": u[7], "x_p": x_p,
+               "Q": u[4] - u[1]}
+        for end, k in (("right", 0), ("left", 3)):
+            free_theta = self.seg[end].free == "theta"
+            obs[f"theta_end_{end}"] = u[k] if free_theta else self.phi
+            obs[f"kappa_end_{end}"] = self.phi if free_theta else u[k]
+        e = np.eye(8)
+
+        def right(row):
+            return np.concatenate([R.dy0[row], np.zeros(5)])
+
+        def left(row):
+            return np.concatenate([np.zeros(3), L.dy0[row], np.zeros(2)])
+
+        g = {"theta_R0": right(0), "theta_L0": left(0), "kappa_R0": right(1),
+             "kappa_L0": left(1), "z_R": right(3), "z_L": left(3),
+             "fx_right": e[1], "fy_right": e[2], "fx_left": e[4], "fy_left": e[5],
+             "dx_right": e[6] - right(2), "dx_left": -e[6] - left(2), "dy": -right(3),
+             "P": e[2] + e[5], "lam": e[7], "x_p": e[6], "Q": e[4] - e[1]}
+        return obs, g
+
+    def _equations(self, obs, g):
+        if self.indenter == "held":
+            ind = (obs["x_p"] - self.x_p0, g["x_p"])
+        else:
+            ind = (-obs["Q"], -g["Q"])
+        return [(obs["theta_R0"] + obs["theta_L0"], g["theta_R0"] + g["theta_L0"]),
+                (obs["kappa_R0"] - obs["kappa_L0"], g["kappa_R0"] - g["kappa_L0"]),
+                (obs["z_R"] - obs["z_L"], g["z_R"] - g["z_L"]),
+                self.control_equation(obs, g),
+                self.end_condition("right", obs, g), self.end_condition("left", obs, g), ind]
+
+    # -- shapes and contact -------------------------------------------------------------
+    def _segments(self, u, n, rtol=None):
+        """(s, theta, x, y) of each segment in substrate coordinates, from the load point."""
+        obs = self.observe(u)
+        rtol = rtol or max(self.rtol, 1e-10)
+        out = {}
+        for end, sl, sign in (("right", slice(0, 3), 1.0), ("left", slice(3, 6), -1.0)):
+            s, th, ka, x, z = self.seg[end].shape(u[sl], rtol, n)
+            x_end = sign * (self.x0 + obs[f"dx_{end}"])
+            out[end] = (s, th, x_end + sign * x, z)
+        return out
+
+    def shape(self, u, n: int = 101):
+        seg = self._segments(u, n)
+        (_, _, xl, yl), (_, _, xr, yr) = seg["left"], seg["right"]
+        return np.concatenate([xl[::-1], xr[1:]]), np.concatenate([yl[::-1], yr[1:]])
+
+    def contact_gaps(self, u, n: int = 121):
+        """``self``: the gap between the two ends over the arch's half span;
+        ``substrate``: min over each segment of y/(distance to its end), as on
+        the half arch (sin(theta_end) at an end, the load point's height there)."""
+        seg = self._segments(u, n, self.rtol)
+        gz = []
+        for end, (s, th, x, z) in seg.items():
+            ln = self.seg[end].length
+            with np.errstate(divide="ignore", invalid="ignore"):
+                gz.append(np.where(s < ln, z / np.where(s < ln, ln - s, 1.0), np.sin(th[-1])))
+        gap = seg["right"][2][-1] - seg["left"][2][-1]
+        return {"self": float(gap / (2 * self.x0)), "substrate": float(np.min(np.concatenate(gz)))}
