@@ -59,8 +59,11 @@ class Driver:
     """Follow an arch model along waypoints; collects points and events."""
 
     def __init__(self, model, waypoints, tol: float, progress=None, fallback: bool = False,
-                 contacts=("substrate",), follow: str = "bifurcating"):
+                 contacts=("substrate",), follow: str = "bifurcating",
+                 protocol: str = "quasistatic"):
         self.m = model
+        # "arclength": follow the equilibrium curve through its folds, no jumps
+        self.jumps = protocol == "quasistatic"
         self.tol = tol
         self.wp = [float(w) for w in waypoints]
         self.progress = progress
@@ -242,21 +245,25 @@ class Driver:
 
     def _segment(self, prob, u, d, target):
         """Load from u toward target; returns the problem and point where it ended."""
-        last = None
+        last = t_keep = None
         while True:
-            prob, t, stable = self._settle(prob, u, d, last=last)
-            last = None
-            if not stable:
+            prob, t, stable = self._settle(prob, u, d, t=t_keep, last=last)
+            last = t_keep = None
+            if not stable and self.jumps:
                 prob, u = self._snap(prob, u, t, d, cause="unstable slip")
                 if self.status is not None:
                     return prob, u
                 continue
-            eng = self._engine(prob, u, t, [Event("waypoint", lambda v, tt: d * (target - v[-1]), -1)]
-                               + self._end_events(prob))
+            other = "P" if prob.control == "displacement" else "dy"
+            eng = self._engine(prob, u, t, [
+                Event("waypoint", lambda v, tt: d * (target - v[-1]), -1),
+                Event("limit_point", lambda v, tt: self._rate(prob, v, tt, other), 0),
+            ] + self._end_events(prob))
             while True:
                 if self.steps >= MAX_STEPS:
                     self.status = -3
                     return prob, u
+                t_before = eng.point.tangent
                 try:
                     st = eng.step()
                 except ContinuationError:
@@ -284,10 +291,12 @@ class Driver:
                     prob = prob.with_modes({end: kind})
                     self._event("stick_to_slip", prob, u, end=end, direction=kind)
                     last = end
+                    t_keep = None if self.jumps else st.point.tangent
                     break
                 if kind == "slip_to_stick":
                     prob = prob.with_modes({end: "stuck"}, {end: prob.observe(u)[f"dx_{end}"]})
                     self._event("slip_to_stick", prob, u, end=end, reason="slip velocity reversed")
+                    t_keep = None if self.jumps else st.point.tangent
                     break
                 if kind.endswith("_contact"):
                     self._event(kind, prob, u, gaps=prob.contact_gaps(u))
@@ -297,20 +306,28 @@ class Driver:
                     self._event("lift_off", prob, u, end=end)
                     self.status = 1
                     return prob, u
+                if kind == "limit_point":
+                    self._event("limit_point", prob, u,
+                                of="P" if prob.control == "displacement" else "dy")
+                    continue
                 if kind == "fold":
                     self._event("fold", prob, u)
+                    if not self.jumps:
+                        continue
                     prob, u = self._snap(prob, u, st.point.tangent, d, cause="fold")
                     if self.status is not None:
                         return prob, u
                     break
                 if kind == "branch_point":
-                    prob, u, t_new = self._branch(prob, u, st.point.tangent, d)
+                    prob, u, t_new = self._branch(prob, u, t_before, d)
                     if self.status is not None:
                         return prob, u
                     if t_new is None:          # stayed on the symmetric branch
                         eng.point = st.point   # carry on with the same engine
                         continue
-                    if t_new[-1] * d < 0:      # subcritical: the new branch turns back
+                    t_keep = t_new
+                    if t_new[-1] * d < 0 and self.jumps:   # subcritical: the branch turns back
+                        t_keep = None
                         prob, u = self._snap(prob, u, t_new, d, cause="branch point",
                                              lam_star=self.events[-1]["dy" if prob.control
                                                                       == "displacement" else "P"])
@@ -319,7 +336,7 @@ class Driver:
                     break
 
     # -- branch points ---------------------------------------------------------------
-    def _branch(self, prob, u, t, d):
+    def _branch(self, prob, u, t_before, d):
         """Record a branch point at u; switch onto the bifurcating branch unless told not to.
 
         Returns (problem, point, tangent on the new branch or None).
@@ -335,16 +352,19 @@ class Driver:
             if self.follow == "symmetric":
                 return prob, u, None
             full, uf = FullArch.from_half(prob, u)
-            phi_dir = FullArch.antisymmetric_tangent(v)
+            self.models_used.append("FullArch")
+            w = FullArch.antisymmetric_tangent(v) / full.scale
         else:
-            self._event("branch_point", prob, u, symmetry="none (full arch)",
-                        followed="current")
-            return prob, u, None
-        self.models_used.append("FullArch")
-        w = phi_dir / full.scale
+            w, sym = prob.bifurcation_mode(u, t_before)
+            key = w[6] if abs(w[6]) > 1e-9 else w[0]
+            w = w if key >= 0 else -w
+            self._event("branch_point", prob, u, symmetry=sym, followed=self.follow)
+            if self.follow == "symmetric":
+                return prob, u, None
+            full, uf = prob, u
         w /= np.linalg.norm(w)
         # one corrector step off the branch point along the mode: the hyperplane
-        # orthogonal to the mode misses the symmetric branch, so Newton lands on
+        # orthogonal to the mode misses the branch we came on, so Newton lands on
         # the bifurcating one
         out = newton(full, uf + BRANCH_OFFSET * w * full.scale, w, self.tol)
         if out is None:
@@ -358,15 +378,24 @@ class Driver:
 
     # -- snaps -----------------------------------------------------------------------
     def _snap(self, prob, u, t, d, cause, lam_star=None):
-        """Jump at fixed control from u to the next equilibrium on the continued branch."""
+        """Jump at fixed control from u to the next admissible equilibrium on the
+        continued branch at the same control.
+
+        Friction is tested along the continued branch as if it were crossed
+        slowly: an end that reaches its friction limit on the way starts to slip,
+        a slipping end whose motion reverses sticks. A crossing of the control is
+        a landing only if it is admissible (see ``_inadmissible``); an
+        inadmissible crossing is recorded as ``landing_rejected`` and passed.
+        """
         before = prob.observe(u)
         lam_star = before["lam"] if lam_star is None else lam_star
         self.unstable.append([])
+        length = 0.0
         while True:
-            events = [Event("landing", lambda v, tt: d * (v[-1] - lam_star), +1)]
-            events += [e for e in self._end_events(prob) if not e.name.startswith("branch")]
+            events = [Event("landing", lambda v, tt: d * (v[-1] - lam_star), 0)]
+            events += [e for e in self._end_events(prob)
+                       if not e.name.startswith(("branch", "lift_off"))]
             eng = self._engine(prob, u, t, events)
-            length = 0.0
             switched = False
             while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
                 st = eng.step()
@@ -375,28 +404,23 @@ class Driver:
                 v = st.point.u
                 self._record(prob, v, branch="unstable")
                 kind, _, end = (st.event or "").partition(":")
-                if kind == "landing":
-                    after = prob.observe(v)
-                    ev = self._event("snap", prob, v, cause=cause, dy_snap=before["dy"],
-                                     P_before=before["P"], P_after=after["P"],
-                                     dx_before=before["dx_right"], dx_after=after["dx_right"],
-                                     force_drop=before["P"] - after["P"])
-                    if not prob.symmetric or not self.m.symmetric:
-                        ev.update(dx_left_before=before["dx_left"], dx_left_after=after["dx_left"],
-                                  dx_right_before=before["dx_right"],
-                                  dx_right_after=after["dx_right"])
-                    self._record(prob, v, info={"landing": True, "newton_iters":
-                                                st.point.newton_iters, **st.point.info})
-                    return prob, v
-                if kind in ("", "fold"):
-                    continue
+                if kind == "landing" and st.point.tangent[-1] * d > 0:
+                    why = self._inadmissible(prob, v, st.point.tangent)
+                    if why:
+                        self._event("landing_rejected", prob, v, reason=why)
+                        continue
+                    return prob, self._landed(prob, v, st, before, cause)
                 if kind in ("slip_out", "slip_in"):
                     prob = prob.with_modes({end: kind})
+                    self._event("stick_to_slip", prob, v, end=end, direction=kind,
+                                during="snap")
                     t = self._oriented(prob, v, st.point.tangent, end, slip_sign(kind))
                     u, switched = v, True
                     break
                 if kind == "slip_to_stick":
                     prob = prob.with_modes({end: "stuck"}, {end: prob.observe(v)[f"dx_{end}"]})
+                    self._event("slip_to_stick", prob, v, end=end, during="snap",
+                                reason="slip velocity reversed")
                     t = tangent(prob, v, st.point.tangent)
                     u, switched = v, True
                     break
@@ -406,17 +430,42 @@ class Driver:
                     self.message = (f"{TERMINATION_MESSAGES[2]} The jump from control "
                                     f"{lam_star:.6g} reaches this contact before any landing.")
                     return prob, v
-                if kind == "lift_off":
-                    self.status = -2
-                    self.message = (f"{TERMINATION_MESSAGES[-2]} The jump from control "
-                                    f"{lam_star:.6g} met lift-off before landing.")
-                    return prob, v
             if switched:
                 continue
             self.status = -2
             self.message = (f"{TERMINATION_MESSAGES[-2]} Searched {length:.3g} of scaled "
                             f"arclength from control {lam_star:.6g}.")
             return prob, u
+
+    def _landed(self, prob, v, st, before, cause):
+        after = prob.observe(v)
+        ev = self._event("snap", prob, v, cause=cause, dy_snap=before["dy"],
+                         P_before=before["P"], P_after=after["P"],
+                         dx_before=before["dx_right"], dx_after=after["dx_right"],
+                         force_drop=before["P"] - after["P"])
+        ev["ends_slipping"] = [self._end_label(prob, e) for e in prob.ends
+                               if slip_sign(prob.modes[e])]
+        if not prob.symmetric:
+            ev.update(dx_left_before=before["dx_left"], dx_left_after=after["dx_left"],
+                      dx_right_before=before["dx_right"], dx_right_after=after["dx_right"])
+        self._record(prob, v, info={"landing": True, "newton_iters": st.point.newton_iters,
+                                    **st.point.info})
+        return v
+
+    def _inadmissible(self, prob, u, t):
+        """Why the equilibrium at u cannot be a landing, or '' if it can."""
+        obs = prob.observe(u)
+        for end in prob.ends:
+            sup, mode = prob.supports[end], prob.modes[end]
+            if sup.unilateral and obs[f"fy_{end}"] < 0:
+                return f"{end} end would pull on the substrate (fy < 0)"
+            if sup.has_friction and mode == "stuck" and \
+                    abs(obs[f"fx_{end}"]) > sup.mu * obs[f"fy_{end}"] + 100 * self.tol * prob.f:
+                return f"{end} end outside its friction cone"
+            sgn = slip_sign(mode)
+            if sgn and sgn * self._rate(prob, u, t, f"dx_{end}") < 0:
+                return f"{end} end would slip against its friction"
+        return ""
 
     def _oriented(self, prob, u, t_prev, end, sgn):
         t = tangent(prob, u, t_prev)

@@ -52,8 +52,12 @@ def build_model(scene):
             included.append(f"unilateral contact at the {where}: lift-off at f_y = 0")
         else:
             excluded.append(f"lift-off at the {where}: a {sup.kind} end holds both ways")
-    included.append(f"snap rule under {scene.control} control: jump at fixed control at a "
-                    "fold, an unstable slip or a subcritical branch point")
+    if scene.protocol == "quasistatic":
+        included.append(f"snap rule under {scene.control} control: jump at fixed control at "
+                        "a fold, an unstable slip or a subcritical branch point")
+    else:
+        excluded.append("snap rule: load.protocol = 'arclength' follows the equilibrium curve "
+                        "through its folds instead")
     included.append(f"indenter {scene.indenter}: " + ("horizontal position fixed, reaction Q "
                     "reported" if scene.indenter == "held" else "frictionless contact, Q = 0"))
     if half:
@@ -63,16 +67,23 @@ def build_model(scene):
                                            "the run switches to the full arch"))
     else:
         included.append("branch points by the sign of the bordered Jacobian's determinant")
-    contacts = ["substrate"]
-    if scene.phi_deg > 90.0:
+    contacts = []
+    if scene.substrate:
+        contacts.append("substrate")
+    else:
+        excluded.append("substrate contact away from the ends: contact.substrate = false")
+    if not scene.self_contact:
+        excluded.append("self-contact check: contact.self = false")
+    elif scene.phi_deg > 90.0:
         contacts.append("self")
     else:
         excluded.append("self-contact check: the arc is shallower than a semicircle "
                         "(phi <= 90 deg), its two halves cannot meet")
-    included.append("contact checks (" + ", ".join(contacts) + "): the run stops, "
-                    "located to tol, where the arch would touch "
-                    + " or ".join({"substrate": "the substrate", "self": "itself"}[c]
-                                  for c in contacts))
+    if contacts:
+        included.append("contact checks (" + ", ".join(contacts) + "): the run stops, "
+                        "located to tol, where the arch would touch "
+                        + " or ".join({"substrate": "the substrate", "self": "itself"}[c]
+                                      for c in contacts))
     excluded.append("contact followed past its onset (rolling or lying on the substrate, "
                     "ends pressed together): the run stops there")
     effects = {"included": included, "excluded": excluded, "contacts": contacts}
@@ -94,7 +105,7 @@ def run(scene, progress=None) -> Result:
     model, name, effects, contacts = build_model(scene)
     drv = Driver(model, scene.path, scene.tol, progress=progress,
                  fallback=(scene.method == "auto"), contacts=contacts,
-                 follow=scene.follow).run()
+                 follow=scene.follow, protocol=scene.protocol).run()
     states = [(row.pop("_model"), row.pop("_u")) for row in drv.points]
     for branch in drv.unstable:
         for row in branch:

@@ -42,17 +42,23 @@ SCHEMA = {
     "load.path": (list, [0.0, 0.3], "control waypoints, starting at 0"),
     "load.offset": (float, 0.0, "e/R: arc distance of the indenter from the centre over R = L/Phi, "
                     "toward the right end when positive"),
+    "load.protocol": (str, "quasistatic", "quasistatic (jump at folds: snaps) | arclength "
+                      "(follow the equilibrium curve through its folds; two waypoints)"),
     "load.indenter": (str, "held", "held (its horizontal position is fixed, reaction Q) | "
                       "free (frictionless point contact, Q = 0)"),
+    "contact.substrate": (bool, True, "stop where the arch touches the substrate away from "
+                          "its ends (false: no substrate below, e.g. classic arch benchmarks)"),
+    "contact.self": (bool, True, "stop where the arch touches itself (checked for phi > 90 deg)"),
     "solver.method": (str, "auto", "collocation | shooting | auto"),
     "solver.tol": (float, 1e-8, f"one tolerance for discretisation and corrector, in [{TOL_RANGE[0]:g}, {TOL_RANGE[1]:g}]"),
     "solver.model": (str, "auto", "auto (half arch while the scene is symmetric) | half | full"),
     "solver.follow": (str, "bifurcating", "at a branch point: bifurcating (switch onto the new "
                       "branch) | symmetric (stay, e.g. to reproduce the paper)"),
 }
-SECTIONS = {"arch", "ends", "load", "solver"}
+SECTIONS = {"arch", "ends", "load", "contact", "solver"}
 END_KEYS = ("support", "mu", "k")
 INDENTERS = ("held", "free")
+PROTOCOLS = ("quasistatic", "arclength")
 MODELS = ("auto", "half", "full")
 FOLLOWS = ("bifurcating", "symmetric")
 
@@ -66,6 +72,9 @@ class Scene:
     path: tuple = (0.0, 0.3)
     offset: float = 0.0
     indenter: str = "held"
+    protocol: str = "quasistatic"
+    substrate: bool = True
+    self_contact: bool = True
     method: str = "auto"
     tol: float = 1e-8
     model: str = "auto"
@@ -237,17 +246,27 @@ def load_scene(src) -> Scene:
                          f"|e/R| must be below Phi = {phi:.6g} rad")
     out["offset"] = offset
     out["indenter"] = _choice("load.indenter", f.get("load.indenter", "held"), INDENTERS)
+    out["protocol"] = _choice("load.protocol", f.get("load.protocol", "quasistatic"), PROTOCOLS)
+    if out["protocol"] == "arclength" and len(path) != 2:
+        raise ValueError("load.path must be [0, end] with load.protocol = 'arclength': the "
+                         "equilibrium curve is followed, through its folds, until the control "
+                         "reaches end")
     h = (math.cos(offset) - math.cos(phi)) / phi     # phi * s_e = offset
     for i, v in enumerate(path):
         if v < 0:
             raise ValueError(f"load.path[{i}] must be >= 0 (contact is unilateral), got {v!r}")
-        if control == "displacement" and v >= h:
+        if control == "displacement" and v >= h and f.get("contact.substrate", True) is not False:
             raise ValueError(f"load.path[{i}] = {v!r} reaches the height of the indented point, "
                              f"{h:.6g}: the indenter would touch the substrate")
         if i and v == path[i - 1]:
             raise ValueError(f"load.path[{i}] repeats the previous waypoint {v!r}")
     out["path"] = tuple(path)
 
+    for key, attr in (("contact.substrate", "substrate"), ("contact.self", "self_contact")):
+        v = f.get(key, True)
+        if not isinstance(v, bool):
+            raise ValueError(f"{key} must be true or false, got {v!r}")
+        out[attr] = v
     out["method"] = _choice("solver.method", f.get("solver.method", "auto"), METHODS)
     tol = _number("solver.tol", f.get("solver.tol", 1e-8))
     if not TOL_RANGE[0] <= tol <= TOL_RANGE[1]:

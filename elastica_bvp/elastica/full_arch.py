@@ -71,6 +71,34 @@ class FullArch(ArchModel):
         """Full-arch direction of a half-arch antisymmetric mode (dq, dfx, dfy, dx_p)."""
         return np.array([v[0], v[1], v[2], -v[0], -v[1], -v[2], v[3], 0.0])
 
+    def bifurcation_mode(self, u, t_before):
+        """At a branch point: the kernel direction of J that is not the branch
+        we came on (scaled, unit), and its symmetry.
+
+        For a symmetric scene the kernel splits into a symmetric and an
+        antisymmetric part about the load point: the mode is the antisymmetric
+        combination. Otherwise it is the kernel direction orthogonal to the
+        tangent just before the point, ``t_before`` (the tangent at the point
+        itself is ill-defined, the kernel being two-dimensional there).
+        """
+        _, J = self.residual_jacobian(u)
+        Jh = J * self.scale / self.residual_scale[:, None]
+        K = np.linalg.svd(Jh)[2][-2:]            # the two-dimensional kernel (scaled)
+        if self.s_e == 0.0 and self.supports["left"] == self.supports["right"]:
+            Ku = K * self.scale                   # unscaled, to compare the two ends
+            S = np.hstack([Ku[:, 0:3] + Ku[:, 3:6], Ku[:, 7:8]])   # symmetric parts
+            U, sv, _ = np.linalg.svd(S)          # a @ S = 0: the combination with no
+            v = U[:, -1] @ K                      # symmetric part
+            sym = "antisymmetric" if sv[-1] < 1e-6 * sv[0] else "symmetric"
+            if sym == "symmetric":   # the antisymmetric part vanishes instead
+                A = np.hstack([Ku[:, 0:3] - Ku[:, 3:6], Ku[:, 6:7]])
+                v = np.linalg.svd(A)[0][:, -1] @ K
+        else:
+            v = max(K, key=lambda r: np.linalg.norm(r - (r @ t_before) * t_before))
+            v = v - (v @ t_before) * t_before
+            sym = "none"
+        return v / np.linalg.norm(v), sym
+
     def _evaluate(self, u, rtol):
         R = self.seg["right"].shoot(u[0:3], rtol)
         L = self.seg["left"].shoot(u[3:6], rtol)
