@@ -303,6 +303,8 @@ class Driver:
                     self.status = 2
                     return prob, u
                 if kind == "lift_off":
+                    if abs(u[-1] - target) <= 1e-6 * prob.lam_scale:
+                        return prob, u      # the contact force vanishes at the waypoint itself
                     self._event("lift_off", prob, u, end=end)
                     self.status = 1
                     return prob, u

@@ -1,0 +1,168 @@
+"""The full arch: equals the half arch on symmetric scenes, sidesway branch points,
+off-centre loading, push-release cycles, clamped supports."""
+import math
+
+import numpy as np
+import pytest
+
+from elastica_bvp import linear, run
+
+TOL = 1e-8
+
+
+def sc(phi_deg, ends, path, **kw):
+    load = {"path": list(path)}
+    solver = {"tol": kw.pop("tol", TOL)}
+    for k in ("offset", "indenter", "protocol", "control"):
+        if k in kw:
+            load[k] = kw.pop(k)
+    for k in ("model", "follow", "method"):
+        if k in kw:
+            solver[k] = kw.pop(k)
+    out = {"arch": {"phi_deg": phi_deg}, "ends": ends, "load": load, "solver": solver}
+    out.update(kw)
+    return out
+
+
+def at(r, dy, col="P"):
+    i = int(np.argmin(np.abs(r.points["dy"] - dy)))
+    assert abs(r.points["dy"][i] - dy) < 1e-9, "waypoint missing"
+    return r.points[col][i]
+
+
+@pytest.mark.parametrize("ends", [{"support": "friction", "mu": 0.4}, {"support": "pinned"},
+                                  {"support": "spring", "k": 10.0}])
+def test_half_arch_equals_full_arch(ends):
+    path = [0, 0.15, 0.45]
+    half = run(sc(110, ends, path))
+    full = run(sc(110, ends, path, model="full"))
+    assert half.model.startswith("half") and full.model.startswith("full")
+    assert half.status == full.status == 0
+    fs = 0.1 * float(linear.K_pin(math.radians(110)))
+    for w in path[1:]:
+        assert abs(at(half, w) - at(full, w)) <= 10 * TOL * max(fs, abs(at(full, w)))
+        assert at(full, w, "dx_left") == pytest.approx(at(full, w, "dx_right"), abs=10 * TOL)
+        assert abs(at(full, w, "Q")) < 10 * TOL * fs
+    kinds = lambda r: [e["kind"] for e in r.events if e["kind"] in ("snap", "stick_to_slip")]
+    assert ("snap" in kinds(half)) == ("snap" in kinds(full))
+
+
+def test_sidesway_of_the_hinged_arch_under_a_free_indenter():
+    path = [0, 0.2]
+    ends = {"support": "pinned"}
+    free = run(sc(110, ends, path, indenter="free"))
+    bps = [e for e in free.events if e["kind"] == "branch_point"]
+    assert len(bps) == 1 and bps[0]["symmetry"] == "antisymmetric"
+    assert bps[0]["followed"] == "bifurcating"
+    assert "full_arch from the branch point on" in free.model
+    # the full arch finds the same point by an independent test: the sign of
+    # its bordered Jacobian's determinant, with the kernel's symmetry
+    full = run(sc(110, ends, [0, 0.1], indenter="free", model="full", follow="symmetric"))
+    fb = [e for e in full.events if e["kind"] == "branch_point"]
+    assert len(fb) == 1 and fb[0]["symmetry"] == "antisymmetric"
+    assert fb[0]["dy"] == pytest.approx(bps[0]["dy"], abs=10 * TOL)
+    # well before the frictional snap of the paper (dy = 0.32, P = 26.3) ...
+    assert bps[0]["dy"] < 0.15 and bps[0]["P"] < 15
+    # ... and the asymmetric branch is much softer than the symmetric one
+    sym = run(sc(110, ends, path, indenter="free", follow="symmetric"))
+    assert [e["kind"] for e in sym.events] == ["branch_point"]
+    assert free.points["P"][-1] < 0.8 * sym.points["P"][-1]
+    assert abs(free.points["x_p"][-1]) > 0.1             # the indenter point sways sideways
+    # both routes onto the asymmetric branch give the same answer
+    full_b = run(sc(110, ends, path, indenter="free", model="full"))
+    assert full_b.points["P"][-1] == pytest.approx(free.points["P"][-1], rel=10 * TOL)
+    # with the indenter held, the same arch stays symmetric
+    held = run(sc(110, ends, path, indenter="held"))
+    assert not [e for e in held.events if e["kind"] == "branch_point"]
+    assert held.points["P"][-1] == pytest.approx(sym.points["P"][-1], rel=10 * TOL)
+
+
+def test_off_centre_indentation():
+    """e/R = 0.077, Phi = 110, mu = 0.4. Close to the centred response at first;
+    the end farther from the indenter carries less of the load, so it is the
+    first to reach |Fx/Fy| = mu (statics, not a fitted number)."""
+    cen = run(sc(110, {"support": "friction", "mu": 0.4}, [0, 0.05, 0.6]))
+    off = run(sc(110, {"support": "friction", "mu": 0.4}, [0, 0.05, 0.6], offset=0.077))
+    assert off.model.startswith("full_arch (off-centre")
+    assert off.status == 0, off.message
+    assert at(off, 0.05) == pytest.approx(at(cen, 0.05), rel=0.02)
+    first = [e for e in off.events if e["kind"] == "stick_to_slip"][0]
+    assert first["end"] == "left"
+    pre = off.points["dy"] < first["dy"]
+    assert np.all(off.points["fy_left"][pre][1:] < off.points["fy_right"][pre][1:])
+    snaps = [e for e in off.events if e["kind"] == "snap"]
+    assert snaps and all(s["force_drop"] > 0 for s in snaps)
+    assert snaps[0]["dy_snap"] < [e for e in cen.events if e["kind"] == "snap"][0]["dy_snap"]
+    for e in off.events:
+        if e["kind"] in ("stick_to_slip", "slip_to_stick"):
+            assert e["end"] in ("left", "right")
+
+
+def test_push_and_release_mu02_closes_with_the_linear_backward_slope():
+    phi, mu, dy0 = math.radians(110), 0.2, 1e-5
+    r = run(sc(110, {"support": "friction", "mu": mu}, [0, 0.3, dy0, 0], tol=1e-10))
+    assert r.status == 0, r.message
+    kinds = [e["kind"] for e in r.events]
+    assert kinds[:3] == ["stick_to_slip", "slip_to_stick", "stick_to_slip"]
+    rev = r.events[1]
+    assert rev["reason"] == "loading reversed" and rev["dy"] == pytest.approx(0.3, abs=1e-9)
+    assert r.events[2]["direction"] == "slip_in"
+    # the loop is closed: back at dy = 0 with no force and the ends home
+    assert r.points["dy"][-1] == pytest.approx(0.0, abs=1e-12)
+    assert abs(r.points["P"][-1]) < 1e-8 and abs(r.points["dx"][-1]) < 1e-8
+    # the backward small-force slope is K_+(-mu) = K_-(mu) of the linear theory
+    assert at(r, dy0) / dy0 == pytest.approx(float(linear.K_minus(phi, mu)), rel=1e-3)
+    # hysteresis: on the way back the force is lower at the same dy
+    fwd = run(sc(110, {"support": "friction", "mu": mu}, [0, 0.15], tol=1e-10))
+    back = r.points["P"][(r.points["dy"] > 0.149) & (r.points["dy"] < 0.151)]
+    assert back.size == 0 or np.all(back < fwd.points["P"][-1])
+
+
+def test_push_and_release_mu04_reversible_before_the_snap_hysteretic_after():
+    ends = {"support": "friction", "mu": 0.4}
+    rev = run(sc(110, ends, [0, 0.1, 0.25, 0.1, 0]))
+    assert rev.status == 0 and not [e for e in rev.events if e["kind"] == "stick_to_slip"]
+    P = rev.points["P"][np.abs(rev.points["dy"] - 0.1) < 1e-9]
+    assert len(P) == 2 and P[0] == pytest.approx(P[1], rel=10 * TOL)
+    hyst = run(sc(110, ends, [0, 0.1, 0.45, 0.1]))
+    assert any(e["kind"] == "snap" for e in hyst.events)
+    P = hyst.points["P"][np.abs(hyst.points["dy"] - 0.1) < 1e-9]
+    assert len(P) == 2 and P[1] < 0.7 * P[0]
+
+
+def test_clamped_clamped_arch_half_full_and_collocation_agree():
+    ends = {"support": "clamped"}
+    path = [0, 0.1, 0.3]
+    half = run(sc(110, ends, path, method="shooting"))
+    full = run(sc(110, ends, path, model="full"))
+    coll = run(sc(110, ends, path, method="collocation"))
+    for r in (half, full, coll):
+        assert r.status == 0, r.message
+        assert set(r.points["state"]) == {"clamped"}
+    for w in path[1:]:
+        assert at(full, w) == pytest.approx(at(half, w), rel=10 * TOL)
+        assert at(coll, w) == pytest.approx(at(half, w), rel=10 * TOL)
+    # an added constraint (the clamp's angle) can only stiffen: more force than hinged
+    hinged = run(sc(110, {"support": "pinned"}, path))
+    for w in path[1:]:
+        assert at(half, w) > at(hinged, w)
+    # the clamp holds the end's tangent angle at its stress-free value, phi
+    assert abs(half.points.rows[-1]["theta_end"] - math.radians(110)) < 1e-12
+
+
+def test_clamped_hinged_deep_arch_limit_point_and_snap_back():
+    """DaDeppo & Schmidt's 215-degree clamped-hinged circular arch under a crown
+    dead load: limit load P R^2/EI = 8.97 (R = L/Phi), followed through it and
+    through the snap-back in dy beyond it by arclength continuation."""
+    phi_deg = 107.5
+    r = run(sc(phi_deg, {"left": {"support": "clamped"}, "right": {"support": "pinned"}},
+               [0, 0.66], indenter="free", protocol="arclength",
+               contact={"substrate": False}))
+    assert r.status == 0, r.message
+    lp = [e for e in r.events if e["kind"] == "limit_point"][0]
+    assert lp["P"] / math.radians(phi_deg) ** 2 == pytest.approx(8.97, abs=0.01)
+    folds = [e for e in r.events if e["kind"] == "fold"]
+    assert len(folds) == 2                                  # dy turns back, then forward
+    assert folds[0]["dy"] > folds[1]["dy"] and folds[0]["dy"] > lp["dy"]
+    assert not [e for e in r.events if e["kind"] == "snap"]  # followed, not jumped
+    assert np.any(np.diff(r.points["dy"]) < 0)
