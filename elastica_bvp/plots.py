@@ -10,12 +10,17 @@ import numpy as np  # noqa: E402
 from . import linear  # noqa: E402
 
 _EVENT_STYLE = {"stick_to_slip": ("o", "tab:orange"), "slip_to_stick": ("s", "tab:green"),
-                "fold": ("D", "tab:purple"), "lift_off": ("v", "tab:gray"),
+                "fold": ("D", "tab:purple"), "limit_point": ("^", "tab:brown"),
+                "branch_point": ("*", "tab:red"), "lift_off": ("v", "tab:gray"),
+                "substrate_contact": ("X", "k"), "self_contact": ("X", "tab:pink"),
                 "method_switch": ("x", "k")}
 
 
 def _linear_slope(scene):
-    """The linear theory's small-indentation slope for the scene's first branch."""
+    """The linear theory's small-indentation slope for the scene's first branch,
+    or None where the theory does not apply (off-centre load, unlike or clamped ends)."""
+    if not scene.symmetric or scene.support == "clamped":
+        return None, None
     phi = scene.phi
     if scene.support == "pinned":
         return float(linear.K_pin(phi)), "K_pin"
@@ -34,10 +39,7 @@ def force_figure(result):
     fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
     pts = result.points
     dy, P = pts["dy"], pts["P"]
-    if sc.control == "displacement":
-        x, y, xl, yl = dy, P, r"$\Delta_y/L$", r"$PL^2/B$"
-    else:
-        x, y, xl, yl = dy, P, r"$\Delta_y/L$", r"$PL^2/B$"
+    x, y, xl, yl = dy, P, r"$\Delta_y/L$", r"$PL^2/B$"   # the paper's axes, either control
     # break the line at snaps so that jumps are drawn as jumps, not as slopes
     cuts = [i for i, r in enumerate(pts.rows) if r.get("landing")]
     start = 0
@@ -63,8 +65,10 @@ def force_figure(result):
         if any(e["kind"] == kind for e in result.events):
             ax.plot([], [], m, color=c, mfc="none", label=kind.replace("_", " "))
     K, name = _linear_slope(sc)
-    xm = 0.25 * float(np.nanmax(dy)) if len(dy) else 0.0
-    ax.plot([0, xm], [0, K * xm], "--", color="k", lw=1, label=f"linear theory, {name}={K:.4g}")
+    if K is not None:
+        xm = 0.25 * float(np.nanmax(dy)) if len(dy) else 0.0
+        ax.plot([0, xm], [0, K * xm], "--", color="k", lw=1,
+                label=f"linear theory, {name}={K:.4g}")
     ax.set_xlabel(xl)
     ax.set_ylabel(yl)
     title = sc.name or f"Φ = {sc.phi_deg:g}°, {sc.support}" + (
@@ -79,18 +83,22 @@ def force_figure(result):
 
 
 def shapes_figure(result, count: int = 6):
-    fig, ax = plt.subplots(figsize=(6.4, 3.8), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(8.4, 3.8), constrained_layout=True)
     dy = result.points["dy"]
     targets = np.linspace(0.0, float(np.nanmax(dy)), count)
     cmap = plt.get_cmap("viridis")
     for i, (x, y) in enumerate(result.shapes(targets)):
         j = int(np.argmin(np.abs(dy - targets[i])))
-        ax.plot(x, y, color=cmap(i / max(count - 1, 1)), lw=1.6,
-                label=rf"$\Delta_y/L$ = {dy[j]:.3g} ({result.points.rows[j]['state']})")
+        row = result.points.rows[j]
+        c = cmap(i / max(count - 1, 1))
+        states = row["state"] if row["state_left"] == row["state_right"] else \
+            f"{row['state_left']}/{row['state_right']}"
+        ax.plot(x, y, color=c, lw=1.6, label=rf"$\Delta_y/L$ = {max(dy[j], 0.0):.3g} ({states})")
+        ax.plot([row["x_p"]], [result.scene.height - dy[j]], "v", color=c, ms=5)
     ax.axhline(0.0, color="k", lw=2)
     ax.set_aspect("equal")
     ax.set_xlabel("x / L")
     ax.set_ylabel("y / L")
-    ax.legend(fontsize=7, loc="upper right")
-    ax.set_title("shapes (exact elastica)", fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+    ax.set_title("shapes (exact elastica); ▼ the indented point", fontsize=10)
     return fig
