@@ -101,6 +101,67 @@ def cmd_run(args) -> int:
     return 0 if result.success else 1
 
 
+def cmd_snap(args) -> int:
+    from .phases import predict_snap
+    from .result import to_json
+    for opt, val in (("--phi-deg", args.phi_deg), ("--mu", args.mu), ("--tol", args.tol)):
+        if not math.isfinite(val):
+            return _fail(f"argument {opt}: must be finite, got {val!r}")
+    if not 0.0 < args.phi_deg < 180.0:
+        return _fail(f"argument --phi-deg: must be in (0, 180), got {args.phi_deg!r}")
+    if args.mu < 0:
+        return _fail(f"argument --mu: must be >= 0, got {args.mu!r}")
+    if not 1e-12 <= args.tol <= 1e-3:
+        return _fail(f"argument --tol: must be in [1e-12, 1e-3], got {args.tol!r}")
+    out = predict_snap(args.phi_deg, args.mu, tol=args.tol)
+    if args.json:
+        print(to_json(out))
+    elif out["snap"]:
+        print(f"Phi = {args.phi_deg:g} deg, mu = {args.mu:g}: the pinned arch snaps at "
+              f"dy = {out['dy_snap']:.8g}")
+        print(f"  P {out['P_before']:.8g} -> {out['P_after']:.8g} (drop {out['force_drop']:.6g}), "
+              f"dx after = {out['dx_after']:.6g}; max residual {out['residual']:.2e} "
+              f"(tol {args.tol:g})")
+    else:
+        print(f"Phi = {args.phi_deg:g} deg, mu = {args.mu:g}: {out['message']}")
+    return 0 if out["status"] is not None and out["status"] >= 0 else 1
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import load_sweep, run_sweep
+    try:
+        sweep = load_sweep(args.sweep)
+        if args.workers is not None and args.workers < 1:
+            raise ValueError(f"--workers must be >= 1, got {args.workers}")
+        if args.scheduler and args.executor != "dask":
+            raise ValueError("--scheduler goes with --executor dask")
+        summary = run_sweep(sweep, args.out, executor=args.executor, workers=args.workers,
+                            scheduler=args.scheduler,
+                            progress=False if args.quiet else None)
+    except ValueError as exc:
+        return _fail(str(exc))
+    print(f"{sweep['source']}: {summary['done']}/{summary['points']} points "
+          f"({summary['computed_now']} computed now, {summary['failed']} failed) in "
+          f"{summary['seconds']:.3g} s on {summary['workers']} {summary['executor']} workers")
+    if "agree_with_linear_theory" in summary:
+        print(f"  exact-solver phase = linear-theory phase at "
+              f"{summary['agree_with_linear_theory']}/{summary['done']} points")
+    print(f"  wrote {args.out}/: results.jsonl results.csv summary.json"
+          + (" map.png" if sweep["plot"].get("x") else ""))
+    return 0 if summary["failed"] == 0 else 1
+
+
+def cmd_figure(args) -> int:
+    from .figures import FIGURES, render
+    try:
+        paths = render(args.spec, args.out, fmt=args.format, coarse=args.coarse)
+    except ValueError as exc:
+        return _fail(str(exc))
+    for p in paths:
+        print(f"wrote {p}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = _Parser(prog="elastica-bvp", description="Exact elastica continuation of arches "
                  "in frictional contact (units L = B = 1, angles in degrees).")
@@ -118,6 +179,26 @@ def main(argv=None) -> int:
     rp.add_argument("--quiet", action="store_true", help="no progress line")
     rp.add_argument("--no-figures", action="store_true", help="skip force.png and shapes.png")
     rp.set_defaults(fn=cmd_run)
+    sp = sub.add_parser("snap", help="predict where a pinned arch snaps and what it lands on")
+    sp.add_argument("--phi-deg", type=float, required=True, help="half-opening angle, (0, 180)")
+    sp.add_argument("--mu", type=float, required=True, help="friction coefficient, >= 0")
+    sp.add_argument("--tol", type=float, default=1e-8, help="solver tolerance (1e-8)")
+    sp.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    sp.set_defaults(fn=cmd_snap)
+    wp = sub.add_parser("sweep", help="a grid of scenes, streamed to a folder, resumable")
+    wp.add_argument("sweep", help="sweep TOML file")
+    wp.add_argument("--out", required=True, help="output folder (resumed if it holds this sweep)")
+    wp.add_argument("--executor", choices=("process", "serial", "dask"), default="process")
+    wp.add_argument("--workers", type=int, help="worker count (default: all cores)")
+    wp.add_argument("--scheduler", help="dask scheduler address (default: a LocalCluster)")
+    wp.add_argument("--quiet", action="store_true", help="no progress bar")
+    wp.set_defaults(fn=cmd_sweep)
+    fp = sub.add_parser("figure", help="render a figure of the paper from its spec file")
+    fp.add_argument("spec", help="figure file, e.g. examples/figures/fig4a.toml")
+    fp.add_argument("--out", default=None, help="output file or folder (default: out/)")
+    fp.add_argument("--format", choices=("png", "pdf", "svg"), default="png")
+    fp.add_argument("--coarse", action="store_true", help="fast, coarse settings (tests)")
+    fp.set_defaults(fn=cmd_figure)
     args = ap.parse_args(argv)
     return args.fn(args)
 

@@ -102,3 +102,61 @@ def shapes_figure(result, count: int = 6):
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
     ax.set_title("shapes (exact elastica); ▼ the indented point", fontsize=10)
     return fig
+
+
+PHASE_COLORS = {"unfolding": "tab:blue", "folding": "tab:green", "pinning": "tab:red",
+                "undetermined": "k"}
+
+
+def phase_boundaries(ax, phi_max_deg=180.0, mu_max=1.2):
+    """The linear theory's phase boundaries (paper Eqs. 24-25), Phi_c and mu_c."""
+    phic = float(np.degrees(linear.phi_c()))
+    p1 = np.linspace(1.0, phic - 1e-6, 400)
+    p2 = np.linspace(phic + 1e-6, min(phi_max_deg, 180.0), 200)
+    ax.plot(p1, linear.mu_unfold_pin(np.radians(p1)), "k-", lw=1.5,
+            label=r"$\mu = C_{xy}/C_{xx}$")
+    ax.plot(p2, linear.mu_fold_pin(np.radians(p2)), "k--", lw=1.5,
+            label=r"$\mu = -C_{xy}/C_{xx}$")
+    ax.axvline(phic, color="0.4", lw=0.8, ls=":")
+    ax.axhline(linear.MU_C, color="0.4", lw=0.8, ls=":")
+    ax.text(phic, mu_max * 0.98, rf" $\Phi_c$ = {phic:.2f}°", fontsize=8, va="top")
+    ax.text(phi_max_deg, linear.MU_C, rf"$\mu_c = 4/3\pi$ ", fontsize=8, ha="right",
+            va="bottom")
+
+
+def sweep_map(sweep, recs):
+    """Map of a sweep's results over its plot.x and plot.y grid keys."""
+    xk, yk = sweep["plot"]["x"], sweep["plot"]["y"]
+    ck = sweep["plot"].get("color", "phase" if sweep["kind"] == "phase" else None)
+    fig, ax = plt.subplots(figsize=(7.6, 4.6), constrained_layout=True)
+    ok = [r for r in recs if r.get("ok")]
+    x = np.array([r["params"][xk] for r in ok], dtype=float)
+    y = np.array([r["params"][yk] for r in ok], dtype=float)
+    if ck == "phase":
+        for ph, c in PHASE_COLORS.items():
+            m = np.array([r.get("phase") == ph for r in ok], dtype=bool)
+            if m.any():
+                ax.scatter(x[m], y[m], s=12, color=c, label=ph, edgecolors="none")
+    else:
+        v = np.array([np.nan if r.get(ck) is None else float(r[ck]) for r in ok])
+        sc = ax.scatter(x, y, c=v, s=18, cmap="viridis", edgecolors="none")
+        fig.colorbar(sc, ax=ax, label=ck)
+    bad = [r for r in recs if not r.get("ok")]
+    if bad:
+        ax.scatter([r["params"][xk] for r in bad], [r["params"][yk] for r in bad], marker="x",
+                   color="k", s=20, label=f"failed ({len(bad)})")
+    if xk == "arch.phi_deg" and yk == "ends.mu":
+        phase_boundaries(ax, float(np.max(x)) if len(x) else 180.0,
+                         float(np.max(y)) if len(y) else 1.2)
+        ax.set_xlabel(r"$\Phi$ [deg]")
+        ax.set_ylabel(r"$\mu$")
+        ax.set_ylim(0, float(np.max(y)) * 1.02 if len(y) else 1.2)
+        if len(x):
+            pad = 0.02 * (np.max(x) - np.min(x) + 1.0)
+            ax.set_xlim(np.min(x) - pad, np.max(x) + pad)
+    else:
+        ax.set_xlabel(xk)
+        ax.set_ylabel(yk)
+    ax.set_title(sweep.get("name") or f"sweep: {sweep['kind']}", fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+    return fig

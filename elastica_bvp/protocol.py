@@ -52,6 +52,7 @@ TERMINATION_MESSAGES = {
     -1: "The continuation stalled: the step size fell below ds_min.",
     -2: "A snap found no landing on the continued branch.",
     -3: "The maximum number of steps was reached.",
+    3: "Stopped after the first snap, as asked.",
 }
 
 
@@ -60,8 +61,9 @@ class Driver:
 
     def __init__(self, model, waypoints, tol: float, progress=None, fallback: bool = False,
                  contacts=("substrate",), follow: str = "bifurcating",
-                 protocol: str = "quasistatic"):
+                 protocol: str = "quasistatic", stop_at_snap: bool = False):
         self.m = model
+        self.stop_at_snap = stop_at_snap
         # "arclength": follow the equilibrium curve through its folds, no jumps
         self.jumps = protocol == "quasistatic"
         self.tol = tol
@@ -440,6 +442,8 @@ class Driver:
             return prob, u
 
     def _landed(self, prob, v, st, before, cause):
+        if self.stop_at_snap:
+            self.status = 3
         after = prob.observe(v)
         ev = self._event("snap", prob, v, cause=cause, dy_snap=before["dy"],
                          P_before=before["P"], P_after=after["P"],

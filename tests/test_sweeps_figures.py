@@ -1,0 +1,151 @@
+"""Sweeps (resume after a kill, dask on a LocalCluster), the phase map against the
+analytic boundaries, snap prediction, and every paper figure at a coarse setting."""
+import json
+import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from elastica_bvp import linear, run
+from elastica_bvp.sweep import load_sweep, run_sweep
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+FIGS = sorted((ROOT / "examples" / "figures").glob("*.toml"))
+
+
+def phase_sweep(n_phi, n_mu, phi=(20, 178), mu=(0.0, 1.2)):
+    return {"kind": "phase", "tol": 1e-6,
+            "base": {"arch": {"phi_deg": 90}, "ends": {"support": "friction", "mu": 0.2}},
+            "grid": {"arch.phi_deg": {"start": phi[0], "stop": phi[1], "num": n_phi},
+                     "ends.mu": {"start": mu[0], "stop": mu[1], "num": n_mu}},
+            "plot": {"x": "arch.phi_deg", "y": "ends.mu", "color": "phase"}}
+
+
+def records(folder):
+    return [json.loads(l) for l in (folder / "results.jsonl").read_text().splitlines()]
+
+
+def test_exact_phases_agree_with_the_analytic_boundaries(tmp_path):
+    s = run_sweep(load_sweep(phase_sweep(12, 10)), tmp_path / "sw", executor="serial",
+                  progress=False)
+    assert s["failed"] == 0 and s["done"] == 120
+    recs = records(tmp_path / "sw")
+    checked = 0
+    for r in recs:
+        phi, mu = math.radians(r["params"]["arch.phi_deg"]), r["params"]["ends.mu"]
+        b = float(linear.mu_unfold_pin(phi))         # +: unfolding side; -: folding side
+        if abs(mu - abs(b)) < 0.02 or abs(phi - linear.phi_c()) < 0.02:
+            continue                                   # too near a boundary to say
+        checked += 1
+        assert r["phase"] == linear.phase(phi, mu), r
+        assert r["residual"] <= 1e-6
+    assert checked > 80
+    assert (tmp_path / "sw" / "map.png").stat().st_size > 0
+    header = (tmp_path / "sw" / "results.csv").read_text().splitlines()[0]
+    assert header.startswith("arch.phi_deg,ends.mu,phase")
+
+
+def test_sweep_resumes_after_being_killed(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text('kind = "phase"\ntol = 1e-6\n[base]\narch = { phi_deg = 90 }\n'
+                    'ends = { support = "friction", mu = 0.2 }\n[grid]\n'
+                    '"arch.phi_deg" = { start = 20, stop = 170, num = 30 }\n'
+                    '"ends.mu" = { start = 0.0, stop = 1.0, num = 10 }\n')
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "elastica_bvp.cli", "sweep", str(spec), "--out", str(out),
+           "--executor", "serial", "--quiet"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    stream = out / "results.jsonl"
+    t0 = time.time()
+    while time.time() - t0 < 120:
+        if stream.exists() and len(stream.read_text().splitlines()) >= 40:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    before = {r["key"] for r in records(out)}
+    assert 40 <= len(before) < 300, "the sweep must be killed part-way for this test"
+    assert not (out / "summary.json").exists()
+    p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["done"] == 300 and summary["failed"] == 0
+    assert summary["computed_now"] <= 300 - len(before) + 1   # a line cut by the kill is redone
+    keys = [r["key"] for r in records(out)]
+    assert len(set(keys)) == 300
+    # a different sweep into the same folder is refused, with exit status 2
+    spec.write_text(spec.read_text().replace("num = 10", "num = 11"))
+    p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert p.returncode == 2 and "different sweep" in p.stderr
+
+
+def test_dask_executor_on_a_local_cluster(tmp_path):
+    pytest.importorskip("dask.distributed")
+    sw = load_sweep(phase_sweep(3, 3))
+    a = run_sweep(sw, tmp_path / "dask", executor="dask", workers=2, progress=False)
+    b = run_sweep(sw, tmp_path / "serial", executor="serial", progress=False)
+    assert a["executor"] == "dask" and a["done"] == b["done"] == 9 and a["failed"] == 0
+    ra = {r["key"]: r for r in records(tmp_path / "dask")}
+    for r in records(tmp_path / "serial"):
+        assert ra[r["key"]]["phase"] == r["phase"]
+        assert ra[r["key"]]["fx_over_fy_stuck"] == pytest.approx(r["fx_over_fy_stuck"], rel=1e-12)
+
+
+def test_snap_prediction_matches_the_hinge_hinge_branch():
+    p = subprocess.run([sys.executable, "-m", "elastica_bvp.cli", "snap", "--phi-deg", "110",
+                        "--mu", "0.4", "--json"], cwd=ROOT, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["snap"] and out["force_drop"] > 0 and out["dx_after"] > 0
+    # independent: the hinge-hinge scene reaches |Fx/Fy| = mu exactly there
+    hh = run({"arch": {"phi_deg": 110}, "ends": {"support": "pinned"},
+              "load": {"path": [0, out["dy_snap"]]}, "solver": {"tol": 1e-8}})
+    assert abs(hh.points["fx"][-1] / hh.points["fy"][-1]) == pytest.approx(0.4, rel=1e-7)
+    assert hh.points["P"][-1] == pytest.approx(out["P_before"], rel=1e-7)
+    # no snap for an arch that slips from the start
+    q = subprocess.run([sys.executable, "-m", "elastica_bvp.cli", "snap", "--phi-deg", "110",
+                        "--mu", "0.2"], cwd=ROOT, capture_output=True, text=True)
+    assert q.returncode == 0 and "no snap" in q.stdout
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["snap", "--phi-deg", "200", "--mu", "0.4"], "--phi-deg"),
+    (["snap", "--phi-deg", "100", "--mu", "nan"], "--mu"),
+    (["sweep", "missing.toml", "--out", "x"], "cannot read sweep file"),
+    (["figure", "missing.toml"], "cannot read figure file"),
+])
+def test_bad_input_exit_2(args, needle, tmp_path):
+    p = subprocess.run([sys.executable, "-m", "elastica_bvp.cli", *args], cwd=tmp_path,
+                       capture_output=True, text=True)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0]
+
+
+def test_bad_sweep_files(tmp_path):
+    base = {"kind": "phase", "base": {"arch": {"phi_deg": 90},
+                                      "ends": {"support": "friction", "mu": 0.2}}}
+    for grid, msg in (({"arch.phi_deg": []}, "empty"),
+                      ({"arch.phi_deg": {"start": 0, "stop": 1}}, "start, stop, num"),
+                      ({"arch.phi_deg": [200]}, "arch.phi_deg must be in"),
+                      ({"arch.radius": [1]}, "unknown key")):
+        with pytest.raises(ValueError, match=msg):
+            load_sweep({**base, "grid": grid})
+    with pytest.raises(ValueError, match="kind must be"):
+        load_sweep({**base, "kind": "magic", "grid": {"ends.mu": [0.1]}})
+
+
+@pytest.mark.parametrize("spec", FIGS, ids=[p.stem for p in FIGS])
+def test_every_figure_renders_coarse(spec, tmp_path):
+    p = subprocess.run([sys.executable, "-m", "elastica_bvp.cli", "figure", str(spec),
+                        "--out", str(tmp_path), "--coarse"], cwd=ROOT, capture_output=True,
+                       text=True)
+    assert p.returncode == 0, p.stderr
+    png = tmp_path / f"{spec.stem}.png"
+    assert png.stat().st_size > 10_000
