@@ -18,6 +18,9 @@ from .scene import load_scene
 
 
 def _support(end: dict) -> Support:
+    # mu = 0 is a frictionless end: "stuck" would need f_x = 0 and a fixed position at once
+    if end["support"] == "friction" and end["mu"] == 0.0:
+        return Support("frictionless")
     return Support(end["support"], mu=end["mu"] or 0.0, k=end["k"] or 0.0)
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from . import ode
 
 DISPLACEMENT, FORCE = "displacement", "force"
+FH_CAP = 10.0   # ~ the Euler loads pi^2/4 .. pi^2 of the flattened arch, in B/L^2
 
 
 def integrator_rtol(tol: float) -> float:
@@ -69,6 +70,10 @@ class ArchModel:
         from ..linear import K_pin   # linear theory sits beside, not above, physics
         self.ang, self.a = min(phi, 1.0), self.h
         self.f = 0.1 * float(K_pin(phi)) * self.a
+        # Horizontal forces of shallow arches are larger by |C_xy/C_xx| ~ 25/(16 phi)
+        # (the pinned arch's thrust), up to the order of its buckling loads.
+        from ..linear import fx_over_fy_pinned
+        self.fh = max(self.f, min(self.f * abs(float(fx_over_fy_pinned(phi))), FH_CAP))
         self.lam_scale = self.a if control == DISPLACEMENT else 2 * self.f
         self._cache = {}
 
@@ -86,8 +91,8 @@ class ArchModel:
         if mode == "stuck":
             return self.a
         if mode == "spring":
-            return self.f + self.supports[end].k * self.a
-        return self.f
+            return self.fh + self.supports[end].k * self.a
+        return self.fh
 
     # -- evaluation ------------------------------------------------------------------
     def evaluate(self, u, rtol=None):

@@ -46,11 +46,11 @@ class FullArch(ArchModel):
         self._rescale()
 
     def _rescale(self):
-        f, a, ang = self.f, self.a, self.ang
-        self.scale = np.array([ang, f, f, ang, f, f, a, self.lam_scale])
+        f, fh, a, ang = self.f, self.fh, self.a, self.ang
+        self.scale = np.array([ang, fh, f, ang, fh, f, a, self.lam_scale])
         self.residual_scale = np.array([
             ang, 1.0, a, self.lam_scale, self.horizontal_scale("right"),
-            self.horizontal_scale("left"), a if self.indenter == "held" else f])
+            self.horizontal_scale("left"), a if self.indenter == "held" else fh])
 
     def undeformed(self):
         return np.array([self.seg["right"].end_param0(), 0.0, 0.0,

@@ -50,7 +50,7 @@ class HalfArch(ArchModel):
         self._rescale()
 
     def _rescale(self):
-        self.scale = np.array([self.ang, self.f, self.f, self.lam_scale])
+        self.scale = np.array([self.ang, self.fh, self.f, self.lam_scale])
         self.residual_scale = np.array([self.ang, self.horizontal_scale("right"),
                                         self.lam_scale])
 
@@ -101,9 +101,9 @@ class HalfArch(ArchModel):
         _, dh = self.end_condition("right", obs, gg)
         ind = np.array([0.0, 0.0, 0.0, 1.0]) if self.indenter == "held" else gg["fx_right"]
         A = np.vstack([np.append(d0[1], 0.0), np.append(d0[3], 0.0), dh, ind]) + z
-        cs = np.array([self.ang, self.f, self.f, self.a])
+        cs = np.array([self.ang, self.fh, self.f, self.a])
         rs = np.array([1.0, self.a, self.horizontal_scale("right"),
-                       self.a if self.indenter == "held" else self.f])
+                       self.a if self.indenter == "held" else self.fh])
         return A * cs / rs[:, None], cs
 
     def antisymmetric_det(self, u) -> float:

@@ -133,8 +133,13 @@ class Continuation:
         self._g = [self._eval(e, self.point) for e in self.events]
         if disarm_at_start:
             # An event that is zero at the start (the point we restart from was
-            # located on it) is armed by the sign it takes next, not by noise.
-            self._g = [0.0 if abs(g) < 100 * tol else g for g in self._g]
+            # located on it) must not fire on noise. A directional event is taken
+            # to start on its untriggered side (the caller restarts in a state
+            # that admits it), so a crossing in the very first step still counts;
+            # a two-way event is armed by the sign it takes next.
+            start = {-1: 1e-300, 1: -1e-300, 0: 0.0}
+            self._g = [start[e.direction] if abs(g) < 100 * tol else g
+                       for e, g in zip(self.events, self._g)]
 
     # -- the three verbs -------------------------------------------------
     def tangent(self, u, t_prev):
