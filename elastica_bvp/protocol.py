@@ -37,7 +37,7 @@ from .elastica.supports import slip_sign, state_name
 from .numerics.continuation import Continuation, ContinuationError, Event, newton, tangent
 
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
-DS_START, DS_MAX = 0.02, 0.08
+DS_START, DS_MAX = 0.02, 0.15
 DS_MIN = 1e-10
 MAX_STEPS = 20000       # per run: beyond, the path is not going anywhere
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing

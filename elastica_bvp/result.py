@@ -87,6 +87,10 @@ class Result:
             idx = [int(np.argmin(np.abs(dys - d))) for d in dy]
         return [self._shape_fn(self._states[i], n) for i in idx]
 
+    def energies(self):
+        """Bending energy of the arch at every stored point (units B/L)."""
+        return np.array([st[0].energy(st[1]) for st in self._states])
+
     def summary(self) -> dict:
         res = self.points["residual"]
         return {

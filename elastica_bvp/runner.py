@@ -32,6 +32,9 @@ def build_model(scene):
         cls = HalfArchCollocation if scene.method == "collocation" else HalfArch
         model = cls(scene.phi, sups["right"], scene.control, scene.tol,
                     indenter=scene.indenter)
+        if scene.method == "auto":
+            # the integration error, amplified, must stay below tol
+            model.max_amplification = scene.tol / model.rtol
         name = "half_arch (symmetric scene: centred load, identical ends)"
     else:
         model = FullArch(scene.phi, sups, scene.control, scene.tol, scene.s_e, scene.indenter)

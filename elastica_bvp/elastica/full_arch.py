@@ -151,6 +151,15 @@ class FullArch(ArchModel):
             out[end] = (s, th, x_end + sign * x, z)
         return out
 
+    def energy(self, u, n: int = 401) -> float:
+        """Bending energy, the sum over both segments of int (kappa - phi)^2 / 2 ds."""
+        from .half_arch import _simpson
+        e = 0.0
+        for end, sl in (("right", slice(0, 3)), ("left", slice(3, 6))):
+            s, th, ka, x, z = self.seg[end].shape(u[sl], max(self.rtol, 1e-12), n)
+            e += 0.5 * _simpson((ka - self.phi) ** 2, s)
+        return float(e)
+
     def shape(self, u, n: int = 101):
         seg = self._segments(u, n)
         (_, _, xl, yl), (_, _, xr, yr) = seg["left"], seg["right"]

@@ -31,6 +31,12 @@ from . import ode
 from .arch import DISPLACEMENT, FORCE, ArchModel, Segment, integrator_rtol  # noqa: F401
 
 
+def _simpson(f, s):
+    """Composite Simpson rule on an odd number of equally spaced samples."""
+    h = (s[-1] - s[0]) / (len(s) - 1)
+    return h / 3.0 * (f[0] + f[-1] + 4.0 * f[1:-1:2].sum() + 2.0 * f[2:-1:2].sum())
+
+
 class HalfArch(ArchModel):
     """Physics of the half arch for one set of modes; a problem for the engine.
 
@@ -61,9 +67,19 @@ class HalfArch(ArchModel):
     def undeformed(self) -> np.ndarray:
         return np.array([self.seg.end_param0(), 0.0, 0.0, 0.0])
 
+    # Under solver.method = "auto" the shooting map refuses to work where it amplifies
+    # the integration error beyond tol (large forces: growth ~ exp(sqrt(f))), so that
+    # collocation takes over; None disables the check (explicit shooting, collocation).
+    max_amplification = None
+
     def _evaluate(self, u, rtol):
         shot = self.seg.shoot(u[:3], rtol)
         y0, d0 = shot.y0, shot.dy0
+        if self.max_amplification is not None:
+            amp = float(np.max(np.abs(d0 * self.scale[:3])))
+            if amp > self.max_amplification:
+                raise FloatingPointError(
+                    f"shooting is ill-conditioned here: it amplifies errors {amp:.3g}-fold")
         free_theta = self.seg.free == "theta"
         obs = {"theta0": y0[0], "kappa0": y0[1], "fx_right": u[1], "fy_right": u[2],
                "dx_right": -y0[2] - self.x0, "dy": self.h - y0[3], "P": 2.0 * u[2],
@@ -136,6 +152,11 @@ class HalfArch(ArchModel):
             gz = np.where(s < 1, z / np.where(s < 1, 1.0 - s, 1.0), np.sin(th[-1]))
         return {"self": float(np.min(gx)), "substrate": float(np.min(gz))}
 
+    def energy(self, u, n: int = 401) -> float:
+        """Bending energy of the whole arch, 2 * int_0^1 (kappa - phi)^2 / 2 ds (B = 1)."""
+        s, th, ka, x, z = self.seg.shape(u[:3], max(self.rtol, 1e-12), n)
+        return float(_simpson((ka - self.phi) ** 2, s))
+
     def shape(self, u, n: int = 101):
         """Full arch (mirror of the half) in substrate coordinates: x, y arrays."""
         s, th, xr, yr = self._half_shape(u, n)
@@ -147,6 +168,7 @@ class HalfArch(ArchModel):
         s, th, ka, x, z = self.seg.shape(u[:3], self.rtol, 201)
         new = HalfArchCollocation(self.phi, self.support, self.control, self.tol, self.mode,
                                   self.dx_stick["right"], indenter=self.indenter)
+        new.max_amplification = None
         new.corrector = Corrector(new._bvp, s, np.vstack([th, ka, x, z]), self.tol)
         return new
 

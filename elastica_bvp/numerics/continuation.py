@@ -28,6 +28,8 @@ MAX_NEWTON = 8          # quadratic convergence needs ~3; more means a bad predi
 MAX_ANGLE = 0.15        # rad between successive tangents: beyond, the step may jump branches
 GROW, SHRINK = 1.5, 0.5  # step-size factors after an easy step / a failure
 EASY_ITERS = 3          # a step that converged within this many iterations may grow
+CRAWL_STEPS = 25        # this many steps in a row, each of which had to shrink ...
+CRAWL_FRACTION = 1e-4   # ... or was shorter than this fraction of ds_max, is a stall
 
 
 class ContinuationError(RuntimeError):
@@ -127,6 +129,7 @@ class Continuation:
         if detect_folds:
             self.events.append(Event("fold", lambda u, t: t[self.ci], 0))
         self.n_corrections = 0
+        self._short = 0
         u0 = np.asarray(u0, dtype=float)
         t0 = self.tangent(u0, np.asarray(direction, dtype=float) / self.s)
         self.point = Point(u0, t0, 0, self._res(u0))
@@ -180,6 +183,7 @@ class Continuation:
     def step(self) -> StepResult:
         """Take one accepted step; stop at the first event inside it, located to tol."""
         base = self.point
+        shrunk = False
         while True:
             if self.ds < self.ds_min:
                 raise ContinuationError(
@@ -188,6 +192,7 @@ class Continuation:
             new = self._point_at(base, self.ds)
             if new is None:
                 self.ds *= SHRINK
+                shrunk = True
                 continue
             angle = np.arccos(np.clip(new.tangent @ base.tangent, -1.0, 1.0))
             if angle > self.max_angle and self.ds > self.ds_min * 1.01:
@@ -195,6 +200,14 @@ class Continuation:
                 continue
             break
         used = self.ds
+        # A corrector that converges only after shrinking, step after step
+        # (ill-conditioning), makes the path crawl: say so instead of crawling.
+        self._short = self._short + 1 if (shrunk or used < CRAWL_FRACTION * self.ds_max) else 0
+        if self._short >= CRAWL_STEPS:
+            raise ContinuationError(
+                f"{CRAWL_STEPS} steps in a row had to shrink or stayed below "
+                f"{CRAWL_FRACTION:g} ds_max: the corrector is failing (ill-conditioned?) "
+                f"near u={new.u}")
         if new.newton_iters <= EASY_ITERS and angle < 0.5 * self.max_angle:
             self.ds = min(self.ds * GROW, self.ds_max)
         g1 = [self._eval(e, new) for e in self.events]

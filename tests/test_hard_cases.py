@@ -1,0 +1,199 @@
+"""Hard cases stay numerically stable: every run completes with residual <= tol at
+every point, or stops with an explicit status and an event that says why. Plus
+property-based checks (hypothesis) of mirror symmetry, work balance and the
+linear stiffnesses."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import simpson
+
+from elastica_bvp import linear, run
+from elastica_bvp.protocol import TERMINATION_MESSAGES
+
+NUMERIC = ("dy", "P", "fx", "fy", "dx", "residual", "fx_left", "fx_right", "fy_left",
+           "fy_right", "dx_left", "dx_right", "Q", "x_p")
+
+
+def h(phi_deg):
+    p = math.radians(phi_deg)
+    return (1 - math.cos(p)) / p
+
+
+def honest(r, tol):
+    """The contract of every run; returns r for further checks."""
+    assert r.status in TERMINATION_MESSAGES and r.message
+    for c in NUMERIC:
+        assert np.all(np.isfinite(r.points[c])), c       # never a silent NaN
+    assert np.max(r.points["residual"]) <= tol, np.max(r.points["residual"])
+    if r.status == 1:
+        assert r.events[-1]["kind"] == "lift_off"
+    if r.status == 2:
+        assert r.events[-1]["kind"].endswith("_contact")
+    # no branch jump: between snaps a quasi-static path moves the control one way per
+    # waypoint segment, in steps small against the arch's height
+    rows = r.points.rows
+    for a, b in zip(rows[1:], rows[2:]):         # from the first step on
+        if b.get("landing") or r.scene.protocol == "arclength":
+            continue
+        assert abs(b["dy"] - a["dy"]) <= 0.3 * r.scene.height + 1e-12
+    if r.scene.control == "displacement" and r.scene.protocol == "quasistatic" \
+            and len(r.scene.path) == 2:
+        assert np.all(np.diff(r.points["dy"]) >= -1e-12)
+    return r
+
+
+def scene(phi_deg, ends, path, tol=1e-8, **extra):
+    sc = {"arch": {"phi_deg": phi_deg}, "ends": ends, "load": {"path": list(path)},
+          "solver": {"tol": tol}}
+    for k, v in extra.items():
+        sc.setdefault(k, {}).update(v)
+    return sc
+
+
+@pytest.mark.parametrize("phi_deg", [0.5, 1.0, 5.0])
+def test_shallow_arches_in_scaled_variables(phi_deg):
+    phi = math.radians(phi_deg)
+    for ends in ({"support": "friction", "mu": 0.4}, {"support": "pinned"}):
+        honest(run(scene(phi_deg, ends, [0, 0.9 * h(phi_deg)])), 1e-8)
+    # in the scaled variables (dy/h, P/K_pin dy) shallow arches are all alike: the slope
+    # meets the linear theory as dy -> 0, with a deviation linear in dy/h
+    devs = []
+    for frac in (1e-3, 1e-4):
+        dy = frac * h(phi_deg)
+        r = honest(run(scene(phi_deg, {"support": "pinned"}, [0, dy], tol=1e-10)), 1e-10)
+        devs.append(r.points["P"][-1] / dy / float(linear.K_pin(phi)) - 1)
+    assert abs(devs[1]) < 1e-3
+    assert 8 < devs[0] / devs[1] < 12
+    ref = run(scene(5.0, {"support": "pinned"}, [0, 1e-3 * h(5.0)], tol=1e-10))
+    dev5 = ref.points["P"][-1] / (1e-3 * h(5.0)) / float(linear.K_pin(math.radians(5))) - 1
+    assert devs[0] == pytest.approx(dev5, rel=0.01)
+
+
+def test_phi_c_exactly():
+    pc = math.degrees(linear.phi_c())
+    for mu in (0.0, 0.1):
+        r = honest(run(scene(pc, {"support": "friction", "mu": mu}, [0, 0.3])), 1e-8)
+        assert r.status in (0, 1, 2)
+
+
+@pytest.mark.parametrize("phi_deg", [175.0, 179.5])
+def test_deep_arches_with_ends_almost_touching(phi_deg):
+    for ends in ({"support": "friction", "mu": 0.2}, {"support": "pinned"}):
+        r = honest(run(scene(phi_deg, ends, [0, 0.3])), 1e-8)
+        assert r.status == 2                    # the end region meets the substrate
+        gaps = r.events[-1]["gaps"]
+        assert abs(min(gaps.values())) < 1e-6   # located on the contact, not past it
+
+
+@pytest.mark.parametrize("phi_deg", [110.0, 160.0])
+@pytest.mark.parametrize("side", [-1, 1])
+def test_mu_on_a_phase_boundary(phi_deg, side):
+    phi = math.radians(phi_deg)
+    b = abs(float(linear.mu_unfold_pin(phi)))
+    r = honest(run(scene(phi_deg, {"support": "friction", "mu": b + side * 1e-8}, [0, 0.3])),
+               1e-8)
+    first = r.points.rows[1]["state"]
+    assert (first == "stuck") == (side > 0)   # above the boundary the ends start stuck
+
+
+@pytest.mark.parametrize("mu", [0.0, 10.0])
+def test_mu_zero_and_ten(mu):
+    r = honest(run(scene(110, {"support": "friction", "mu": mu}, [0, 0.6])), 1e-8)
+    assert set(r.points["state"][1:]) == ({"sliding_free"} if mu == 0 else {"stuck"})
+
+
+def test_tolerances_1e4_and_1e10_agree():
+    a = honest(run(scene(110, {"support": "friction", "mu": 0.4}, [0, 0.6], tol=1e-4)), 1e-4)
+    b = honest(run(scene(110, {"support": "friction", "mu": 0.4}, [0, 0.6], tol=1e-10)), 1e-10)
+    sa = [e for e in a.events if e["kind"] == "snap"][0]
+    sb = [e for e in b.events if e["kind"] == "snap"][0]
+    assert abs(sa["dy_snap"] - sb["dy_snap"]) <= 10 * 1e-4
+
+
+def test_indentation_to_within_1e3_of_the_substrate():
+    for ends in ({"support": "pinned"}, {"support": "friction", "mu": 0.2}):
+        r = honest(run(scene(110, ends, [0, h(110) - 1e-3])), 1e-8)
+        assert r.status == 0 and r.points["dy"][-1] == pytest.approx(h(110) - 1e-3, abs=1e-9)
+
+
+def test_folding_self_contact_is_located():
+    r = honest(run(scene(150, {"support": "frictionless"}, [0, 0.3],
+                         solver={"follow": "symmetric"})), 1e-8)
+    # the ends slide in; the ends' gap and the end region's clearance close together
+    ev = r.events[-1]
+    assert r.status == 2 and ev["kind"] in ("self_contact", "substrate_contact")
+    assert abs(ev["gaps"][ev["kind"].split("_")[0]]) < 1e-6
+    assert ev["dx"] < -0.05                                  # it got there by folding
+
+
+def test_snap_landing_near_another_fold_is_admissible():
+    """mu just above the unfolding boundary: the stuck branch dips below mu and comes
+    back, the slip that follows folds right away; the landing must still satisfy
+    |fx/fy| = mu with the ends moving outward."""
+    mu = float(linear.mu_unfold_pin(math.radians(110))) + 1e-3
+    r = honest(run(scene(110, {"support": "friction", "mu": mu}, [0, 0.5])), 1e-8)
+    snaps = [e for e in r.events if e["kind"] == "snap"]
+    assert len(snaps) == 1
+    land = [row for row in r.points.rows if row.get("landing")][0]
+    assert abs(abs(land["fx"] / land["fy"]) - mu) < 1e-7
+    after = r.points["dx"][r.points["dy"] > snaps[0]["dy_snap"] + 1e-9]
+    assert np.all(np.diff(after) > 0)
+
+
+def test_deterministic_output():
+    a = run(scene(110, {"support": "friction", "mu": 0.4}, [0, 0.5]))
+    b = run(scene(110, {"support": "friction", "mu": 0.4}, [0, 0.5]))
+    assert a.points.columns == b.points.columns and a.events == b.events
+    for c in a.points.columns:
+        x, y = a.points[c], b.points[c]
+        assert np.array_equal(x, y, equal_nan=True) if x.dtype != object else list(x) == list(y)
+
+
+# -- properties ---------------------------------------------------------------------
+@settings(max_examples=40, deadline=None)
+@given(phi=st.floats(0.01, math.radians(141)), frac=st.floats(0.0, 1.0))
+def test_K_pin_bounds_K_plus_and_K_plus_grows_with_mu(phi, frac):
+    b = float(linear.mu_unfold_pin(phi))
+    mu = frac * b
+    Kp = float(linear.K_plus(phi, mu))
+    assert Kp <= float(linear.K_pin(phi)) * (1 + 1e-12)
+    assert float(linear.K_plus(phi, 0.5 * mu)) <= Kp * (1 + 1e-12)
+
+
+@settings(max_examples=3, deadline=None)
+@given(phi_deg=st.floats(70, 120), offset=st.floats(0.02, 0.1))
+def test_mirror_symmetry(phi_deg, offset):
+    """The mirrored scene (offset -> -offset) gives the mirrored answer."""
+    ends = {"support": "pinned"}
+    a = honest(run(scene(phi_deg, ends, [0, 0.1], load={"offset": offset})), 1e-8)
+    b = honest(run(scene(phi_deg, ends, [0, 0.1], load={"offset": -offset})), 1e-8)
+    tol = 1e-7
+    assert a.points["P"][-1] == pytest.approx(b.points["P"][-1], rel=tol)
+    assert a.points["fy_left"][-1] == pytest.approx(b.points["fy_right"][-1], rel=tol)
+    assert a.points["fx_right"][-1] == pytest.approx(b.points["fx_left"][-1], rel=tol)
+    assert a.points["Q"][-1] == pytest.approx(-b.points["Q"][-1], rel=tol, abs=tol)
+
+
+@pytest.mark.parametrize("phi_deg,mu", [(110, None), (110, 0.2), (80, 0.2)])
+def test_work_balance(phi_deg, mu):
+    """int P d(dy) = change of bending energy + friction dissipation 2 mu int fy d(dx)."""
+    ends = {"support": "pinned"} if mu is None else {"support": "friction", "mu": mu}
+    assert mu is None or linear.phase(math.radians(phi_deg), mu) == "unfolding"
+    wp = list(np.linspace(0, 0.4 * h(phi_deg), 41))
+    r = honest(run(scene(phi_deg, ends, wp, tol=1e-10)), 1e-10)
+    assert not any(e["kind"] in ("snap", "slip_to_stick") for e in r.events)
+    idx, seen = [], set()
+    for i, d in enumerate(r.points["dy"]):
+        k = int(np.argmin(np.abs(np.array(wp) - d)))
+        if abs(wp[k] - d) < 1e-8 and k not in seen:
+            seen.add(k)
+            idx.append(i)
+    assert len(idx) == len(wp)
+    dy, P = r.points["dy"][idx], r.points["P"][idx]
+    E = r.energies()[idx]
+    W = simpson(P, x=dy)
+    D = 0.0 if mu is None else 2 * mu * simpson(r.points["fy"][idx], x=r.points["dx"][idx])
+    assert W == pytest.approx(E[-1] - E[0] + D, rel=1e-5)
