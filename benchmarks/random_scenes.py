@@ -1,0 +1,97 @@
+"""Benchmark (issue 7): a sweep of random scenes must finish with zero unexplained failures.
+
+A run is explained when it completes (status 0), or stops with a status and an event
+that says why (lift-off, contact, stall with its message). Unexplained: an exception,
+a NaN anywhere in the points, a point whose residual exceeds tol, a missing message.
+Prints a table and appends a row to benchmarks/RESULTS.md.
+
+    python benchmarks/random_scenes.py [--n 200] [--seed 1] [--workers N]
+"""
+import argparse
+import collections
+import math
+import os
+import pathlib
+import platform
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+HERE = pathlib.Path(__file__).resolve().parent
+NUMERIC = ("dy", "P", "fx", "fy", "dx", "residual")
+
+
+def random_scene(rng):
+    phi = float(rng.uniform(5, 175))
+    kind = rng.choice(["friction", "pinned", "spring", "frictionless", "clamped"])
+    ends = {"support": str(kind)}
+    if kind == "friction":
+        ends["mu"] = float(rng.uniform(0, 1))
+    if kind == "spring":
+        ends["k"] = float(10 ** rng.uniform(-1, 2))
+    h = (1 - math.cos(math.radians(phi))) / math.radians(phi)
+    top = float(rng.uniform(0.2, 0.9)) * h
+    path = [0.0, top] if rng.random() < 0.7 else [0.0, top, float(rng.uniform(0, 0.5)) * top]
+    load = {"path": path}
+    if rng.random() < 0.2:
+        load["offset"] = float(rng.uniform(-0.1, 0.1))
+    if rng.random() < 0.2:
+        load["indenter"] = "free"
+    return {"arch": {"phi_deg": phi}, "ends": ends, "load": load,
+            "solver": {"tol": float(rng.choice([1e-6, 1e-8]))}}
+
+
+def one(scene):
+    from elastica_bvp import run
+    t0 = time.perf_counter()
+    try:
+        r = run(scene)
+    except Exception:
+        return {"verdict": "unexplained", "why": traceback.format_exc(limit=3), "scene": scene}
+    why = None
+    if not r.message:
+        why = "no message"
+    for c in NUMERIC:
+        if not np.all(np.isfinite(r.points[c])):
+            why = f"NaN in {c}"
+    if np.max(r.points["residual"]) > scene["solver"]["tol"]:
+        why = f"residual {np.max(r.points['residual']):.2e} > tol"
+    return {"verdict": "unexplained" if why else "explained", "why": why or "",
+            "status": r.status, "message": r.message[:100], "seconds": time.perf_counter() - t0,
+            "last_event": r.events[-1]["kind"] if r.events else "", "scene": scene}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--workers", type=int, default=os.cpu_count())
+    args = ap.parse_args()
+    rng = np.random.default_rng(args.seed)
+    scenes = [random_scene(rng) for _ in range(args.n)]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(args.workers) as pool:
+        out = list(pool.map(one, scenes, chunksize=4))
+    wall = time.perf_counter() - t0
+    by_status = collections.Counter(o.get("status", "exception") for o in out)
+    bad = [o for o in out if o["verdict"] == "unexplained"]
+    print("| status | count | meaning |")
+    print("| --- | --- | --- |")
+    from elastica_bvp.protocol import TERMINATION_MESSAGES
+    for s, n in sorted(by_status.items(), key=lambda kv: str(kv[0])):
+        print(f"| {s} | {n} | {TERMINATION_MESSAGES.get(s, 'exception')} |")
+    print(f"\n{args.n} random scenes (seed {args.seed}) in {wall:.0f} s on {args.workers} "
+          f"processes: {len(bad)} unexplained failures")
+    for o in bad:
+        print("UNEXPLAINED:", o["why"], o["scene"])
+    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    with open(HERE / "RESULTS.md", "a") as fh:
+        fh.write(f"| random scenes {args.n} (seed {args.seed}) | {args.workers} processes | "
+                 f"{wall:.0f} s | {args.n / wall:.2f} scenes/s | unexplained failures: "
+                 f"{len(bad)}; statuses {dict(by_status)} | {machine} |\n")
+
+
+if __name__ == "__main__":
+    main()
