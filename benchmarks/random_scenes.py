@@ -44,8 +44,13 @@ def random_scene(rng):
 
 
 def one(scene):
-    from elastica_bvp import run
+    from elastica_bvp import load_scene, run
     t0 = time.perf_counter()
+    try:
+        load_scene(scene)
+    except ValueError as exc:     # refused before any solve, with a message: explained
+        return {"verdict": "explained", "why": "", "status": "rejected", "message": str(exc),
+                "scene": scene}
     try:
         r = run(scene)
     except Exception:
@@ -81,7 +86,9 @@ def main():
     print("| --- | --- | --- |")
     from elastica_bvp.protocol import TERMINATION_MESSAGES
     for s, n in sorted(by_status.items(), key=lambda kv: str(kv[0])):
-        print(f"| {s} | {n} | {TERMINATION_MESSAGES.get(s, 'exception')} |")
+        meaning = "refused by validation" if s == "rejected" else \
+            TERMINATION_MESSAGES.get(s, "exception")
+        print(f"| {s} | {n} | {meaning} |")
     print(f"\n{args.n} random scenes (seed {args.seed}) in {wall:.0f} s on {args.workers} "
           f"processes: {len(bad)} unexplained failures")
     for o in bad:

@@ -52,6 +52,7 @@ TERMINATION_MESSAGES = {
     -1: "The continuation stalled: the step size fell below ds_min.",
     -2: "A snap found no landing on the continued branch.",
     -3: "The maximum number of steps was reached.",
+    -4: "The tangent is not defined: the bordered Jacobian is singular.",
     3: "Stopped after the first snap, as asked.",
 }
 
@@ -232,6 +233,12 @@ class Driver:
                 self.status = 0
         except ContinuationError as exc:
             self.status, self.message = -1, f"{TERMINATION_MESSAGES[-1]} {exc}"
+        except np.linalg.LinAlgError:
+            # a singular bordered Jacobian: the tangent is not defined (a rigid mode,
+            # or a higher-order singular point the engine does not resolve)
+            self.status = -4
+            self.message = (f"{TERMINATION_MESSAGES[-4]} After the last point, "
+                            f"dy = {self.points[-1]['dy']:.6g}.")
         if self.message is None:
             self.message = TERMINATION_MESSAGES[self.status]
         self.wall_time = time.perf_counter() - t0

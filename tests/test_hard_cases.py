@@ -197,3 +197,14 @@ def test_work_balance(phi_deg, mu):
     W = simpson(P, x=dy)
     D = 0.0 if mu is None else 2 * mu * simpson(r.points["fy"][idx], x=r.points["dx"][idx])
     assert W == pytest.approx(E[-1] - E[0] + D, rel=1e-5)
+
+
+def test_no_horizontal_restraint_is_refused_before_any_solve():
+    """Found by the random-scene benchmark: frictionless ends under a free indenter leave
+    the full arch a rigid translation, and its Jacobian is singular."""
+    from elastica_bvp import load_scene
+    with pytest.raises(ValueError, match="no horizontal restraint"):
+        load_scene(scene(92, {"support": "frictionless"}, [0, 0.3],
+                         load={"offset": -0.09, "indenter": "free"}))
+    # the symmetric half arch is restrained by its symmetry: allowed
+    load_scene(scene(92, {"support": "frictionless"}, [0, 0.3], load={"indenter": "free"}))
