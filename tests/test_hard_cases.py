@@ -208,3 +208,21 @@ def test_no_horizontal_restraint_is_refused_before_any_solve():
                          load={"offset": -0.09, "indenter": "free"}))
     # the symmetric half arch is restrained by its symmetry: allowed
     load_scene(scene(92, {"support": "frictionless"}, [0, 0.3], load={"indenter": "free"}))
+
+
+def test_large_forces_collocation_takes_over():
+    """A clamped arch pushed through (no substrate) until it hangs in tension, P = 150:
+    shooting amplifies errors ~exp(sqrt(f)) there, so "auto" hands over to collocation;
+    it agrees with a collocation-only run. (The shooting-based re-check of each point's
+    residual is itself ill-conditioned there: it is reported, not asserted, see #7.)"""
+    def sc(method):
+        return scene(60, {"support": "clamped"}, [0, 100, 150],
+                     load={"control": "force"}, contact={"substrate": False, "self": False},
+                     solver={"follow": "symmetric", "method": method})
+    auto, coll = run(sc("auto")), run(sc("collocation"))
+    assert auto.status == coll.status == 0
+    assert "method_switch" in [e["kind"] for e in auto.events]
+    assert auto.points["method"][-1] == "collocation"
+    assert auto.points["dy"][-1] == pytest.approx(coll.points["dy"][-1], abs=10 * 1e-8)
+    assert np.all(np.isfinite(auto.points["residual"]))
+    assert np.nanmax(coll.points["mesh_rms"]) <= 1e-8
