@@ -149,3 +149,15 @@ def test_every_figure_renders_coarse(spec, tmp_path):
     assert p.returncode == 0, p.stderr
     png = tmp_path / f"{spec.stem}.png"
     assert png.stat().st_size > 10_000
+
+
+SWEEPS = sorted((ROOT / "examples" / "sweeps").glob("*.toml"))
+
+
+@pytest.mark.parametrize("spec", SWEEPS, ids=[p.stem for p in SWEEPS])
+def test_every_sweep_example_runs_coarse(spec, tmp_path):
+    sw = load_sweep(spec)
+    sw["axes"] = {k: v[:: max(1, len(v) // 2)][:2] for k, v in sw["axes"].items()}
+    s = run_sweep(sw, tmp_path / "sw", executor="serial", progress=False)
+    assert s["done"] == s["points"] and s["failed"] == 0
+    assert (tmp_path / "sw" / "map.png").stat().st_size > 0
