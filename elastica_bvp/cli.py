@@ -152,7 +152,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_figure(args) -> int:
-    from .figures import FIGURES, render
+    from .figures import render
     try:
         paths = render(args.spec, args.out, fmt=args.format, coarse=args.coarse)
     except ValueError as exc:

@@ -53,7 +53,7 @@ def fig2a(p, tol, out_dir):
     """Phase diagram from the exact solver: a phase sweep on all cores, streamed to
     ``<out>/fig2a_sweep/`` (rerunning resumes it)."""
     from .plots import sweep_map
-    from .sweep import _read_done, load_sweep, points, run_sweep
+    from .sweep import load_sweep, points, read_results, run_sweep
     n = int(p.get("n", 60))
     sweep = load_sweep({"kind": "phase", "tol": tol, "name": "Fig. 2a: phase diagram "
                         "(exact elastica at small indentation; lines: linear theory)",
@@ -64,7 +64,7 @@ def fig2a(p, tol, out_dir):
                         "plot": {"x": "arch.phi_deg", "y": "ends.mu", "color": "phase"}})
     folder = pathlib.Path(out_dir) / f"fig2a_sweep_{n}"
     run_sweep(sweep, folder, progress=False)
-    done = _read_done(folder / "results.jsonl")
+    done = read_results(folder / "results.jsonl")
     return sweep_map(sweep, [done[k] for k, _ in points(sweep)])
 
 

@@ -120,7 +120,7 @@ def phase_boundaries(ax, phi_max_deg=180.0, mu_max=1.2):
     ax.axvline(phic, color="0.4", lw=0.8, ls=":")
     ax.axhline(linear.MU_C, color="0.4", lw=0.8, ls=":")
     ax.text(phic, mu_max * 0.98, rf" $\Phi_c$ = {phic:.2f}°", fontsize=8, va="top")
-    ax.text(phi_max_deg, linear.MU_C, rf"$\mu_c = 4/3\pi$ ", fontsize=8, ha="right",
+    ax.text(phi_max_deg, linear.MU_C, r"$\mu_c = 4/3\pi$ ", fontsize=8, ha="right",
             va="bottom")
 
 

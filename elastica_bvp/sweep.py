@@ -240,7 +240,8 @@ class _Progress:
             sys.stderr.write("\n")
 
 
-def _read_done(path: pathlib.Path) -> dict:
+def read_results(path: pathlib.Path) -> dict:
+    """The streamed records of a sweep folder's results.jsonl, by point key."""
     done = {}
     if path.exists():
         for line in path.read_text().splitlines():
@@ -272,7 +273,7 @@ def run_sweep(sweep, out_dir, executor="process", workers=None, scheduler=None,
         meta.write_text(json.dumps({"fingerprint": fp, "kind": sweep["kind"],
                                     "source": sweep["source"], "axes": sweep["axes"]}, indent=2))
     stream = out / "results.jsonl"
-    done = _read_done(stream)
+    done = read_results(stream)
     todo = [(k, p, scene_of(sweep, p)) for k, p in points(sweep) if k not in done]
     total = len(done) + len(todo)
     bar = _Progress(total, len(done), sys.stderr.isatty() if progress is None else progress)

@@ -2,14 +2,12 @@
 analytic boundaries, snap prediction, and every paper figure at a coarse setting."""
 import json
 import math
-import os
 import pathlib
 import signal
 import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
 
 from elastica_bvp import linear, run

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import DISPLACEMENT, FORCE, ArchModel, Segment, integrator_rtol  # noqa: F401
+from .arch import ArchModel, Segment
 
 
 def _simpson(f, s):
@@ -111,12 +111,11 @@ class HalfArch(ArchModel):
         """
         obs, g = self.evaluate(u)
         d0 = g["_d0"]
-        z = np.zeros(4)
         gg = {"fx_right": np.array([0.0, 1.0, 0.0, 0.0]), "fy_right": np.array([0.0, 0.0, 1.0, 0.0]),
               "dx_right": np.append(-d0[2], 1.0)}
         _, dh = self.end_condition("right", obs, gg)
         ind = np.array([0.0, 0.0, 0.0, 1.0]) if self.indenter == "held" else gg["fx_right"]
-        A = np.vstack([np.append(d0[1], 0.0), np.append(d0[3], 0.0), dh, ind]) + z
+        A = np.vstack([np.append(d0[1], 0.0), np.append(d0[3], 0.0), dh, ind])
         cs = np.array([self.ang, self.fh, self.f, self.a])
         rs = np.array([1.0, self.a, self.horizontal_scale("right"),
                        self.a if self.indenter == "held" else self.fh])
