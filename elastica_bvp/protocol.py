@@ -178,7 +178,10 @@ class Driver:
                                      sup.mu * t[i_fy] * prob.scale[i_fy] + t[i_fx] * prob.scale[i_fx]),
                                     ("slip_in", sup.mu * obs[f"fy_{end}"] - obs[f"fx_{end}"],
                                      sup.mu * t[i_fy] * prob.scale[i_fy] - t[i_fx] * prob.scale[i_fx])):
-                    if g <= 100 * self.tol * prob.f and gp < 0:
+                    # on the cone's edge: exactly (the stress-free start) or just past it
+                    # (a located event). A margin that is merely small is no edge: the
+                    # friction event catches the crossing, located, if it comes.
+                    if g <= 1e-3 * self.tol * prob.f and gp < 0:
                         prob = prob.with_modes({end: slip})
                         self._event("stick_to_slip", prob, u, end=end, direction=slip)
                         last, changed = end, True

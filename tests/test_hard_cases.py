@@ -111,6 +111,12 @@ def test_tolerances_1e4_and_1e10_agree():
     sa = [e for e in a.events if e["kind"] == "snap"][0]
     sb = [e for e in b.events if e["kind"] == "snap"][0]
     assert abs(sa["dy_snap"] - sb["dy_snap"]) <= 10 * 1e-4
+    # a waypoint just before the snap must not move it (found by the work-precision
+    # benchmark: a restart there once took a small friction margin for the cone's edge)
+    c = honest(run(scene(110, {"support": "friction", "mu": 0.4}, [0, 0.3, 0.6], tol=1e-4)),
+               1e-4)
+    sc = [e for e in c.events if e["kind"] == "snap"][0]
+    assert abs(sc["dy_snap"] - sb["dy_snap"]) <= 10 * 1e-4
 
 
 def test_indentation_to_within_1e3_of_the_substrate():

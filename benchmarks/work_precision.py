@@ -1,0 +1,130 @@
+"""Work-precision: what accuracy costs in time, for shooting and collocation (issue 6).
+
+For each scene and tolerance, the error in P at fixed dy (waypoints, so every run
+has points exactly there) and in the snap location, against a reference at
+tol 1e-12 (shooting) that is itself checked against collocation at tol 1e-10.
+Also wall time and peak Python memory (tracemalloc). Writes a markdown table to
+stdout and benchmarks/work_precision.md, and a log-log plot (error vs time) to
+benchmarks/work_precision.png.
+
+    python benchmarks/work_precision.py [--quick]
+
+The paper's discrete chain model (issue 6) is not implemented yet: no chain rows.
+"""
+import argparse
+import math
+import os
+import pathlib
+import platform
+import time
+import tracemalloc
+
+import numpy as np
+
+from elastica_bvp import run
+
+HERE = pathlib.Path(__file__).resolve().parent
+WAYPOINTS = [0.0, 0.1, 0.2, 0.3, 0.45, 0.6]
+SCENES = {
+    "110deg mu=0.2": ({"support": "friction", "mu": 0.2}, 110, WAYPOINTS),
+    "110deg mu=0.4 (snap)": ({"support": "friction", "mu": 0.4}, 110, WAYPOINTS),
+    "110deg hinge-hinge": ({"support": "pinned"}, 110, WAYPOINTS),
+    "170deg hinge-hinge": ({"support": "pinned"}, 170, [0.0, 0.02, 0.04]),
+}
+
+
+def scene(ends, phi, path, tol, method):
+    return {"arch": {"phi_deg": phi}, "ends": ends, "load": {"path": path},
+            "solver": {"tol": tol, "method": method, "follow": "symmetric"}}
+
+
+def measure(sc, memory=True):
+    """Wall time of a plain run; peak memory from a second, traced run (tracemalloc
+    slows Python several-fold, so it must not be in the timed one)."""
+    t0 = time.perf_counter()
+    r = run(sc)
+    wall = time.perf_counter() - t0
+    peak = 0
+    if memory:
+        tracemalloc.start()
+        run(sc)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    return r, wall, peak
+
+
+def at_waypoints(r, path):
+    out = []
+    for w in path[1:]:
+        d = np.abs(r.points["dy"] - w)
+        i = int(np.argmin(d))
+        out.append(r.points["P"][i] if d[i] < 1e-6 else np.nan)
+    return np.array(out)
+
+
+def snap_dy(r):
+    s = [e["dy_snap"] for e in r.events if e["kind"] == "snap"]
+    return s[0] if s else None
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="tol 1e-4, 1e-6, 1e-8 only")
+    args = ap.parse_args()
+    tols = [1e-4, 1e-6, 1e-8] if args.quick else [10.0 ** -k for k in range(3, 11)]
+    rows, curves = [], {}
+    for name, (ends, phi, path) in SCENES.items():
+        ref, _, _ = measure(scene(ends, phi, path, 1e-12, "shooting"), memory=False)
+        chk, _, _ = measure(scene(ends, phi, path, 1e-10, "collocation"), memory=False)
+        Pref = at_waypoints(ref, path)
+        agree = float(np.nanmax(np.abs(at_waypoints(chk, path) / Pref - 1)))
+        for method in ("shooting", "collocation"):
+            for tol in tols:
+                r, wall, peak = measure(scene(ends, phi, path, tol, method))
+                err = float(np.nanmax(np.abs(at_waypoints(r, path) / Pref - 1)))
+                s, s0 = snap_dy(r), snap_dy(ref)
+                serr = abs(s - s0) if (s is not None and s0 is not None) else None
+                nodes = int(np.nanmax(r.points["nodes"])) if method == "collocation" else ""
+                rows.append((name, method, tol, err, serr, wall, peak / 2**20, len(r.points),
+                             nodes, agree))
+                curves.setdefault((name, method), []).append((wall, err))
+                print(f"{name:22s} {method:11s} tol {tol:.0e}  err_P {err:.2e}  "
+                      f"t {wall:.2f}s", flush=True)
+    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    lines = ["| scene | method | tol | max rel. error in P | error in dy_snap | wall [s] | "
+             "peak mem [MiB] | points | max nodes | reference check |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for (n, m, tol, err, serr, wall, mem, pts, nodes, agree) in rows:
+        lines.append(f"| {n} | {m} | {tol:.0e} | {err:.1e} | "
+                     f"{'' if serr is None else f'{serr:.1e}'} | {wall:.2f} | {mem:.1f} | {pts} | "
+                     f"{nodes} | {agree:.1e} |")
+    growth = []
+    for (n, m), c in curves.items():
+        c = sorted(c)
+        t = np.array([w for w, e in c])
+        e = np.array([max(e, 1e-16) for w, e in c])
+        if len(c) > 2 and np.ptp(np.log10(e)) > 0:
+            slope = np.polyfit(-np.log10(e), np.log(t), 1)[0]
+            growth.append(f"- {n}, {m}: x{math.exp(slope):.2f} in time per extra digit")
+    text = "\n".join(lines) + "\n\nCost per extra digit (fit of log time vs digits):\n\n" + \
+        "\n".join(growth) + f"\n\nMachine: {machine}\n"
+    print(text)
+    (HERE / "work_precision.md").write_text("# Work-precision\n\n" + text)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
+    for (n, m), c in curves.items():
+        c = sorted(c)
+        ax.loglog([w for w, e in c], [max(e, 1e-16) for w, e in c],
+                  "o-" if m == "shooting" else "s--", label=f"{n}, {m}")
+    ax.set_xlabel("wall time [s]")
+    ax.set_ylabel("max relative error in P at fixed dy")
+    ax.set_title("work-precision (reference: tol 1e-12)", fontsize=10)
+    ax.legend(fontsize=6)
+    ax.grid(alpha=0.3, which="both")
+    fig.savefig(HERE / "work_precision.png", dpi=130)
+
+
+if __name__ == "__main__":
+    main()
