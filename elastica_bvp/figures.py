@@ -49,6 +49,22 @@ def _inset_shapes(fig, ax, r, dys, rect, color):
     return ins
 
 
+def _finish_force_axes(ax, title, loc="best"):
+    """The paper's force-displacement axes: P L^2/B against dy/L from the origin."""
+    ax.set_xlabel(r"$\Delta_y/L$")
+    ax.set_ylabel(r"$PL^2/B$")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=7, loc=loc)
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=0)
+
+
+def _shape_insets(fig, ax, r, left_dys, right_dys, color):
+    """Two shape insets in the upper corners of a force plot."""
+    _inset_shapes(fig, ax, r, left_dys, [0.05, 0.62, 0.3, 0.33], color)
+    _inset_shapes(fig, ax, r, right_dys, [0.62, 0.62, 0.33, 0.33], color)
+
+
 def fig2a(p, tol, out_dir):
     """Phase diagram from the exact solver: a phase sweep on all cores, streamed to
     ``<out>/fig2a_sweep/`` (rerunning resumes it)."""
@@ -173,14 +189,8 @@ def fig4a(p, tol, out_dir):
     _curve(ax, hh, color="0.3", ls="--", lw=1.2, label="hinge-hinge")
     _curve(ax, r02, color="tab:red", lw=1.8, label="μ = 0.2 (unfolding)")
     _curve(ax, r04, color="tab:blue", lw=1.8, label="μ = 0.4 (pinning, then snap)")
-    _inset_shapes(fig, ax, r04, [0.1, 0.3], [0.05, 0.62, 0.3, 0.33], "tab:blue")
-    _inset_shapes(fig, ax, r04, [0.4, 0.55], [0.62, 0.62, 0.33, 0.33], "tab:blue")
-    ax.set_xlabel(r"$\Delta_y/L$")
-    ax.set_ylabel(r"$PL^2/B$")
-    ax.set_title("Fig. 4a: Φ = 110°", fontsize=10)
-    ax.legend(fontsize=7, loc="center right")
-    ax.set_xlim(left=0)
-    ax.set_ylim(bottom=0)
+    _shape_insets(fig, ax, r04, [0.1, 0.3], [0.4, 0.55], "tab:blue")
+    _finish_force_axes(ax, "Fig. 4a: Φ = 110°", "center right")
     return fig
 
 
@@ -236,20 +246,14 @@ def _fig5(mu):
 def fig5d(p, tol, out_dir):
     off = float(p.get("offset", 0.077))
     sc = _scene(110, [0, float(p.get("dy_max", 0.6))], tol, support="friction", mu=0.4)
+    cen = run(sc)
     sc["load"]["offset"] = off
     r = run(sc)
-    cen = run(_scene(110, [0, float(p.get("dy_max", 0.6))], tol, support="friction", mu=0.4))
     fig, ax = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
     _curve(ax, cen, color="0.5", lw=1.2, ls="--", label="e/R = 0")
     _curve(ax, r, color="tab:purple", lw=1.8, label=f"e/R = {off:g}")
-    _inset_shapes(fig, ax, r, [0.15, 0.25], [0.05, 0.62, 0.3, 0.33], "tab:purple")
-    _inset_shapes(fig, ax, r, [0.35, 0.55], [0.62, 0.62, 0.33, 0.33], "tab:purple")
-    ax.set_xlabel(r"$\Delta_y/L$")
-    ax.set_ylabel(r"$PL^2/B$")
-    ax.set_title("Fig. 5d: off-centre indentation, Φ = 110°, μ = 0.4", fontsize=10)
-    ax.legend(fontsize=7, loc="center right")
-    ax.set_xlim(left=0)
-    ax.set_ylim(bottom=0)
+    _shape_insets(fig, ax, r, [0.15, 0.25], [0.35, 0.55], "tab:purple")
+    _finish_force_axes(ax, "Fig. 5d: off-centre indentation, Φ = 110°, μ = 0.4", "center right")
     return fig
 
 
