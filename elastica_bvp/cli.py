@@ -68,11 +68,12 @@ def _progress_printer():
 
 
 def cmd_run(args) -> int:
-    from .result import to_json, write_outputs
+    from .result import check_out_dir, to_json, write_outputs
     from .runner import run
     from .scene import load_scene
     try:
         scene = load_scene(args.scene)
+        check_out_dir(args.out)
     except ValueError as exc:
         return _fail(str(exc))
     progress = None if args.quiet else _progress_printer()

@@ -143,19 +143,32 @@ def write_csv(points: Points, path):
             w.writerow(row)
 
 
+def check_out_dir(out_dir) -> pathlib.Path:
+    """Refuse, before any work, an --out that is not ours to replace or cannot be made."""
+    out = pathlib.Path(out_dir)
+    if out.exists() and (not out.is_dir() or (any(out.iterdir())
+                                             and not (out / "summary.json").exists())):
+        raise ValueError(f"--out {out}: exists and is not an elastica-bvp output folder; "
+                         "refusing to overwrite it")
+    parent = next((p for p in out.parents if p.exists()), None)
+    if parent is not None and (not parent.is_dir() or not os.access(parent, os.W_OK)):
+        raise ValueError(f"--out {out}: cannot create it under {parent} "
+                         f"({'not a folder' if not parent.is_dir() else 'not writable'})")
+    return out
+
+
 def write_outputs(result: Result, out_dir, figures=True):
     """Write points.csv, events.json, summary.json and the figures to out_dir.
 
     Files are written into a temporary sibling folder that is renamed into place
     only when everything is written: out_dir is complete or untouched.
     """
-    out = pathlib.Path(out_dir)
-    if out.exists() and (not out.is_dir() or (any(out.iterdir())
-                                             and not (out / "summary.json").exists())):
-        raise ValueError(f"--out {out}: exists and is not an elastica-bvp output folder; "
-                         "refusing to overwrite it")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    out = check_out_dir(out_dir)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    except OSError as exc:
+        raise ValueError(f"--out {out}: cannot create it: {exc.strerror or exc}") from None
     try:
         write_csv(result.points, tmp / "points.csv")
         (tmp / "events.json").write_text(to_json(result.events) + "\n")

@@ -216,19 +216,44 @@ def test_no_horizontal_restraint_is_refused_before_any_solve():
     load_scene(scene(92, {"support": "frictionless"}, [0, 0.3], load={"indenter": "free"}))
 
 
+def _hanging(method, path):
+    return scene(60, {"support": "clamped"}, path,
+                 load={"control": "force"}, contact={"substrate": False, "self": False},
+                 solver={"follow": "symmetric", "method": method})
+
+
 def test_large_forces_collocation_takes_over():
     """A clamped arch pushed through (no substrate) until it hangs in tension, P = 150:
     shooting amplifies errors ~exp(sqrt(f)) there, so "auto" hands over to collocation;
-    it agrees with a collocation-only run. (The shooting-based re-check of each point's
-    residual is itself ill-conditioned there: it is reported, not asserted, see #7.)"""
-    def sc(method):
-        return scene(60, {"support": "clamped"}, [0, 100, 150],
-                     load={"control": "force"}, contact={"substrate": False, "self": False},
-                     solver={"follow": "symmetric", "method": method})
-    auto, coll = run(sc("auto")), run(sc("collocation"))
+    it agrees with a collocation-only run, and every point's independent re-check
+    (multiple shooting over the mesh for collocation points) is within tol."""
+    auto, coll = run(_hanging("auto", [0, 100, 150])), run(_hanging("collocation", [0, 100, 150]))
     assert auto.status == coll.status == 0
     assert "method_switch" in [e["kind"] for e in auto.events]
     assert auto.points["method"][-1] == "collocation"
     assert auto.points["dy"][-1] == pytest.approx(coll.points["dy"][-1], abs=10 * 1e-8)
-    assert np.all(np.isfinite(auto.points["residual"]))
+    assert np.max(auto.points["residual"]) <= 1e-8
+    assert np.max(coll.points["residual"]) <= 1e-8
     assert np.nanmax(coll.points["mesh_rms"]) <= 1e-8
+
+
+def test_collocation_recheck_detects_a_wrong_solution():
+    """The multiple-shooting check is not a restatement of solve_bvp's own residual:
+    a collocation solution perturbed by 1e-6 in kappa reads ~1e-6 or more."""
+    from elastica_bvp.numerics.collocation import defect
+    res = run(_hanging("collocation", [0, 20]))
+    prob, u = res._states[-1]
+    sol = [s for v, s in prob.corrector._recent if np.array_equal(v, u)][-1]
+    assert defect(prob._fun, sol, sol.p) <= 1e-8
+    y = sol.y.copy()
+    y[1, len(sol.x) // 2:] += 1e-6
+    bad = type("Sol", (), {"x": sol.x, "y": y})
+    assert defect(prob._fun, bad, sol.p) >= 1e-7
+
+
+@pytest.mark.slow
+def test_very_large_forces_stay_within_tol():
+    """P = 600, where single shooting's re-check read 8e-3: every point within tol."""
+    res = run(_hanging("auto", [0, 300, 600]))
+    assert res.status == 0
+    assert np.max(res.points["residual"]) <= 1e-8

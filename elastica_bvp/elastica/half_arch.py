@@ -211,6 +211,21 @@ class HalfArchCollocation(HalfArch):
     def correct(self, u_pred, t, tol):
         return self.corrector.correct(u_pred, t, self.scale)
 
+    def verified_residual(self, u) -> float:
+        """Multiple-shooting defect of the collocation solution at u, and its
+        boundary conditions: independent of the collocation, and well conditioned
+        at the large forces where collocation is chosen (single shooting's
+        re-check is not). See ``collocation.defect``."""
+        from ..numerics.collocation import defect
+        u = np.asarray(u, dtype=float)
+        match = [sol for v, sol in self.corrector._recent if np.array_equal(v, u)]
+        if not match:
+            return super().verified_residual(u)
+        sol = match[-1]
+        bc = self._bc(sol.y[:, 0], sol.y[:, -1], sol.p)
+        return max(defect(self._fun, sol, sol.p, rtol=max(self.rtol * 1e-2, 3e-14)),
+                   float(np.max(np.abs(bc))))
+
     # -- the BVP ---------------------------------------------------------------
     @staticmethod
     def _fun(s, y, p):

@@ -103,3 +103,33 @@ def remesh(x, rms, tol):
     cum = np.concatenate([[0.0], np.cumsum(dens * h)])
     n = int(np.clip(np.ceil(cum[-1]), MIN_NODES - 1, MAX_NODES - 1))
     return np.interp(np.linspace(0.0, cum[-1], n + 1), cum, x)
+
+
+def defect(fun, sol, p, rtol: float = 1e-13) -> float:
+    """Independent check of a collocation solution by multiple shooting.
+
+    Every mesh interval [x_i, x_i+1] is integrated afresh (DOP853, all intervals
+    at once as one system on a common unit interval) from the collocation value
+    at x_i, and compared with the collocation value at x_i+1. The defect per unit
+    length is made relative to 1 + |f| as solve_bvp makes its own residual, so
+    the number is comparable with ``mesh_rms`` and with tol. Short intervals keep
+    it well conditioned where single shooting over the whole rod is not (large
+    forces amplify errors like exp(sqrt(f) L)).
+    """
+    from scipy.integrate import solve_ivp
+    x, y = sol.x, sol.y
+    h = np.diff(x)
+    n, m = y.shape[0], len(h)
+    ya = y[:, :-1]
+
+    def rhs(tau, Y):
+        Z = Y.reshape(n, m)
+        return (fun(x[:-1] + tau * h, Z, p) * h).ravel()
+
+    out = solve_ivp(rhs, (0.0, 1.0), ya.ravel(), method="DOP853", rtol=rtol, atol=rtol)
+    if out.status != 0:
+        return float("inf")
+    d = np.abs(out.y[:, -1].reshape(n, m) - y[:, 1:]) / h
+    f = np.abs(fun(x, y, p))
+    scale = 1.0 + np.maximum(f[:, :-1], f[:, 1:])
+    return float(np.max(d / scale))
