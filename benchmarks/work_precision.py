@@ -9,7 +9,11 @@ benchmarks/work_precision.png.
 
     python benchmarks/work_precision.py [--quick]
 
-The paper's discrete chain model (issue 6) is not implemented yet: no chain rows.
+The paper's discrete chain (``solver.model = "chain"``) runs the same scenes at
+several N (and, on the hinge-hinge scene, stiffer stretching and a halved time
+step), so that its error and cost sit on the same plot. Its error is
+discretisation (O(1/N^2)) plus stretching (O(f/EA)), not a tolerance. The last
+lines compare the two at equal error in P (1e-3): exact vs chain time.
 """
 import argparse
 import math
@@ -36,6 +40,22 @@ SCENES = {
 def scene(ends, phi, path, tol, method):
     return {"arch": {"phi_deg": phi}, "ends": ends, "load": {"path": path},
             "solver": {"tol": tol, "method": method, "follow": "symmetric"}}
+
+
+def chain_scene(ends, phi, path, nodes, stretch=1e4, dt_factor=1.0):
+    from elastica_bvp.chain.model import Chain
+    dt = 0.0 if dt_factor == 1.0 else dt_factor * Chain(math.radians(phi), nodes,
+                                                        stretch).stable_dt()
+    return {"arch": {"phi_deg": phi}, "ends": ends, "load": {"path": path},
+            "solver": {"model": "chain"},
+            "chain": {"nodes": nodes, "stretch": stretch, "dt": dt, "samples": 10}}
+
+
+# chain variants (label, nodes, stretch EA, dt factor); the extra ones on one scene
+CHAIN = [("N=17", 17, 1e4, 1.0), ("N=33", 33, 1e4, 1.0), ("N=65", 65, 1e4, 1.0)]
+CHAIN_EXTRA = {"110deg hinge-hinge": [("N=33, dt/2", 33, 1e4, 0.5),
+                                      ("N=65, EA=1e5", 65, 1e5, 1.0),
+                                      ("N=129, EA=1e5", 129, 1e5, 1.0)]}
 
 
 def measure(sc, memory=True):
@@ -85,19 +105,32 @@ def main():
                 s, s0 = snap_dy(r), snap_dy(ref)
                 serr = abs(s - s0) if (s is not None and s0 is not None) else None
                 nodes = int(np.nanmax(r.points["nodes"])) if method == "collocation" else ""
-                rows.append((name, method, tol, err, serr, wall, peak / 2**20, len(r.points),
-                             nodes, agree))
+                rows.append((name, method, f"{tol:.0e}", err, serr, wall, peak / 2**20,
+                             len(r.points), nodes, agree))
                 curves.setdefault((name, method), []).append((wall, err))
                 print(f"{name:22s} {method:11s} tol {tol:.0e}  err_P {err:.2e}  "
                       f"t {wall:.2f}s", flush=True)
+        variants = CHAIN[:2] if args.quick else CHAIN + CHAIN_EXTRA.get(name, [])
+        for label, nodes, stretch, dtf in variants:
+            r, wall, _ = measure(chain_scene(ends, phi, path, nodes, stretch, dtf), memory=False)
+            err = float(np.nanmax(np.abs(at_waypoints(r, path) / Pref - 1)))
+            s, s0 = snap_dy(r), snap_dy(ref)
+            serr = abs(s - s0) if (s is not None and s0 is not None) else None
+            rows.append((name, "chain", label, err, serr, wall, float("nan"), len(r.points),
+                         "", agree))
+            key = (name, "chain" if (stretch, dtf) == (1e4, 1.0) else "chain, EA=1e5"
+                   if stretch != 1e4 else "chain, dt/2")
+            curves.setdefault(key, []).append((wall, err))
+            print(f"{name:22s} chain       {label:14s} err_P {err:.2e}  t {wall:.2f}s "
+                  f"({r.solver['steps']} steps, status {r.status})", flush=True)
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
-    lines = ["| scene | method | tol | max rel. error in P | error in dy_snap | wall [s] | "
+    lines = ["| scene | method | tol / chain | max rel. error in P | error in dy_snap | wall [s] | "
              "peak mem [MiB] | points | max nodes | reference check |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for (n, m, tol, err, serr, wall, mem, pts, nodes, agree) in rows:
-        lines.append(f"| {n} | {m} | {tol:.0e} | {err:.1e} | "
-                     f"{'' if serr is None else f'{serr:.1e}'} | {wall:.2f} | {mem:.1f} | {pts} | "
-                     f"{nodes} | {agree:.1e} |")
+        lines.append(f"| {n} | {m} | {tol} | {err:.1e} | "
+                     f"{'' if serr is None else f'{serr:.1e}'} | {wall:.2f} | "
+                     f"{'' if math.isnan(mem) else f'{mem:.1f}'} | {pts} | {nodes} | {agree:.1e} |")
     growth = []
     for (n, m), c in curves.items():
         c = sorted(c)
@@ -106,8 +139,32 @@ def main():
         if len(c) > 2 and np.ptp(np.log10(e)) > 0:
             slope = np.polyfit(-np.log10(e), np.log(t), 1)[0]
             growth.append(f"- {n}, {m}: x{math.exp(slope):.2f} in time per extra digit")
+    for (n, m), c in curves.items():
+        t = {tol: w for (nn, mm, tol, err, serr, w, *_r) in rows if nn == n and mm == m}
+        if "1e-04" in t and "1e-10" in t:
+            growth.append(f"- {n}, {m}: tol 1e-4 -> 1e-10 costs x{t['1e-10'] / t['1e-04']:.2f} "
+                          "(target <= 3)")
+    ratio = []
+    for n in SCENES:
+        exact_t = [w for (nn, m, tol, err, serr, w, *_r) in rows
+                   if nn == n and m != "chain" and err <= 1e-3]
+        chain_ok = [(w, lab) for (nn, m, lab, err, serr, w, *_r) in rows
+                    if nn == n and m == "chain" and err <= 1e-3]
+        best_chain = min((r for r in rows if r[0] == n and r[1] == "chain"),
+                         key=lambda r: r[3], default=None)
+        if not exact_t or best_chain is None:
+            continue
+        if chain_ok:
+            w, lab = min(chain_ok)
+            ratio.append(f"- {n}: at error <= 1e-3 in P, the exact solver takes {min(exact_t):.2f} s "
+                         f"and the chain ({lab}) {w:.1f} s: x{w / min(exact_t):.0f}")
+        else:
+            ratio.append(f"- {n}: no chain run reached 1e-3 in P (best {best_chain[3]:.1e} with "
+                         f"{best_chain[2]}, {best_chain[5]:.1f} s, x{best_chain[5] / min(exact_t):.0f} "
+                         f"the exact solver's {min(exact_t):.2f} s at 1e-3 or better)")
     text = "\n".join(lines) + "\n\nCost per extra digit (fit of log time vs digits):\n\n" + \
-        "\n".join(growth) + f"\n\nMachine: {machine}\n"
+        "\n".join(growth) + "\n\nExact solver vs the chain at equal error:\n\n" + \
+        "\n".join(ratio) + f"\n\nMachine: {machine}\n"
     print(text)
     (HERE / "work_precision.md").write_text("# Work-precision\n\n" + text)
     import matplotlib
@@ -117,7 +174,8 @@ def main():
     for (n, m), c in curves.items():
         c = sorted(c)
         ax.loglog([w for w, e in c], [max(e, 1e-16) for w, e in c],
-                  "o-" if m == "shooting" else "s--", label=f"{n}, {m}")
+                  "o-" if m == "shooting" else "s--" if m == "collocation" else "^:",
+                  label=f"{n}, {m}")
     ax.set_xlabel("wall time [s]")
     ax.set_ylabel("max relative error in P at fixed dy")
     ax.set_title("work-precision (reference: tol 1e-12)", fontsize=10)

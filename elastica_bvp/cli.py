@@ -89,8 +89,14 @@ def cmd_run(args) -> int:
     else:
         s = result.summary()
         print(f"{scene.source}: {s['message']} (status {s['status']})")
-        print(f"  model: {s['model']}; {s['points']} points in {s['wall_time_s']:.3g} s; "
-              f"max residual {s['max_residual']:.2e} (tol {scene.tol:g})")
+        if scene.model == "chain":
+            settled = [r["residual"] for r in result.points.rows if r.get("settled")]
+            print(f"  model: {s['model']}; {s['points']} points in {s['wall_time_s']:.3g} s; "
+                  f"out-of-balance force at the waypoints <= {max(settled, default=float('nan')):.2e} "
+                  f"(settle {scene.chain['settle']:g})")
+        else:
+            print(f"  model: {s['model']}; {s['points']} points in {s['wall_time_s']:.3g} s; "
+                  f"max residual {s['max_residual']:.2e} (tol {scene.tol:g})")
         for e in result.events:
             if e["kind"] == "snap":
                 print(f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "

@@ -34,6 +34,12 @@ def _linear_slope(scene):
     return float(K), "K_+" if ph == "unfolding" else "K_-"
 
 
+def _model_label(result):
+    if result.scene.model == "chain":
+        return f"discrete chain, N = {result.scene.chain['nodes']}"
+    return "exact elastica"
+
+
 def force_figure(result):
     sc = result.scene
     fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
@@ -45,7 +51,7 @@ def force_figure(result):
     start = 0
     for j, c in enumerate(cuts + [len(x)]):
         ax.plot(x[start:c], y[start:c], "-", color="tab:blue", lw=1.8,
-                label="exact elastica" if j == 0 else None)
+                label=_model_label(result) if j == 0 else None)
         start = c
     for k, br in enumerate(result.unstable):
         ax.plot(br["dy"], br["P"], ":", color="0.55", lw=1.2,
@@ -53,7 +59,9 @@ def force_figure(result):
     for e in result.events:
         if e["kind"] == "snap":
             xs = e["dy_snap"]
-            ax.annotate("", xy=(xs, e["P_after"]), xytext=(xs, e["P_before"]),
+            # the chain's dynamic snap lands a little later in dy (dy_landing)
+            ax.annotate("", xy=(e.get("dy_landing", xs), e["P_after"]),
+                        xytext=(xs, e["P_before"]),
                         arrowprops=dict(arrowstyle="->", color="tab:red", lw=1.5))
             ax.plot([xs], [e["P_before"]], "o", color="tab:red", ms=5)
             ax.text(xs, e["P_before"], f"  snap, ΔP={e['force_drop']:.3g}", color="tab:red",
@@ -100,7 +108,7 @@ def shapes_figure(result, count: int = 6):
     ax.set_xlabel("x / L")
     ax.set_ylabel("y / L")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
-    ax.set_title("shapes (exact elastica); ▼ the indented point", fontsize=10)
+    ax.set_title(f"shapes ({_model_label(result)}); ▼ the indented point", fontsize=10)
     return fig
 
 

@@ -2,8 +2,11 @@
 
 Every row carries its own evidence: ``residual`` is the largest scaled
 residual of the three equations re-evaluated by an independent integration
-100x tighter than the solve; collocation rows add ``mesh_rms`` (solve_bvp's
-largest relative rms residual on the mesh) and ``nodes``.
+100x tighter than the solve (for collocation rows: the multiple-shooting
+defect on the mesh); collocation rows add ``mesh_rms`` (solve_bvp's largest
+relative rms residual on the mesh) and ``nodes``. Chain rows
+(``model = "chain"``) carry the out-of-balance force relative to the force
+scale as ``residual``, the kinetic energy ``ke``, and ``settled`` at waypoints.
 """
 from __future__ import annotations
 
@@ -21,7 +24,8 @@ import numpy as np
 COLUMNS = ("dy", "P", "fx", "fy", "dx", "fx_over_fy", "state", "theta_end", "Q", "x_p",
            "fx_left", "fy_left", "dx_left", "state_left",
            "fx_right", "fy_right", "dx_right", "state_right",
-           "model", "residual", "method", "newton_iters", "mesh_rms", "nodes", "landing")
+           "model", "residual", "method", "newton_iters", "mesh_rms", "nodes", "landing",
+           "ke", "settled")
 
 
 class Points:

@@ -26,6 +26,8 @@ def _support(end: dict) -> Support:
 
 def build_model(scene):
     """The physics model for a scene, what it includes, and its contact checks."""
+    if scene.model == "chain":
+        raise ValueError("solver.model = 'chain' has no continuation model: use run()")
     half = scene.symmetric and scene.model != "full"
     sups = {"left": _support(scene.left), "right": _support(scene.right)}
     if half:
@@ -96,6 +98,53 @@ def build_model(scene):
     return model, name, effects, contacts
 
 
+def _chain_effects(scene, sim) -> dict:
+    ch = sim.chain
+    included = [f"discrete chain (paper Sec. II A): N = {ch.n} nodes, a = {ch.a:.4g}, stretching "
+                f"EA = {scene.chain['stretch']:g}, bending against the natural turning angle",
+                f"damped explicit dynamics: symplectic Euler, dt = {sim.dt:.4g}, damping "
+                f"{scene.chain['damping']:g}, loading speed {scene.chain['rate']:g}, paused "
+                "while the chain snaps; settled at every waypoint",
+                f"indenter {scene.indenter} at node {sim.c} (s = {sim.s_c:+.4g}"
+                + (f", asked {scene.s_e:+.4g}" if abs(sim.s_c - scene.s_e) > 1e-12 else "")
+                + ")",
+                "substrate: harmonic repulsion on every node; rolling and lying contact followed"]
+    excluded = []
+    for end in ("left", "right"):
+        sup = getattr(scene, end)
+        if sup["support"] == "friction" and sup["mu"]:
+            included.append(f"Amontons-Coulomb friction on the {end} half's contact nodes "
+                            f"(mu = {sup['mu']:g}), exact zero-velocity stick rule")
+        else:
+            excluded.append(f"friction at the {end} end: {sup['support']}"
+                            + (" (mu = 0)" if sup["support"] == "friction" else ""))
+    if ch.self_contact:
+        included.append("self-avoidance: harmonic repulsion between non-neighbours nearer than a")
+    else:
+        excluded.append("self-avoidance: " + ("contact.self = false" if not scene.self_contact
+                                             else "phi <= 90 deg, the halves cannot meet"))
+    excluded.append("exactness: the chain's error is its discretisation (O(a^2)), finite "
+                    "stretching stiffness and finite loading speed, not a tolerance")
+    return {"included": included, "excluded": excluded, "contacts": ["substrate"]
+            + (["self"] if ch.self_contact else [])}
+
+
+def run_chain(scene, progress=None) -> Result:
+    """The scene on the paper's discrete chain (``solver.model = "chain"``)."""
+    from .chain.dynamics import ChainRun, Options
+    scene = load_scene(scene)
+    sim = ChainRun(scene, Options(**scene.chain), progress=progress).run()
+    solver = {"model": "chain", **scene.chain, "dt_used": sim.dt, "steps": sim.steps,
+              "simulated_time": sim.steps * sim.dt, "methods_used": ["chain"]}
+    return Result(scene=scene, points=Points(sim.rows), events=sim.events,
+                  status=sim.status, message=sim.message,
+                  model=f"chain ({sim.chain.n} nodes, damped explicit dynamics)",
+                  effects=_chain_effects(scene, sim), solver=solver,
+                  wall_time=sim.wall_time,
+                  _states=[(sim.chain, z) for z in sim.states],
+                  _shape_fn=lambda st, n: (st[1].real.copy(), st[1].imag.copy()))
+
+
 def run(scene, progress=None) -> Result:
     """Follow a scene's loading path; see ``Result`` for what comes back.
 
@@ -108,6 +157,8 @@ def run(scene, progress=None) -> Result:
     (0, 'pinned')
     """
     scene = load_scene(scene)
+    if scene.model == "chain":
+        return run_chain(scene, progress)
     model, name, effects, contacts = build_model(scene)
     drv = Driver(model, scene.path, scene.tol, progress=progress,
                  fallback=(scene.method == "auto"), contacts=contacts,

@@ -51,15 +51,24 @@ SCHEMA = {
     "contact.self": (bool, True, "stop where the arch touches itself (checked for phi > 90 deg)"),
     "solver.method": (str, "auto", "collocation | shooting | auto"),
     "solver.tol": (float, 1e-8, f"one tolerance for discretisation and corrector, in [{TOL_RANGE[0]:g}, {TOL_RANGE[1]:g}]"),
-    "solver.model": (str, "auto", "auto (half arch while the scene is symmetric) | half | full"),
+    "solver.model": (str, "auto", "auto (half arch while the scene is symmetric) | half | full "
+                     "| chain (the paper's discrete chain with damped dynamics, [chain])"),
     "solver.follow": (str, "bifurcating", "at a branch point: bifurcating (switch onto the new "
                       "branch) | symmetric (stay, e.g. to reproduce the paper)"),
+    "chain.nodes": (int, 41, "number of nodes N, odd (a node at the centre), >= 5"),
+    "chain.stretch": (float, 1e4, "stretching stiffness EA L^2/B of the inter-node springs, > 0"),
+    "chain.dt": (float, 0.0, "time step in L^2 sqrt(rho/B); 0: half the explicit stability limit"),
+    "chain.damping": (float, 2.0, "viscous damping gamma (force -gamma rho v per length), >= 0"),
+    "chain.rate": (float, 0.02, "loading speed d(dy)/dt between waypoints, > 0"),
+    "chain.settle": (float, 1e-5, "out-of-balance force (relative) the chain settles to at each "
+                     "waypoint, > 0"),
+    "chain.samples": (int, 60, "rows recorded per leg of the path, >= 1"),
 }
-SECTIONS = {"arch", "ends", "load", "contact", "solver"}
+SECTIONS = {"arch", "ends", "load", "contact", "solver", "chain"}
 END_KEYS = ("support", "mu", "k")
 INDENTERS = ("held", "free")
 PROTOCOLS = ("quasistatic", "arclength")
-MODELS = ("auto", "half", "full")
+MODELS = ("auto", "half", "full", "chain")
 FOLLOWS = ("bifurcating", "symmetric")
 
 
@@ -79,6 +88,7 @@ class Scene:
     tol: float = 1e-8
     model: str = "auto"
     follow: str = "bifurcating"
+    chain: dict = field(default_factory=dict)
     name: str = ""
     description: str = ""
     source: str = field(default="<dict>", compare=False)
@@ -193,6 +203,53 @@ def _end(f: dict, side: str) -> dict:
     return out
 
 
+def _chain(f: dict, out: dict) -> dict:
+    """The [chain] options, with defaults; only for solver.model = 'chain'."""
+    keys = [k for k in SCHEMA if k.startswith("chain.")]
+    given = [k for k in keys if k in f]
+    if out["model"] != "chain":
+        if given:
+            raise ValueError(f"{given[0]} applies to solver.model = 'chain' only")
+        return {}
+    for key, val, why in (("load.control", "displacement", "the chain's indenter imposes "
+                           "the displacement, as in the paper"),
+                          ("load.protocol", "quasistatic", "the chain's dynamics snap by "
+                           "themselves"),
+                          ("solver.method", "auto", "the chain has its own time stepping")):
+        if out[key.split(".")[1]] != val:
+            raise ValueError(f"{key} must be {val!r} with solver.model = 'chain': {why}")
+    opts = {}
+    for key in keys:
+        typ, default, _ = SCHEMA[key]
+        v = f.get(key, default)
+        if typ is int:
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise ValueError(f"{key} must be an integer, got {v!r}")
+        else:
+            v = _number(key, v)
+        opts[key.split(".")[1]] = v
+    if opts["nodes"] < 5 or opts["nodes"] % 2 == 0:
+        raise ValueError(f"chain.nodes must be odd and >= 5 (a node at the centre), "
+                         f"got {opts['nodes']}")
+    if opts["nodes"] > 2001:
+        raise ValueError(f"chain.nodes must be <= 2001, got {opts['nodes']}")
+    for key in ("stretch", "rate", "settle"):
+        if not opts[key] > 0:
+            raise ValueError(f"chain.{key} must be > 0, got {opts[key]!r}")
+    for key in ("dt", "damping"):
+        if opts[key] < 0:
+            raise ValueError(f"chain.{key} must be >= 0, got {opts[key]!r}")
+    if opts["samples"] < 1:
+        raise ValueError(f"chain.samples must be >= 1, got {opts['samples']}")
+    from .chain.model import Chain
+    limit = Chain(math.radians(out["phi_deg"]), opts["nodes"], opts["stretch"]).stable_dt(1.0)
+    if opts["dt"] > limit:
+        raise ValueError(f"chain.dt = {opts['dt']:g} is above the explicit stability limit "
+                         f"{limit:.3g} for chain.nodes = {opts['nodes']} and chain.stretch = "
+                         f"{opts['stretch']:g}")
+    return opts
+
+
 def load_scene(src) -> Scene:
     """Read and validate a scene from a TOML file path or a dict."""
     if isinstance(src, Scene):
@@ -286,6 +343,7 @@ def load_scene(src) -> Scene:
         raise ValueError("load.indenter = 'free' with both ends free to slide leaves the full "
                          "arch no horizontal restraint (a rigid translation): hold the "
                          "indenter, or give an end friction, a spring or a pin")
+    out["chain"] = _chain(f, out)
     if out["method"] == "collocation" and (out["model"] == "full" or not sym):
         raise ValueError("solver.method = 'collocation' is available on the half arch only; "
                          "use 'shooting' or 'auto' for this scene")

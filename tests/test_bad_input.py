@@ -12,7 +12,7 @@ from elastica_bvp import load_scene
 from elastica_bvp.scene import SCHEMA, SECTIONS
 
 BASE = {"arch": {"phi_deg": 110.0}, "ends": {"support": "friction", "mu": 0.4},
-        "load": {"path": [0.0, 0.3]}, "contact": {}, "solver": {}}
+        "load": {"path": [0.0, 0.3]}, "contact": {}, "solver": {}, "chain": {}}
 
 # wrong values for each kind of key: a value of another type, and for numbers the
 # non-finite ones
@@ -21,6 +21,7 @@ WRONG = {
     str: [1, 1.5, True, ["friction"], {"a": 1}, "no-such-option"],
     bool: ["yes", 1, 0.0, [True]],
     list: ["0, 0.3", 0.3, {"a": 1}, [0.0], [0.0, "x"], [0.0, math.nan], [0.0, math.inf]],
+    int: ["41", 41.0, True, [41], -3, math.nan],
 }
 FREE_TEXT = ("name", "description")   # any string is fine there
 
@@ -33,6 +34,8 @@ def with_key(key, value):
     sect, name = key.split(".", 1)
     if key == "ends.k":                 # k applies with spring ends only
         sc["ends"] = {"support": "spring"}
+    if sect == "chain":                 # chain options apply to the chain model only
+        sc["solver"]["model"] = "chain"
     sc[sect][name] = value
     return sc
 

@@ -109,6 +109,13 @@ def test_examples_run_coarse(path):
 
     from elastica_bvp import run
     raw = tomllib.loads(path.read_text())
+    if raw.get("solver", {}).get("model") == "chain":
+        raw["chain"]["nodes"] = 9                   # coarse: the fewest nodes that snap
+        r = run(raw)
+        assert r.success, r.message
+        settled = r.points["settled"] == True       # noqa: E712 (an object column)
+        assert settled.any() and max(r.points["residual"][settled]) <= 1e-5
+        return
     raw.setdefault("solver", {})["tol"] = 1e-5      # coarse: the examples must run, fast
     r = run(raw)
     assert r.success, r.message

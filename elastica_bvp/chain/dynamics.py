@@ -1,0 +1,350 @@
+"""Damped explicit dynamics of the chain under a quasi-static indentation (paper Sec. II A).
+
+Time stepping: semi-implicit (symplectic) Euler, v += dt F/m, z += dt v, with
+viscous damping -gamma m v against the ground. Explicit, as in the paper, and
+stable below ``Chain.stable_dt``.
+
+Friction: Amontons-Coulomb at every node in contact (normal force N > 0), with
+an exact zero-velocity stick rule (Karnopp's model with its band collapsed to
+v = 0): a node at rest stays at rest while the rest of its horizontal force
+|F_x| <= mu N, and friction then cancels F_x exactly; otherwise it slides under
+-mu N sign(v), and it sticks again (v set to 0) when a step would reverse its
+velocity. Why this rule: it gives true sticking with explicit steps. The common
+regularised law mu N tanh(v/v_eps) creeps under any load below mu N, and over
+10^5 - 10^6 steps that creep would turn a pinned arch into a slowly unfolding one.
+
+Loading: the indented node's height follows the waypoints at ``rate`` (its
+horizontal position is held, or free). The loading pauses while the chain
+moves much faster than the loading drives it (kinetic energy above that of
+ten times the loading speed): a snap then plays out at fixed dy, as the exact
+solver's snap rule assumes, and its force drop is measured between the pause
+and the resumption. At each waypoint the chain is held until its out-of-balance
+force falls below ``settle`` (relative to the force scale), so waypoint rows are
+equilibria; rows in between are taken on the fly.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import Chain
+
+KE_CHECK = 20          # steps between kinetic-energy checks (cheap enough, fine enough)
+PAUSE_SPEED = 10.0     # pause the loading above this multiple of the loading speed
+RESUME_SPEED = 1.0     # resume below this multiple
+DROP = 0.05            # a pause whose force falls by more than this fraction is a snap
+MAX_SETTLE = 200.0     # time units allowed to settle at a waypoint
+RAMP = 2.0             # time units over which the loading speed ramps up from rest and
+                       # back down to rest at a waypoint: an impulsive start shakes the
+                       # unloaded ends loose, and an abrupt stop releases the damping lag
+                       # all at once, so that slipping ends slide past the quasi-static state
+
+
+@dataclass
+class Options:
+    """The scene's [chain] table; see scene.SCHEMA for what each one means."""
+    nodes: int = 41
+    stretch: float = 1e4
+    dt: float = 0.0          # 0: automatic, half the explicit stability limit
+    damping: float = 2.0
+    rate: float = 0.02
+    settle: float = 1e-5
+    samples: int = 60
+
+
+class ChainRun:
+    """One simulation of a scene on the chain; fills rows, events and states."""
+
+    def __init__(self, scene, opts: Options, progress=None):
+        self.scene, self.opts, self.progress = scene, opts, progress
+        phi = scene.phi
+        self.chain = ch = Chain(phi, opts.nodes, opts.stretch,
+                                self_contact=scene.self_contact and scene.phi_deg > 90.0)
+        self.dt = opts.dt or ch.stable_dt()
+        if self.dt > ch.stable_dt(1.0):
+            raise ValueError(f"chain.dt = {self.dt:g} is above the explicit stability limit "
+                             f"{ch.stable_dt(1.0):.3g} for these nodes and stretch")
+        n = ch.n
+        self.c = int(round((scene.s_e + 1.0) / ch.a))
+        self.c = min(max(self.c, 1), n - 2)
+        self.s_c = -1.0 + self.c * ch.a
+        self.z0 = ch.rest_shape()
+        self.mu = np.zeros(n)
+        self.fixed = np.zeros(n, dtype=bool)
+        self.spring = {}
+        self.ends = {"left": 0, "right": n - 1}
+        self.side = {"left": np.arange(n) < self.c, "right": np.arange(n) > self.c}
+        for end, idx in self.ends.items():
+            sup = getattr(scene, end)
+            kind = sup["support"]
+            if kind == "friction":
+                self.mu[self.side[end]] = sup["mu"]
+            elif kind == "pinned":
+                self.fixed[idx] = True
+            elif kind == "clamped":
+                self.fixed[[idx, idx + (1 if end == "left" else -1)]] = True
+            elif kind == "spring":
+                self.spring[end] = sup["k"]
+        self.free_x = scene.indenter == "free"
+        self._skip, self._dmin = 0, None
+        self.rows, self.events, self.states = [], [], []
+        self.status, self.message = 0, ""
+        self.steps = 0
+        from ..linear import K_pin
+        h = (1 - math.cos(phi)) / phi
+        self.fscale = 0.1 * float(K_pin(phi)) * h
+
+    # -- one batch of steps ----------------------------------------------------------
+    def _forces(self, z, v):
+        ch = self.chain
+        F = ch.elastic_forces(z)
+        N = ch.wall_forces(z)
+        F += 1j * N
+        if ch.self_contact:
+            # the closest non-neighbours cannot come nearer than a before ``_skip``
+            # steps at the current top speed: check only then
+            if self._skip <= 0:
+                Fc, self._dmin = ch.contact_forces(z)
+                F += Fc
+                vmax = float(np.max(np.abs(v))) + 1e-12
+                self._skip = int(min(100, max(0.0, self._dmin - ch.a) / (2 * vmax * self.dt)))
+            self._skip -= 1
+        for end, k in self.spring.items():
+            i = self.ends[end]
+            F[i] -= k * (z[i].real - self.z0[i].real)
+        return F, N
+
+    def _step(self, z, v, dy, rate_now, nsteps):
+        """nsteps explicit steps; returns z, v, dy and keeps the last step's forces."""
+        dt, m, g = self.dt, self.chain.mass, self.opts.damping
+        mu, fixed, c = self.mu, self.fixed, self.c
+        yc0, xc0 = self.z0[c].imag, self.z0[c].real
+        dt_m = dt / m
+        for _ in range(nsteps):
+            F, N = self._forces(z, v)
+            Fd = F - g * m * v
+            vn = v + dt_m * Fd
+            fr = np.zeros(len(z))
+            # Amontons-Coulomb at the (few) nodes in contact with friction
+            for i in np.flatnonzero(N * mu):
+                vx, Fx, fm = v[i].real, Fd[i].real, mu[i] * N[i]
+                if vx == 0.0:
+                    if abs(Fx) <= fm:             # stays stuck: friction cancels Fx
+                        fr[i], vxn = -Fx, 0.0
+                    else:                          # starts to slide against mu N
+                        fr[i] = -math.copysign(fm, Fx)
+                        vxn = dt_m[i] * (Fx + fr[i])
+                else:
+                    fr[i] = -math.copysign(fm, vx)
+                    vxn = vx + dt_m[i] * (Fx + fr[i])
+                    if vxn * vx < 0.0:             # a step would reverse it: it sticks
+                        vxn = 0.0
+                vn[i] = vxn + 1j * vn[i].imag
+            vn[fixed] = 0.0
+            dy += rate_now * dt
+            vn[c] = (vn[c].real if self.free_x else 0.0) - 1j * rate_now
+            v = vn
+            z = z + dt * v
+            z[c] = (z[c].real if self.free_x else xc0) + 1j * (yc0 - dy)
+        self.steps += nsteps
+        self._last = (F, N, fr, self._dmin)
+        return z, v, dy
+
+    # -- observation -------------------------------------------------------------------
+    def observe(self, z, v, dy):
+        F, N, fr, dmin = self._last
+        c, n = self.c, self.chain.n
+        obs = {"dy": float(dy), "P": float(F[c].imag),
+               "Q": float(-F[c].real) if not self.free_x else 0.0, "x_p": float(z[c].real)}
+        oob = F + fr          # out-of-balance force without damping
+        oob[self.fixed] = 0.0
+        oob[c] = 0.0 if not self.free_x else oob[c].real
+        obs["residual"] = float(np.sum(np.abs(oob)) / max(abs(obs["P"]), self.fscale))
+        for end, idx in self.ends.items():
+            out = 1.0 if end == "right" else -1.0
+            side = self.side[end]
+            fx = float(np.sum(fr[side])) * out
+            fy = float(np.sum(N[side]))
+            R = -(F[self.fixed & side]).sum() if np.any(self.fixed & side) else 0.0
+            if end in self.spring:
+                fx += -self.spring[end] * (z[idx].real - self.z0[idx].real) * out
+            fx += float(np.real(R)) * out
+            fy += float(np.imag(R))
+            kind = getattr(self.scene, end)["support"]
+            vout = v[idx].real * out
+            if kind in ("pinned", "clamped"):
+                state = kind
+            elif fy <= 0.0:
+                state = "lifted"
+            elif kind == "spring":
+                state = "spring"
+            elif kind == "frictionless" or self.mu[idx] == 0.0:
+                state = "sliding_free"
+            else:
+                state = "stuck" if vout == 0.0 else ("slip_out" if vout > 0 else "slip_in")
+            obs.update({f"fx_{end}": fx, f"fy_{end}": fy,
+                        f"dx_{end}": float((z[idx].real - self.z0[idx].real) * out),
+                        f"state_{end}": state})
+        obs["theta_end"] = float(-np.angle(z[-1] - z[-2]))   # clockwise from +x
+        obs["dmin"] = dmin
+        obs["ke"] = float(0.5 * np.sum(self.chain.mass * np.abs(v) ** 2))
+        obs["touching"] = [int(i) for i in np.nonzero(N > 0)[0] if i not in (0, n - 1)]
+        return obs
+
+    def record(self, z, v, dy, **info):
+        o = self.observe(z, v, dy)
+        row = {"dy": o["dy"], "P": o["P"], "Q": o["Q"], "x_p": o["x_p"],
+               "theta_end": o["theta_end"], "model": "chain", "method": "chain",
+               "residual": o["residual"], "ke": o["ke"]}
+        for end in ("left", "right"):
+            for k in ("fx", "fy", "dx", "state"):
+                row[f"{k}_{end}"] = o[f"{k}_{end}"]
+        for k in ("fx", "fy", "dx", "state"):
+            row[k] = row[f"{k}_right"]
+        row.update(info)
+        self._events_from(o)
+        self.rows.append(row)
+        self.states.append(z.copy())
+        return o
+
+    def _event(self, kind, o, **extra):
+        ev = {"kind": kind, "dy": float(o["dy"]), "P": float(o["P"]), "fx": o["fx_right"],
+              "fy": o["fy_right"], "dx": o["dx_right"], "located": "to the sample spacing"}
+        ev.update(extra)
+        self.events.append(ev)
+
+    def _events_from(self, o):
+        prev = self.rows[-1] if self.rows else None
+        if prev is not None:
+            for end in ("left", "right"):
+                a, b = prev[f"state_{end}"], o[f"state_{end}"]
+                if a == "stuck" and b.startswith("slip"):
+                    self._event("stick_to_slip", o, end=end, direction=b)
+                elif a.startswith("slip") and b == "stuck":
+                    self._event("slip_to_stick", o, end=end)
+        if o["touching"] and not any(e["kind"] == "substrate_contact" for e in self.events):
+            s = -1.0 + o["touching"][0] * self.chain.a
+            self._event("substrate_contact", o, s=s, followed=True)
+        if (o["dmin"] is not None and o["dmin"] < self.chain.a
+                and not any(e["kind"] == "self_contact" for e in self.events)):
+            self._event("self_contact", o, distance=o["dmin"], followed=True)
+
+    # -- the protocol ----------------------------------------------------------------
+    def run(self):
+        t0 = time.perf_counter()
+        path = list(self.scene.path)
+        z, v, dy = self.z0.copy(), np.zeros(self.chain.n, dtype=complex), 0.0
+        self._last = (np.zeros(self.chain.n, complex), np.zeros(self.chain.n),
+                      np.zeros(self.chain.n), None)
+        z, v, dy = self._step(z, v, dy, 0.0, 1)
+        self.record(z, v, dy)
+        rate, dt = self.opts.rate, self.dt
+        ke_pause = 0.5 * 2.0 * (PAUSE_SPEED * rate) ** 2
+        ke_resume = 0.5 * 2.0 * (RESUME_SPEED * rate) ** 2
+        loaded = False
+        t_go = 0.0                            # when the loading last started from rest
+        for i, target in enumerate(path[1:], start=1):
+            peak = self.observe(z, v, dy)     # the largest force of this leg so far
+            sign = 1.0 if target > dy else -1.0
+            # the loading comes to rest only where it must: at a reversal or the end;
+            # a waypoint on the way is passed at speed (stopping there would let
+            # slipping ends slide past the quasi-static state, see RAMP)
+            stop = i == len(path) - 1 or (path[i + 1] - target) * sign < 0
+            spacing = abs(target - dy) / self.opts.samples
+            next_sample = dy + sign * spacing
+            while sign * (target - dy) > 0:
+                speed = self._speed(abs(target - dy), self.steps * dt - t_go, stop)
+                left = abs(target - dy) / (speed * dt)
+                k = int(min(KE_CHECK, max(1, math.ceil(left))))
+                z, v, dy = self._step(z, v, dy, sign * min(speed, abs(target - dy) / (k * dt)), k)
+                if sign * (target - dy) < 1e-12 * max(1.0, abs(target)):
+                    dy = target               # arrived (up to rounding)
+                o = self.observe(z, v, dy)
+                if not np.all(np.isfinite(z)):
+                    return self._end(-3, "The chain blew up (non-finite positions): reduce "
+                                         "chain.dt.", t0)
+                if o["ke"] > ke_pause:
+                    z, v, ok = self._snap(z, v, dy, peak, ke_resume)
+                    peak = self.observe(z, v, dy)
+                    if not ok:
+                        return self._end(-2, "A dynamic transient did not settle within "
+                                             f"{MAX_SETTLE:g} time units.", t0)
+                    continue
+                if sign * (dy - next_sample) >= 0 and sign * (target - dy) > 0.5 * spacing:
+                    self.record(z, v, dy)
+                    next_sample += sign * spacing
+                    loaded = loaded or o["P"] > self.fscale
+                    # a hop during a snap's aftermath is not a lift-off: only a chain
+                    # moving no faster than the loading can have lifted off
+                    if loaded and o["ke"] < ke_resume and self._lifted(self.rows[-1]):
+                        self._event("lift_off", o, end="both")
+                        return self._end(1, "The run ended at lift-off: the contact force "
+                                            "returned to zero.", t0)
+                if sign * o["P"] > sign * peak["P"]:
+                    peak = o
+                if self.progress:
+                    self.progress(dy, len(self.rows))
+            dy = target
+            self.record(z, v, dy, waypoint=True)          # on arrival, still moving
+            if stop:
+                z, v, ok = self._hold(z, v, dy)
+                self.record(z, v, dy, waypoint=True, settled=ok)
+                t_go = self.steps * dt
+                if not ok:
+                    return self._end(-1, f"The chain did not settle to {self.opts.settle:g} "
+                                         f"at waypoint dy = {target:g} within {MAX_SETTLE:g} "
+                                         "time units.", t0)
+        return self._end(0, "The loading path was followed to its last waypoint.", t0)
+
+    def _speed(self, remaining, t, stop):
+        """Loading speed: up from rest over RAMP, at ``rate``, then, if the loading
+        stops at this waypoint, down at constant deceleration to rest there (never
+        below 1e-3 rate: it must arrive)."""
+        rate = self.opts.rate
+        up = min(1.0, t / RAMP + 0.05)
+        down = math.sqrt(2.0 * remaining / (rate * RAMP)) if stop else 1.0
+        return rate * max(min(up, down, 1.0), 1e-3)
+
+    def _lifted(self, row):
+        return any(row[f"state_{e}"] == "lifted" for e in ("left", "right"))
+
+    def _hold(self, z, v, dy):
+        """Integrate at fixed dy until the out-of-balance force is below settle."""
+        t_end = self.steps * self.dt + MAX_SETTLE
+        while self.steps * self.dt < t_end:
+            z, v, dy = self._step(z, v, dy, 0.0, 200)
+            if self.observe(z, v, dy)["residual"] < self.opts.settle:
+                return z, v, True
+        return z, v, False
+
+    def _snap(self, z, v, dy, peak, ke_resume):
+        """A dynamic transient at fixed dy; a snap if the force drops from the peak of
+        the leg. The snap's ``dy_snap`` is where the force peaked (the onset of the
+        instability, the exact solver's snap point); ``dy_landing`` is where the
+        loading paused: the unstable slip grows from rest, slowly at first, while
+        the loading goes on."""
+        t_end = self.steps * self.dt + MAX_SETTLE
+        while self.steps * self.dt < t_end:
+            z, v, dy = self._step(z, v, dy, 0.0, KE_CHECK)
+            after = self.observe(z, v, dy)
+            if after["ke"] < ke_resume:
+                break
+        else:
+            return z, v, False
+        if peak["P"] - after["P"] > DROP * abs(peak["P"]):
+            self._event("snap", after, cause="dynamic", dy_snap=peak["dy"], dy_landing=dy,
+                        P_before=peak["P"], P_after=after["P"],
+                        dx_before=peak["dx_right"], dx_after=after["dx_right"],
+                        force_drop=peak["P"] - after["P"], ends_slipping=["left", "right"],
+                        dx_left_before=peak["dx_left"], dx_left_after=after["dx_left"],
+                        dx_right_before=peak["dx_right"], dx_right_after=after["dx_right"])
+            self.record(z, v, dy, landing=True)
+        return z, v, True
+
+    def _end(self, status, message, t0):
+        self.status, self.message = status, message
+        self.wall_time = time.perf_counter() - t0
+        return self

@@ -1,0 +1,100 @@
+"""The paper's discrete chain (issue 6) against the exact elastica.
+
+References are exact-solver runs (tol 1e-10). The chain's error is its
+discretisation, O(a^2) with a = 2/(N - 1), plus a stretching error O(f/EA)
+(EA = 1e4 by default: ~0.4 % in P here) and a loading-speed lag; the
+tolerances below follow from those, measured on N = 9, 17, 33."""
+import math
+
+import numpy as np
+import pytest
+
+from elastica_bvp import load_scene, run
+
+PHI = 110.0
+
+
+def exact(ends, path):
+    return run({"arch": {"phi_deg": PHI}, "ends": ends, "load": {"path": path},
+                "solver": {"tol": 1e-10, "follow": "symmetric"}})
+
+
+def chain(ends, path, nodes, **opts):
+    return run({"arch": {"phi_deg": PHI}, "ends": ends, "load": {"path": path},
+                "solver": {"model": "chain"}, "chain": {"nodes": nodes, "samples": 4, **opts}})
+
+
+def test_chain_converges_to_the_exact_elastica_as_N_grows():
+    """Pinned ends, dy = 0.05: the error in P falls ~4x per halving of a (second
+    order), and the Richardson extrapolation of N = 17, 33 is within the
+    stretching error of the exact P."""
+    ends, path = {"support": "pinned"}, [0.0, 0.05]
+    P = exact(ends, path).points["P"][-1]
+    err = {}
+    for n in (9, 17, 33):
+        r = chain(ends, path, n, rate=0.05, damping=5.0, settle=1e-6)
+        assert r.status == 0, r.message
+        assert r.points["settled"][-1] is True
+        assert r.points["residual"][-1] < 1e-6
+        err[n] = r.points["P"][-1] / P - 1
+    assert abs(err[9]) > abs(err[17]) > abs(err[33])
+    assert 2.5 < err[17] / err[33] < 4.5
+    assert abs(err[33]) < 0.025
+    rich = (4 * (1 + err[33]) - (1 + err[17])) / 3 - 1
+    assert abs(rich) < 0.01 and abs(rich) < abs(err[33]) / 3
+
+
+def test_chain_slips_by_amontons_coulomb_like_the_exact_solver():
+    """mu = 0.2 at 110 deg unfolds from the start: the chain's ends slide outward with
+    f_x = -mu f_y exactly, and P, dx at dy = 0.05 match the exact ones to the
+    chain's error at N = 33."""
+    ends, path = {"support": "friction", "mu": 0.2}, [0.0, 0.05]
+    ex = exact(ends, path).points
+    r = chain(ends, path, 33, rate=0.01, damping=1.0, settle=1e-6)
+    assert r.status == 0, r.message
+    p = r.points
+    slipping = np.array([s == "slip_out" for s in p["state"]])
+    assert slipping.sum() >= 3
+    assert np.allclose(p["fx"][slipping] / p["fy"][slipping], -0.2, rtol=1e-9)
+    # the row on arrival at dy = 0.05 (the loading decelerating to rest), then the
+    # chain at rest there: a static state of the chain, which need not be the
+    # quasi-static one (the ends may slide on a little, and friction relax below mu)
+    arrive, rest = p.rows[-2], p.rows[-1]
+    assert arrive["dy"] == rest["dy"] == 0.05 and rest["settled"] is True
+    assert arrive["P"] == pytest.approx(ex["P"][-1], rel=0.02)
+    assert arrive["dx"] == pytest.approx(ex["dx"][-1], rel=0.01)
+    assert rest["P"] == pytest.approx(ex["P"][-1], rel=0.03)
+    assert abs(rest["fx"]) <= 0.2 * rest["fy"] * (1 + 1e-12)
+    # the right and left ends of the symmetric chain agree
+    assert p["dx_left"][-1] == pytest.approx(p["dx_right"][-1], rel=1e-6)
+
+
+def test_chain_snaps_near_the_exact_snap():
+    """mu = 0.4 at 110 deg: pinned, then a dynamic snap with a force drop; the snap's
+    dy within the N = 17 discretisation error (a few per cent) of the exact one."""
+    ends, path = {"support": "friction", "mu": 0.4}, [0.0, 0.4]
+    snaps = [e for e in exact(ends, path).events if e["kind"] == "snap"]
+    r = chain(ends, path, 17)
+    assert r.status == 0, r.message
+    csnaps = [e for e in r.events if e["kind"] == "snap"]
+    assert len(snaps) == len(csnaps) == 1
+    assert csnaps[0]["dy_snap"] == pytest.approx(snaps[0]["dy_snap"], rel=0.05)
+    assert csnaps[0]["force_drop"] > 0.5 * csnaps[0]["P_before"]
+    assert csnaps[0]["dx_after"] > 0.2 > csnaps[0]["dx_before"]
+
+
+def test_chain_keys_need_the_chain_model():
+    with pytest.raises(ValueError, match="chain.nodes applies to solver.model = 'chain' only"):
+        load_scene({"arch": {"phi_deg": 90}, "ends": {"support": "pinned"},
+                    "chain": {"nodes": 21}})
+    with pytest.raises(ValueError, match="load.control must be 'displacement'"):
+        load_scene({"arch": {"phi_deg": 90}, "ends": {"support": "pinned"},
+                    "load": {"control": "force", "path": [0, 1]}, "solver": {"model": "chain"}})
+    with pytest.raises(ValueError, match="chain.nodes must be odd"):
+        load_scene({"arch": {"phi_deg": 90}, "ends": {"support": "pinned"},
+                    "solver": {"model": "chain"}, "chain": {"nodes": 20}})
+
+
+def test_chain_time_step_above_the_stability_limit_is_refused():
+    with pytest.raises(ValueError, match="chain.dt"):
+        chain({"support": "pinned"}, [0.0, 0.01], 9, dt=0.1)
