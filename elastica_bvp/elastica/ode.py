@@ -19,10 +19,16 @@ back to the indented point, together with the variational equations in
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
+
+try:   # the lean DOP853 reads scipy's coefficient tables from a private module
+    from ..numerics import dop853
+except ImportError:   # pragma: no cover - a scipy without them: solve_ivp does it all
+    dop853 = None
 
 
 def rhs(s, y, fx, fy):
@@ -48,6 +54,25 @@ def _rhs_var(s, Y, fx, fy):
     out = np.empty(16)
     out[:4] = (ka, fx * sn + fy * c, c, -sn)
     out[4:] = dV.ravel()
+    return out
+
+
+def _rhs_var_lean(Y, fx, fy):
+    """_rhs_var with scalar trigonometry and slices: the same numbers, fewer temporaries."""
+    th = Y[0]
+    c, sn = math.cos(th), math.sin(th)
+    out = np.empty(16)
+    out[0] = Y[1]
+    out[1] = fx * sn + fy * c
+    out[2] = c
+    out[3] = -sn
+    dth = Y[4:7]
+    out[4:7] = Y[7:10]
+    np.multiply(fx * c - fy * sn, dth, out=out[7:10])
+    out[8] += sn
+    out[9] += c
+    np.multiply(-sn, dth, out=out[10:13])
+    np.multiply(-c, dth, out=out[13:16])
     return out
 
 
@@ -100,6 +125,11 @@ def shoot(phi: float, q, rtol: float, dense: bool = False, length: float = 1.0,
     """
     fx, fy = float(q[1]), float(q[2])
     Y1 = _end_state(phi, [float(q[0])], free, theta_end)
+    if not dense and dop853 is not None:
+        # the lean DOP853 (same method and numbers as solve_ivp's, ~4x less overhead)
+        Y0, nfev = dop853.integrate(lambda s, Y: _rhs_var_lean(Y, fx, fy), length, 0.0, Y1,
+                                    rtol, rtol)
+        return Shot(y0=Y0[:4].copy(), dy0=Y0[4:].reshape(4, 3).copy(), nfev=nfev)
     sol = solve_ivp(_rhs_var, (length, 0.0), Y1, method=_METHOD, rtol=rtol, atol=rtol,
                     args=(fx, fy), dense_output=dense)
     if sol.status != 0:
