@@ -108,7 +108,9 @@ def _chain_effects(scene, sim) -> dict:
                 f"indenter {scene.indenter} at node {sim.c} (s = {sim.s_c:+.4g}"
                 + (f", asked {scene.s_e:+.4g}" if abs(sim.s_c - scene.s_e) > 1e-12 else "")
                 + ")",
-                "substrate: harmonic repulsion on every node; rolling and lying contact followed"]
+                ("substrate: harmonic repulsion on every node; rolling and lying contact followed"
+                 if scene.substrate else "substrate under the end nodes only "
+                 "(contact.substrate = false)")]
     excluded = []
     for end in ("left", "right"):
         sup = getattr(scene, end)

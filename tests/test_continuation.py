@@ -19,7 +19,9 @@ def scene(phi_deg, support, path, tol=TOL, method="shooting", **ends):
 def end_slope(r):
     assert r.status == 0, r.message
     P, dy = r.points["P"][-1], r.points["dy"][-1]
-    assert dy == pytest.approx(DY_SMALL, rel=1e-6)
+    # the waypoint is located to tol in the scaled control (dy / h)
+    h = (1 - math.cos(r.scene.phi)) / r.scene.phi
+    assert dy == pytest.approx(DY_SMALL, abs=TOL * h)
     return P / dy
 
 

@@ -60,7 +60,11 @@ def test_sidesway_of_the_hinged_arch_under_a_free_indenter():
     full = run(sc(110, ends, [0, 0.1], indenter="free", model="full", follow="symmetric"))
     fb = [e for e in full.events if e["kind"] == "branch_point"]
     assert len(fb) == 1 and fb[0]["symmetry"] == "antisymmetric"
-    assert fb[0]["dy"] == pytest.approx(bps[0]["dy"], abs=10 * TOL)
+    # The full arch is symmetric only up to its integration error eps (its halves are
+    # shot separately), which unfolds the pitchfork: the bordered determinant's root
+    # moves by O(sqrt(eps)), eps ~ rtol = 1e-2 tol (observed: 4.5e-7). The half arch
+    # is symmetric by construction and has no such shift.
+    assert fb[0]["dy"] == pytest.approx(bps[0]["dy"], abs=math.sqrt(1e-2 * TOL))
     # well before the frictional snap of the paper (dy = 0.32, P = 26.3) ...
     assert bps[0]["dy"] < 0.15 and bps[0]["P"] < 15
     # ... and the asymmetric branch is much softer than the symmetric one

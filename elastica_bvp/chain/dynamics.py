@@ -90,6 +90,11 @@ class ChainRun:
                 self.spring[end] = sup["k"]
         self.free_x = scene.indenter == "free"
         self._skip, self._dmin = 0, None
+        # contact.substrate = false: no substrate below the arch, only under its ends
+        self.wall_mask = None
+        if not scene.substrate:
+            self.wall_mask = np.zeros(n)
+            self.wall_mask[[0, -1]] = 1.0
         self.rows, self.events, self.states = [], [], []
         self.status, self.message = 0, ""
         self.steps = 0
@@ -102,6 +107,8 @@ class ChainRun:
         ch = self.chain
         F = ch.elastic_forces(z)
         N = ch.wall_forces(z)
+        if self.wall_mask is not None:
+            N = N * self.wall_mask
         F += 1j * N
         if ch.self_contact:
             # the closest non-neighbours cannot come nearer than a before ``_skip``
@@ -280,13 +287,16 @@ class ChainRun:
                     # a hop during a snap's aftermath is not a lift-off: only a chain
                     # moving no faster than the loading can have lifted off
                     if loaded and o["ke"] < ke_resume and self._lifted(self.rows[-1]):
-                        self._event("lift_off", o, end="both")
+                        lifted = [e for e in ("left", "right")
+                                  if self.rows[-1][f"state_{e}"] == "lifted"]
+                        self._event("lift_off", o, end=lifted[0] if len(lifted) == 1
+                                    else "both")
                         return self._end(1, "The run ended at lift-off: the contact force "
                                             "returned to zero.", t0)
+                    if self.progress:
+                        self.progress(dy, len(self.rows))
                 if sign * o["P"] > sign * peak["P"]:
                     peak = o
-                if self.progress:
-                    self.progress(dy, len(self.rows))
             dy = target
             self.record(z, v, dy, waypoint=True)          # on arrival, still moving
             if stop:
