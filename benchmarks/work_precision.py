@@ -42,20 +42,23 @@ def scene(ends, phi, path, tol, method):
             "solver": {"tol": tol, "method": method, "follow": "symmetric"}}
 
 
-def chain_scene(ends, phi, path, nodes, stretch=1e4, dt_factor=1.0):
+def chain_scene(ends, phi, path, nodes, stretch=1e4, dt_factor=1.0, rate=0.02):
     from elastica_bvp.chain.model import Chain
     dt = 0.0 if dt_factor == 1.0 else dt_factor * Chain(math.radians(phi), nodes,
                                                         stretch).stable_dt()
     return {"arch": {"phi_deg": phi}, "ends": ends, "load": {"path": path},
             "solver": {"model": "chain"},
-            "chain": {"nodes": nodes, "stretch": stretch, "dt": dt, "samples": 10}}
+            "chain": {"nodes": nodes, "stretch": stretch, "dt": dt, "rate": rate,
+                      "samples": 10}}
 
 
-# chain variants (label, nodes, stretch EA, dt factor); the extra ones on one scene
-CHAIN = [("N=17", 17, 1e4, 1.0), ("N=33", 33, 1e4, 1.0), ("N=65", 65, 1e4, 1.0)]
-CHAIN_EXTRA = {"110deg hinge-hinge": [("N=33, dt/2", 33, 1e4, 0.5),
-                                      ("N=65, EA=1e5", 65, 1e5, 1.0),
-                                      ("N=129, EA=1e5", 129, 1e5, 1.0)]}
+# chain variants (label, nodes, stretch EA, dt factor, loading rate); the extra ones
+# on one scene: a halved time step, stiffer springs, and a 4x slower loading
+CHAIN = [("N=17", 17, 1e4, 1.0, 0.02), ("N=33", 33, 1e4, 1.0, 0.02),
+         ("N=65", 65, 1e4, 1.0, 0.02)]
+CHAIN_EXTRA = {"110deg hinge-hinge": [("N=33, dt/2", 33, 1e4, 0.5, 0.02),
+                                      ("N=65, EA=1e5", 65, 1e5, 1.0, 0.02),
+                                      ("N=65, EA=1e5, rate/4", 65, 1e5, 1.0, 0.005)]}
 
 
 def measure(sc, memory=True):
@@ -111,15 +114,15 @@ def main():
                 print(f"{name:22s} {method:11s} tol {tol:.0e}  err_P {err:.2e}  "
                       f"t {wall:.2f}s", flush=True)
         variants = CHAIN[:2] if args.quick else CHAIN + CHAIN_EXTRA.get(name, [])
-        for label, nodes, stretch, dtf in variants:
-            r, wall, _ = measure(chain_scene(ends, phi, path, nodes, stretch, dtf), memory=False)
+        for label, nodes, stretch, dtf, rate in variants:
+            r, wall, _ = measure(chain_scene(ends, phi, path, nodes, stretch, dtf, rate),
+                                 memory=False)
             err = float(np.nanmax(np.abs(at_waypoints(r, path) / Pref - 1)))
             s, s0 = snap_dy(r), snap_dy(ref)
             serr = abs(s - s0) if (s is not None and s0 is not None) else None
             rows.append((name, "chain", label, err, serr, wall, float("nan"), len(r.points),
                          "", agree))
-            key = (name, "chain" if (stretch, dtf) == (1e4, 1.0) else "chain, EA=1e5"
-                   if stretch != 1e4 else "chain, dt/2")
+            key = (name, "chain" if "," not in label else "chain," + label.split(",", 1)[1])
             curves.setdefault(key, []).append((wall, err))
             print(f"{name:22s} chain       {label:14s} err_P {err:.2e}  t {wall:.2f}s "
                   f"({r.solver['steps']} steps, status {r.status})", flush=True)

@@ -119,17 +119,19 @@ class Driver:
         """d(name)/d(sigma) along the scaled tangent t."""
         return float(prob.gradient(u, name) @ (t * prob.scale))
 
+    @staticmethod
+    def _end_forces(obs, end):
+        return {"fx": obs[f"fx_{end}"], "fy": obs[f"fy_{end}"]}
+
     def _end_events(self, prob):
         ev = []
         for end in prob.ends:
             sup, mode = prob.supports[end], prob.modes[end]
             obs = prob.observe
             if sup.has_friction and mode == "stuck":
-                mu = sup.mu
-                ev.append(Event(f"slip_out:{end}", lambda u, t, e=end, mu=mu:
-                                mu * obs(u)[f"fy_{e}"] + obs(u)[f"fx_{e}"], -1))
-                ev.append(Event(f"slip_in:{end}", lambda u, t, e=end, mu=mu:
-                                mu * obs(u)[f"fy_{e}"] - obs(u)[f"fx_{e}"], -1))
+                for slip in ("slip_out", "slip_in"):
+                    ev.append(Event(f"{slip}:{end}", lambda u, t, e=end, sl=slip, sp=sup:
+                                    sp.friction_margin(self._end_forces(obs(u), e))[sl], -1))
             sgn = slip_sign(mode)
             if sgn:
                 ev.append(Event(f"slip_to_stick:{end}", lambda u, t, e=end, sgn=sgn:
@@ -174,10 +176,12 @@ class Driver:
                 if not (sup.has_friction and prob.modes[end] == "stuck"):
                     continue
                 i_fx, i_fy = self._force_index(prob, end)
-                for slip, g, gp in (("slip_out", sup.mu * obs[f"fy_{end}"] + obs[f"fx_{end}"],
-                                     sup.mu * t[i_fy] * prob.scale[i_fy] + t[i_fx] * prob.scale[i_fx]),
-                                    ("slip_in", sup.mu * obs[f"fy_{end}"] - obs[f"fx_{end}"],
-                                     sup.mu * t[i_fy] * prob.scale[i_fy] - t[i_fx] * prob.scale[i_fx])):
+                margin = sup.friction_margin(self._end_forces(obs, end))
+                # the margins are linear in the forces: their rates along t, likewise
+                rate = sup.friction_margin({"fx": t[i_fx] * prob.scale[i_fx],
+                                            "fy": t[i_fy] * prob.scale[i_fy]})
+                for slip in ("slip_out", "slip_in"):
+                    g, gp = margin[slip], rate[slip]
                     # on the cone's edge: exactly (the stress-free start) or just past it
                     # (a located event). A margin that is merely small is no edge: the
                     # friction event catches the crossing, located, if it comes.

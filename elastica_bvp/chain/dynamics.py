@@ -55,6 +55,10 @@ class Options:
     samples: int = 60
 
 
+def z_dot_y(v, mask):
+    return v[mask].imag
+
+
 class ChainRun:
     """One simulation of a scene on the chain; fills rows, events and states."""
 
@@ -90,6 +94,8 @@ class ChainRun:
                 self.spring[end] = sup["k"]
         self.free_x = scene.indenter == "free"
         self._skip, self._dmin = 0, None
+        self._cw = 2.0 * np.sqrt(ch.kw * ch.mass)      # critical damping of a contact
+        self._cs = 2.0 * np.sqrt(ch.ks * ch.a / 2)     # ... and of one spring
         # contact.substrate = false: no substrate below the arch, only under its ends
         self.wall_mask = None
         if not scene.substrate:
@@ -106,7 +112,20 @@ class ChainRun:
     def _forces(self, z, v):
         ch = self.chain
         F = ch.elastic_forces(z)
+        # Kelvin-Voigt damping of the stiff springs, critical for one spring: the
+        # axial oscillations carry the rocking that a sliding end's friction and
+        # contact would otherwise pump up (seen at N = 65); statics are unchanged
+        u, w = z[1:] - z[:-1], v[1:] - v[:-1]
+        Td = self._cs * ((u.real * w.real + u.imag * w.imag) / (u.real ** 2 + u.imag ** 2)) * u
+        F[:-1] += Td
+        F[1:] -= Td
         N = ch.wall_forces(z)
+        touch = N > 0.0
+        if touch.any():
+            # a critically damped contact: without it a sliding end chatters on the
+            # stiff penalty wall (hops, friction lost, P noisy by ~10 % at N = 65);
+            # statics are unchanged, and the force stays compressive
+            N[touch] = np.maximum(N[touch] - self._cw[touch] * z_dot_y(v, touch), 0.0)
         if self.wall_mask is not None:
             N = N * self.wall_mask
         F += 1j * N
@@ -264,9 +283,14 @@ class ChainRun:
             next_sample = dy + sign * spacing
             while sign * (target - dy) > 0:
                 speed = self._speed(abs(target - dy), self.steps * dt - t_go, stop)
+                # full steps at the loading speed, then one partial step onto the
+                # waypoint: slowing a whole batch down would jerk the indenter
                 left = abs(target - dy) / (speed * dt)
-                k = int(min(KE_CHECK, max(1, math.ceil(left))))
-                z, v, dy = self._step(z, v, dy, sign * min(speed, abs(target - dy) / (k * dt)), k)
+                if left >= 1.0:
+                    k, now = int(min(KE_CHECK, math.floor(left))), speed
+                else:
+                    k, now = 1, abs(target - dy) / dt
+                z, v, dy = self._step(z, v, dy, sign * now, k)
                 if sign * (target - dy) < 1e-12 * max(1.0, abs(target)):
                     dy = target               # arrived (up to rounding)
                 o = self.observe(z, v, dy)
