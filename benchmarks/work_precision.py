@@ -4,7 +4,8 @@ For each scene and tolerance, the error in P at fixed dy (waypoints, so every ru
 has points exactly there) and in the snap location, against a reference at
 tol 1e-12 (shooting) that is itself checked against collocation at tol 1e-10.
 Also wall time and peak Python memory (tracemalloc). Writes a markdown table to
-stdout and benchmarks/work_precision.md, and a log-log plot (error vs time) to
+stdout and benchmarks/work_precision.md (and a compact one, the README's, to
+work_precision_compact.md), and a log-log plot (error vs time) to
 benchmarks/work_precision.png.
 
     python benchmarks/work_precision.py [--quick]
@@ -142,6 +143,7 @@ def main():
         if len(c) > 2 and np.ptp(np.log10(e)) > 0:
             slope = np.polyfit(-np.log10(e), np.log(t), 1)[0]
             growth.append(f"- {n}, {m}: x{math.exp(slope):.2f} in time per extra digit")
+    growth = [g for g in growth if ", chain" not in g]   # the chain has no tol to fit
     for (n, m), c in curves.items():
         t = {tol: w for (nn, mm, tol, err, serr, w, *_r) in rows if nn == n and mm == m}
         if "1e-04" in t and "1e-10" in t:
@@ -165,6 +167,13 @@ def main():
             ratio.append(f"- {n}: no chain run reached 1e-3 in P (best {best_chain[3]:.1e} with "
                          f"{best_chain[2]}, {best_chain[5]:.1f} s, x{best_chain[5] / min(exact_t):.0f} "
                          f"the exact solver's {min(exact_t):.2f} s at 1e-3 or better)")
+    compact = ["| scene | method | tol / chain | max rel. error in P | error in dy_snap | wall [s] |",
+               "| --- | --- | --- | --- | --- | --- |"]
+    for (n, m, tol, err, serr, wall, *_r) in rows:
+        if m == "chain" or tol in ("1e-04", "1e-06", "1e-08", "1e-10"):
+            compact.append(f"| {n} | {m} | {tol} | {err:.1e} | "
+                           f"{'' if serr is None else f'{serr:.1e}'} | {wall:.2f} |")
+    (HERE / "work_precision_compact.md").write_text("\n".join(compact) + "\n")
     text = "\n".join(lines) + "\n\nCost per extra digit (fit of log time vs digits):\n\n" + \
         "\n".join(growth) + "\n\nExact solver vs the chain at equal error:\n\n" + \
         "\n".join(ratio) + f"\n\nMachine: {machine}\n"

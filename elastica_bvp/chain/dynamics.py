@@ -361,10 +361,12 @@ class ChainRun:
         loading paused: the unstable slip grows from rest, slowly at first, while
         the loading goes on."""
         t_end = self.steps * self.dt + MAX_SETTLE
-        while self.steps * self.dt < t_end:
+        calm = 0.0          # how long the chain has been slow: a turning point of an
+        while self.steps * self.dt < t_end:     # oscillation is slow for an instant only
             z, v, dy = self._step(z, v, dy, 0.0, KE_CHECK)
             after = self.observe(z, v, dy)
-            if after["ke"] < ke_resume:
+            calm = calm + KE_CHECK * self.dt if after["ke"] < ke_resume else 0.0
+            if calm >= RAMP:
                 break
         else:
             return z, v, False
