@@ -1,0 +1,56 @@
+"""Exact solver vs the chain at equal error (issue 6: >= 10^3x at 1e-3 in P).
+
+The hinge-hinge 110 deg scene of work_precision.py, the chain at N = 97 and 129 with
+EA = 1e5 (the finer and stiffer it must be for 1e-3), against the exact solver's
+fastest run at 1e-3 or better (shooting at tol 1e-3). Error: max relative error in P
+at the waypoints, against shooting at tol 1e-12. Prints a table and appends its rows
+to RESULTS.md. About 15 minutes.
+
+    python benchmarks/chain_equal_error.py
+"""
+import os
+import pathlib
+import platform
+import time
+
+import numpy as np
+
+from work_precision import WAYPOINTS, at_waypoints, chain_scene, scene
+
+from elastica_bvp import run
+
+HERE = pathlib.Path(__file__).resolve().parent
+ENDS = {"support": "pinned"}
+
+
+def timed(sc):
+    t0 = time.perf_counter()
+    r = run(sc)
+    return r, time.perf_counter() - t0
+
+
+def main():
+    ref, _ = timed(scene(ENDS, 110, WAYPOINTS, 1e-12, "shooting"))
+    Pref = at_waypoints(ref, WAYPOINTS)
+    ex, t_ex = timed(scene(ENDS, 110, WAYPOINTS, 1e-3, "shooting"))
+    e_ex = float(np.nanmax(np.abs(at_waypoints(ex, WAYPOINTS) / Pref - 1)))
+    rows = [("exact, shooting tol 1e-3", e_ex, t_ex, "")]
+    for n in (97, 129):
+        r, t = timed(chain_scene(ENDS, 110, WAYPOINTS, n, 1e5))
+        e = float(np.nanmax(np.abs(at_waypoints(r, WAYPOINTS) / Pref - 1)))
+        rows.append((f"chain N={n}, EA=1e5", e, t, f"x{t / t_ex:.0f}"))
+        print(f"N={n}: error {e:.2e} in {t:.0f} s", flush=True)
+    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    print("| model | max rel. error in P | wall [s] | time / exact |")
+    print("| --- | --- | --- | --- |")
+    for m, e, t, ratio in rows:
+        print(f"| {m} | {e:.1e} | {t:.2f} | {ratio} |")
+    print(f"\nMachine: {machine}")
+    with open(HERE / "RESULTS.md", "a") as fh:
+        for m, e, t, ratio in rows[1:]:
+            fh.write(f"| equal error, 110 deg hinge-hinge: {m} | 1 process | {t:.0f} s | "
+                     f"error {e:.1e} | exact at 1e-3: {t_ex:.2f} s, {ratio} | {machine} |\n")
+
+
+if __name__ == "__main__":
+    main()
