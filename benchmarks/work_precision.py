@@ -77,12 +77,14 @@ def measure(sc, memory=True):
     return r, wall, peak
 
 
-def at_waypoints(r, path):
+def at_waypoints(r, path, tol=1e-8):
+    """P at each waypoint; a run lands on a waypoint to its tol (in dy/h <= 1), so a
+    coarse run's point may sit up to ~tol away: that offset is part of its error."""
     out = []
     for w in path[1:]:
         d = np.abs(r.points["dy"] - w)
         i = int(np.argmin(d))
-        out.append(r.points["P"][i] if d[i] < 1e-6 else np.nan)
+        out.append(r.points["P"][i] if d[i] < max(1e-6, 10 * tol) else np.nan)
     return np.array(out)
 
 
@@ -105,7 +107,7 @@ def main():
         for method in ("shooting", "collocation"):
             for tol in tols:
                 r, wall, peak = measure(scene(ends, phi, path, tol, method))
-                err = float(np.nanmax(np.abs(at_waypoints(r, path) / Pref - 1)))
+                err = float(np.nanmax(np.abs(at_waypoints(r, path, tol) / Pref - 1)))
                 s, s0 = snap_dy(r), snap_dy(ref)
                 serr = abs(s - s0) if (s is not None and s0 is not None) else None
                 nodes = int(np.nanmax(r.points["nodes"])) if method == "collocation" else ""

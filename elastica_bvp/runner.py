@@ -125,6 +125,10 @@ def _chain_effects(scene, sim) -> dict:
     else:
         excluded.append("self-avoidance: " + ("contact.self = false" if not scene.self_contact
                                              else "phi <= 90 deg, the halves cannot meet"))
+    if scene.offset and abs(sim.s_c - scene.s_e) > 0.05 * abs(scene.s_e):
+        excluded.append(f"the asked indenter position s = {scene.s_e:+.4g}: the nearest node is "
+                        f"at {sim.s_c:+.4g}; choose chain.nodes so that (s + 1)(N - 1)/2 is "
+                        "close to an integer")
     excluded.append("exactness: the chain's error is its discretisation (O(a^2)), finite "
                     "stretching stiffness and finite loading speed, not a tolerance")
     return {"included": included, "excluded": excluded, "contacts": ["substrate"]

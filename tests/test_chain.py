@@ -98,3 +98,13 @@ def test_chain_keys_need_the_chain_model():
 def test_chain_time_step_above_the_stability_limit_is_refused():
     with pytest.raises(ValueError, match="chain.dt"):
         chain({"support": "pinned"}, [0.0, 0.01], 9, dt=0.1)
+
+
+def test_an_off_node_indenter_is_reported():
+    """The chain indents its nearest node; when that is not where load.offset asks,
+    the run says so in its effects."""
+    r = run({"arch": {"phi_deg": PHI}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.01], "offset": 0.077}, "solver": {"model": "chain"},
+             "chain": {"nodes": 9, "samples": 2}})
+    assert any("nearest node is at +0" in e for e in r.effects["excluded"])
+    assert any("indenter held at node 4" in e for e in r.effects["included"])
