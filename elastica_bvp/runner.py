@@ -121,7 +121,9 @@ def _chain_effects(scene, sim) -> dict:
             excluded.append(f"friction at the {end} end: {sup['support']}"
                             + (" (mu = 0)" if sup["support"] == "friction" else ""))
     if ch.self_contact:
-        included.append("self-avoidance: harmonic repulsion between non-neighbours nearer than a")
+        included.append("self-avoidance: harmonic repulsion between non-neighbours nearer than "
+                        f"{ch.d0:.4g}" + (" (a)" if ch.d0 == ch.a else " (less than a: the "
+                                          "stress-free arch has pairs nearer than a)"))
     else:
         excluded.append("self-avoidance: " + ("contact.self = false" if not scene.self_contact
                                              else "phi <= 90 deg, the halves cannot meet"))

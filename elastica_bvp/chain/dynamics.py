@@ -136,7 +136,7 @@ class ChainRun:
                 Fc, self._dmin = ch.contact_forces(z)
                 F += Fc
                 vmax = float(np.max(np.abs(v))) + 1e-12
-                self._skip = int(min(100, max(0.0, self._dmin - ch.a) / (2 * vmax * self.dt)))
+                self._skip = int(min(100, max(0.0, self._dmin - ch.d0) / (2 * vmax * self.dt)))
             self._skip -= 1
         for end, k in self.spring.items():
             i = self.ends[end]
@@ -254,7 +254,7 @@ class ChainRun:
         if o["touching"] and not any(e["kind"] == "substrate_contact" for e in self.events):
             s = -1.0 + o["touching"][0] * self.chain.a
             self._event("substrate_contact", o, s=s, followed=True)
-        if (o["dmin"] is not None and o["dmin"] < self.chain.a
+        if (o["dmin"] is not None and o["dmin"] < self.chain.d0
                 and not any(e["kind"] == "self_contact" for e in self.events)):
             self._event("self_contact", o, distance=o["dmin"], followed=True)
 

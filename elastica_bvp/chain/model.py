@@ -9,8 +9,9 @@ arch s in [-1, 1] is cut into N - 1 segments of rest length a = 2/(N - 1):
   turning angle between neighbouring segments and psi_0 = a Phi the natural one;
   the end nodes carry no bending term, so the ends are moment-free;
 * substrate: harmonic repulsion (k_w/2) min(y, 0)^2 on every node;
-* self-avoidance: harmonic repulsion (k_c/2) (a - d)^2 between nodes at distance
-  d < a that are at least three apart along the chain; only where it can happen.
+* self-avoidance: harmonic repulsion (k_c/2) (d0 - d)^2 between nodes at distance
+  d < d0 that are at least three apart along the chain, d0 = a (or 0.9 times the
+  closest such pair of the stress-free arch, if nearer); only where it can happen.
 
 Positions are complex numbers z = x + i y. Both stretching and bending act along
 segments, so all elastic forces come from one segment vector T_j (the tension
@@ -44,6 +45,10 @@ class Chain:
         if self_contact:
             i, j = np.triu_indices(n, k=3)
             self._pi, self._pj = i, j
+            # contact radius: a, or less where the stress-free arch already has
+            # non-neighbours nearer than a (a deep arch on few nodes: its ends)
+            z0 = self.rest_shape()
+            self.d0 = min(self.a, 0.9 * float(np.min(np.abs(z0[i] - z0[j]))))
 
     def rest_shape(self) -> np.ndarray:
         """The stress-free polygon: segment j's tangent is -Phi s_j at its midpoint s_j,
@@ -94,7 +99,7 @@ class Chain:
         d = z[self._pi] - z[self._pj]
         r = np.abs(d)
         dmin = float(r.min())
-        over = self.a - r
+        over = self.d0 - r
         hit = over > 0
         F = np.zeros(self.n, dtype=complex)
         if np.any(hit):
