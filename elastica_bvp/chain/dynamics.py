@@ -55,10 +55,6 @@ class Options:
     samples: int = 60
 
 
-def z_dot_y(v, mask):
-    return v[mask].imag
-
-
 class ChainRun:
     """One simulation of a scene on the chain; fills rows, events and states."""
 
@@ -125,7 +121,7 @@ class ChainRun:
             # a critically damped contact: without it a sliding end chatters on the
             # stiff penalty wall (hops, friction lost, P noisy by ~10 % at N = 65);
             # statics are unchanged, and the force stays compressive
-            N[touch] = np.maximum(N[touch] - self._cw[touch] * z_dot_y(v, touch), 0.0)
+            N[touch] = np.maximum(N[touch] - self._cw[touch] * v[touch].imag, 0.0)
         if self.wall_mask is not None:
             N = N * self.wall_mask
         F += 1j * N
@@ -185,7 +181,8 @@ class ChainRun:
         c, n = self.c, self.chain.n
         obs = {"dy": float(dy), "P": float(F[c].imag),
                "Q": float(-F[c].real) if not self.free_x else 0.0, "x_p": float(z[c].real)}
-        oob = F + fr          # out-of-balance force without damping
+        oob = F + fr          # out-of-balance force without the damping to ground (the
+                              # spring and contact dashpots act only while moving)
         oob[self.fixed] = 0.0
         oob[c] = 0.0 if not self.free_x else oob[c].real
         obs["residual"] = float(np.sum(np.abs(oob)) / max(abs(obs["P"]), self.fscale))
