@@ -45,14 +45,15 @@ RAMP = 2.0             # time units over which the loading speed ramps up from r
 
 @dataclass
 class Options:
-    """The scene's [chain] table; see scene.SCHEMA for what each one means."""
-    nodes: int = 41
-    stretch: float = 1e4
-    dt: float = 0.0          # 0: automatic, half the explicit stability limit
-    damping: float = 2.0
-    rate: float = 0.02
-    settle: float = 1e-5
-    samples: int = 60
+    """The scene's [chain] table, every key filled: its defaults and meanings live in
+    one place, scene.SCHEMA."""
+    nodes: int
+    stretch: float
+    dt: float          # 0: automatic, half the explicit stability limit
+    damping: float
+    rate: float
+    settle: float
+    samples: int
 
 
 class ChainRun:
