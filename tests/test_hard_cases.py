@@ -243,7 +243,7 @@ def test_collocation_recheck_detects_a_wrong_solution():
     from elastica_bvp.numerics.collocation import defect
     res = run(_hanging("collocation", [0, 20]))
     prob, u = res._states[-1]
-    sol = [s for v, s in prob.corrector._recent if np.array_equal(v, u)][-1]
+    sol = prob.corrector.solution_at(u)
     assert defect(prob._fun, sol, sol.p) <= 1e-8
     y = sol.y.copy()
     y[1, len(sol.x) // 2:] += 1e-6

@@ -108,14 +108,10 @@ class ChainRun:
     # -- one batch of steps ----------------------------------------------------------
     def _forces(self, z, v):
         ch = self.chain
-        F = ch.elastic_forces(z)
         # Kelvin-Voigt damping of the stiff springs, critical for one spring: the
         # axial oscillations carry the rocking that a sliding end's friction and
         # contact would otherwise pump up (seen at N = 65); statics are unchanged
-        u, w = z[1:] - z[:-1], v[1:] - v[:-1]
-        Td = self._cs * ((u.real * w.real + u.imag * w.imag) / (u.real ** 2 + u.imag ** 2)) * u
-        F[:-1] += Td
-        F[1:] -= Td
+        F = ch.elastic_forces(z, v, self._cs)
         N = ch.wall_forces(z)
         touch = N > 0.0
         if touch.any():
@@ -218,8 +214,9 @@ class ChainRun:
         obs["touching"] = [int(i) for i in np.nonzero(N > 0)[0] if i not in (0, n - 1)]
         return obs
 
-    def record(self, z, v, dy, **info):
-        o = self.observe(z, v, dy)
+    def record(self, z, v, dy, o=None, **info):
+        """A row of the state (z, v, dy); ``o`` its observation, if already made."""
+        o = self.observe(z, v, dy) if o is None else o
         row = {"dy": o["dy"], "P": o["P"], "Q": o["Q"], "x_p": o["x_p"],
                "theta_end": o["theta_end"], "model": "chain", "method": "chain",
                "residual": o["residual"], "ke": o["ke"]}
@@ -303,7 +300,7 @@ class ChainRun:
                                              f"{MAX_SETTLE:g} time units.", t0)
                     continue
                 if sign * (dy - next_sample) >= 0 and sign * (target - dy) > 0.5 * spacing:
-                    self.record(z, v, dy)
+                    self.record(z, v, dy, o)
                     next_sample += sign * spacing
                     loaded = loaded or o["P"] > self.fscale
                     # a hop during a snap's aftermath is not a lift-off: only a chain

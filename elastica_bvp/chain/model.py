@@ -74,8 +74,10 @@ class Chain:
         return self.bending_energy(z) + self.stretch_energy(z)
 
     # -- forces --------------------------------------------------------------------
-    def elastic_forces(self, z) -> np.ndarray:
-        """-grad of stretching + bending energy, as complex forces on the nodes."""
+    def elastic_forces(self, z, v=None, dashpot: float = 0.0) -> np.ndarray:
+        """-grad of stretching + bending energy, as complex forces on the nodes;
+        with velocities v, plus a Kelvin-Voigt dashpot of that coefficient on every
+        spring (an along-segment force too: the same pass assembles it)."""
         u = z[1:] - z[:-1]
         l2 = u.real * u.real + u.imag * u.imag
         w = u[1:] * u[:-1].conjugate()
@@ -83,7 +85,11 @@ class Chain:
         c = self._c                            # dE_b / d(phi_j), phi_j = arg(u_j)
         c[0], c[-1] = m[0], -m[-1]
         np.subtract(m[1:], m[:-1], out=c[1:-1])
-        T = (self.ks * (1.0 - self.a / np.sqrt(l2)) + 1j * c / l2) * u
+        k = self.ks * (1.0 - self.a / np.sqrt(l2))
+        if dashpot:
+            du = v[1:] - v[:-1]
+            k = k + dashpot * (u.real * du.real + u.imag * du.imag) / l2
+        T = (k + 1j * c / l2) * u
         F = self._F
         F[0] = T[0]
         np.subtract(T[1:], T[:-1], out=F[1:-1])

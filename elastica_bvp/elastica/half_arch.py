@@ -218,10 +218,9 @@ class HalfArchCollocation(HalfArch):
         re-check is not). See ``collocation.defect``."""
         from ..numerics.collocation import defect
         u = np.asarray(u, dtype=float)
-        match = [sol for v, sol in self.corrector._recent if np.array_equal(v, u)]
-        if not match:
+        sol = self.corrector.solution_at(u)
+        if sol is None:
             return super().verified_residual(u)
-        sol = match[-1]
         bc = self._bc(sol.y[:, 0], sol.y[:, -1], sol.p)
         return max(defect(self._fun, sol, sol.p, rtol=max(self.rtol * 1e-2, 3e-14)),
                    float(np.max(np.abs(bc))))

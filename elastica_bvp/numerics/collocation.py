@@ -62,6 +62,11 @@ class Corrector:
         u, sol = min(self._recent, key=lambda r: np.linalg.norm(r[0] - u_pred))
         return self.x, sol.sol(self.x)
 
+    def solution_at(self, u):
+        """The stored solve_bvp solution whose scalar unknowns are exactly u, or None."""
+        match = [sol for v, sol in self._recent if np.array_equal(v, u)]
+        return match[-1] if match else None
+
     def correct(self, u_pred, t, scale):
         """Solve the BVP with the arclength row t.((u - u_pred)/scale) = 0."""
         b = self.bvp
