@@ -43,9 +43,13 @@ def build_model(scene):
         why = ("off-centre load" if scene.offset else
                "different ends" if scene.left != scene.right else "asked for")
         name = f"full_arch ({why})"
+    model.shots = scene.shots
     included = ["elastica: exact inextensible; moment-free ends with natural curvature phi/L"
                 + ("; clamped ends keep their angle" if any(s.kind == "clamped"
                                                            for s in sups.values()) else "")]
+    included.append("shots: closed form (Jacobi elliptic functions), DOP853 where it refuses; "
+                    "every point re-checked by DOP853" if scene.shots == "closed" else
+                    "shots: DOP853 with variational equations (solver.shots = 'integrate')")
     excluded = []
     ends = ("left", "right") if not half else ("both",)
     for label in ends:
@@ -181,7 +185,8 @@ def run(scene, progress=None) -> Result:
     solver = {"method": scene.method, "tol": scene.tol, "model": scene.model,
               "follow": scene.follow,
               "methods_used": sorted({r["method"] for r in drv.points}),
-              "integrator_rtol": model.rtol, "steps": drv.steps}
+              "integrator_rtol": model.rtol, "steps": drv.steps,
+              "shots": scene.shots, "shot_counts": dict(model.shot_counts)}
     return Result(scene=scene, points=Points(drv.points), events=drv.events,
                   status=drv.status, message=drv.message, model=name,
                   effects=effects, solver=solver, wall_time=drv.wall_time,

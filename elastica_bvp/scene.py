@@ -53,6 +53,9 @@ SCHEMA = {
     "solver.tol": (float, 1e-8, f"one tolerance for discretisation and corrector, in [{TOL_RANGE[0]:g}, {TOL_RANGE[1]:g}]"),
     "solver.model": (str, "auto", "auto (half arch while the scene is symmetric) | half | full "
                      "| chain (the paper's discrete chain with damped dynamics, [chain])"),
+    "solver.shots": (str, "closed", "closed (Jacobi elliptic functions: cost independent of tol; "
+                     "DOP853 takes over on the pendulum's separatrix) | integrate (DOP853 for "
+                     "every shot)"),
     "solver.follow": (str, "bifurcating", "at a branch point: bifurcating (switch onto the new "
                       "branch) | symmetric (stay, e.g. to reproduce the paper)"),
     "chain.nodes": (int, 41, "number of nodes N, odd (a node at the centre), >= 5"),
@@ -68,6 +71,7 @@ SECTIONS = {"arch", "ends", "load", "contact", "solver", "chain"}
 END_KEYS = ("support", "mu", "k")
 INDENTERS = ("held", "free")
 PROTOCOLS = ("quasistatic", "arclength")
+SHOTS = ("closed", "integrate")
 MODELS = ("auto", "half", "full", "chain")
 FOLLOWS = ("bifurcating", "symmetric")
 
@@ -88,6 +92,7 @@ class Scene:
     tol: float = 1e-8
     model: str = "auto"
     follow: str = "bifurcating"
+    shots: str = "closed"
     chain: dict = field(default_factory=dict)
     name: str = ""
     description: str = ""
@@ -331,6 +336,7 @@ def load_scene(src) -> Scene:
     out["tol"] = tol
     out["model"] = _choice("solver.model", f.get("solver.model", "auto"), MODELS)
     out["follow"] = _choice("solver.follow", f.get("solver.follow", "bifurcating"), FOLLOWS)
+    out["shots"] = _choice("solver.shots", f.get("solver.shots", "closed"), SHOTS)
     sym = offset == 0.0 and out["left"] == out["right"]
     if out["model"] == "half" and not sym:
         raise ValueError("solver.model = 'half' needs a symmetric scene (load.offset = 0 and "

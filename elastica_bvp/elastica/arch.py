@@ -39,13 +39,13 @@ class Segment:
         """The end's free parameter on the stress-free arc: theta = phi or kappa = phi."""
         return self.phi
 
-    def shoot(self, q, rtol):
+    def shoot(self, q, rtol, method="closed"):
         return ode.shoot(self.phi, q, rtol, length=self.length, free=self.free,
-                         theta_end=self.phi)
+                         theta_end=self.phi, method=method)
 
-    def shape(self, q, rtol, n):
+    def shape(self, q, rtol, n, method="closed"):
         return ode.shape(self.phi, q, rtol=rtol, n=n, length=self.length, free=self.free,
-                         theta_end=self.phi)
+                         theta_end=self.phi, method=method)
 
 
 class ArchModel:
@@ -55,6 +55,8 @@ class ArchModel:
     method = "shooting"
     ends: tuple = ()
     symmetric = False
+    # "closed" (pendulum.py, the integrator where it refuses) or "integrate"
+    shots = "closed"
 
     def __init__(self, phi, supports: dict, control, tol, modes=None, dx_stick=None):
         self.phi, self.supports, self.control, self.tol = phi, dict(supports), control, tol
@@ -76,6 +78,13 @@ class ArchModel:
         self.fh = max(self.f, min(self.f * abs(float(fx_over_fy_pinned(phi))), FH_CAP))
         self.lam_scale = self.a if control == DISPLACEMENT else 2 * self.f
         self._cache = {}
+        # shots by method; with_modes' copies share it, so it counts a whole run
+        self.shot_counts = {"closed": 0, "integrate": 0, "verify": 0}
+
+    def _shoot(self, seg, q, rtol, method=None):
+        shot = seg.shoot(q, rtol, method or self.shots)
+        self.shot_counts[shot.method] += 1
+        return shot
 
     # -- modes ------------------------------------------------------------------
     def with_modes(self, modes=None, dx_stick=None):
@@ -95,21 +104,21 @@ class ArchModel:
         return self.fh
 
     # -- evaluation ------------------------------------------------------------------
-    def evaluate(self, u, rtol=None):
+    def evaluate(self, u, rtol=None, method=None):
         """Observables and their gradients in u at the point u (cached)."""
         rtol = self.rtol if rtol is None else rtol
-        key = (tuple(np.asarray(u, dtype=float)), rtol)
+        key = (tuple(np.asarray(u, dtype=float)), rtol, method)
         hit = self._cache.get(key)
         if hit is None:
-            obs, g = self._evaluate(np.asarray(u, dtype=float), rtol)
+            obs, g = self._evaluate(np.asarray(u, dtype=float), rtol, method)
             hit = ({k: float(v) for k, v in obs.items()}, g)
             if len(self._cache) > 64:
                 self._cache.clear()
             self._cache[key] = hit
         return hit
 
-    def residual_jacobian(self, u, rtol=None):
-        obs, g = self.evaluate(u, rtol)
+    def residual_jacobian(self, u, rtol=None, method=None):
+        obs, g = self.evaluate(u, rtol, method)
         rows = self._equations(obs, g)
         return np.array([r[0] for r in rows]), np.vstack([r[1] for r in rows])
 
@@ -124,8 +133,9 @@ class ArchModel:
         return obs[c] - obs["lam"], g[c] - g["lam"]
 
     def verified_residual(self, u) -> float:
-        """Residual re-evaluated by an independent, 100x tighter integration."""
-        G, _ = self.residual_jacobian(u, rtol=max(self.rtol * 1e-2, 3e-14))
+        """Residual re-evaluated by an independent method: DOP853 integration,
+        100x tighter than the corrector's, whichever method the corrector shot with."""
+        G, _ = self.residual_jacobian(u, rtol=max(self.rtol * 1e-2, 3e-14), method="verify")
         return float(np.max(np.abs(G / self.residual_scale)))
 
     def observe(self, u) -> dict:

@@ -63,6 +63,7 @@ class FullArch(ArchModel):
         full = cls(half.phi, {"left": sup, "right": sup}, half.control, half.tol, 0.0,
                    half.indenter, modes={e: half.modes["right"] for e in ENDS},
                    dx_stick={e: half.dx_stick["right"] for e in ENDS})
+        full.shots, full.shot_counts = half.shots, half.shot_counts
         q = np.asarray(u_half[:3], dtype=float)
         return full, np.concatenate([q, q, [0.0, u_half[3]]])
 
@@ -99,9 +100,9 @@ class FullArch(ArchModel):
             sym = "none"
         return v / np.linalg.norm(v), sym
 
-    def _evaluate(self, u, rtol):
-        R = self.seg["right"].shoot(u[0:3], rtol)
-        L = self.seg["left"].shoot(u[3:6], rtol)
+    def _evaluate(self, u, rtol, method=None):
+        R = self._shoot(self.seg["right"], u[0:3], rtol, method)
+        L = self._shoot(self.seg["left"], u[3:6], rtol, method)
         x_p = u[6]
         obs = {"theta_R0": R.y0[0], "theta_L0": L.y0[0], "kappa_R0": R.y0[1],
                "kappa_L0": L.y0[1], "z_R": R.y0[3], "z_L": L.y0[3],
@@ -146,7 +147,7 @@ class FullArch(ArchModel):
         rtol = rtol or max(self.rtol, 1e-10)
         out = {}
         for end, sl, sign in (("right", slice(0, 3), 1.0), ("left", slice(3, 6), -1.0)):
-            s, th, ka, x, z = self.seg[end].shape(u[sl], rtol, n)
+            s, th, ka, x, z = self.seg[end].shape(u[sl], rtol, n, self.shots)
             x_end = sign * (self.x0 + obs[f"dx_{end}"])
             out[end] = (s, th, x_end + sign * x, z)
         return out
@@ -156,7 +157,7 @@ class FullArch(ArchModel):
         from .half_arch import _simpson
         e = 0.0
         for end, sl in (("right", slice(0, 3)), ("left", slice(3, 6))):
-            s, th, ka, x, z = self.seg[end].shape(u[sl], max(self.rtol, 1e-12), n)
+            s, th, ka, x, z = self.seg[end].shape(u[sl], max(self.rtol, 1e-12), n, self.shots)
             e += 0.5 * _simpson((ka - self.phi) ** 2, s)
         return float(e)
 

@@ -72,10 +72,10 @@ class HalfArch(ArchModel):
     # collocation takes over; None disables the check (explicit shooting, collocation).
     max_amplification = None
 
-    def _evaluate(self, u, rtol):
-        shot = self.seg.shoot(u[:3], rtol)
+    def _evaluate(self, u, rtol, method=None):
+        shot = self._shoot(self.seg, u[:3], rtol, method)
         y0, d0 = shot.y0, shot.dy0
-        if self.max_amplification is not None:
+        if self.max_amplification is not None and shot.method != "verify":
             amp = float(np.max(np.abs(d0 * self.scale[:3])))
             if amp > self.max_amplification:
                 raise FloatingPointError(
@@ -132,7 +132,7 @@ class HalfArch(ArchModel):
 
     # -- shapes and contact -------------------------------------------------------------
     def _half_shape(self, u, n, rtol=None):
-        s, th, ka, x, z = self.seg.shape(u[:3], rtol or max(self.rtol, 1e-10), n)
+        s, th, ka, x, z = self.seg.shape(u[:3], rtol or max(self.rtol, 1e-10), n, self.shots)
         xe = self.x0 + float(self.observe(u)["dx_right"])    # right end's abscissa
         return s, th, xe + x, z
 
@@ -153,7 +153,7 @@ class HalfArch(ArchModel):
 
     def energy(self, u, n: int = 401) -> float:
         """Bending energy of the whole arch, 2 * int_0^1 (kappa - phi)^2 / 2 ds (B = 1)."""
-        s, th, ka, x, z = self.seg.shape(u[:3], max(self.rtol, 1e-12), n)
+        s, th, ka, x, z = self.seg.shape(u[:3], max(self.rtol, 1e-12), n, self.shots)
         return float(_simpson((ka - self.phi) ** 2, s))
 
     def shape(self, u, n: int = 101):
@@ -164,10 +164,11 @@ class HalfArch(ArchModel):
     def as_collocation(self, u) -> "HalfArchCollocation":
         """The same problem corrected by collocation, seeded with the solution at u."""
         from ..numerics.collocation import Corrector
-        s, th, ka, x, z = self.seg.shape(u[:3], self.rtol, 201)
+        s, th, ka, x, z = self.seg.shape(u[:3], self.rtol, 201, self.shots)
         new = HalfArchCollocation(self.phi, self.support, self.control, self.tol, self.mode,
                                   self.dx_stick["right"], indenter=self.indenter)
         new.max_amplification = None
+        new.shots, new.shot_counts = self.shots, self.shot_counts
         new.corrector = Corrector(new._bvp, s, np.vstack([th, ka, x, z]), self.tol)
         return new
 

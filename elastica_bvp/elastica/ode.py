@@ -13,9 +13,15 @@ constant along the segment since no load acts between s = 0 and s = 1; theta
 is measured clockwise from +x, as in the paper. The end is moment-free:
 ``kappa(1) = phi`` (the natural curvature).
 
-The shooting map integrates from the end, where all but ``theta(1)`` is known,
-back to the indented point, together with the variational equations in
-``q = (theta_L, f_x, f_y)``: a smooth map with an exact Jacobian.
+The shooting map goes from the end, where all but ``theta(1)`` is known,
+back to the indented point, with its Jacobian in ``q = (theta_L, f_x, f_y)``.
+Two independent methods compute it:
+
+* ``"closed"``: the Jacobi-elliptic solution of pendulum.py, whose cost does
+  not depend on the tolerance (the default wherever it vouches for itself);
+* ``"integrate"``: DOP853 on the elastica and its variational equations, to
+  ``rtol``. It takes over where the closed form refuses (the pendulum's
+  separatrix), and it re-checks every reported point (``verified_residual``).
 """
 from __future__ import annotations
 
@@ -24,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
+
+from . import pendulum
 
 try:   # the lean DOP853 reads scipy's coefficient tables from a private module
     from ..numerics import dop853
@@ -76,6 +84,13 @@ def _rhs_var_lean(Y, fx, fy):
     return out
 
 
+def _rhs_lean(Y, fx, fy):
+    """rhs for one state, with scalar trigonometry (the verification shots)."""
+    th = Y[0]
+    c, sn = math.cos(th), math.sin(th)
+    return np.array((Y[1], fx * sn + fy * c, c, -sn))
+
+
 @dataclass(frozen=True)
 class Shot:
     """End of one shooting integration from s = 1 back to s = 0.
@@ -89,6 +104,7 @@ class Shot:
     dy0: np.ndarray
     nfev: int
     sol: object = None
+    method: str = "integrate"
 
 
 # DOP853 is the cheapest explicit pair at the tight tolerances we use; the
@@ -115,16 +131,31 @@ def _end_state(phi: float, q, free: str, theta_end: float):
     return Y1
 
 
+# "verify": integrate the state alone, for a residual (dy0 is NaN: no Jacobian)
+METHODS = ("closed", "integrate", "verify")
+
+
 def shoot(phi: float, q, rtol: float, dense: bool = False, length: float = 1.0,
-          free: str = "theta", theta_end: float = 0.0) -> Shot:
-    """Integrate a segment of the given length from its end back to the load point.
+          free: str = "theta", theta_end: float = 0.0, method: str = "closed") -> Shot:
+    """Shoot a segment of the given length from its end back to the load point.
 
     q = (q0, f_x, f_y), q0 being the end's free parameter (see ``_end_state``).
-    ``rtol`` is passed to the integrator, with an absolute tolerance of the same
-    size: every state is O(1) or O(phi).
+    ``method = "closed"`` tries the closed form first and integrates only where
+    it refuses; ``"integrate"`` always integrates. ``rtol`` is the integrator's,
+    with an absolute tolerance of the same size (every state is O(1) or O(phi)).
     """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     fx, fy = float(q[1]), float(q[2])
     Y1 = _end_state(phi, [float(q[0])], free, theta_end)
+    if method == "closed" and not dense:
+        got = pendulum.shot(Y1[:2], 0 if free == "theta" else 1, fx, fy, length)
+        if got is not None:
+            return Shot(y0=got[0], dy0=got[1], nfev=0, method="closed")
+    if method == "verify" and not dense and dop853 is not None:
+        Y0, nfev = dop853.integrate(lambda s, Y: _rhs_lean(Y, fx, fy), length, 0.0, Y1[:4],
+                                    rtol, rtol)
+        return Shot(y0=Y0, dy0=np.full((4, 3), np.nan), nfev=nfev, method="verify")
     if not dense and dop853 is not None:
         # the lean DOP853 (same method and numbers as solve_ivp's, ~4x less overhead)
         Y0, nfev = dop853.integrate(lambda s, Y: _rhs_var_lean(Y, fx, fy), length, 0.0, Y1,
@@ -136,16 +167,22 @@ def shoot(phi: float, q, rtol: float, dense: bool = False, length: float = 1.0,
         raise FloatingPointError(f"shooting integration failed: {sol.message}")
     Y0 = sol.y[:, -1]
     return Shot(y0=Y0[:4].copy(), dy0=Y0[4:].reshape(4, 3).copy(), nfev=sol.nfev,
-                sol=sol.sol if dense else None)
+                sol=sol.sol if dense else None, method="integrate")
 
 
 def shape(phi: float, q, rtol: float = 1e-10, n: int = 201, length: float = 1.0,
-          free: str = "theta", theta_end: float = 0.0):
+          free: str = "theta", theta_end: float = 0.0, method: str = "closed"):
     """Shape of a segment from the load point (s = 0) to its end (s = length):
     arrays s, theta, kappa, x, z, with x and z measured from the end."""
+    if method not in METHODS[:2]:
+        raise ValueError(f"method must be one of {METHODS[:2]}, got {method!r}")
     fx, fy = float(q[1]), float(q[2])
     Y1 = _end_state(phi, [float(q[0])], free, theta_end)[:4]
     s = np.linspace(length, 0.0, n)
+    if method == "closed":
+        th, ka, x, z, ok = pendulum.flow(Y1[0], Y1[1], fx, fy, s[::-1] - length)
+        if np.all(ok):
+            return s[::-1].copy(), th, ka, x, z
     sol = solve_ivp(rhs, (length, 0.0), Y1, method=_METHOD, rtol=rtol,
                     atol=rtol, args=(fx, fy), t_eval=s)
     y = sol.y[:, ::-1]

@@ -1,0 +1,162 @@
+"""The elastica in closed form: Kirchhoff's kinetic analogue, solved by Jacobi functions.
+
+Between the load point and an end the internal force is constant, and the
+elastica of ode.py, ``theta'' = f_x sin(theta) + f_y cos(theta)``, is a pendulum:
+with ``F = |f|``, ``beta = atan2(f_y, f_x)`` and ``phi = theta + beta - pi``,
+
+    phi'' = -F sin(phi),      w^2 = kappa^2 / 4 + F sin^2(phi / 2)   (conserved).
+
+``w^2 < F`` librates, ``w^2 > F`` rotates; both are Jacobi elliptic functions
+of a linear argument, so a shot costs a handful of special-function calls
+whatever the tolerance (DOP853's step count grows as tol^(-1/8)).
+
+The positions need ``int cos(phi)`` and ``int sin(phi)``. Textbook forms
+divide differences of O(1) numbers by F, which loses log10(1/F) digits on the
+nearly circular arcs of small loads. Here they are written without that
+cancellation: ``int sin^2(am) du`` is Carlson's R_D (the integral D(a|m)), and
+the sine integral is a product of sines, so the formulas hold uniformly down
+to F = 0 (a circle). Only the separatrix ``w^2 = F`` (the pendulum's
+homoclinic orbit, K -> infinity) is left to the integrator: ``valid`` says so.
+
+Derivatives for Newton come from a fourth-order central difference, evaluated
+in the same vectorised call as the point itself (13 lanes).
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy import special
+
+# Within this relative distance of the separatrix the elliptic parameter m is
+# within SEPARATRIX of 1, where K(m) and R_D diverge logarithmically and
+# accuracy degrades; such shots fall back to the integrator.
+SEPARATRIX = 1e-6
+MIN_RATE = 1e-2
+_M_MAX = 1.0 - 0.5 * SEPARATRIX    # keeps K(m) finite on refused lanes
+
+
+def _dD(a, a0, m):
+    """D(a|m) - D(a0|m), D(a|m) = int_0^a sin^2 t / sqrt(1 - m sin^2 t) dt, any real a, m < 1."""
+    full = special.elliprd(0.0, 1.0 - m, 1.0) / 3.0      # D(pi/2 | m)
+    out = 0.0
+    for x, sign in ((a, 1.0), (a0, -1.0)):
+        n = np.round(x / np.pi)
+        xr = x - n * np.pi
+        sx = np.sin(xr)
+        out = out + sign * (sx ** 3 / 3.0 * special.elliprd(np.cos(xr) ** 2, 1.0 - m * sx * sx, 1.0)
+                            + 2.0 * n * full)
+    return out
+
+
+def _librate(h0, sh, kappa0, F, w, t):
+    """sin(phi/2) = k sn(u|m), kappa = 2 w cn(u|m), u = sqrt(F) t + u0, m = k^2 = w^2/F."""
+    m = np.minimum(w * w / F, _M_MAX)
+    sF = np.sqrt(F)
+    k = np.sqrt(m)
+    a0 = np.arctan2(sh, 0.5 * kappa0 / sF)
+    sn, cn, dn, a = special.ellipj(special.ellipkinc(a0, m) + sF * t, m)
+    sa0 = np.sin(a0)
+    dn0 = np.sqrt(1.0 - m * sa0 * sa0)
+    dphi = 2.0 * (np.arctan2(k * sn, dn) - np.arctan2(k * sa0, dn0))
+    Is = 4.0 * w / F * np.sin(0.5 * (a + a0)) * np.sin(0.5 * (a - a0))
+    Ic = t - 2.0 * m / sF * _dD(a, a0, m)
+    return dphi, 2.0 * w * cn, Is, Ic
+
+
+def _rotate(h0, sh, kappa0, F, w, t):
+    """phi/2 = am(v|m), kappa = 2 sigma w dn(v|m), v = sigma w t + v0, m = 1/k^2 = F/w^2."""
+    m = np.minimum(F / (w * w), _M_MAX)
+    rate = np.where(kappa0 < 0, -w, w)
+    sn, cn, dn, a = special.ellipj(special.ellipkinc(h0, m) + rate * t, m)
+    dn0 = np.sqrt(1.0 - m * sh * sh)
+    Is = 2.0 * np.sin(a - h0) * np.sin(a + h0) / (rate * (dn + dn0))
+    Ic = t - 2.0 / rate * _dD(a, h0, m)
+    return 2.0 * (a - h0), 2.0 * rate * dn, Is, Ic
+
+
+def flow(theta0, kappa0, fx, fy, t):
+    """State after an arc length t (either sign) from (theta0, kappa0).
+
+    Arguments broadcast against each other. Returns ``theta, kappa, dx, dz,
+    valid`` with ``dx = int cos(theta)``, ``dz = -int sin(theta)`` over the
+    arc (the conventions of ode.py) and ``valid`` False where the closed form
+    does not vouch for itself (see SEPARATRIX, MIN_RATE).
+    """
+    theta0, kappa0, fx, fy, t = (np.asarray(v, dtype=float) for v in (theta0, kappa0, fx, fy, t))
+    F = np.hypot(fx, fy)
+    beta = np.arctan2(fy, fx)
+    h0 = 0.5 * (theta0 + beta - np.pi)
+    h0 = h0 - np.pi * np.round(h0 / np.pi)               # phi0 / 2 in [-pi/2, pi/2]
+    sh = np.sin(h0)
+    w2 = 0.25 * kappa0 ** 2 + F * sh * sh
+    w = np.sqrt(w2)
+    lib = w2 < F
+    # one regime for all lanes is the rule; a mix is split (the separatrix's neighbourhood)
+    if lib.all():
+        dphi, kappa, Is, Ic = _librate(h0, sh, kappa0, F, w, t)
+    elif not lib.any():
+        dphi, kappa, Is, Ic = _rotate(h0, sh, kappa0, F, w, t)
+    else:
+        args = np.broadcast_arrays(h0, sh, kappa0, F, w, t)
+        lib = np.broadcast_to(lib, args[0].shape)
+        out = [np.empty(args[0].shape) for _ in range(4)]
+        for mask, fn in ((lib, _librate), (~lib, _rotate)):
+            for o, v in zip(out, fn(*(x[mask] for x in args))):
+                o[mask] = v
+        dphi, kappa, Is, Ic = out
+    cb, sb = np.cos(beta), np.sin(beta)
+    # theta = phi + pi - beta: cos(theta) = -cos(phi - beta), sin(theta) = -sin(phi - beta)
+    dx = -(cb * Ic + sb * Is)
+    dz = cb * Is - sb * Ic
+    # a nearly straight, nearly unloaded rod (w -> 0) divides by the rate w: the
+    # integrator is exact there anyway (arches have |kappa| ~ phi where F is small)
+    valid = ((np.abs(w2 - F) > SEPARATRIX * F) & (w > MIN_RATE) & np.isfinite(dphi)
+             & np.isfinite(dx) & np.isfinite(dz))
+    return theta0 + dphi, kappa, dx, dz, valid
+
+
+# Derivatives: a sixth-order central difference with steps FD_STEP (angles,
+# curvatures) and FD_STEP * sqrt(F) (forces: the shape's phase is sqrt(F) s).
+# It balances truncation, ~h^6, against rounding, ~1e-14 / h: over random
+# shots its error is ~1e-12 typically and below 5e-11 away from the separatrix
+# (tests/test_pendulum.py). The fourth-order quotient from the same lanes
+# estimates the truncation; where the two differ by more than JAC_TOL (near
+# the separatrix, or where a large force amplifies rounding) the shot is
+# refused and the integrator does it with its variational equations.
+FD_STEP = 1e-3
+JAC_TOL = 1e-9
+_STENCIL = np.array([-3.0, -2.0, -1.0, 1.0, 2.0, 3.0])
+_W6 = np.array([-1.0, 9.0, -45.0, 45.0, -9.0, 1.0]) / 60.0
+_W4 = np.array([0.0, 1.0, -8.0, 8.0, -1.0, 0.0]) / 12.0
+_LANES = 1 + 3 * len(_STENCIL)
+# lane i > 0 steps unknown (i - 1) // 6 by _STENCIL[(i - 1) % 6]
+_OFFSETS = np.zeros((_LANES, 3))
+for _j in range(3):
+    _OFFSETS[1 + 6 * _j:7 + 6 * _j, _j] = _STENCIL
+
+
+def shot(y_end, free_index: int, fx: float, fy: float, length: float):
+    """Closed-form shot from the end (s = length) back to s = 0.
+
+    ``y_end = (theta, kappa)`` at the end; ``free_index`` (0: theta, 1: kappa)
+    says which of them is the unknown q0. Returns ``(y0, dy0)`` as ode.Shot
+    holds them (the state at s = 0 relative to the end, and its derivative in
+    (q0, f_x, f_y), shape (4, 3)), or None when the closed form cannot vouch
+    for them (a lane on the separatrix, or derivatives not within JAC_TOL).
+    """
+    sf = max(1.0, (fx * fx + fy * fy) ** 0.25)
+    h = np.array([FD_STEP, FD_STEP * sf, FD_STEP * sf])
+    lanes = np.array([y_end[free_index], fx, fy]) + _OFFSETS * h
+    if free_index == 0:
+        th, ka = lanes[:, 0], float(y_end[1])
+    else:
+        th, ka = float(y_end[0]), lanes[:, 0]
+    T, K, X, Z, ok = flow(th, ka, lanes[:, 1], lanes[:, 2], -length)
+    if not ok.all():
+        return None
+    Y = np.vstack([T, K, X, Z])                    # (4, lanes)
+    blocks = Y[:, 1:].reshape(4, 3, len(_STENCIL))
+    d6 = blocks @ _W6 / h
+    d4 = blocks @ _W4 / h
+    if np.max(np.abs(d6 - d4)) > JAC_TOL * (1.0 + np.max(np.abs(d6))):
+        return None
+    return Y[:, 0].copy(), d6

@@ -1,0 +1,138 @@
+"""The closed-form (Jacobi elliptic) shot against independent sources: the
+exact circle at F = 0, DOP853 on the elastica and its variational equations,
+and whole runs shot by the integrator alone."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from elastica_bvp import run
+from elastica_bvp.elastica import ode, pendulum
+
+REF_RTOL = 1e-13
+# DOP853's global error at rtol 1e-13 over a unit length is ~1e-12 (and its
+# floor, 100 eps); the closed form is ~1e-13 (rounding in the elliptic functions).
+VALUE_TOL = 2e-11
+
+
+def _reference(theta0, kappa0, fx, fy, t):
+    sol = solve_ivp(ode.rhs, (0.0, t), [theta0, kappa0, 0.0, 0.0], method="DOP853",
+                    rtol=REF_RTOL, atol=REF_RTOL, args=(fx, fy))
+    return sol.y[:, -1]
+
+
+def _state(rng, regime):
+    """A random state and force in the given regime (w^2 < F librates)."""
+    while True:
+        F = 10 ** rng.uniform(-8, 2.5)
+        ang = rng.uniform(-math.pi, math.pi)
+        fx, fy = F * math.cos(ang), F * math.sin(ang)
+        th, ka = rng.uniform(-4, 4), rng.uniform(-4, 4)
+        h0 = 0.5 * (th + ang - math.pi)
+        w2 = 0.25 * ka * ka + F * math.sin(h0) ** 2
+        if (w2 < F) == (regime == "librate") and abs(w2 / F - 1) > 1e-3 and w2 > 1e-4:
+            return th, ka, fx, fy
+
+
+@pytest.mark.parametrize("regime", ["librate", "rotate"])
+def test_values_match_dop853(regime):
+    rng = np.random.default_rng(11 if regime == "librate" else 12)
+    for _ in range(60):
+        th, ka, fx, fy = _state(rng, regime)
+        t = -rng.uniform(0.05, 1.0)
+        T, K, X, Z, ok = pendulum.flow(th, ka, fx, fy, t)
+        assert ok
+        ref = _reference(th, ka, fx, fy, t)
+        err = np.abs(np.array([T, K, X, Z]) - ref) / (1 + np.abs(ref))
+        assert err.max() <= VALUE_TOL, (th, ka, fx, fy, t, err)
+
+
+def test_lanes_on_both_sides_of_the_separatrix():
+    """One call whose lanes librate and rotate (as a difference stencil near
+    the separatrix does) gives each lane its own regime's answer."""
+    F, theta = 4.0, math.pi + 0.6
+    base = 4.0 * (F - F * math.sin(0.3) ** 2)
+    kappa = np.sqrt(base * (1 + np.array([-1e-2, -1e-3, 1e-3, 1e-2])))
+    T, K, X, Z, ok = pendulum.flow(theta, kappa, F, 0.0, -1.0)
+    assert ok.all()
+    for i, ka in enumerate(kappa):
+        ref = _reference(theta, ka, F, 0.0, -1.0)
+        assert np.max(np.abs(np.array([T[i], K[i], X[i], Z[i]]) - ref)) <= VALUE_TOL
+
+
+@pytest.mark.parametrize("kappa0", [1.92, -0.7, 3.0])
+def test_unloaded_rod_is_the_exact_circle(kappa0):
+    """F = 0 (and F = 1e-12): the arc of curvature kappa0, in closed form."""
+    th0, t = 0.4, np.linspace(-1.0, 1.0, 9)
+    for F in (0.0, 1e-12):
+        T, K, X, Z, ok = pendulum.flow(th0, kappa0, F, 0.0, t)
+        assert ok.all()
+        assert np.allclose(T, th0 + kappa0 * t, atol=1e-12)
+        assert np.allclose(K, kappa0, atol=1e-12)
+        assert np.allclose(X, (np.sin(th0 + kappa0 * t) - math.sin(th0)) / kappa0, atol=1e-12)
+        assert np.allclose(Z, (np.cos(th0 + kappa0 * t) - math.cos(th0)) / kappa0, atol=1e-12)
+
+
+def test_jacobian_matches_the_variational_equations():
+    """Where the closed form vouches for its derivatives, they agree with
+    DOP853's variational equations to JAC_TOL; it refuses only rarely."""
+    rng = np.random.default_rng(3)
+    refused = 0
+    for _ in range(120):
+        phi, q0 = rng.uniform(0.3, 3.0), rng.uniform(-1.0, 3.5)
+        F, ang = 10 ** rng.uniform(-6, 2.3), rng.uniform(-math.pi, math.pi)
+        fx, fy = F * math.cos(ang), F * math.sin(ang)
+        free = "theta" if rng.random() < 0.5 else "kappa"
+        Y1 = ode._end_state(phi, [q0], free, phi)
+        got = pendulum.shot(Y1[:2], 0 if free == "theta" else 1, fx, fy, 1.0)
+        if got is None:
+            refused += 1
+            continue
+        ref = solve_ivp(ode._rhs_var, (1.0, 0.0), Y1, method="DOP853", rtol=REF_RTOL,
+                        atol=REF_RTOL, args=(fx, fy)).y[:, -1]
+        D = ref[4:].reshape(4, 3)
+        assert np.max(np.abs(got[0] - ref[:4]) / (1 + np.abs(ref[:4]))) <= VALUE_TOL
+        assert np.max(np.abs(got[1] - D)) <= 10 * pendulum.JAC_TOL * (1 + np.abs(D).max())
+    assert refused <= 12
+
+
+def test_separatrix_is_refused_and_integrated():
+    """On the homoclinic orbit (w^2 = F) the closed form refuses; ode.shoot
+    then integrates, and says so."""
+    phi, F = 1.9, 4.0
+    fx, fy = F, 0.0            # beta = 0, so phi_pendulum = theta - pi
+    theta = math.pi + 0.6
+    kappa = 2.0 * math.sqrt(F - F * math.sin(0.3) ** 2)     # w^2 = F exactly
+    *_, ok = pendulum.flow(theta, kappa, fx, fy, -1.0)
+    assert not ok
+    assert pendulum.shot([theta, kappa], 1, fx, fy, 1.0) is None
+    shot = ode.shoot(phi, [kappa, fx, fy], 1e-12, free="kappa", theta_end=theta)
+    assert shot.method == "integrate"
+    ref = ode.shoot(phi, [kappa, fx, fy], 1e-12, free="kappa", theta_end=theta,
+                    method="integrate")
+    assert np.array_equal(shot.y0, ref.y0)
+
+
+@pytest.mark.parametrize("support,mu,path", [("friction", 0.4, [0.0, 0.45]),
+                                              ("pinned", None, [0.0, 0.3])])
+def test_runs_agree_with_integrated_shots(support, mu, path):
+    """A whole run shot in closed form equals the run shot by DOP853 to tol:
+    snap location and the force at every waypoint."""
+    tol = 1e-8
+    ends = {"support": support} if mu is None else {"support": support, "mu": mu}
+    scene = {"arch": {"phi_deg": 110}, "ends": ends, "load": {"path": path},
+             "solver": {"tol": tol, "method": "shooting"}}
+    a = run(scene)
+    b = run({**scene, "solver": {**scene["solver"], "shots": "integrate"}})
+    assert a.status == b.status == 0
+    assert a.solver["shot_counts"]["closed"] > 0 and b.solver["shot_counts"]["closed"] == 0
+    assert max(a.points["residual"]) <= tol
+    ka = [e["kind"] for e in a.events]
+    assert ka == [e["kind"] for e in b.events]
+    for ea, eb in zip(a.events, b.events):
+        for key in ("dy", "dy_snap", "P"):
+            if key in ea:
+                assert ea[key] == pytest.approx(eb[key], abs=10 * tol), (ea, eb)
+    assert a.points["P"][-1] == pytest.approx(b.points["P"][-1], rel=10 * tol)
+    assert a.points["dx"][-1] == pytest.approx(b.points["dx"][-1], abs=10 * tol)
