@@ -38,9 +38,15 @@ SCENES = {
 }
 
 
-def scene(ends, phi, path, tol, method):
+def scene(ends, phi, path, tol, method, shots="closed"):
     return {"arch": {"phi_deg": phi}, "ends": ends, "load": {"path": path},
-            "solver": {"tol": tol, "method": method, "follow": "symmetric"}}
+            "solver": {"tol": tol, "method": method, "follow": "symmetric", "shots": shots}}
+
+
+# (label, solver.method, solver.shots): closed-form shots are the default; the
+# DOP853 rows show what they save, and how cost grows with tol without them
+METHODS = [("shooting", "shooting", "closed"), ("shooting, DOP853 shots", "shooting", "integrate"),
+           ("collocation", "collocation", "closed")]
 
 
 def chain_scene(ends, phi, path, nodes, stretch=1e4, dt_factor=1.0, rate=0.02):
@@ -104,9 +110,9 @@ def main():
         chk, _, _ = measure(scene(ends, phi, path, 1e-10, "collocation"), memory=False)
         Pref = at_waypoints(ref, path)
         agree = float(np.nanmax(np.abs(at_waypoints(chk, path) / Pref - 1)))
-        for method in ("shooting", "collocation"):
+        for method, solver_method, shots in METHODS:
             for tol in tols:
-                r, wall, peak = measure(scene(ends, phi, path, tol, method))
+                r, wall, peak = measure(scene(ends, phi, path, tol, solver_method, shots))
                 err = float(np.nanmax(np.abs(at_waypoints(r, path, tol) / Pref - 1)))
                 s, s0 = snap_dy(r), snap_dy(ref)
                 serr = abs(s - s0) if (s is not None and s0 is not None) else None
@@ -114,7 +120,7 @@ def main():
                 rows.append((name, method, f"{tol:.0e}", err, serr, wall, peak / 2**20,
                              len(r.points), nodes, agree))
                 curves.setdefault((name, method), []).append((wall, err))
-                print(f"{name:22s} {method:11s} tol {tol:.0e}  err_P {err:.2e}  "
+                print(f"{name:22s} {method:22s} tol {tol:.0e}  err_P {err:.2e}  "
                       f"t {wall:.2f}s", flush=True)
         variants = CHAIN[:2] if args.quick else CHAIN + CHAIN_EXTRA.get(name, [])
         for label, nodes, stretch, dtf, rate in variants:
@@ -188,7 +194,8 @@ def main():
     for (n, m), c in curves.items():
         c = sorted(c)
         ax.loglog([w for w, e in c], [max(e, 1e-16) for w, e in c],
-                  "o-" if m == "shooting" else "s--" if m == "collocation" else "^:",
+                  "o-" if m == "shooting" else "s--" if m == "collocation" else
+                  "d-." if m.startswith("shooting") else "^:",
                   label=f"{n}, {m}")
     ax.set_xlabel("wall time [s]")
     ax.set_ylabel("max relative error in P at fixed dy")
