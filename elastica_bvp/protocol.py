@@ -28,10 +28,12 @@ arch, whose one end stands for two):
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
+from .elastica.ends_touching import HalfArchEndsTouching
 from .elastica.full_arch import FullArch
 from .elastica.supports import slip_sign, state_name
 from .numerics.continuation import Continuation, ContinuationError, Event, newton, tangent
@@ -95,6 +97,10 @@ class Driver:
                 row[f"{k}_{end}"] = obs[f"{k}_{end}"]
             row[f"state_{end}"] = state_name(prob.modes[src], prob.supports[src].kind)
         row["state"] = row["state_right"]
+        if getattr(prob, "rolling", False):
+            row["s_contact"] = obs["s_contact"]
+        if "N_tips" in obs:
+            row["N_tips"] = obs["N_tips"]
         if info:
             row.update(info)
         (self.points if branch == "stable" else self.unstable[-1]).append(row)
@@ -138,10 +144,16 @@ class Driver:
                                 sgn * self._rate(prob, u, t, f"dx_{e}"), -1))
             if sup.unilateral:
                 ev.append(Event(f"lift_off:{end}", lambda u, t, e=end: obs(u)[f"fy_{e}"], -1))
+        if getattr(prob, "rolling", False):
+            # the contact has rolled back to the tip: the end lifts its tail again
+            ev.append(Event("unroll:right", lambda u, t: 1.0 - u[0], -1))
+        if isinstance(prob, HalfArchEndsTouching):
+            # the tips stop pushing on each other
+            ev.append(Event("separate:right", lambda u, t: u[4], -1))
         for kind in self.contacts:
             ev.append(Event(f"{kind}_contact",
                             lambda u, t, kind=kind: prob.contact_gaps(u)[kind], -1))
-        if prob.symmetric and prob.indenter is not None:
+        if prob.symmetric and prob.indenter is not None and prob.checks_sidesway:
             ev.append(Event("branch_point", lambda u, t: prob.antisymmetric_det(u), 0))
         elif not prob.symmetric:
             ev.append(Event("branch_point", lambda u, t: self._bordered_det(prob, u, t), 0))
@@ -211,6 +223,28 @@ class Driver:
                 continue
             return prob, t, bool(t[-1] * d > 0)
         return prob, t, True
+
+    def _tip_lands(self, prob, u) -> bool:
+        """A substrate contact at the end's tip itself (theta_end = pi), on a model
+        whose end can roll: the other contacts stop the run."""
+        if not getattr(prob, "can_roll", False) or prob.rolling:
+            return False
+        return abs(math.sin(prob.observe(u)["theta_end_right"])) <= max(1e-6, 100 * self.tol)
+
+    @staticmethod
+    def _tails_would_overlap(rolled, v, t) -> bool:
+        """Whether the free tails of the rolling arch at v, moving along its tangent t
+        (scaled; as ``_settle`` chose it, a snap's included), would cross the axis: the
+        tips' contact force vanishing is then no separation."""
+        t = t * rolled.scale
+        eps = 1e-6
+        return rolled.tip_x(v + eps * t) - rolled.tip_x(v - eps * t) < 0
+
+    def _tips_meet(self, prob, u) -> bool:
+        """A self contact of a rolling half arch at its tail's tip (on the axis)."""
+        if not getattr(prob, "rolling", False) or isinstance(prob, HalfArchEndsTouching):
+            return False
+        return abs(prob.tip_x(u)) <= max(1e-6, 100 * self.tol) * prob.a
 
     @staticmethod
     def _force_index(prob, end):
@@ -284,7 +318,8 @@ class Driver:
                     st = eng.step()
                 except ContinuationError:
                     if not (self.fallback and prob.method == "shooting"
-                            and hasattr(prob, "as_collocation")):
+                            and hasattr(prob, "as_collocation")
+                            and not getattr(prob, "rolling", False)):
                         raise
                     # solver.method = "auto": collocation takes over where the
                     # shooting corrector stalls (large forces: ill-conditioned IVP)
@@ -313,6 +348,43 @@ class Driver:
                     prob = prob.with_modes({end: "stuck"}, {end: prob.observe(u)[f"dx_{end}"]})
                     self._event("slip_to_stick", prob, u, end=end, reason="slip velocity reversed")
                     t_keep = None if self.jumps else st.point.tangent
+                    break
+                if kind == "substrate_contact" and self._tip_lands(prob, u):
+                    # the end's tangent reached the substrate: from here it rolls
+                    prob, u = prob.switch_rolling(u)
+                    self._event("rolling_contact", prob, u, end="right", s_contact=1.0)
+                    break
+                if kind == "unroll":
+                    if isinstance(prob, HalfArchEndsTouching):
+                        self._event("unroll", prob, u, end="right")
+                        self.status = 2
+                        self.message = (f"{TERMINATION_MESSAGES[2]} The contact rolled back "
+                                        "to the tips while they touch each other.")
+                        return prob, u
+                    prob, u = prob.switch_rolling(u)
+                    self._event("unroll", prob, u, end="right")
+                    break
+                if kind == "self_contact" and self._tips_meet(prob, u):
+                    # the rolled-up tails meet on the axis: from here they push on each other
+                    gaps = prob.contact_gaps(u)
+                    prob, u = HalfArchEndsTouching.from_rolling(prob, u)
+                    self._event("self_contact", prob, u, gaps=gaps, ends="touch",
+                                followed=True)
+                    break
+                if kind == "separate":
+                    rolled, v = prob.to_rolling(u)
+                    rolled, t_roll, _ = self._settle(rolled, v, d)
+                    if self._tails_would_overlap(rolled, v, t_roll):
+                        self._event("self_contact", prob, u, gaps=prob.contact_gaps(u),
+                                    ends="touch", followed=False)
+                        self.status = 2
+                        self.message = (f"{TERMINATION_MESSAGES[2]} The tips' contact force "
+                                        "returns to zero while the free tails would still "
+                                        "overlap: the contact moves from the tips onto the "
+                                        "tails, which the model does not follow.")
+                        return prob, u
+                    prob, u, t_keep = rolled, v, t_roll
+                    self._event("ends_separate", prob, u, end="right")
                     break
                 if kind.endswith("_contact"):
                     self._event(kind, prob, u, gaps=prob.contact_gaps(u))
@@ -368,6 +440,12 @@ class Driver:
             self._event("branch_point", prob, u, symmetry="antisymmetric",
                         followed=self.follow)
             if self.follow == "symmetric":
+                return prob, u, None
+            if prob.rolling:
+                self.status = 2
+                self.message = (f"{TERMINATION_MESSAGES[2]} The full arch does not roll on the "
+                                "substrate yet, so the asymmetric branch of a rolling arch is "
+                                "not followed (solver.follow = 'symmetric' stays on it).")
                 return prob, u, None
             full, uf = FullArch.from_half(prob, u)
             self.models_used.append("FullArch")

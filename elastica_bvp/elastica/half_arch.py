@@ -17,6 +17,16 @@ Geometry: the undeformed half arch spans ``x0 = sin(phi)/phi`` and rises
 ``h = (1 - cos phi)/phi``; ``dx`` is the outward displacement of the end and
 ``dy`` the drop of the indented point (paper Eqs. 1-2).
 
+An end whose tangent comes down to the substrate (theta -> pi: deep arches
+folding inward) *rolls* on it (``rolling``). It then touches at an arc length
+``s_c = u[0] < 1`` with theta = pi, and the tail beyond is force-free: a
+stress-free arc of curvature phi that curls up off the substrate. A point force
+carries no moment, so kappa(s_c) = phi too: the segment's end state is known
+and its length s_c is the unknown instead of the end's angle. Rolling without
+slip keeps ``x_c + s_c`` fixed (the material point at the contact is at rest),
+so the end's ``dx`` is that of the *anchor* x_c + s_c - 1, which is the tip's
+dx at the onset (s_c = 1) and what friction acts on.
+
 Symmetric states can lose stability to antisymmetric (sidesway) modes, which
 the half arch cannot represent. ``antisymmetric_det`` is the determinant of the
 full arch's Jacobian restricted to antisymmetric perturbations, assembled from
@@ -67,14 +77,54 @@ class HalfArch(ArchModel):
     def undeformed(self) -> np.ndarray:
         return np.array([self.seg.end_param0(), 0.0, 0.0, 0.0])
 
+    rolling = False
+
+    @property
+    def can_roll(self) -> bool:
+        """Moment-free unilateral ends roll; hinges, clamps and springs stop at contact."""
+        return self.support.kind in ("friction", "frictionless") and self.seg.free == "theta"
+
+    def with_rolling(self, rolling: bool):
+        new = self.with_modes()
+        new.rolling = rolling
+        return new
+
+    def switch_rolling(self, u):
+        """The same state in the other end geometry: tip (theta_end = pi) <-> rolling (s_c = 1)."""
+        new = self.with_rolling(not self.rolling)
+        v = np.array(u, dtype=float)
+        v[0] = np.pi if self.rolling else 1.0
+        return new, v
+
+    checks_sidesway = True
+
+    def tip_x(self, u) -> float:
+        """Abscissa of the tip; rolling, that of the free tail's tip."""
+        x_end = -float(self.observe(u)["_x_load"])
+        if not self.rolling:
+            return x_end
+        return x_end - float(np.sin(self.phi * (1.0 - u[0])) / self.phi)
+
+    def _segment_for(self, u):
+        """The loaded segment and its shooting parameters at u."""
+        if not self.rolling:
+            return self.seg, u[:3]
+        return Segment(self.phi, float(u[0]), self.support), np.array([np.pi, u[1], u[2]])
+
     # Under solver.method = "auto" the shooting map refuses to work where it amplifies
     # the integration error beyond tol (large forces: growth ~ exp(sqrt(f))), so that
     # collocation takes over; None disables the check (explicit shooting, collocation).
     max_amplification = None
 
     def _evaluate(self, u, rtol, method=None):
-        shot = self._shoot(self.seg, u[:3], rtol, method)
+        seg, q = self._segment_for(u)
+        shot = self._shoot(seg, q, rtol, method)
         y0, d0 = shot.y0, shot.dy0
+        if self.rolling:
+            # the end state is fixed and the length varies: the autonomous flow
+            # from s_c back to 0 moves with -f at s = 0
+            d0 = d0.copy()
+            d0[:, 0] = -ode.rhs(0.0, y0, u[1], u[2])
         if self.max_amplification is not None and shot.method != "verify":
             amp = float(np.max(np.abs(d0 * self.scale[:3])))
             if amp > self.max_amplification:
@@ -86,11 +136,16 @@ class HalfArch(ArchModel):
                "lam": u[3], "Q": 0.0, "x_p": 0.0,
                "theta_end_right": u[0] if free_theta else self.phi,
                "kappa_end_right": self.phi if free_theta else u[0]}
+        if self.rolling:
+            obs.update(dx_right=obs["dx_right"] + u[0] - 1.0, theta_end_right=np.pi,
+                       kappa_end_right=self.phi, s_contact=u[0])
+        obs["_x_load"] = y0[2]      # x(0) - x(end or contact): places the shape
         for k in ("fx", "fy", "dx", "theta_end", "kappa_end"):
             obs[f"{k}_left"] = obs[f"{k}_right"]
         e = np.eye(4)
         g = {"theta0": np.append(d0[0], 0.0), "kappa0": np.append(d0[1], 0.0),
-             "fx_right": e[1], "fy_right": e[2], "dx_right": np.append(-d0[2], 0.0),
+             "fx_right": e[1], "fy_right": e[2],
+             "dx_right": np.append(-d0[2], 0.0) + (e[0] if self.rolling else 0.0),
              "dy": np.append(-d0[3], 0.0), "lam": e[3], "P": 2.0 * e[2],
              "_d0": d0}
         return obs, g
@@ -112,7 +167,7 @@ class HalfArch(ArchModel):
         obs, g = self.evaluate(u)
         d0 = g["_d0"]
         gg = {"fx_right": np.array([0.0, 1.0, 0.0, 0.0]), "fy_right": np.array([0.0, 0.0, 1.0, 0.0]),
-              "dx_right": np.append(-d0[2], 1.0)}
+              "dx_right": np.append(-d0[2], 1.0) + (np.eye(4)[0] if self.rolling else 0.0)}
         _, dh = self.end_condition("right", obs, gg)
         ind = np.array([0.0, 0.0, 0.0, 1.0]) if self.indenter == "held" else gg["fx_right"]
         A = np.vstack([np.append(d0[1], 0.0), np.append(d0[3], 0.0), dh, ind])
@@ -132,8 +187,16 @@ class HalfArch(ArchModel):
 
     # -- shapes and contact -------------------------------------------------------------
     def _half_shape(self, u, n, rtol=None):
-        s, th, ka, x, z = self.seg.shape(u[:3], rtol or max(self.rtol, 1e-10), n, self.shots)
-        xe = self.x0 + float(self.observe(u)["dx_right"])    # right end's abscissa
+        seg, q = self._segment_for(u)
+        s, th, ka, x, z = seg.shape(q, rtol or max(self.rtol, 1e-10), n, self.shots)
+        xe = -float(self.observe(u)["_x_load"])       # abscissa of the end (or contact)
+        if self.rolling:
+            # the force-free tail: theta = pi + phi sigma, curling up from the contact
+            sig = np.linspace(0.0, 1.0 - seg.length, max(3, int(n * (1.0 - seg.length)) + 2))[1:]
+            s = np.concatenate([s, seg.length + sig])
+            th = np.concatenate([th, np.pi + self.phi * sig])
+            x = np.concatenate([x, -np.sin(self.phi * sig) / self.phi])
+            z = np.concatenate([z, (1.0 - np.cos(self.phi * sig)) / self.phi])
         return s, th, xe + x, z
 
     def contact_gaps(self, u, n: int = 121):
@@ -143,17 +206,26 @@ class HalfArch(ArchModel):
           symmetry axis (where its mirror image lies) relative to s; it tends to
           1 at s = 0 and equals the ends' half gap at s = 1;
         * ``substrate``: min over s of y(s)/(1 - s); it tends to sin(theta_end)
-          at the end, and is the indented point's height at s = 0.
+          at the end, and is the indented point's height at s = 0. Rolling, it
+          is min of y(s)/(s_c - s)^2 over the loaded segment, which tends to
+          phi/2 at the contact, where the rod is tangent to the substrate
+          (the tail curls up and cannot touch).
         """
         s, th, xa, z = self._half_shape(u, n, self.rtol)
         with np.errstate(divide="ignore", invalid="ignore"):
             gx = np.where(s > 0, xa / np.where(s > 0, s, 1.0), 1.0)
-            gz = np.where(s < 1, z / np.where(s < 1, 1.0 - s, 1.0), np.sin(th[-1]))
+            if self.rolling:
+                sc = float(u[0])
+                loaded = s < sc
+                gz = np.where(loaded, z / np.where(loaded, (sc - s) ** 2, 1.0), 0.5 * self.phi)
+            else:
+                gz = np.where(s < 1, z / np.where(s < 1, 1.0 - s, 1.0), np.sin(th[-1]))
         return {"self": float(np.min(gx)), "substrate": float(np.min(gz))}
 
     def energy(self, u, n: int = 401) -> float:
         """Bending energy of the whole arch, 2 * int_0^1 (kappa - phi)^2 / 2 ds (B = 1)."""
-        s, th, ka, x, z = self.seg.shape(u[:3], max(self.rtol, 1e-12), n, self.shots)
+        seg, q = self._segment_for(u)     # a rolling end's tail is stress-free
+        s, th, ka, x, z = seg.shape(q, max(self.rtol, 1e-12), n, self.shots)
         return float(_simpson((ka - self.phi) ** 2, s))
 
     def shape(self, u, n: int = 101):

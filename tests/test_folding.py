@@ -1,0 +1,109 @@
+"""The deep arch that folds (issue 4): rolling contact and touching ends.
+
+The checks are independent of the shooting that found the points:
+
+* virtual work: along the path, dE/dsigma = P d(dy)/dsigma + 2 f_x d(anchor)/dsigma,
+  with E the bending energy integrated from the shapes; the tips' push does no
+  work (the tips stay on the axis) and rolling without slip none either;
+* every point's residual re-checked by DOP853 (``residual``);
+* the contact geometry at the events;
+* reversibility of a stuck (dissipation-free) rolling push and release.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from elastica_bvp import run
+from elastica_bvp.elastica.ends_touching import HalfArchEndsTouching
+from elastica_bvp.numerics.continuation import tangent
+
+TOL = 1e-8
+
+
+def _scene(mu, path):
+    return {"arch": {"phi_deg": 170}, "ends": {"support": "friction", "mu": mu},
+            "load": {"path": path}, "solver": {"tol": TOL, "follow": "symmetric"}}
+
+
+@pytest.fixture(scope="module")
+def folding():
+    return run(_scene(0.2, [0.0, 0.3]))
+
+
+def _virtual_work_gap(prob, u, eps=1e-4):
+    t = tangent(prob, u, np.eye(len(u))[-1] / prob.scale) * prob.scale
+    dE = (prob.energy(u + eps * t) - prob.energy(u - eps * t)) / (2 * eps)
+    o = prob.observe(u)
+    work = o["P"] * (prob.gradient(u, "dy") @ t) + 2 * o["fx_right"] * (
+        prob.gradient(u, "dx_right") @ t)
+    return abs(dE - work) / (1 + abs(work))
+
+
+def test_folds_rolls_and_the_ends_meet(folding):
+    r = folding
+    kinds = [e["kind"] for e in r.events]
+    assert kinds[:4] == ["stick_to_slip", "branch_point", "rolling_contact", "self_contact"]
+    assert r.status == 2 and "tails" in r.message
+    roll = r.events[2]
+    meet = r.events[3]
+    assert meet["followed"] and meet["dy"] > roll["dy"]
+    assert max(r.points["residual"]) <= TOL
+    for (prob, u), row in zip(r._states, r.points.rows):
+        if row["dy"] < roll["dy"] - 1e-12:
+            assert "s_contact" not in row
+        if isinstance(prob, HalfArchEndsTouching):
+            assert u[4] >= -TOL * prob.fh                        # the tips push, never pull
+            assert abs(prob.observe(u)["x_tip"]) <= TOL * prob.a  # on the axis
+    # the last tip-mode point before rolling has its end angle at pi (to tol)
+    tip_rows = [(p, u) for (p, u), row in zip(r._states, r.points.rows)
+                if not getattr(p, "rolling", False)]
+    p, u = tip_rows[-1]
+    assert abs(p.observe(u)["theta_end_right"] - math.pi) <= 1e3 * TOL
+
+
+def test_force_rises_steeply_once_the_ends_meet(folding):
+    r = folding
+    dy, P = r.points["dy"], r.points["P"]
+    meet = [e for e in r.events if e["kind"] == "self_contact"][0]["dy"]
+    roll = [e for e in r.events if e["kind"] == "rolling_contact"][0]["dy"]
+    before = np.polyfit(dy[(dy >= roll) & (dy <= meet)], P[(dy >= roll) & (dy <= meet)], 1)[0]
+    after = (P[-1] - np.interp(meet, dy, P)) / (dy[-1] - meet)
+    assert after > 1.5 * before
+    assert P[-1] > 5 * np.interp(meet, dy, P)
+
+
+def test_virtual_work_in_every_regime(folding):
+    """Tip, rolling (slipping inward) and touching points all balance energy and work."""
+    seen = set()
+    for (prob, u), row in zip(folding._states, folding.points.rows):
+        if row["dy"] < 0.01:
+            continue
+        regime = ("touching" if isinstance(prob, HalfArchEndsTouching) else
+                  "rolling" if prob.rolling else "tip")
+        seen.add(regime)
+        assert _virtual_work_gap(prob, u) <= 1e-6, (regime, row["dy"])
+    assert seen == {"tip", "rolling", "touching"}
+
+
+def test_stuck_rolling_is_reversible():
+    """mu = 0.6: the ends stay stuck while they roll; push and release retrace the
+    same curve (no dissipation), and the contact unrolls where it rolled."""
+    marks = [0.03, 0.06, 0.08, 0.09]
+    r = run(_scene(0.6, [0.0, *marks, 0.1, *marks[::-1], 0.0]))
+    assert r.status == 0
+    kinds = [e["kind"] for e in r.events]
+    assert kinds == ["rolling_contact", "unroll"]
+    on, off = r.events
+    assert off["dy"] == pytest.approx(on["dy"], abs=10 * TOL)
+    assert off["P"] == pytest.approx(on["P"], rel=10 * TOL)
+    dy, P = r.points["dy"], r.points["P"]
+    k = int(np.argmax(dy))
+    for m in marks:      # the waypoints are points of both legs, to tol in dy
+        i_up = int(np.argmin(np.abs(dy[:k] - m)))
+        i_dn = k + int(np.argmin(np.abs(dy[k:] - m)))
+        assert P[i_dn] == pytest.approx(P[i_up], rel=100 * TOL), m
+    # the anchor stays put while the contact rolls
+    assert np.allclose(r.points["dx"], 0.0, atol=TOL)
+    rolled = [row["s_contact"] for row in r.points.rows if "s_contact" in row]
+    assert min(rolled) < 0.99
