@@ -13,7 +13,8 @@ _EVENT_STYLE = {"stick_to_slip": ("o", "tab:orange"), "slip_to_stick": ("s", "ta
                 "fold": ("D", "tab:purple"), "limit_point": ("^", "tab:brown"),
                 "branch_point": ("*", "tab:red"), "lift_off": ("v", "tab:gray"),
                 "substrate_contact": ("X", "k"), "self_contact": ("X", "tab:pink"),
-                "method_switch": ("x", "k")}
+                "rolling_contact": ("P", "tab:olive"), "unroll": ("P", "tab:cyan"),
+                "ends_separate": ("h", "tab:pink"), "method_switch": ("x", "k")}
 
 
 def _linear_slope(scene):

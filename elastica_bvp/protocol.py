@@ -97,8 +97,11 @@ class Driver:
                 row[f"{k}_{end}"] = obs[f"{k}_{end}"]
             row[f"state_{end}"] = state_name(prob.modes[src], prob.supports[src].kind)
         row["state"] = row["state_right"]
-        if getattr(prob, "rolling", False):
+        if prob.symmetric and getattr(prob, "rolling", False):
             row["s_contact"] = obs["s_contact"]
+        for end in ("left", "right"):
+            if f"s_contact_{end}" in obs:
+                row[f"s_contact_{end}"] = obs[f"s_contact_{end}"]
         if "N_tips" in obs:
             row["N_tips"] = obs["N_tips"]
         if info:
@@ -144,9 +147,9 @@ class Driver:
                                 sgn * self._rate(prob, u, t, f"dx_{e}"), -1))
             if sup.unilateral:
                 ev.append(Event(f"lift_off:{end}", lambda u, t, e=end: obs(u)[f"fy_{e}"], -1))
-        if getattr(prob, "rolling", False):
+        for end in self._rolling_ends(prob):
             # the contact has rolled back to the tip: the end lifts its tail again
-            ev.append(Event("unroll:right", lambda u, t: 1.0 - u[0], -1))
+            ev.append(Event(f"unroll:{end}", lambda u, t, e=end: prob.unroll_margin(u, e), -1))
         if isinstance(prob, HalfArchEndsTouching):
             # the tips stop pushing on each other
             ev.append(Event("separate:right", lambda u, t: u[4], -1))
@@ -224,12 +227,24 @@ class Driver:
             return prob, t, bool(t[-1] * d > 0)
         return prob, t, True
 
-    def _tip_lands(self, prob, u) -> bool:
-        """A substrate contact at the end's tip itself (theta_end = pi), on a model
-        whose end can roll: the other contacts stop the run."""
-        if not getattr(prob, "can_roll", False) or prob.rolling:
-            return False
-        return abs(math.sin(prob.observe(u)["theta_end_right"])) <= max(1e-6, 100 * self.tol)
+    @staticmethod
+    def _rolling_ends(prob):
+        if prob.symmetric:
+            return ("right",) if getattr(prob, "rolling", False) else ()
+        return tuple(e for e in prob.ends if e in prob.rolling_ends)
+
+    def _tip_lands(self, prob, u):
+        """The end whose tip itself meets the substrate (theta_end = pi), if it can
+        roll; None for the other contacts, which stop the run."""
+        if not hasattr(prob, "can_roll"):
+            return None
+        obs = prob.observe(u)
+        for end in prob.ends:
+            if end in self._rolling_ends(prob) or not prob.can_roll(end):
+                continue
+            if abs(math.sin(obs[f"theta_end_{end}"])) <= max(1e-6, 100 * self.tol):
+                return end
+        return None
 
     @staticmethod
     def _tails_would_overlap(rolled, v, t) -> bool:
@@ -242,7 +257,8 @@ class Driver:
 
     def _tips_meet(self, prob, u) -> bool:
         """A self contact of a rolling half arch at its tail's tip (on the axis)."""
-        if not getattr(prob, "rolling", False) or isinstance(prob, HalfArchEndsTouching):
+        if (not prob.symmetric or not getattr(prob, "rolling", False)
+                or isinstance(prob, HalfArchEndsTouching)):
             return False
         return abs(prob.tip_x(u)) <= max(1e-6, 100 * self.tol) * prob.a
 
@@ -349,10 +365,15 @@ class Driver:
                     self._event("slip_to_stick", prob, u, end=end, reason="slip velocity reversed")
                     t_keep = None if self.jumps else st.point.tangent
                     break
-                if kind == "substrate_contact" and self._tip_lands(prob, u):
-                    # the end's tangent reached the substrate: from here it rolls
-                    prob, u = prob.switch_rolling(u)
-                    self._event("rolling_contact", prob, u, end="right", s_contact=1.0)
+                landing = self._tip_lands(prob, u) if kind == "substrate_contact" else None
+                if landing:
+                    # the end's tangent reached the substrate: from here it rolls. Ends
+                    # that land at the same point (a symmetric full arch) switch together,
+                    # before any mode is chosen for the new geometry.
+                    while landing:
+                        prob, u = prob.switch_rolling(u, landing)
+                        self._event("rolling_contact", prob, u, end=landing)
+                        landing = self._tip_lands(prob, u)
                     break
                 if kind == "unroll":
                     if isinstance(prob, HalfArchEndsTouching):
@@ -361,8 +382,8 @@ class Driver:
                         self.message = (f"{TERMINATION_MESSAGES[2]} The contact rolled back "
                                         "to the tips while they touch each other.")
                         return prob, u
-                    prob, u = prob.switch_rolling(u)
-                    self._event("unroll", prob, u, end="right")
+                    prob, u = prob.switch_rolling(u, end)
+                    self._event("unroll", prob, u, end=end)
                     break
                 if kind == "self_contact" and self._tips_meet(prob, u):
                     # the rolled-up tails meet on the axis: from here they push on each other
@@ -440,12 +461,6 @@ class Driver:
             self._event("branch_point", prob, u, symmetry="antisymmetric",
                         followed=self.follow)
             if self.follow == "symmetric":
-                return prob, u, None
-            if prob.rolling:
-                self.status = 2
-                self.message = (f"{TERMINATION_MESSAGES[2]} The full arch does not roll on the "
-                                "substrate yet, so the asymmetric branch of a rolling arch is "
-                                "not followed (solver.follow = 'symmetric' stays on it).")
                 return prob, u, None
             full, uf = FullArch.from_half(prob, u)
             self.models_used.append("FullArch")

@@ -25,7 +25,7 @@ COLUMNS = ("dy", "P", "fx", "fy", "dx", "fx_over_fy", "state", "theta_end", "Q",
            "fx_left", "fy_left", "dx_left", "state_left",
            "fx_right", "fy_right", "dx_right", "state_right",
            "model", "residual", "method", "newton_iters", "mesh_rms", "nodes", "landing",
-           "ke", "settled", "s_contact", "N_tips")
+           "ke", "settled", "s_contact", "s_contact_left", "s_contact_right", "N_tips")
 
 
 class Points:

@@ -32,11 +32,14 @@ def folding():
 
 
 def _virtual_work_gap(prob, u, eps=1e-4):
+    """|dE/dsigma - work rate| along the tangent, relative; the central difference
+    is O(eps^2) ~ 1e-8. The held indenter does not move horizontally: no work."""
     t = tangent(prob, u, np.eye(len(u))[-1] / prob.scale) * prob.scale
     dE = (prob.energy(u + eps * t) - prob.energy(u - eps * t)) / (2 * eps)
     o = prob.observe(u)
-    work = o["P"] * (prob.gradient(u, "dy") @ t) + 2 * o["fx_right"] * (
-        prob.gradient(u, "dx_right") @ t)
+    work = o["P"] * (prob.gradient(u, "dy") @ t)
+    for end, weight in ((("right", 2.0),) if prob.symmetric else (("right", 1.0), ("left", 1.0))):
+        work += weight * o[f"fx_{end}"] * (prob.gradient(u, f"dx_{end}") @ t)
     return abs(dE - work) / (1 + abs(work))
 
 
@@ -107,3 +110,37 @@ def test_stuck_rolling_is_reversible():
     assert np.allclose(r.points["dx"], 0.0, atol=TOL)
     rolled = [row["s_contact"] for row in r.points.rows if "s_contact" in row]
     assert min(rolled) < 0.99
+
+
+def test_full_arch_rolls_as_the_half_arch():
+    """The same symmetric scene on the full arch (two segments, each end rolling on
+    its own) and on the half arch: the rolling branch agrees to tol."""
+    a = run(_scene(0.2, [0.0, 0.055]))
+    b = run({**_scene(0.2, [0.0, 0.055]), "solver": {"tol": TOL, "follow": "symmetric",
+                                                       "model": "full"}})
+    assert a.status == b.status == 0
+    assert [e["kind"] for e in b.events].count("rolling_contact") == 2
+    roll_a = [e for e in a.events if e["kind"] == "rolling_contact"][0]
+    for e in b.events:
+        if e["kind"] == "rolling_contact":
+            assert e["dy"] == pytest.approx(roll_a["dy"], abs=10 * TOL)
+    assert b.points["P"][-1] == pytest.approx(a.points["P"][-1], rel=10 * TOL)
+    assert b.points["dx_left"][-1] == pytest.approx(a.points["dx"][-1], abs=10 * TOL)
+    assert b.points.rows[-1]["s_contact_right"] == pytest.approx(a.points.rows[-1]["s_contact"],
+                                                                 abs=10 * TOL)
+
+
+def test_sidesway_branch_rolls_one_end():
+    """By default the 170 deg arch sways at its branch point; on the asymmetric
+    branch one end rolls first. The full arch's rolling points pass virtual work."""
+    r = run({"arch": {"phi_deg": 170}, "ends": {"support": "friction", "mu": 0.2},
+             "load": {"path": [0.0, 0.3]}, "solver": {"tol": TOL}})
+    kinds = [e["kind"] for e in r.events]
+    assert "branch_point" in kinds and "rolling_contact" in kinds
+    assert r.events[-1]["kind"] == "self_contact" and r.status == 2
+    assert max(r.points["residual"]) <= TOL
+    rolled = [(p, u) for (p, u), row in zip(r._states, r.points.rows)
+              if not p.symmetric and p.rolling]
+    assert len(rolled) >= 3
+    for p, u in rolled:
+        assert _virtual_work_gap(p, u) <= 1e-6

@@ -128,11 +128,16 @@ def test_indentation_to_within_1e3_of_the_substrate():
 def test_folding_self_contact_is_located():
     r = honest(run(scene(150, {"support": "frictionless"}, [0, 0.3],
                          solver={"follow": "symmetric"})), 1e-8)
-    # the ends slide in; the ends' gap and the end region's clearance close together
-    ev = r.events[-1]
-    assert r.status == 2 and ev["kind"] in ("self_contact", "substrate_contact")
-    assert abs(ev["gaps"][ev["kind"].split("_")[0]]) < 1e-6
+    # the ends slide in; the ends' gap and the end region's clearance close together:
+    # the end rolls and its tip meets its mirror image at once, and the touching
+    # ends are followed to the end of the path (tests/test_folding.py checks them)
+    kinds = [e["kind"] for e in r.events]
+    assert kinds == ["branch_point", "rolling_contact", "self_contact"] and r.status == 0
+    roll, ev = r.events[1:]
+    assert ev["dy"] == pytest.approx(roll["dy"], abs=1e-6)
+    assert abs(ev["gaps"]["self"]) < 1e-6 and ev["followed"]
     assert ev["dx"] < -0.05                                  # it got there by folding
+    assert min(r.points["N_tips"][r.points["dy"] > ev["dy"] + 1e-6]) > 0
 
 
 def test_snap_landing_near_another_fold_is_admissible():

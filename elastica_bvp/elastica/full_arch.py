@@ -19,11 +19,17 @@ Seven equations:
               free  fx_R - fx_L = 0         (no horizontal reaction, Q = 0)
 
 Q = fx_L - fx_R is the indenter's horizontal force on the rod (positive to +x).
+
+An end in ``rolling_ends`` rolls on the substrate as on the half arch
+(half_arch.py): its q is then the loaded segment's length, from the load point
+to the contact, where theta = pi in the end's frame, and its dx is that of the
+anchor, the contact's abscissa plus the rolled-off length.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from . import ode
 from .arch import ArchModel, Segment
 
 ENDS = ("left", "right")
@@ -32,6 +38,7 @@ ENDS = ("left", "right")
 class FullArch(ArchModel):
     ends = ENDS
     symmetric = False
+    rolling_ends = frozenset()
 
     def __init__(self, phi, supports: dict, control, tol, s_e=0.0, indenter="held",
                  modes=None, dx_stick=None):
@@ -64,6 +71,8 @@ class FullArch(ArchModel):
                    half.indenter, modes={e: half.modes["right"] for e in ENDS},
                    dx_stick={e: half.dx_stick["right"] for e in ENDS})
         full.shots, full.shot_counts = half.shots, half.shot_counts
+        if getattr(half, "rolling", False):
+            full.rolling_ends = frozenset(ENDS)
         q = np.asarray(u_half[:3], dtype=float)
         return full, np.concatenate([q, q, [0.0, u_half[3]]])
 
@@ -100,20 +109,76 @@ class FullArch(ArchModel):
             sym = "none"
         return v / np.linalg.norm(v), sym
 
+    # -- rolling ends ------------------------------------------------------------------
+    @property
+    def rolling(self) -> bool:
+        return bool(self.rolling_ends)
+
+    def can_roll(self, end) -> bool:
+        """As on the half arch: moment-free unilateral ends, shot (not collocated)."""
+        return (self.supports[end].kind in ("friction", "frictionless")
+                and self.seg[end].free == "theta" and self.method == "shooting")
+
+    def unroll_margin(self, u, end) -> float:
+        return self.seg[end].length - float(u[0 if end == "right" else 3])
+
+    def switch_rolling(self, u, end):
+        """The same state with this end switched between tip and rolling contact."""
+        new = self.with_modes()
+        k = 0 if end == "right" else 3
+        v = np.array(u, dtype=float)
+        if end in self.rolling_ends:
+            new.rolling_ends = self.rolling_ends - {end}
+            v[k] = np.pi
+        else:
+            new.rolling_ends = self.rolling_ends | {end}
+            v[k] = self.seg[end].length
+        return new, v
+
+    def _segment_for(self, end, u):
+        k = 0 if end == "right" else 3
+        seg = self.seg[end]
+        if end not in self.rolling_ends:
+            return seg, u[k:k + 3]
+        return Segment(self.phi, float(u[k]), seg.support), np.array([np.pi, u[k + 1], u[k + 2]])
+
+    def _shot(self, end, u, rtol, method):
+        seg, q = self._segment_for(end, u)
+        shot = self._shoot(seg, q, rtol, method)
+        if end not in self.rolling_ends:
+            return shot.y0, shot.dy0
+        k = 0 if end == "right" else 3
+        d0 = shot.dy0.copy()
+        d0[:, 0] = -ode.rhs(0.0, shot.y0, u[k + 1], u[k + 2])   # d/d(length), see half_arch
+        return shot.y0, d0
+
+    def _rolled_off(self, end, u):
+        """The anchor's shift from the contact: the rolled-off length (0 at the tip)."""
+        if end not in self.rolling_ends:
+            return 0.0
+        k = 0 if end == "right" else 3
+        return float(u[k]) - self.seg[end].length
+
     def _evaluate(self, u, rtol, method=None):
-        R = self._shoot(self.seg["right"], u[0:3], rtol, method)
-        L = self._shoot(self.seg["left"], u[3:6], rtol, method)
+        Ry, Rd = self._shot("right", u, rtol, method)
+        Ly, Ld = self._shot("left", u, rtol, method)
+        R = ode.Shot(y0=Ry, dy0=Rd, nfev=0)
+        L = ode.Shot(y0=Ly, dy0=Ld, nfev=0)
         x_p = u[6]
         obs = {"theta_R0": R.y0[0], "theta_L0": L.y0[0], "kappa_R0": R.y0[1],
                "kappa_L0": L.y0[1], "z_R": R.y0[3], "z_L": L.y0[3],
                "fx_right": u[1], "fy_right": u[2], "fx_left": u[4], "fy_left": u[5],
-               "dx_right": x_p - R.y0[2] - self.x0, "dx_left": -(x_p + L.y0[2]) - self.x0,
+               "dx_right": x_p - R.y0[2] - self.x0 + self._rolled_off("right", u),
+               "dx_left": -(x_p + L.y0[2]) - self.x0 + self._rolled_off("left", u),
                "dy": self.z_p0 - R.y0[3], "P": u[2] + u[5], "lam": u[7], "x_p": x_p,
                "Q": u[4] - u[1]}
         for end, k in (("right", 0), ("left", 3)):
             free_theta = self.seg[end].free == "theta"
             obs[f"theta_end_{end}"] = u[k] if free_theta else self.phi
             obs[f"kappa_end_{end}"] = self.phi if free_theta else u[k]
+            if end in self.rolling_ends:
+                obs[f"theta_end_{end}"] = np.pi
+                obs[f"s_contact_{end}"] = u[k]
         e = np.eye(8)
 
         def right(row):
@@ -125,7 +190,9 @@ class FullArch(ArchModel):
         g = {"theta_R0": right(0), "theta_L0": left(0), "kappa_R0": right(1),
              "kappa_L0": left(1), "z_R": right(3), "z_L": left(3),
              "fx_right": e[1], "fy_right": e[2], "fx_left": e[4], "fy_left": e[5],
-             "dx_right": e[6] - right(2), "dx_left": -e[6] - left(2), "dy": -right(3),
+             "dx_right": e[6] - right(2) + (e[0] if "right" in self.rolling_ends else 0.0),
+             "dx_left": -e[6] - left(2) + (e[3] if "left" in self.rolling_ends else 0.0),
+             "dy": -right(3),
              "P": e[2] + e[5], "lam": e[7], "x_p": e[6], "Q": e[4] - e[1]}
         return obs, g
 
@@ -146,18 +213,28 @@ class FullArch(ArchModel):
         obs = self.observe(u)
         rtol = rtol or max(self.rtol, 1e-10)
         out = {}
-        for end, sl, sign in (("right", slice(0, 3), 1.0), ("left", slice(3, 6), -1.0)):
-            s, th, ka, x, z = self.seg[end].shape(u[sl], rtol, n, self.shots)
-            x_end = sign * (self.x0 + obs[f"dx_{end}"])
-            out[end] = (s, th, x_end + sign * x, z)
+        for end, sign in (("right", 1.0), ("left", -1.0)):
+            seg, q = self._segment_for(end, u)
+            s, th, ka, x, z = seg.shape(q, rtol, n, self.shots)
+            # the end's (or contact's) abscissa in the end's frame
+            x_end = self.x0 + obs[f"dx_{end}"] - self._rolled_off(end, u)
+            if end in self.rolling_ends:     # the force-free tail curls up from the contact
+                sig = np.linspace(0.0, self.seg[end].length - seg.length,
+                                  max(3, int(n * (self.seg[end].length - seg.length)) + 2))[1:]
+                s = np.concatenate([s, seg.length + sig])
+                th = np.concatenate([th, np.pi + self.phi * sig])
+                x = np.concatenate([x, -np.sin(self.phi * sig) / self.phi])
+                z = np.concatenate([z, (1.0 - np.cos(self.phi * sig)) / self.phi])
+            out[end] = (s, th, sign * (x_end + x), z)
         return out
 
     def energy(self, u, n: int = 401) -> float:
         """Bending energy, the sum over both segments of int (kappa - phi)^2 / 2 ds."""
         from .half_arch import _simpson
         e = 0.0
-        for end, sl in (("right", slice(0, 3)), ("left", slice(3, 6))):
-            s, th, ka, x, z = self.seg[end].shape(u[sl], max(self.rtol, 1e-12), n, self.shots)
+        for end in ("right", "left"):
+            seg, q = self._segment_for(end, u)      # a rolling end's tail is stress-free
+            s, th, ka, x, z = seg.shape(q, max(self.rtol, 1e-12), n, self.shots)
             e += 0.5 * _simpson((ka - self.phi) ** 2, s)
         return float(e)
 
@@ -173,8 +250,14 @@ class FullArch(ArchModel):
         seg = self._segments(u, n, self.rtol)
         gz = []
         for end, (s, th, x, z) in seg.items():
-            ln = self.seg[end].length
             with np.errstate(divide="ignore", invalid="ignore"):
-                gz.append(np.where(s < ln, z / np.where(s < ln, ln - s, 1.0), np.sin(th[-1])))
+                if end in self.rolling_ends:   # tangent at the contact, see half_arch
+                    ln = float(u[0 if end == "right" else 3])
+                    gz.append(np.where(s < ln, z / np.where(s < ln, (ln - s) ** 2, 1.0),
+                                       0.5 * self.phi))
+                else:
+                    ln = self.seg[end].length
+                    gz.append(np.where(s < ln, z / np.where(s < ln, ln - s, 1.0),
+                                       np.sin(th[-1])))
         gap = seg["right"][2][-1] - seg["left"][2][-1]
         return {"self": float(gap / (2 * self.x0)), "substrate": float(np.min(np.concatenate(gz)))}

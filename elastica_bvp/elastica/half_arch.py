@@ -79,17 +79,22 @@ class HalfArch(ArchModel):
 
     rolling = False
 
-    @property
-    def can_roll(self) -> bool:
-        """Moment-free unilateral ends roll; hinges, clamps and springs stop at contact."""
-        return self.support.kind in ("friction", "frictionless") and self.seg.free == "theta"
+    def can_roll(self, end="right") -> bool:
+        """Moment-free unilateral ends roll; hinges, clamps and springs stop at contact,
+        and so does collocation (its boundary-value problem has the tip's conditions)."""
+        return (self.support.kind in ("friction", "frictionless") and self.seg.free == "theta"
+                and self.method == "shooting")
 
     def with_rolling(self, rolling: bool):
         new = self.with_modes()
         new.rolling = rolling
         return new
 
-    def switch_rolling(self, u):
+    def unroll_margin(self, u, end="right") -> float:
+        """How much rod lies beyond the contact (0: it has rolled back to the tip)."""
+        return 1.0 - float(u[0])
+
+    def switch_rolling(self, u, end="right"):
         """The same state in the other end geometry: tip (theta_end = pi) <-> rolling (s_c = 1)."""
         new = self.with_rolling(not self.rolling)
         v = np.array(u, dtype=float)
