@@ -219,12 +219,9 @@ class FullArch(ArchModel):
             # the end's (or contact's) abscissa in the end's frame
             x_end = self.x0 + obs[f"dx_{end}"] - self._rolled_off(end, u)
             if end in self.rolling_ends:     # the force-free tail curls up from the contact
-                sig = np.linspace(0.0, self.seg[end].length - seg.length,
-                                  max(3, int(n * (self.seg[end].length - seg.length)) + 2))[1:]
-                s = np.concatenate([s, seg.length + sig])
-                th = np.concatenate([th, np.pi + self.phi * sig])
-                x = np.concatenate([x, -np.sin(self.phi * sig) / self.phi])
-                z = np.concatenate([z, (1.0 - np.cos(self.phi * sig)) / self.phi])
+                sig, tht, xt, zt = ode.rolled_tail(self.phi, self.seg[end].length - seg.length, n)
+                s, th = np.concatenate([s, seg.length + sig]), np.concatenate([th, tht])
+                x, z = np.concatenate([x, xt]), np.concatenate([z, zt])
             out[end] = (s, th, sign * (x_end + x), z)
         return out
 

@@ -196,12 +196,9 @@ class HalfArch(ArchModel):
         s, th, ka, x, z = seg.shape(q, rtol or max(self.rtol, 1e-10), n, self.shots)
         xe = -float(self.observe(u)["_x_load"])       # abscissa of the end (or contact)
         if self.rolling:
-            # the force-free tail: theta = pi + phi sigma, curling up from the contact
-            sig = np.linspace(0.0, 1.0 - seg.length, max(3, int(n * (1.0 - seg.length)) + 2))[1:]
-            s = np.concatenate([s, seg.length + sig])
-            th = np.concatenate([th, np.pi + self.phi * sig])
-            x = np.concatenate([x, -np.sin(self.phi * sig) / self.phi])
-            z = np.concatenate([z, (1.0 - np.cos(self.phi * sig)) / self.phi])
+            sig, tht, xt, zt = ode.rolled_tail(self.phi, 1.0 - seg.length, n)
+            s, th = np.concatenate([s, seg.length + sig]), np.concatenate([th, tht])
+            x, z = np.concatenate([x, xt]), np.concatenate([z, zt])
         return s, th, xe + x, z
 
     def contact_gaps(self, u, n: int = 121):

@@ -170,6 +170,14 @@ def shoot(phi: float, q, rtol: float, dense: bool = False, length: float = 1.0,
                 sol=sol.sol if dense else None, method="integrate")
 
 
+def rolled_tail(phi: float, length: float, n: int):
+    """The force-free tail of an end rolling on the substrate, beyond the contact:
+    arrays sigma (0 excluded), theta, x, z from the contact, where theta = pi; a
+    stress-free arc of curvature phi that curls up (z >= 0)."""
+    sig = np.linspace(0.0, length, max(3, int(n * length) + 2))[1:]
+    return sig, np.pi + phi * sig, -np.sin(phi * sig) / phi, (1.0 - np.cos(phi * sig)) / phi
+
+
 def shape(phi: float, q, rtol: float = 1e-10, n: int = 201, length: float = 1.0,
           free: str = "theta", theta_end: float = 0.0, method: str = "closed"):
     """Shape of a segment from the load point (s = 0) to its end (s = length):
