@@ -138,7 +138,7 @@ class Driver:
             sup, mode = prob.supports[end], prob.modes[end]
             obs = prob.observe
             if sup.has_friction and mode == "stuck":
-                for slip in ("slip_out", "slip_in"):
+                for slip in self._slips(prob):
                     ev.append(Event(f"{slip}:{end}", lambda u, t, e=end, sl=slip, sp=sup:
                                     sp.friction_margin(self._end_forces(obs(u), e))[sl], -1))
             sgn = slip_sign(mode)
@@ -195,7 +195,7 @@ class Driver:
                 # the margins are linear in the forces: their rates along t, likewise
                 rate = sup.friction_margin({"fx": t[i_fx] * prob.scale[i_fx],
                                             "fy": t[i_fy] * prob.scale[i_fy]})
-                for slip in ("slip_out", "slip_in"):
+                for slip in self._slips(prob):
                     g, gp = margin[slip], rate[slip]
                     # on the cone's edge: exactly (the stress-free start) or just past it
                     # (a located event). A margin that is merely small is no edge: the
@@ -228,6 +228,11 @@ class Driver:
         return prob, t, True
 
     @staticmethod
+    def _slips(prob):
+        """The slip directions a stuck end can start: a tip on the axis only outward."""
+        return ("slip_out",) if getattr(prob, "at_axis", False) else ("slip_out", "slip_in")
+
+    @staticmethod
     def _rolling_ends(prob):
         if prob.symmetric:
             return ("right",) if getattr(prob, "rolling", False) else ()
@@ -236,7 +241,7 @@ class Driver:
     def _tip_lands(self, prob, u):
         """The end whose tip itself meets the substrate (theta_end = pi), if it can
         roll; None for the other contacts, which stop the run."""
-        if not hasattr(prob, "can_roll"):
+        if not hasattr(prob, "can_roll") or getattr(prob, "at_axis", False):
             return None
         obs = prob.observe(u)
         for end in prob.ends:
@@ -377,11 +382,10 @@ class Driver:
                     break
                 if kind == "unroll":
                     if isinstance(prob, HalfArchEndsTouching):
-                        self._event("unroll", prob, u, end="right")
-                        self.status = 2
-                        self.message = (f"{TERMINATION_MESSAGES[2]} The contact rolled back "
-                                        "to the tips while they touch each other.")
-                        return prob, u
+                        # rolled back to the tips while they touch: tips on the axis
+                        prob, u = prob.to_tip_at_axis(u)
+                        self._event("unroll", prob, u, end="right", at_axis=True)
+                        break
                     prob, u = prob.switch_rolling(u, end)
                     self._event("unroll", prob, u, end=end)
                     break

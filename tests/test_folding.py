@@ -144,3 +144,28 @@ def test_sidesway_branch_rolls_one_end():
     assert len(rolled) >= 3
     for p, u in rolled:
         assert _virtual_work_gap(p, u) <= 1e-6
+
+
+def test_folded_arch_releases_through_the_axis_back_to_rest():
+    """Push past the ends' meeting, then release: the tips stay pressed together
+    while the contact rolls back to them; the tips then sit on the axis (stuck
+    there: the mirror blocks inward slip) until they slip outward; the loop
+    closes at rest, and every regime balances virtual work."""
+    r = run(_scene(0.2, [0.0, 0.15, 0.0]))
+    assert r.status == 0
+    kinds = [e["kind"] for e in r.events]
+    i = kinds.index("unroll")
+    assert kinds.index("self_contact") < kinds.index("slip_to_stick") < i
+    assert r.events[i]["at_axis"] and kinds[i + 1] == "stick_to_slip"
+    assert r.events[i + 1]["direction"] == "slip_out"
+    assert max(r.points["residual"]) <= TOL
+    last = r.points.rows[-1]
+    assert last["dy"] == pytest.approx(0.0, abs=TOL) and abs(last["P"]) <= TOL
+    assert abs(last["dx"]) <= 10 * TOL                    # the stress-free arch again
+    at_axis = [(p, u) for p, u in r._states if getattr(p, "at_axis", False)]
+    assert at_axis
+    for p, u in r._states[1:]:
+        if p.observe(u)["dy"] > 0.01:
+            assert _virtual_work_gap(p, u) <= 1e-6
+    for p, u in at_axis:                                  # pinned on the axis
+        assert p.tip_x(u) == pytest.approx(0.0, abs=TOL * p.a)

@@ -60,6 +60,19 @@ class HalfArchEndsTouching(HalfArch):
         new._rescale()
         return new, np.array([u[0], u[1], u[2], u[5]])
 
+    def to_tip_at_axis(self, u):
+        """Where the contact has rolled back to the tip (s_c = 1, theta_tip = pi): the
+        tip half arch, stuck on the axis, carrying the substrate's and the mirror's
+        horizontal forces together."""
+        new = HalfArch.__new__(HalfArch)
+        new.__dict__.update(self.__dict__)
+        new.rolling, new.at_axis = False, True
+        new.modes = {"right": "stuck"}
+        new.dx_stick = {"right": float(self.observe(u)["dx_right"])}
+        new._cache = {}
+        new._rescale()
+        return new, np.array([np.pi, u[1] + u[4], u[2], u[5]])
+
     def undeformed(self):
         raise ValueError("the ends touch only in a folded state")
 

@@ -39,6 +39,7 @@ import numpy as np
 
 from . import ode
 from .arch import ArchModel, Segment
+from .supports import slip_sign
 
 
 def _simpson(f, s):
@@ -78,6 +79,17 @@ class HalfArch(ArchModel):
         return np.array([self.seg.end_param0(), 0.0, 0.0, 0.0])
 
     rolling = False
+    # The tip sits on the axis against its mirror image (a folded arch released
+    # until its contact rolled back to the tip). Stuck there, it can only leave
+    # outward: the mirror blocks inward motion with whatever push N >= 0 it
+    # takes, so only the outward friction limit applies.
+    at_axis = False
+
+    def with_modes(self, modes=None, dx_stick=None):
+        new = super().with_modes(modes, dx_stick)
+        if new.at_axis and slip_sign(new.modes["right"]):
+            new.at_axis = False              # slipping outward, the tip leaves the axis
+        return new
 
     def can_roll(self, end="right") -> bool:
         """Moment-free unilateral ends roll; hinges, clamps and springs stop at contact,
@@ -216,6 +228,9 @@ class HalfArch(ArchModel):
         s, th, xa, z = self._half_shape(u, n, self.rtol)
         with np.errstate(divide="ignore", invalid="ignore"):
             gx = np.where(s > 0, xa / np.where(s > 0, s, 1.0), 1.0)
+            if self.at_axis:     # the tip itself is on the axis: measure from it
+                gx = np.where(s <= 0.5, gx, xa / np.where(s < 1, 1.0 - s, 1.0))
+                gx[-1] = -np.cos(th[-1])
             if self.rolling:
                 sc = float(u[0])
                 loaded = s < sc
