@@ -33,6 +33,7 @@ import numpy as np
 from .model import Chain
 
 KE_CHECK = 20          # steps between kinetic-energy checks (cheap enough, fine enough)
+CONFIRM = 10           # checks a stick/slip change must hold to be an event
 PAUSE_SPEED = 10.0     # pause the loading above this multiple of the loading speed
 RESUME_SPEED = 1.0     # resume below this multiple
 DROP = 0.05            # a pause whose force falls by more than this fraction is a snap
@@ -99,6 +100,8 @@ class ChainRun:
             self.wall_mask = np.zeros(n)
             self.wall_mask[[0, -1]] = 1.0
         self.rows, self.events, self.states = [], [], []
+        self._end_states = None        # the ends' confirmed states
+        self._pending = {}             # end -> (new state, its first observation, count)
         self.status, self.message = 0, ""
         self.steps = 0
         from ..linear import K_pin
@@ -226,26 +229,45 @@ class ChainRun:
         for k in ("fx", "fy", "dx", "state"):
             row[k] = row[f"{k}_right"]
         row.update(info)
-        self._events_from(o)
+        self._events_from(o, settled=bool(info.get("settled")))
         self.rows.append(row)
         self.states.append(z.copy())
         return o
 
     def _event(self, kind, o, **extra):
         ev = {"kind": kind, "dy": float(o["dy"]), "P": float(o["P"]), "fx": o["fx_right"],
-              "fy": o["fy_right"], "dx": o["dx_right"], "located": "to the sample spacing"}
+              "fy": o["fy_right"], "dx": o["dx_right"],
+              "located": f"to one check, {KE_CHECK} time steps, once held for {CONFIRM}"}
         ev.update(extra)
         self.events.append(ev)
 
-    def _events_from(self, o):
-        prev = self.rows[-1] if self.rows else None
-        if prev is not None:
-            for end in ("left", "right"):
-                a, b = prev[f"state_{end}"], o[f"state_{end}"]
-                if a == "stuck" and b.startswith("slip"):
-                    self._event("stick_to_slip", o, end=end, direction=b)
-                elif a.startswith("slip") and b == "stuck":
-                    self._event("slip_to_stick", o, end=end)
+    def _events_from(self, o, settled=False):
+        """Events between the last observation and o: every KE_CHECK steps while
+        loading, so they are placed to ~rate KE_CHECK dt in dy, not to a sample.
+        A settled state (at rest at a waypoint) confirms a change at once."""
+        now = {end: o[f"state_{end}"] for end in ("left", "right")}
+        if self._end_states is None:
+            self._end_states = now
+        for end in ("left", "right"):
+            a, b = self._end_states[end], now[end]
+            if b == a:
+                self._pending.pop(end, None)
+                continue
+            # a change counts once it has held for CONFIRM checks (an end at the
+            # friction limit flickers between stick and slip at the step level);
+            # it is placed at its first observation
+            state, first, count = self._pending.get(end, (b, o, 0))
+            if state != b:
+                state, first, count = b, o, 0
+            self._pending[end] = (state, first, count + 1)
+            if count + 1 < (1 if settled else CONFIRM):
+                continue
+            self._end_states[end] = b
+            del self._pending[end]
+            if a == "stuck" and b.startswith("slip"):
+                self._event("stick_to_slip", first, end=end, direction=b)
+            elif a.startswith("slip") and b == "stuck":
+                self._event("slip_to_stick", first, end=end)
         if o["touching"] and not any(e["kind"] == "substrate_contact" for e in self.events):
             s = -1.0 + o["touching"][0] * self.chain.a
             self._event("substrate_contact", o, s=s, followed=True)
@@ -289,6 +311,7 @@ class ChainRun:
                 if sign * (target - dy) < 1e-12 * max(1.0, abs(target)):
                     dy = target               # arrived (up to rounding)
                 o = self.observe(z, v, dy)
+                self._events_from(o)
                 if not np.all(np.isfinite(z)):
                     return self._end(-3, "The chain blew up (non-finite positions): reduce "
                                          "chain.dt.", t0)
