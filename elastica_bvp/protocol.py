@@ -79,6 +79,7 @@ class Driver:
         self.steps = 0
         self.status, self.message = None, None
         self.models_used = [type(model).__name__]
+        self._current = None           # the problem last being settled (for messages)
 
     # -- recording -----------------------------------------------------------
     def _end_label(self, prob, end):
@@ -183,6 +184,7 @@ class Driver:
         hint = np.zeros(len(u))
         hint[-1] = d
         for _ in range(4 * len(prob.ends) + 2):
+            self._current = prob
             t = tangent(prob, u, (hint / prob.scale) if t is None else t)
             changed = False
             obs = prob.observe(u)
@@ -224,6 +226,7 @@ class Driver:
             if changed:
                 t = None
                 continue
+            self._current = prob
             return prob, t, bool(t[-1] * d > 0)
         return prob, t, True
 
@@ -301,6 +304,13 @@ class Driver:
             self.status = -4
             self.message = (f"{TERMINATION_MESSAGES[-4]} After the last point, "
                             f"dy = {self.points[-1]['dy']:.6g}.")
+            p = self._current
+            if (p is not None and not p.symmetric and getattr(p, "indenter", "") == "free"
+                    and all(slip_sign(p.modes[e]) for e in p.ends)):
+                self.message += (" Both ends slip and the free indenter holds nothing "
+                                 "horizontally (Q = 0): the two friction forces balance "
+                                 "only for equal end loads, so this mode pair has no "
+                                 "regular path (load.indenter = 'held' restrains it).")
         if self.message is None:
             self.message = TERMINATION_MESSAGES[self.status]
         self.wall_time = time.perf_counter() - t0

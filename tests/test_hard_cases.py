@@ -262,3 +262,13 @@ def test_very_large_forces_stay_within_tol():
     res = run(_hanging("auto", [0, 300, 600]))
     assert res.status == 0
     assert np.max(res.points["residual"]) <= 1e-8
+
+
+def test_free_indenter_with_both_ends_slipping_is_a_rigid_mode():
+    """Off-centre, free indenter, ends that slip from the start (mu below the
+    unfolding limit of a 70 deg arch): nothing holds the arch horizontally, and
+    two slipping ends under unequal loads cannot balance. The run says so."""
+    r = run({"arch": {"phi_deg": 70.5}, "ends": {"support": "friction", "mu": 0.76},
+             "load": {"path": [0.0, 0.2], "offset": -0.063, "indenter": "free"}})
+    assert r.status == -4 and "holds nothing horizontally" in r.message
+    assert [e["kind"] for e in r.events] == ["stick_to_slip", "stick_to_slip"]
