@@ -87,6 +87,11 @@ def test_chain_snaps_near_the_exact_snap():
     assert sorted(e["end"] for e in onset) == ["left", "right"]
     for e in onset:
         assert e["dy"] == pytest.approx(snaps[0]["dy_snap"], rel=0.03)
+    # the dynamic landing: ends stuck inside the cone, beyond the quasi-static landing
+    # (on the cone's edge): a stuck end can only stay past the slipping equilibrium
+    assert csnaps[0]["dx_after"] > snaps[0]["dx_after"]
+    landed = [row for row in r.points.rows if row["dy"] >= csnaps[0]["dy"]][0]
+    assert landed["state"] == "stuck" and abs(landed["fx"] / landed["fy"]) < 0.4
 
 
 def test_chain_keys_need_the_chain_model():
