@@ -28,12 +28,11 @@ arch, whose one end stands for two):
 """
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 
-from .elastica.ends_touching import HalfArchEndsTouching
+from .contact_rules import ContactRules
 from .elastica.full_arch import FullArch
 from .elastica.supports import slip_sign, state_name
 from .numerics.continuation import Continuation, ContinuationError, Event, newton, tangent
@@ -59,8 +58,10 @@ TERMINATION_MESSAGES = {
 }
 
 
-class Driver:
+class Driver(ContactRules):
     """Follow an arch model along waypoints; collects points and events."""
+
+    stop_message = TERMINATION_MESSAGES[2]
 
     def __init__(self, model, waypoints, tol: float, progress=None, fallback: bool = False,
                  contacts=("substrate",), follow: str = "bifurcating",
@@ -148,12 +149,7 @@ class Driver:
                                 sgn * self._rate(prob, u, t, f"dx_{e}"), -1))
             if sup.unilateral:
                 ev.append(Event(f"lift_off:{end}", lambda u, t, e=end: obs(u)[f"fy_{e}"], -1))
-        for end in self._rolling_ends(prob):
-            # the contact has rolled back to the tip: the end lifts its tail again
-            ev.append(Event(f"unroll:{end}", lambda u, t, e=end: prob.unroll_margin(u, e), -1))
-        if isinstance(prob, HalfArchEndsTouching):
-            # the tips stop pushing on each other
-            ev.append(Event("separate:right", lambda u, t: u[4], -1))
+        ev += self._contact_events(prob)
         for kind in self.contacts:
             ev.append(Event(f"{kind}_contact",
                             lambda u, t, kind=kind: prob.contact_gaps(u)[kind], -1))
@@ -229,46 +225,6 @@ class Driver:
             self._current = prob
             return prob, t, bool(t[-1] * d > 0)
         return prob, t, True
-
-    @staticmethod
-    def _slips(prob):
-        """The slip directions a stuck end can start: a tip on the axis only outward."""
-        return ("slip_out",) if getattr(prob, "at_axis", False) else ("slip_out", "slip_in")
-
-    @staticmethod
-    def _rolling_ends(prob):
-        if prob.symmetric:
-            return ("right",) if getattr(prob, "rolling", False) else ()
-        return tuple(e for e in prob.ends if e in prob.rolling_ends)
-
-    def _tip_lands(self, prob, u):
-        """The end whose tip itself meets the substrate (theta_end = pi), if it can
-        roll; None for the other contacts, which stop the run."""
-        if not hasattr(prob, "can_roll") or getattr(prob, "at_axis", False):
-            return None
-        obs = prob.observe(u)
-        for end in prob.ends:
-            if end in self._rolling_ends(prob) or not prob.can_roll(end):
-                continue
-            if abs(math.sin(obs[f"theta_end_{end}"])) <= max(1e-6, 100 * self.tol):
-                return end
-        return None
-
-    @staticmethod
-    def _tails_would_overlap(rolled, v, t) -> bool:
-        """Whether the free tails of the rolling arch at v, moving along its tangent t
-        (scaled; as ``_settle`` chose it, a snap's included), would cross the axis: the
-        tips' contact force vanishing is then no separation."""
-        t = t * rolled.scale
-        eps = 1e-6
-        return rolled.tip_x(v + eps * t) - rolled.tip_x(v - eps * t) < 0
-
-    def _tips_meet(self, prob, u) -> bool:
-        """A self contact of a rolling half arch at its tail's tip (on the axis)."""
-        if (not prob.symmetric or not getattr(prob, "rolling", False)
-                or isinstance(prob, HalfArchEndsTouching)):
-            return False
-        return abs(prob.tip_x(u)) <= max(1e-6, 100 * self.tol) * prob.a
 
     @staticmethod
     def _force_index(prob, end):
@@ -380,46 +336,11 @@ class Driver:
                     self._event("slip_to_stick", prob, u, end=end, reason="slip velocity reversed")
                     t_keep = None if self.jumps else st.point.tangent
                     break
-                landing = self._tip_lands(prob, u) if kind == "substrate_contact" else None
-                if landing:
-                    # the end's tangent reached the substrate: from here it rolls. Ends
-                    # that land at the same point (a symmetric full arch) switch together,
-                    # before any mode is chosen for the new geometry.
-                    while landing:
-                        prob, u = prob.switch_rolling(u, landing)
-                        self._event("rolling_contact", prob, u, end=landing)
-                        landing = self._tip_lands(prob, u)
-                    break
-                if kind == "unroll":
-                    if isinstance(prob, HalfArchEndsTouching):
-                        # rolled back to the tips while they touch: tips on the axis
-                        prob, u = prob.to_tip_at_axis(u)
-                        self._event("unroll", prob, u, end="right", at_axis=True)
-                        break
-                    prob, u = prob.switch_rolling(u, end)
-                    self._event("unroll", prob, u, end=end)
-                    break
-                if kind == "self_contact" and self._tips_meet(prob, u):
-                    # the rolled-up tails meet on the axis: from here they push on each other
-                    gaps = prob.contact_gaps(u)
-                    prob, u = HalfArchEndsTouching.from_rolling(prob, u)
-                    self._event("self_contact", prob, u, gaps=gaps, ends="touch",
-                                followed=True)
-                    break
-                if kind == "separate":
-                    rolled, v = prob.to_rolling(u)
-                    rolled, t_roll, _ = self._settle(rolled, v, d)
-                    if self._tails_would_overlap(rolled, v, t_roll):
-                        self._event("self_contact", prob, u, gaps=prob.contact_gaps(u),
-                                    ends="touch", followed=False)
-                        self.status = 2
-                        self.message = (f"{TERMINATION_MESSAGES[2]} The tips' contact force "
-                                        "returns to zero while the free tails would still "
-                                        "overlap: the contact moves from the tips onto the "
-                                        "tails, which the model does not follow.")
+                moved = self._contact_transition(kind, end, prob, u, d)
+                if moved is not None:          # rolling, unrolling, touching, separating
+                    prob, u, t_keep, stopped = moved
+                    if stopped:
                         return prob, u
-                    prob, u, t_keep = rolled, v, t_roll
-                    self._event("ends_separate", prob, u, end="right")
                     break
                 if kind.endswith("_contact"):
                     self._event(kind, prob, u, gaps=prob.contact_gaps(u))

@@ -4,7 +4,6 @@ References are exact-solver runs (tol 1e-10). The chain's error is its
 discretisation, O(a^2) with a = 2/(N - 1), plus a stretching error O(f/EA)
 (EA = 1e4 by default: ~0.4 % in P here) and a loading-speed lag; the
 tolerances below follow from those, measured on N = 9, 17, 33."""
-import math
 
 import numpy as np
 import pytest

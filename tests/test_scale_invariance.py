@@ -6,7 +6,6 @@ with L and B kept in the equations (no rescaling anywhere): so the test checks t
 package's nondimensional formulation against the physics, not against itself."""
 import math
 
-import numpy as np
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
