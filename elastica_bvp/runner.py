@@ -92,12 +92,19 @@ def build_model(scene):
         excluded.append("self-contact check: the arc is shallower than a semicircle "
                         "(phi <= 90 deg), its two halves cannot meet")
     if contacts:
-        included.append("contact checks (" + ", ".join(contacts) + "): the run stops, "
-                        "located to tol, where the arch would touch "
+        included.append("contact checks (" + ", ".join(contacts) + "), located to tol, where "
+                        "the arch would touch "
                         + " or ".join({"substrate": "the substrate", "self": "itself"}[c]
                                       for c in contacts))
-    excluded.append("contact followed past its onset (rolling or lying on the substrate, "
-                    "ends pressed together): the run stops there")
+    rolls = [e for e, s in sups.items() if s.kind in ("friction", "frictionless")]
+    if scene.substrate and scene.method != "collocation" and rolls:
+        included.append("rolling contact: an end whose tangent reaches the substrate rolls on "
+                        "it (rolling_contact, unroll)")
+        if half and "self" in contacts:
+            included.append("touching ends: rolled-up tails that meet on the axis push on each "
+                            "other (self_contact followed, ends_separate, unroll at the axis)")
+    excluded.append("other contacts stop the run: away from the ends, tails meeting on the "
+                    "full arch, or a contact that would move onto the tails")
     effects = {"included": included, "excluded": excluded, "contacts": contacts}
     return model, name, effects, contacts
 
