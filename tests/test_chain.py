@@ -80,6 +80,7 @@ def test_chain_snaps_near_the_exact_snap():
     assert csnaps[0]["dy_snap"] == pytest.approx(snaps[0]["dy_snap"], rel=0.05)
     assert csnaps[0]["force_drop"] > 0.5 * csnaps[0]["P_before"]
     assert csnaps[0]["dx_after"] > 0.2 > csnaps[0]["dx_before"]
+    assert csnaps[0]["ends_slipping"] == ["left", "right"]     # symmetric: both ends jump
     # the slip onset: one event per end, no flicker, placed to one check (20 steps)
     # rather than to the sample spacing (0.1 here), within the N = 17 error
     onset = [e for e in r.events if e["kind"] == "stick_to_slip" and e["dy"] < csnaps[0]["dy"]]

@@ -105,7 +105,7 @@ class ChainRun:
         self.status, self.message = 0, ""
         self.steps = 0
         from ..linear import K_pin
-        h = (1 - math.cos(phi)) / phi
+        self.h = h = (1 - math.cos(phi)) / phi
         self.fscale = 0.1 * float(K_pin(phi)) * h
 
     # -- one batch of steps ----------------------------------------------------------
@@ -392,7 +392,11 @@ class ChainRun:
             self._event("snap", after, cause="dynamic", dy_snap=peak["dy"], dy_landing=dy,
                         P_before=peak["P"], P_after=after["P"],
                         dx_before=peak["dx_right"], dx_after=after["dx_right"],
-                        force_drop=peak["P"] - after["P"], ends_slipping=["left", "right"],
+                        force_drop=peak["P"] - after["P"],
+                        # the ends that moved in the jump (the states are not sampled
+                        # during it): more than a thousandth of the arch's height
+                        ends_slipping=[e for e in ("left", "right")
+                                       if abs(after[f"dx_{e}"] - peak[f"dx_{e}"]) > 1e-3 * self.h],
                         dx_left_before=peak["dx_left"], dx_left_after=after["dx_left"],
                         dx_right_before=peak["dx_right"], dx_right_after=after["dx_right"])
             self.record(z, v, dy, landing=True)
