@@ -8,7 +8,7 @@ stdout and benchmarks/work_precision.md (and a compact one, the README's, to
 work_precision_compact.md), and a log-log plot (error vs time) to
 benchmarks/work_precision.png.
 
-    python benchmarks/work_precision.py [--quick]
+    python benchmarks/work_precision.py [--quick] [--plot-only]
 
 The paper's discrete chain (``solver.model = "chain"``) runs the same scenes at
 several N (and, on the hinge-hinge scene, stiffer stretching and a halved time
@@ -102,7 +102,12 @@ def snap_dy(r):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="tol 1e-4, 1e-6, 1e-8 only")
+    ap.add_argument("--plot-only", action="store_true",
+                    help="re-draw the plot from benchmarks/work_precision.md, without running")
     args = ap.parse_args()
+    if args.plot_only:
+        plot(curves_from_table())
+        return
     tols = [1e-4, 1e-6, 1e-8] if args.quick else [10.0 ** -k for k in range(3, 11)]
     rows, curves = [], {}
     for name, (ends, phi, path) in SCENES.items():
@@ -187,22 +192,51 @@ def main():
         "\n".join(ratio) + f"\n\nMachine: {machine}\n"
     print(text)
     (HERE / "work_precision.md").write_text("# Work-precision\n\n" + text)
+    plot(curves)
+
+
+def curves_from_table(path=HERE / "work_precision.md"):
+    """The (wall, error) curves of a written table, to re-plot without re-running."""
+    curves = {}
+    for line in path.read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 10 or cells[0] in ("scene", "---"):
+            continue
+        name, method, label, err, wall = cells[0], cells[1], cells[2], cells[3], cells[5]
+        key = (name, method if method != "chain" or "," not in label
+               else "chain," + label.split(",", 1)[1])
+        curves.setdefault(key, []).append((float(wall), float(err)))
+    return curves
+
+
+# one colour per scene, one line style per method: 20 curves stay readable
+STYLE = {"shooting": ("o", "-"), "shooting, DOP853 shots": ("d", "-."),
+         "collocation": ("s", "--"), "chain": ("^", ":")}
+
+
+def plot(curves, path=HERE / "work_precision.png"):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
+    from matplotlib.lines import Line2D
+    scenes = list(dict.fromkeys(n for n, _ in curves))
+    colour = {n: f"C{i}" for i, n in enumerate(scenes)}
+    fig, ax = plt.subplots(figsize=(7.6, 4.8), constrained_layout=True)
     for (n, m), c in curves.items():
         c = sorted(c)
-        ax.loglog([w for w, e in c], [max(e, 1e-16) for w, e in c],
-                  "o-" if m == "shooting" else "s--" if m == "collocation" else
-                  "d-." if m.startswith("shooting") else "^:",
-                  label=f"{n}, {m}")
+        marker, ls = STYLE.get(m, STYLE["chain"])
+        ax.loglog([w for w, e in c], [max(e, 1e-16) for w, e in c], marker=marker, ls=ls,
+                  color=colour[n], ms=4, lw=1.2, alpha=0.9 if m in STYLE else 0.5)
+    handles = [Line2D([], [], color=colour[n], lw=2, label=n) for n in scenes]
+    handles += [Line2D([], [], color="k", marker=mk, ls=ls, label=m)
+                for m, (mk, ls) in STYLE.items()]
+    ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     ax.set_xlabel("wall time [s]")
     ax.set_ylabel("max relative error in P at fixed dy")
-    ax.set_title("work-precision (reference: tol 1e-12)", fontsize=10)
-    ax.legend(fontsize=6)
+    ax.set_title("work-precision (reference: shooting at tol 1e-12); chain variants faint",
+                 fontsize=9)
     ax.grid(alpha=0.3, which="both")
-    fig.savefig(HERE / "work_precision.png", dpi=130)
+    fig.savefig(path, dpi=130)
 
 
 if __name__ == "__main__":

@@ -80,6 +80,14 @@ def flow(theta0, kappa0, fx, fy, t):
     valid`` with ``dx = int cos(theta)``, ``dz = -int sin(theta)`` over the
     arc (the conventions of ode.py) and ``valid`` False where the closed form
     does not vouch for itself (see SEPARATRIX, MIN_RATE).
+
+    Examples
+    --------
+    Unloaded, the rod is a circle of curvature kappa0: dx = sin(kappa0 t) / kappa0.
+
+    >>> th, ka, dx, dz, ok = flow(0.0, 2.0, 0.0, 0.0, 1.0)
+    >>> bool(ok), float(th), round(float(dx), 12)
+    (True, 2.0, 0.454648713413)
     """
     theta0, kappa0, fx, fy, t = (np.asarray(v, dtype=float) for v in (theta0, kappa0, fx, fy, t))
     F = np.hypot(fx, fy)
