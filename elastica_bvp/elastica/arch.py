@@ -12,6 +12,7 @@ how a mode switch restarts the continuation (COCO's "one segment per mode").
 from __future__ import annotations
 
 import copy
+import dataclasses
 
 import numpy as np
 
@@ -85,6 +86,18 @@ class ArchModel:
         shot = seg.shoot(q, rtol, method or self.shots)
         self.shot_counts[shot.method] += 1
         return shot
+
+    def _shoot_rolled(self, end, length, fx, fy, rtol, method=None):
+        """The loaded segment of a rolling end, from its contact back to the load point.
+
+        The end state is fixed (theta = pi, kappa = phi) and the length varies,
+        so column 0 of dy0 is d/d(length): -f at s = 0, the flow being autonomous.
+        """
+        shot = self._shoot(Segment(self.phi, length, self.supports[end]), [np.pi, fx, fy],
+                           rtol, method)
+        d0 = shot.dy0.copy()
+        d0[:, 0] = -ode.rhs(0.0, shot.y0, fx, fy)
+        return dataclasses.replace(shot, dy0=d0)
 
     # -- modes ------------------------------------------------------------------
     def with_modes(self, modes=None, dx_stick=None):

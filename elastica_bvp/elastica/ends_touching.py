@@ -30,6 +30,17 @@ from .arch import Segment
 from .half_arch import HalfArch, _simpson
 
 
+def _recast(model, cls, **attrs):
+    """The same arch under another class (another end geometry): the physics, the
+    modes and the shot counters carry over; the cache and the scales do not."""
+    new = cls.__new__(cls)
+    new.__dict__.update(model.__dict__)
+    new.__dict__.update(attrs)
+    new._cache = {}
+    new._rescale()
+    return new
+
+
 class HalfArchEndsTouching(HalfArch):
     rolling = True
     # the tips pressing on each other hold the arch against sidesway; the
@@ -44,33 +55,21 @@ class HalfArchEndsTouching(HalfArch):
     @classmethod
     def from_rolling(cls, half, u):
         """At the tips' first touch (N = 0): the same state in these unknowns."""
-        new = cls.__new__(cls)
-        new.__dict__.update(half.__dict__)
-        new._cache = {}
-        new._rescale()
+        new = _recast(half, cls)
         sc = float(u[0])
         theta_tip = np.pi + half.phi * (1.0 - sc)     # the free tail's tip angle
         return new, np.array([sc, u[1], u[2], theta_tip, 0.0, u[3]])
 
     def to_rolling(self, u):
         """At separation (N = 0): back to the rolling half arch."""
-        new = HalfArch.__new__(HalfArch)
-        new.__dict__.update(self.__dict__)
-        new._cache = {}
-        new._rescale()
-        return new, np.array([u[0], u[1], u[2], u[5]])
+        return _recast(self, HalfArch), np.array([u[0], u[1], u[2], u[5]])
 
     def to_tip_at_axis(self, u):
         """Where the contact has rolled back to the tip (s_c = 1, theta_tip = pi): the
         tip half arch, stuck on the axis, carrying the substrate's and the mirror's
         horizontal forces together."""
-        new = HalfArch.__new__(HalfArch)
-        new.__dict__.update(self.__dict__)
-        new.rolling, new.at_axis = False, True
-        new.modes = {"right": "stuck"}
-        new.dx_stick = {"right": float(self.observe(u)["dx_right"])}
-        new._cache = {}
-        new._rescale()
+        new = _recast(self, HalfArch, rolling=False, at_axis=True, modes={"right": "stuck"},
+                      dx_stick={"right": float(self.observe(u)["dx_right"])})
         return new, np.array([np.pi, u[1] + u[4], u[2], u[5]])
 
     def undeformed(self):

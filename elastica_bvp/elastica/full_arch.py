@@ -143,14 +143,10 @@ class FullArch(ArchModel):
         return Segment(self.phi, float(u[k]), seg.support), np.array([np.pi, u[k + 1], u[k + 2]])
 
     def _shot(self, end, u, rtol, method):
-        seg, q = self._segment_for(end, u)
-        shot = self._shoot(seg, q, rtol, method)
-        if end not in self.rolling_ends:
-            return shot.y0, shot.dy0
         k = 0 if end == "right" else 3
-        d0 = shot.dy0.copy()
-        d0[:, 0] = -ode.rhs(0.0, shot.y0, u[k + 1], u[k + 2])   # d/d(length), see half_arch
-        return shot.y0, d0
+        if end in self.rolling_ends:
+            return self._shoot_rolled(end, float(u[k]), u[k + 1], u[k + 2], rtol, method)
+        return self._shoot(self.seg[end], u[k:k + 3], rtol, method)
 
     def _rolled_off(self, end, u):
         """The anchor's shift from the contact: the rolled-off length (0 at the tip)."""
@@ -160,10 +156,8 @@ class FullArch(ArchModel):
         return float(u[k]) - self.seg[end].length
 
     def _evaluate(self, u, rtol, method=None):
-        Ry, Rd = self._shot("right", u, rtol, method)
-        Ly, Ld = self._shot("left", u, rtol, method)
-        R = ode.Shot(y0=Ry, dy0=Rd, nfev=0)
-        L = ode.Shot(y0=Ly, dy0=Ld, nfev=0)
+        R = self._shot("right", u, rtol, method)
+        L = self._shot("left", u, rtol, method)
         x_p = u[6]
         obs = {"theta_R0": R.y0[0], "theta_L0": L.y0[0], "kappa_R0": R.y0[1],
                "kappa_L0": L.y0[1], "z_R": R.y0[3], "z_L": L.y0[3],

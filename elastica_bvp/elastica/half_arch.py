@@ -57,6 +57,13 @@ class HalfArch(ArchModel):
 
     ends = ("right",)
     symmetric = True
+    rolling = False            # the end rolls on the substrate (module docstring)
+    # The tip sits on the axis against its mirror image (a folded arch released
+    # until its contact rolled back to the tip). Stuck there, it can only leave
+    # outward: the mirror blocks inward motion with whatever push N >= 0 it
+    # takes, so only the outward friction limit applies.
+    at_axis = False
+    checks_sidesway = True     # ends_touching.py turns it off
 
     def __init__(self, phi, support, control, tol, mode=None, dx_stick=0.0, indenter="held"):
         super().__init__(phi, {"right": support}, control, tol,
@@ -77,13 +84,6 @@ class HalfArch(ArchModel):
 
     def undeformed(self) -> np.ndarray:
         return np.array([self.seg.end_param0(), 0.0, 0.0, 0.0])
-
-    rolling = False
-    # The tip sits on the axis against its mirror image (a folded arch released
-    # until its contact rolled back to the tip). Stuck there, it can only leave
-    # outward: the mirror blocks inward motion with whatever push N >= 0 it
-    # takes, so only the outward friction limit applies.
-    at_axis = False
 
     def with_modes(self, modes=None, dx_stick=None):
         new = super().with_modes(modes, dx_stick)
@@ -113,14 +113,12 @@ class HalfArch(ArchModel):
         v[0] = np.pi if self.rolling else 1.0
         return new, v
 
-    checks_sidesway = True
-
     def tip_x(self, u) -> float:
         """Abscissa of the tip; rolling, that of the free tail's tip."""
         x_end = -float(self.observe(u)["_x_load"])
         if not self.rolling:
             return x_end
-        return x_end - float(np.sin(self.phi * (1.0 - u[0])) / self.phi)
+        return x_end + float(ode.rolled_tail(self.phi, 1.0 - float(u[0]), 1)[2][-1])
 
     def _segment_for(self, u):
         """The loaded segment and its shooting parameters at u."""
@@ -134,14 +132,11 @@ class HalfArch(ArchModel):
     max_amplification = None
 
     def _evaluate(self, u, rtol, method=None):
-        seg, q = self._segment_for(u)
-        shot = self._shoot(seg, q, rtol, method)
-        y0, d0 = shot.y0, shot.dy0
         if self.rolling:
-            # the end state is fixed and the length varies: the autonomous flow
-            # from s_c back to 0 moves with -f at s = 0
-            d0 = d0.copy()
-            d0[:, 0] = -ode.rhs(0.0, y0, u[1], u[2])
+            shot = self._shoot_rolled("right", float(u[0]), u[1], u[2], rtol, method)
+        else:
+            shot = self._shoot(self.seg, u[:3], rtol, method)
+        y0, d0 = shot.y0, shot.dy0
         if self.max_amplification is not None and shot.method != "verify":
             amp = float(np.max(np.abs(d0 * self.scale[:3])))
             if amp > self.max_amplification:
