@@ -99,13 +99,9 @@ class Driver(ContactRules):
                 row[f"{k}_{end}"] = obs[f"{k}_{end}"]
             row[f"state_{end}"] = state_name(prob.modes[src], prob.supports[src].kind)
         row["state"] = row["state_right"]
-        if prob.symmetric and getattr(prob, "rolling", False):
-            row["s_contact"] = obs["s_contact"]
-        for end in ("left", "right"):
-            if f"s_contact_{end}" in obs:
-                row[f"s_contact_{end}"] = obs[f"s_contact_{end}"]
-        if "N_tips" in obs:
-            row["N_tips"] = obs["N_tips"]
+        for key in ("s_contact", "s_contact_left", "s_contact_right", "N_tips"):
+            if key in obs:          # only where the geometry has them (rolling, touching)
+                row[key] = obs[key]
         if info:
             row.update(info)
         (self.points if branch == "stable" else self.unstable[-1]).append(row)

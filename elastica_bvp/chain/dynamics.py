@@ -218,8 +218,10 @@ class ChainRun:
         return obs
 
     def record(self, z, v, dy, o=None, **info):
-        """A row of the state (z, v, dy); ``o`` its observation, if already made."""
-        o = self.observe(z, v, dy) if o is None else o
+        """A row of the state (z, v, dy); ``o`` its observation, if already made (and
+        then already checked for events by the loading loop)."""
+        fresh = o is None
+        o = self.observe(z, v, dy) if fresh else o
         row = {"dy": o["dy"], "P": o["P"], "Q": o["Q"], "x_p": o["x_p"],
                "theta_end": o["theta_end"], "model": "chain", "method": "chain",
                "residual": o["residual"], "ke": o["ke"]}
@@ -229,7 +231,8 @@ class ChainRun:
         for k in ("fx", "fy", "dx", "state"):
             row[k] = row[f"{k}_right"]
         row.update(info)
-        self._events_from(o, settled=bool(info.get("settled")))
+        if fresh:
+            self._events_from(o, settled=bool(info.get("settled")))
         self.rows.append(row)
         self.states.append(z.copy())
         return o
