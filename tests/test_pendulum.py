@@ -136,3 +136,15 @@ def test_runs_agree_with_integrated_shots(support, mu, path):
                 assert ea[key] == pytest.approx(eb[key], abs=10 * tol), (ea, eb)
     assert a.points["P"][-1] == pytest.approx(b.points["P"][-1], rel=10 * tol)
     assert a.points["dx"][-1] == pytest.approx(b.points["dx"][-1], abs=10 * tol)
+
+
+def test_straight_unloaded_rod_is_refused_quietly():
+    """kappa = 0 and F = 0 (w = 0): the closed form divides by its rate and refuses,
+    without a floating-point warning; the integrator gives the straight rod."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert pendulum.shot([0.3, 0.0], 1, 0.0, 0.0, 1.0) is None
+        shot = ode.shoot(1.0, [0.0, 0.0, 0.0], 1e-10, free="kappa", theta_end=0.3)
+    assert shot.method == "integrate"
+    assert np.allclose(shot.y0, [0.3, 0.0, -math.cos(0.3), math.sin(0.3)], atol=1e-12)

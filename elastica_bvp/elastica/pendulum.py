@@ -98,19 +98,21 @@ def flow(theta0, kappa0, fx, fy, t):
     w2 = 0.25 * kappa0 ** 2 + F * sh * sh
     w = np.sqrt(w2)
     lib = w2 < F
-    # one regime for all lanes is the rule; a mix is split (the separatrix's neighbourhood)
-    if lib.all():
-        dphi, kappa, Is, Ic = _librate(h0, sh, kappa0, F, w, t)
-    elif not lib.any():
-        dphi, kappa, Is, Ic = _rotate(h0, sh, kappa0, F, w, t)
-    else:
-        args = np.broadcast_arrays(h0, sh, kappa0, F, w, t)
-        lib = np.broadcast_to(lib, args[0].shape)
-        out = [np.empty(args[0].shape) for _ in range(4)]
-        for mask, fn in ((lib, _librate), (~lib, _rotate)):
-            for o, v in zip(out, fn(*(x[mask] for x in args))):
-                o[mask] = v
-        dphi, kappa, Is, Ic = out
+    # w = 0 (a straight, unloaded rod) divides by zero: valid says so below
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # one regime for all lanes is the rule; a mix is split (the separatrix's neighbourhood)
+        if lib.all():
+            dphi, kappa, Is, Ic = _librate(h0, sh, kappa0, F, w, t)
+        elif not lib.any():
+            dphi, kappa, Is, Ic = _rotate(h0, sh, kappa0, F, w, t)
+        else:
+            args = np.broadcast_arrays(h0, sh, kappa0, F, w, t)
+            lib = np.broadcast_to(lib, args[0].shape)
+            out = [np.empty(args[0].shape) for _ in range(4)]
+            for mask, fn in ((lib, _librate), (~lib, _rotate)):
+                for o, v in zip(out, fn(*(x[mask] for x in args))):
+                    o[mask] = v
+            dphi, kappa, Is, Ic = out
     cb, sb = np.cos(beta), np.sin(beta)
     # theta = phi + pi - beta: cos(theta) = -cos(phi - beta), sin(theta) = -sin(phi - beta)
     dx = -(cb * Ic + sb * Is)
