@@ -95,8 +95,11 @@ def cmd_run(args) -> int:
                   f"out-of-balance force at the waypoints <= {max(settled, default=float('nan')):.2e} "
                   f"(settle {scene.chain['settle']:g})")
         else:
+            c = result.solver["shot_counts"]
             print(f"  model: {s['model']}; {s['points']} points in {s['wall_time_s']:.3g} s; "
-                  f"max residual {s['max_residual']:.2e} (tol {scene.tol:g})")
+                  f"max residual {s['max_residual']:.2e} (tol {scene.tol:g}); shots: "
+                  f"{c['closed']} closed form, {c['integrate']} integrated, "
+                  f"{c['verify']} re-checks")
         for e in result.events:
             if e["kind"] == "snap":
                 print(f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
