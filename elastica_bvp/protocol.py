@@ -172,10 +172,22 @@ class Driver(ContactRules):
         Returns (problem, tangent, stable): stable is False when the admissible
         motion can only start against the loading (a snap is due). ``last`` is
         the end whose mode changed last: its motion orients the tangent.
+
+        The rules can go round in a cycle: both ends slipping, one would reverse
+        and sticks, then its friction limit makes it slip again. Then no mode set
+        continues the path quasi-statically, and a snap is due along the first
+        set of the cycle; the cycle's own events are taken back.
         """
         hint = np.zeros(len(u))
         hint[-1] = d
+        seen = {}         # mode set -> (events recorded, last end) when first met
         for _ in range(4 * len(prob.ends) + 2):
+            key = tuple(sorted(prob.modes.items()))
+            if key in seen:
+                n_events, last = seen[key]
+                del self.events[n_events:]
+                return self._unstable(prob, u, hint, last)
+            seen[key] = (len(self.events), last)
             self._current = prob
             t = tangent(prob, u, (hint / prob.scale) if t is None else t)
             changed = False
@@ -220,7 +232,17 @@ class Driver(ContactRules):
                 continue
             self._current = prob
             return prob, t, bool(t[-1] * d > 0)
-        return prob, t, True
+        return prob, (tangent(prob, u, hint / prob.scale) if t is None else t), True
+
+    def _unstable(self, prob, u, hint, last):
+        """The mode set's tangent with its lead end moving the way it slips; unstable."""
+        t = tangent(prob, u, hint / prob.scale)
+        slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
+        lead = last if last in slipping else slipping[0]
+        if slip_sign(prob.modes[lead]) * self._rate(prob, u, t, f"dx_{lead}") < 0:
+            t = -t
+        self._current = prob
+        return prob, t, False
 
     @staticmethod
     def _force_index(prob, end):
