@@ -31,12 +31,15 @@ def random_scene(rng):
         ends["mu"] = float(rng.uniform(0, 1))
     if kind == "spring":
         ends["k"] = float(10 ** rng.uniform(-1, 2))
-    h = (1 - math.cos(math.radians(phi))) / math.radians(phi)
+    # off-centre loads anywhere on the middle half of the arch (|e/R| < Phi / 2): the
+    # larger offsets split snaps and cycle the stick/slip rules (a crash, once)
+    offset = float(rng.uniform(-0.5, 0.5)) * math.radians(phi) if rng.random() < 0.2 else 0.0
+    h = (math.cos(offset) - math.cos(math.radians(phi))) / math.radians(phi)
     top = float(rng.uniform(0.2, 0.9)) * h
     path = [0.0, top] if rng.random() < 0.7 else [0.0, top, float(rng.uniform(0, 0.5)) * top]
     load = {"path": path}
-    if rng.random() < 0.2:
-        load["offset"] = float(rng.uniform(-0.1, 0.1))
+    if offset:
+        load["offset"] = offset
     if rng.random() < 0.2:
         load["indenter"] = "free"
     return {"arch": {"phi_deg": phi}, "ends": ends, "load": load,

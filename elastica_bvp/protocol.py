@@ -455,7 +455,18 @@ class Driver(ContactRules):
         lam_star = before["lam"] if lam_star is None else lam_star
         self.unstable.append([])
         length = 0.0
+        switched_at = set()     # (modes, point) of every mode switch on the way
         while True:
+            key = (tuple(sorted(prob.modes.items())), tuple(np.round(u / prob.scale, 9)))
+            if key in switched_at:
+                # the stick/slip rules cycle at one point (an end on its cone's edge,
+                # at rest): the jump has no admissible way on
+                self.status = -2
+                self.message = (f"{TERMINATION_MESSAGES[-2]} The stick/slip rules cycle at "
+                                f"dy = {prob.observe(u)['dy']:.6g} during the jump from "
+                                f"control {lam_star:.6g}.")
+                return prob, u
+            switched_at.add(key)
             events = [Event("landing", lambda v, tt: d * (v[-1] - lam_star), 0)]
             events += [e for e in self._end_events(prob)
                        if not e.name.startswith(("branch", "lift_off"))]

@@ -102,6 +102,31 @@ def test_off_centre_indentation():
             assert e["end"] in ("left", "right")
 
 
+@pytest.mark.parametrize("offset,snaps_expected", [(0.11, 1), (0.128, 2)])
+def test_off_centre_snap_splits_in_two_beyond_a_threshold(offset, snaps_expected):
+    """Phi = 110, mu = 0.4. At e/R = 0.11 the far end's unstable slip drags the
+    near end along: one snap. From e/R ~ 0.12 the landing with only the far end
+    slipping is admissible (the near end inside its cone), and the near end
+    snaps later on its own: two snaps, each with its force drop, the second
+    landing near the centred one's force. (Before the stick/slip cycle was
+    resolved as a snap, e/R = 0.128 crashed with a None tangent.)"""
+    tol = 1e-8
+    r = run(sc(110, {"support": "friction", "mu": 0.4}, [0, 0.4], offset=offset))
+    assert r.status == 0, r.message
+    assert max(r.points["residual"]) <= tol
+    snaps = [e for e in r.events if e["kind"] == "snap"]
+    assert len(snaps) == snaps_expected
+    assert all(s["force_drop"] > 0.3 * s["P_before"] for s in snaps)
+    assert snaps[-1]["ends_slipping"] == ["left", "right"]
+    if snaps_expected == 2:
+        assert snaps[0]["ends_slipping"] == ["left"]
+        land = [row for row in r.points.rows if row.get("landing")][0]
+        assert land["state_left"] == "slip_out" and land["state_right"] == "stuck"
+        assert land["fx_left"] == pytest.approx(-0.4 * land["fy_left"], abs=tol * 10)
+        assert abs(land["fx_right"]) < 0.4 * land["fy_right"]
+        assert snaps[1]["dy_snap"] > snaps[0]["dy_snap"]
+
+
 def test_push_and_release_mu02_closes_with_the_linear_backward_slope():
     phi, mu, dy0 = math.radians(110), 0.2, 1e-5
     r = run(sc(110, {"support": "friction", "mu": mu}, [0, 0.3, dy0, 0], tol=1e-10))
