@@ -29,12 +29,32 @@ def integrator_rtol(tol: float) -> float:
     return max(1e-2 * tol, 3e-14)
 
 
-class Segment:
-    """The rod between the load point and one end, shot from the end."""
+def substrate_gap(s, z, length, theta_end):
+    """Clearance of a segment whose end (at s = length) stands on the substrate:
+    z/(length - s), which tends to sin(theta_end) at the end."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(s < length, z / np.where(s < length, length - s, 1.0), np.sin(theta_end))
 
-    def __init__(self, phi, length, support):
+
+def rolled_substrate_gap(s, z, s_c, phi):
+    """Clearance of a rod tangent to the substrate at s = s_c (a rolling contact):
+    z/(s - s_c)^2, which tends to the curvature's half, phi/2, at the contact."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        off = s != s_c
+        return np.where(off, z / np.where(off, (s - s_c) ** 2, 1.0), 0.5 * phi)
+
+
+class Segment:
+    """The rod between the load point and one end, shot from the end.
+
+    ``free`` is the end's unknown (theta for a moment-free end, kappa for a
+    clamped one, or where the end angle is known otherwise: ``theta_end``, phi
+    for a clamp, pi at a rolling contact)."""
+
+    def __init__(self, phi, length, support, free=None, theta_end=None):
         self.phi, self.length, self.support = phi, length, support
-        self.free = "kappa" if support.kind == "clamped" else "theta"
+        self.free = free or ("kappa" if support.kind == "clamped" else "theta")
+        self.theta_end = phi if theta_end is None else theta_end
 
     def end_param0(self) -> float:
         """The end's free parameter on the stress-free arc: theta = phi or kappa = phi."""
@@ -42,11 +62,11 @@ class Segment:
 
     def shoot(self, q, rtol, method="closed"):
         return ode.shoot(self.phi, q, rtol, length=self.length, free=self.free,
-                         theta_end=self.phi, method=method)
+                         theta_end=self.theta_end, method=method)
 
     def shape(self, q, rtol, n, method="closed"):
         return ode.shape(self.phi, q, rtol=rtol, n=n, length=self.length, free=self.free,
-                         theta_end=self.phi, method=method)
+                         theta_end=self.theta_end, method=method)
 
 
 class ArchModel:

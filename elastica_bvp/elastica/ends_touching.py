@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import Segment
+from .arch import Segment, rolled_substrate_gap
 from .half_arch import HalfArch, _simpson
 
 
@@ -78,14 +78,18 @@ class HalfArchEndsTouching(HalfArch):
     def as_collocation(self, u):   # pragma: no cover - guarded by the protocol
         raise ValueError("collocation does not follow touching ends")
 
+    def _segments(self, u):
+        """The tail (from the tip, with the tips' push N) and the loaded segment (from
+        the contact: theta = pi known, its curvature the tail's there)."""
+        sc = float(u[0])
+        return (Segment(self.phi, 1.0 - sc, self.support),
+                Segment(self.phi, sc, self.support, free="kappa", theta_end=np.pi))
+
     def _shots(self, u, rtol, method):
         sc, fx, fy, th_tip, N = (float(v) for v in u[:5])
-        tail = self._shoot(Segment(self.phi, 1.0 - sc, self.support), [th_tip, N, 0.0], rtol,
-                           method)
-        # the loaded segment starts at the contact: theta = pi, kappa from the tail
-        load = ode.shoot(self.phi, [tail.y0[1], N + fx, fy], rtol, length=sc, free="kappa",
-                         theta_end=np.pi, method=method or self.shots)
-        self.shot_counts[load.method] += 1
+        tail_seg, load_seg = self._segments(u)
+        tail = self._shoot(tail_seg, [th_tip, N, 0.0], rtol, method)
+        load = self._shoot(load_seg, [tail.y0[1], N + fx, fy], rtol, method)
         return tail, load
 
     def _evaluate(self, u, rtol, method=None):
@@ -130,12 +134,11 @@ class HalfArchEndsTouching(HalfArch):
     def _two_shapes(self, u, n, rtol=None):
         sc, fx, fy, th_tip, N = (float(v) for v in u[:5])
         rtol = rtol or max(self.rtol, 1e-10)
+        tail_seg, load_seg = self._segments(u)
         nt = max(5, 2 * int(n * (1.0 - sc) / 2) + 3)
-        st, tht, kat, xt, zt = ode.shape(self.phi, [th_tip, N, 0.0], rtol, nt, length=1.0 - sc,
-                                         method=self.shots)
+        st, tht, kat, xt, zt = tail_seg.shape([th_tip, N, 0.0], rtol, nt, self.shots)
         nl = max(5, 2 * int(n * sc / 2) + 1)
-        sl, thl, kal, xl, zl = ode.shape(self.phi, [kat[0], N + fx, fy], rtol, nl, length=sc,
-                                         free="kappa", theta_end=np.pi, method=self.shots)
+        sl, thl, kal, xl, zl = load_seg.shape([kat[0], N + fx, fy], rtol, nl, self.shots)
         x_c = -xl[0]           # the contact's abscissa (x(0) = 0)
         # the tail's x, z are measured from the tip; shift them to the contact
         return (sl, thl, kal, x_c + xl, zl), (sc + st, tht, kat, x_c + xt - xt[0], zt - zt[0])
@@ -154,12 +157,9 @@ class HalfArchEndsTouching(HalfArch):
             gx_load = np.where(sl > 0, xl / np.where(sl > 0, sl, 1.0), 1.0)
             gx_tail = np.where(st < 1, xt / np.where(st < 1, 1.0 - st, 1.0),
                                -np.cos(float(u[3])))
-            loaded = sl < sc
-            gz_load = np.where(loaded, zl / np.where(loaded, (sc - sl) ** 2, 1.0), 0.5 * self.phi)
-            above = st > sc
-            gz_tail = np.where(above, zt / np.where(above, (st - sc) ** 2, 1.0), 0.5 * self.phi)
-        return {"self": float(min(gx_load.min(), gx_tail.min())),
-                "substrate": float(min(gz_load.min(), gz_tail.min()))}
+        # both segments are tangent to the substrate at the contact
+        gz = rolled_substrate_gap(np.concatenate([sl, st]), np.concatenate([zl, zt]), sc, self.phi)
+        return {"self": float(min(gx_load.min(), gx_tail.min())), "substrate": float(gz.min())}
 
     def energy(self, u, n: int = 401) -> float:
         (sl, _, kal, _, _), (st, _, kat, _, _) = self._two_shapes(u, n, max(self.rtol, 1e-12))

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import ArchModel, Segment
+from .arch import ArchModel, Segment, rolled_substrate_gap, substrate_gap
 
 ENDS = ("left", "right")
 
@@ -241,14 +241,10 @@ class FullArch(ArchModel):
         seg = self._segments(u, n, self.rtol)
         gz = []
         for end, (s, th, x, z) in seg.items():
-            with np.errstate(divide="ignore", invalid="ignore"):
-                if end in self.rolling_ends:   # tangent at the contact, see half_arch
-                    ln = float(u[0 if end == "right" else 3])
-                    gz.append(np.where(s < ln, z / np.where(s < ln, (ln - s) ** 2, 1.0),
-                                       0.5 * self.phi))
-                else:
-                    ln = self.seg[end].length
-                    gz.append(np.where(s < ln, z / np.where(s < ln, ln - s, 1.0),
-                                       np.sin(th[-1])))
+            if end in self.rolling_ends:   # tangent at the contact; the tail curls up
+                ln = float(u[0 if end == "right" else 3])
+                gz.append(rolled_substrate_gap(s, z, ln, self.phi)[s <= ln])
+            else:
+                gz.append(substrate_gap(s, z, self.seg[end].length, th[-1]))
         gap = seg["right"][2][-1] - seg["left"][2][-1]
         return {"self": float(gap / (2 * self.x0)), "substrate": float(np.min(np.concatenate(gz)))}

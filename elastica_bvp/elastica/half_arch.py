@@ -38,7 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import ArchModel, Segment
+from .arch import ArchModel, Segment, rolled_substrate_gap, substrate_gap
 from .supports import slip_sign
 
 
@@ -226,12 +226,10 @@ class HalfArch(ArchModel):
             if self.at_axis:     # the tip itself is on the axis: measure from it
                 gx = np.where(s <= 0.5, gx, xa / np.where(s < 1, 1.0 - s, 1.0))
                 gx[-1] = -np.cos(th[-1])
-            if self.rolling:
-                sc = float(u[0])
-                loaded = s < sc
-                gz = np.where(loaded, z / np.where(loaded, (sc - s) ** 2, 1.0), 0.5 * self.phi)
-            else:
-                gz = np.where(s < 1, z / np.where(s < 1, 1.0 - s, 1.0), np.sin(th[-1]))
+        if self.rolling:       # the tail curls up and cannot touch
+            gz = rolled_substrate_gap(s, z, float(u[0]), self.phi)[s <= u[0]]
+        else:
+            gz = substrate_gap(s, z, 1.0, th[-1])
         return {"self": float(np.min(gx)), "substrate": float(np.min(gz))}
 
     def energy(self, u, n: int = 401) -> float:
