@@ -54,6 +54,8 @@ TERMINATION_MESSAGES = {
     -2: "A snap found no landing on the continued branch.",
     -3: "The maximum number of steps was reached.",
     -4: "The tangent is not defined: the bordered Jacobian is singular.",
+    -5: "No quasi-static continuation: the contact transitions go round in a cycle "
+        "at one point.",
     3: "Stopped after the first snap, as asked.",
 }
 
@@ -81,6 +83,8 @@ class Driver(ContactRules):
         self.status, self.message = None, None
         self.models_used = [type(model).__name__]
         self._current = None           # the problem last being settled (for messages)
+        self._transitions = []         # recent contact transitions: (kind, end, scaled point)
+        self._last_model = None
 
     # -- recording -----------------------------------------------------------
     def _end_label(self, prob, end):
@@ -93,6 +97,10 @@ class Driver(ContactRules):
                "x_p": obs["x_p"], "model": "half" if prob.symmetric else "full",
                "residual": prob.verified_residual(u), "method": prob.method,
                "_u": np.array(u, dtype=float), "_model": prob}
+        if self._last_model is not None and self._last_model is not prob:
+            # a retired model keeps its rows (for the shapes), not its evaluation cache
+            self._last_model._cache.clear()
+        self._last_model = prob
         for end in ("left", "right"):
             src = "right" if prob.symmetric else end
             for k in ("fx", "fy", "dx"):
@@ -290,6 +298,35 @@ class Driver(ContactRules):
         self.wall_time = time.perf_counter() - t0
         return self
 
+    def _transition_cycle(self, kind, end, prob, u) -> bool:
+        """Whether this contact transition repeats one made at the same point.
+
+        At a point where an end's contact rolls back to its tip while the tip's
+        own path would land again at once (and the friction rules allow neither
+        direction), the transitions would go back and forth without end. No
+        mode set continues the path quasi-statically there, and the model does
+        not say where the system jumps: the run stops (status -5), with the
+        cycle's first round of events kept and the repeat taken back.
+        """
+        if not end and self.events:
+            end = self.events[-1].get("end", "")     # a landing names its end in its event
+        w = np.asarray(u, dtype=float) / prob.scale
+        for k, (kind0, end0, w0, _) in enumerate(self._transitions):
+            if (kind0, end0) == (kind, end) and len(w0) == len(w) and \
+                    np.linalg.norm(w - w0) <= 1e-6 * (1.0 + np.linalg.norm(w)):
+                del self.events[self._transitions[-1][3]:]     # this repeat's own events
+                names = {"substrate_contact": "rolling_contact"}    # a landing tip rolls
+                cycle = [names.get(k0, k0) + (f" ({e0})" if e0 else "")
+                         for k0, e0, _, _ in self._transitions[k:]]
+                self.status = -5
+                self.message = (f"{TERMINATION_MESSAGES[-5]} At dy = {prob.observe(u)['dy']:.6g} "
+                                f"the events {' -> '.join(cycle)} repeat: each geometry's own "
+                                "path leads straight back to the other, and the jump that "
+                                "follows is not modelled.")
+                return True
+        self._transitions = self._transitions[-7:] + [(kind, end, w, len(self.events))]
+        return False
+
     def _restick(self, prob, u, reason):
         obs = prob.observe(u)
         for end in prob.ends:
@@ -357,7 +394,7 @@ class Driver(ContactRules):
                 moved = self._contact_transition(kind, end, prob, u, d)
                 if moved is not None:          # rolling, unrolling, touching, separating
                     prob, u, t_keep, stopped = moved
-                    if stopped:
+                    if stopped or self._transition_cycle(kind, end, prob, u):
                         return prob, u
                     break
                 if kind.endswith("_contact"):

@@ -272,3 +272,47 @@ def test_free_indenter_with_both_ends_slipping_is_a_rigid_mode():
              "load": {"path": [0.0, 0.2], "offset": -0.063, "indenter": "free"}})
     assert r.status == -4 and "holds nothing horizontally" in r.message
     assert [e["kind"] for e in r.events] == ["stick_to_slip", "stick_to_slip"]
+
+
+def test_contact_cycle_at_a_dead_end_stops_with_its_reason():
+    """Off-centre (e/R = 0.077), free indenter, mu = 0.4: the far end rolls while
+    stuck, the near end slips out, and at dy ~ 0.3985 the far end's contact rolls
+    back to its tip just as the tip's own path would land again. This used to
+    cycle between the two geometries without end (and without a step limit that
+    came in time). Checked here independently of the driver's rules: no
+    combination of the far end's geometry (tip or rolling) and the near end's mode
+    (slipping or stuck) continues the path to larger dy with its own one-sided
+    conditions met, so a stop (-5) is the honest answer."""
+    from elastica_bvp.numerics.continuation import tangent
+    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+             "load": {"path": [0.0, 0.6], "offset": 0.077, "indenter": "free"}})
+    assert r.status == -5 and "unroll (left) -> rolling_contact" in r.message
+    assert [e["kind"] for e in r.events][-2:] == ["unroll", "rolling_contact"]
+    assert len(r.points["dy"]) < 100
+    prob, u = r._states[-1]
+    obs = prob.observe(u)
+    mu = 0.4
+    assert math.isclose(-obs["fx_right"], mu * obs["fy_right"], rel_tol=1e-6)  # on its cone
+
+    def rate(p, v, t, name):
+        return float(p.gradient(v, name) @ (t * p.scale))
+
+    admissible = []
+    for geom in ("as stopped", "switched"):
+        p0 = prob if geom == "as stopped" else prob.switch_rolling(u, "left")[0]
+        v = u if geom == "as stopped" else prob.switch_rolling(u, "left")[1]
+        for right in ("slip_out", "stuck"):
+            p = p0 if right == "slip_out" else p0.with_modes({"right": "stuck"},
+                                                              {"right": obs["dx_right"]})
+            hint = np.zeros(len(v))
+            hint[-1] = 1.0
+            t = tangent(p, v, hint / p.scale)
+            assert t[-1] > 0
+            # unknown 3 is the left end's theta_end at a tip (it must fall below pi:
+            # the tip lifts) and the loaded length when rolling (it must shrink: the
+            # rod beyond the contact must not run out), so both need t[3] <= 0
+            geometry_ok = t[3] <= 0
+            friction_ok = (rate(p, v, t, "dx_right") >= 0 if right == "slip_out"
+                           else mu * rate(p, v, t, "fy_right") + rate(p, v, t, "fx_right") >= 0)
+            admissible.append(geometry_ok and friction_ok)
+    assert not any(admissible)
