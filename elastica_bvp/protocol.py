@@ -286,17 +286,21 @@ class Driver(ContactRules):
             self.status = -4
             self.message = (f"{TERMINATION_MESSAGES[-4]} After the last point, "
                             f"dy = {self.points[-1]['dy']:.6g}.")
-            p = self._current
-            if (p is not None and not p.symmetric and getattr(p, "indenter", "") == "free"
-                    and all(slip_sign(p.modes[e]) for e in p.ends)):
-                self.message += (" Both ends slip and the free indenter holds nothing "
-                                 "horizontally (Q = 0): the two friction forces balance "
-                                 "only for equal end loads, so this mode pair has no "
-                                 "regular path (load.indenter = 'held' restrains it).")
+            self.message += self._no_horizontal_hold(self._current)
         if self.message is None:
             self.message = TERMINATION_MESSAGES[self.status]
         self.wall_time = time.perf_counter() - t0
         return self
+
+    @staticmethod
+    def _no_horizontal_hold(p) -> str:
+        """Why a free indenter with both ends slipping has no path ('' otherwise)."""
+        if (p is None or p.symmetric or getattr(p, "indenter", "") != "free"
+                or not all(slip_sign(p.modes[e]) for e in p.ends)):
+            return ""
+        return (" Both ends slip and the free indenter holds nothing horizontally (Q = 0): "
+                "the two friction forces balance only for equal end loads, so this mode "
+                "pair has no regular path (load.indenter = 'held' restrains it).")
 
     def _transition_cycle(self, kind, end, prob, u) -> bool:
         """Whether this contact transition repeats one made at the same point.
@@ -546,7 +550,8 @@ class Driver(ContactRules):
                 continue
             self.status = -2
             self.message = (f"{TERMINATION_MESSAGES[-2]} Searched {length:.3g} of scaled "
-                            f"arclength from control {lam_star:.6g}.")
+                            f"arclength from control {lam_star:.6g}."
+                            + self._no_horizontal_hold(prob))
             return prob, u
 
     def _landed(self, prob, v, st, before, cause):

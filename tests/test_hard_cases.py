@@ -316,3 +316,17 @@ def test_contact_cycle_at_a_dead_end_stops_with_its_reason():
                            else mu * rate(p, v, t, "fy_right") + rate(p, v, t, "fx_right") >= 0)
             admissible.append(geometry_ok and friction_ok)
     assert not any(admissible)
+
+
+def test_snap_into_both_ends_slipping_under_a_free_indenter_says_why():
+    """A snap (after the right end unrolls) on which the second end starts to slip,
+    with a free indenter: the jump's mode pair has no path (it only slides the arch
+    sideways at fixed dy), and the run's message says why rather than only that the
+    search ran out."""
+    r = run({"arch": {"phi_deg": 119.1}, "ends": {"support": "friction", "mu": 0.5713},
+             "load": {"path": [0.0, 0.548], "indenter": "free", "offset": -0.269},
+             "solver": {"tol": 1e-6}})
+    assert r.status == -2 and "holds nothing horizontally" in r.message
+    slips = [e["end"] for e in r.events if e["kind"] == "stick_to_slip"]
+    assert sorted(slips) == ["left", "right"]
+    assert r.events[-1].get("during") == "snap"
