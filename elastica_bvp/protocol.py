@@ -416,6 +416,12 @@ class Driver(ContactRules):
                                 of="P" if prob.control == "displacement" else "dy")
                     continue
                 if kind == "fold":
+                    back = self._rejoin_symmetric(prob, u, d)
+                    if back is not None:
+                        prob, u, t_keep = back
+                        if self.status is not None:
+                            return prob, u
+                        break
                     self._event("fold", prob, u)
                     if not self.jumps:
                         continue
@@ -480,6 +486,36 @@ class Driver(ContactRules):
         t1 = tangent(full, u1, w)
         self._record(full, u1, info={"newton_iters": out[1]})
         return full, u1, t1
+
+    def _rejoin_symmetric(self, prob, u, d):
+        """A sidesway branch followed back to its branch point (unloading) folds
+        there in the control: it is a pitchfork, whose other half is the mirror
+        image. The path goes on along the symmetric branch through the same point.
+
+        Returns (problem, point, tangent) on the symmetric branch, or None when the
+        fold is not such a point.
+        """
+        # The full arch's halves are shot separately: their integration error
+        # unfolds the pitchfork by O(sqrt(error)), so the located fold sits that far
+        # off the symmetric states (7e-6 at tol 1e-8); a fold of a sidesway branch
+        # of its own would be O(1) away.
+        eps = min(1e-2, 10 * np.sqrt(self.tol))
+        if prob.symmetric or not hasattr(prob, "is_mirror_symmetric") or \
+                not prob.is_mirror_symmetric(u, eps):
+            return None
+        w = prob.symmetric_mode(u)
+        w = w if w[-1] * d > 0 else -w
+        self._event("branch_point", prob, u, symmetry="antisymmetric", followed="symmetric",
+                    rejoined=True)
+        out = newton(prob, u + BRANCH_OFFSET * w * prob.scale, w, self.tol)
+        if out is None:
+            self.status = -1
+            self.message = (f"{TERMINATION_MESSAGES[-1]} Could not step back onto the "
+                            "symmetric branch at the branch point.")
+            return prob, u, None
+        u1 = out[0]
+        self._record(prob, u1, info={"newton_iters": out[1]})
+        return prob, u1, tangent(prob, u1, w)
 
     # -- snaps -----------------------------------------------------------------------
     def _snap(self, prob, u, t, d, cause, lam_star=None):

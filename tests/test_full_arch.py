@@ -195,3 +195,27 @@ def test_clamped_hinged_deep_arch_limit_point_and_snap_back():
     assert folds[0]["dy"] > folds[1]["dy"] and folds[0]["dy"] > lp["dy"]
     assert not [e for e in r.events if e["kind"] == "snap"]  # followed, not jumped
     assert np.any(np.diff(r.points["dy"]) < 0)
+
+
+def test_unloading_a_sidesway_branch_rejoins_the_symmetric_branch():
+    """Pinned ends, free indenter, pushed past the sidesway point and released
+    below it. The asymmetric branch, followed back, folds in dy at its branch point
+    (a pitchfork); the path must carry on along the symmetric branch through that
+    point (it used to snap onto the mirror image and stall there). Independent
+    check: the symmetric branch is also what a held indenter follows, so below the
+    branch point both runs give the same P at the same dy."""
+    ends = {"support": "pinned"}
+    path = [0, 0.2, 0.05]
+    free = run(sc(110, ends, path, indenter="free"))
+    assert free.status == 0, free.message
+    bps = [e for e in free.events if e["kind"] == "branch_point"]
+    assert [b["followed"] for b in bps] == ["bifurcating", "symmetric"]
+    assert bps[1].get("rejoined") and not [e for e in free.events if e["kind"] == "snap"]
+    assert bps[1]["dy"] == pytest.approx(bps[0]["dy"], abs=math.sqrt(1e-2 * TOL))
+    held = run(sc(110, ends, path, indenter="held"))
+    fs = 0.1 * float(linear.K_pin(math.radians(110)))
+    assert abs(at(free, 0.05) - at(held, 0.05)) <= 10 * TOL * max(fs, at(held, 0.05))
+    assert abs(at(free, 0.05, "x_p")) <= 10 * TOL        # symmetric again
+    # the unloading half of the asymmetric branch is the loading half: same point at 0.2
+    i = int(np.argmin(np.abs(free.points["dy"] - 0.2)))
+    assert abs(free.points["x_p"][i]) > 0.05

@@ -81,6 +81,34 @@ class FullArch(ArchModel):
         """Full-arch direction of a half-arch antisymmetric mode (dq, dfx, dfy, dx_p)."""
         return np.array([v[0], v[1], v[2], -v[0], -v[1], -v[2], v[3], 0.0])
 
+    @property
+    def symmetric_scene(self) -> bool:
+        return self.s_e == 0.0 and self.supports["left"] == self.supports["right"]
+
+    def _kernel2(self, u):
+        """The two-dimensional kernel of the scaled Jacobian at a branch point (rows)."""
+        _, J = self.residual_jacobian(u)
+        return np.linalg.svd(J * self.scale / self.residual_scale[:, None])[2][-2:]
+
+    def _symmetric_part_free(self, K):
+        """The combination of the kernel rows K with no antisymmetric part (unit)."""
+        Ku = K * self.scale
+        A = np.hstack([Ku[:, 0:3] - Ku[:, 3:6], Ku[:, 6:7]])
+        v = np.linalg.svd(A)[0][:, -1] @ K
+        return v / np.linalg.norm(v)
+
+    def is_mirror_symmetric(self, u, eps: float) -> bool:
+        """Whether u is a symmetric state of a symmetric scene, to eps (scaled)."""
+        if not self.symmetric_scene or self.modes["left"] != self.modes["right"] \
+                or len(self.rolling_ends) == 1:
+            return False
+        d = np.concatenate([(u[0:3] - u[3:6]) / self.scale[0:3], [u[6] / self.scale[6]]])
+        return bool(np.max(np.abs(d)) <= eps)
+
+    def symmetric_mode(self, u):
+        """At a sidesway branch point: the symmetric branch's direction (scaled, unit)."""
+        return self._symmetric_part_free(self._kernel2(u))
+
     def bifurcation_mode(self, u, t_before):
         """At a branch point: the kernel direction of J that is not the branch
         we came on (scaled, unit), and its symmetry.
@@ -91,18 +119,15 @@ class FullArch(ArchModel):
         tangent just before the point, ``t_before`` (the tangent at the point
         itself is ill-defined, the kernel being two-dimensional there).
         """
-        _, J = self.residual_jacobian(u)
-        Jh = J * self.scale / self.residual_scale[:, None]
-        K = np.linalg.svd(Jh)[2][-2:]            # the two-dimensional kernel (scaled)
-        if self.s_e == 0.0 and self.supports["left"] == self.supports["right"]:
+        K = self._kernel2(u)
+        if self.symmetric_scene:
             Ku = K * self.scale                   # unscaled, to compare the two ends
             S = np.hstack([Ku[:, 0:3] + Ku[:, 3:6], Ku[:, 7:8]])   # symmetric parts
             U, sv, _ = np.linalg.svd(S)          # a @ S = 0: the combination with no
             v = U[:, -1] @ K                      # symmetric part
             sym = "antisymmetric" if sv[-1] < 1e-6 * sv[0] else "symmetric"
             if sym == "symmetric":   # the antisymmetric part vanishes instead
-                A = np.hstack([Ku[:, 0:3] - Ku[:, 3:6], Ku[:, 6:7]])
-                v = np.linalg.svd(A)[0][:, -1] @ K
+                v = self._symmetric_part_free(K)
         else:
             v = max(K, key=lambda r: np.linalg.norm(r - (r @ t_before) * t_before))
             v = v - (v @ t_before) * t_before
