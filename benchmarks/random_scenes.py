@@ -6,6 +6,12 @@ a NaN anywhere in the points, a point whose residual exceeds tol, a missing mess
 Prints a table and appends a row to benchmarks/RESULTS.md.
 
     python benchmarks/random_scenes.py [--n 200] [--seed 1] [--workers N]
+                                       [--focus all|offcentre] [--timeout 120]
+
+``--focus offcentre`` draws friction ends only (60-175 deg, mu 0.1-0.8), every load
+off-centre (|e/R| < 0.3 Phi) under a free or a held indenter: where the stick/slip
+rules meet rolling contacts and sidesway. A scene that takes longer than
+``--timeout`` seconds counts as unexplained (a run must never loop without end).
 """
 import argparse
 import collections
@@ -15,7 +21,7 @@ import pathlib
 import platform
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor
+import multiprocessing
 
 import numpy as np
 
@@ -43,6 +49,17 @@ def random_scene(rng):
     if rng.random() < 0.2:
         load["indenter"] = "free"
     return {"arch": {"phi_deg": phi}, "ends": ends, "load": load,
+            "solver": {"tol": float(rng.choice([1e-6, 1e-8]))}}
+
+
+def offcentre_scene(rng):
+    phi = float(rng.uniform(60, 175))
+    offset = float(rng.uniform(-0.3, 0.3)) * math.radians(phi)
+    h = (math.cos(offset) - math.cos(math.radians(phi))) / math.radians(phi)
+    return {"arch": {"phi_deg": phi},
+            "ends": {"support": "friction", "mu": float(rng.uniform(0.1, 0.8))},
+            "load": {"path": [0.0, float(rng.uniform(0.3, 0.9)) * h], "offset": offset,
+                     "indenter": "free" if rng.random() < 0.5 else "held"},
             "solver": {"tol": float(rng.choice([1e-6, 1e-8]))}}
 
 
@@ -76,12 +93,24 @@ def main():
     ap.add_argument("--n", type=int, default=200)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--workers", type=int, default=os.cpu_count())
+    ap.add_argument("--focus", choices=("all", "offcentre"), default="all")
+    ap.add_argument("--timeout", type=float, default=120.0)
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
-    scenes = [random_scene(rng) for _ in range(args.n)]
+    draw = random_scene if args.focus == "all" else offcentre_scene
+    scenes = [draw(rng) for _ in range(args.n)]
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
-        out = list(pool.map(one, scenes, chunksize=4))
+    pool = multiprocessing.Pool(args.workers)
+    jobs = [pool.apply_async(one, (sc,)) for sc in scenes]
+    out = []
+    for sc, job in zip(scenes, jobs):
+        try:
+            # waited for from when its turn comes: at least --timeout of its run
+            out.append(job.get(timeout=args.timeout))
+        except multiprocessing.TimeoutError:
+            out.append({"verdict": "unexplained", "why": f"over {args.timeout:g} s",
+                        "status": "timeout", "seconds": args.timeout, "scene": sc})
+    pool.terminate()
     wall = time.perf_counter() - t0
     by_status = collections.Counter(o.get("status", "exception") for o in out)
     bad = [o for o in out if o["verdict"] == "unexplained"]
@@ -89,16 +118,19 @@ def main():
     print("| --- | --- | --- |")
     from elastica_bvp.protocol import TERMINATION_MESSAGES
     for s, n in sorted(by_status.items(), key=lambda kv: str(kv[0])):
-        meaning = "refused by validation" if s == "rejected" else \
-            TERMINATION_MESSAGES.get(s, "exception")
+        meaning = {"rejected": "refused by validation", "timeout": "over the time limit"}.get(
+            s, TERMINATION_MESSAGES.get(s, "exception"))
         print(f"| {s} | {n} | {meaning} |")
-    print(f"\n{args.n} random scenes (seed {args.seed}) in {wall:.0f} s on {args.workers} "
-          f"processes: {len(bad)} unexplained failures")
+    slowest = max(out, key=lambda o: o.get("seconds", 0.0))
+    label = "random scenes" if args.focus == "all" else "off-centre friction scenes"
+    print(f"\n{args.n} {label} (seed {args.seed}) in {wall:.0f} s on {args.workers} "
+          f"processes: {len(bad)} unexplained failures; slowest scene "
+          f"{slowest.get('seconds', 0.0):.1f} s")
     for o in bad:
         print("UNEXPLAINED:", o["why"], o["scene"])
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     with open(HERE / "RESULTS.md", "a") as fh:
-        fh.write(f"| random scenes {args.n} (seed {args.seed}) | {args.workers} processes | "
+        fh.write(f"| {label} {args.n} (seed {args.seed}) | {args.workers} processes | "
                  f"{wall:.0f} s | {args.n / wall:.2f} scenes/s | unexplained failures: "
                  f"{len(bad)}; statuses {dict(by_status)} | {machine} |\n")
 
