@@ -244,16 +244,50 @@ def _fig5(mu):
 
 
 def fig5d(p, tol, out_dir):
-    off = float(p.get("offset", 0.077))
+    """(a) P against dy, centred and at two offsets: the caption's e/R = 0.077
+    (one snap in the exact model) and e/R = 0.128 (two). (b) Every snap of a scan
+    over e/R: where it happens and which ends it sets slipping. ``params``:
+    ``offset`` (0.077), ``split_offset`` (0.128), ``scan`` (number of offsets, 17;
+    8 under --coarse), ``scan_max`` (0.2), ``dy_max`` (0.6)."""
+    off, off2 = float(p.get("offset", 0.077)), float(p.get("split_offset", 0.128))
+    n = int(p.get("n", p.get("scan", 17)))
     sc = _scene(110, [0, float(p.get("dy_max", 0.6))], tol, support="friction", mu=0.4)
-    cen = run(sc)
-    sc["load"]["offset"] = off
-    r = run(sc)
-    fig, ax = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
+
+    def at(e):
+        s = {**sc, "load": {**sc["load"], "offset": e}} if e else sc
+        return run(s)
+
+    cen, r, r2 = at(0.0), at(off), at(off2)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.0, 4.6), constrained_layout=True,
+                                 gridspec_kw={"width_ratios": [1.25, 1]})
     _curve(ax, cen, color="0.5", lw=1.2, ls="--", label="e/R = 0")
-    _curve(ax, r, color="tab:purple", lw=1.8, label=f"e/R = {off:g}")
-    _shape_insets(fig, ax, r, [0.15, 0.25], [0.35, 0.55], "tab:purple")
-    _finish_force_axes(ax, "Fig. 5d: off-centre indentation, Φ = 110°, μ = 0.4", "center right")
+    _curve(ax, r, color="tab:purple", lw=1.8, label=f"e/R = {off:g} (one snap)")
+    _curve(ax, r2, color="tab:orange", lw=1.4, label=f"e/R = {off2:g} (two snaps)")
+    _shape_insets(fig, ax, r2, [0.15, 0.2], [0.215, 0.3], "tab:orange")
+    _finish_force_axes(ax, "Fig. 5d: off-centre indentation, Φ = 110°, μ = 0.4",
+                       "center right")
+    # (b) the snaps of a scan over the offset
+    colors = {("left", "right"): "tab:purple", ("left",): "tab:blue", ("right",): "tab:red"}
+    names = {("left", "right"): "both ends slip", ("left",): "far end (left) slips",
+             ("right",): "near end (right) slips"}
+    seen = set()
+    for e_r in np.linspace(0.0, float(p.get("scan_max", 0.2)), n):
+        res = at(float(e_r))
+        for i, ev in enumerate(e for e in res.events if e["kind"] == "snap"):
+            slipping = ev.get("ends_slipping", [])
+            # the centred scene runs on the half arch, whose snaps list "both"
+            key = ("left", "right") if "both" in slipping else \
+                tuple(x for x in ("left", "right") if x in slipping)
+            key = key if key in colors else ("left", "right")
+            bx.plot([e_r], [ev["dy_snap"]], "o" if i == 0 else "s", color=colors[key], ms=6,
+                    label=None if key in seen else names[key])
+            seen.add(key)
+    bx.axvline(off, color="0.4", lw=0.8, ls=":")
+    bx.text(off, bx.get_ylim()[1], " the paper's e/R", fontsize=7, va="top", color="0.3")
+    bx.set_xlabel("e/R (load point toward the right end)")
+    bx.set_ylabel(r"$\Delta_y/L$ at the snap (o first, □ second)")
+    bx.set_title("(b) the snaps against the offset", fontsize=10)
+    bx.legend(fontsize=7, loc="lower left")
     return fig
 
 
