@@ -416,7 +416,7 @@ class Driver(ContactRules):
                                 of="P" if prob.control == "displacement" else "dy")
                     continue
                 if kind == "fold":
-                    back = self._rejoin_symmetric(prob, u, d)
+                    back = self._rejoin_symmetric(prob, u, d, t_before)
                     if back is not None:
                         prob, u, t_keep = back
                         if self.status is not None:
@@ -487,13 +487,14 @@ class Driver(ContactRules):
         self._record(full, u1, info={"newton_iters": out[1]})
         return full, u1, t1
 
-    def _rejoin_symmetric(self, prob, u, d):
+    def _rejoin_symmetric(self, prob, u, d, t_before):
         """A sidesway branch followed back to its branch point (unloading) folds
         there in the control: it is a pitchfork, whose other half is the mirror
         image. The path goes on along the symmetric branch through the same point.
 
         Returns (problem, point, tangent) on the symmetric branch, or None when the
-        fold is not such a point.
+        fold is not such a point: a fold of the symmetric branch itself (a snap-back)
+        is reached along a symmetric tangent, a sidesway pitchfork along the mode.
         """
         # The full arch's halves are shot separately: their integration error
         # unfolds the pitchfork by O(sqrt(error)), so the located fold sits that far
@@ -501,7 +502,7 @@ class Driver(ContactRules):
         # of its own would be O(1) away.
         eps = min(1e-2, 10 * np.sqrt(self.tol))
         if prob.symmetric or not hasattr(prob, "is_mirror_symmetric") or \
-                not prob.is_mirror_symmetric(u, eps):
+                not prob.is_mirror_symmetric(u, eps) or prob.antisymmetric_part(t_before) < 0.5:
             return None
         w = prob.symmetric_mode(u)
         w = w if w[-1] * d > 0 else -w

@@ -105,6 +105,13 @@ class FullArch(ArchModel):
         d = np.concatenate([(u[0:3] - u[3:6]) / self.scale[0:3], [u[6] / self.scale[6]]])
         return bool(np.max(np.abs(d)) <= eps)
 
+    @staticmethod
+    def antisymmetric_part(t) -> float:
+        """Size of the antisymmetric part of a scaled direction t (both ends share
+        their scales): 0 along a symmetric branch, O(1) along a sidesway mode."""
+        t = np.asarray(t, dtype=float)
+        return float(np.linalg.norm(np.append(t[0:3] - t[3:6], t[6])) / np.linalg.norm(t))
+
     def symmetric_mode(self, u):
         """At a sidesway branch point: the symmetric branch's direction (scaled, unit)."""
         return self._symmetric_part_free(self._kernel2(u))
