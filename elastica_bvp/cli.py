@@ -101,11 +101,19 @@ def cmd_run(args) -> int:
                   f"{c['closed']} closed form, {c['integrate']} integrated, "
                   f"{c['verify']} re-checks")
         for e in result.events:
-            if e["kind"] == "snap":
+            def dx(k):   # round-off below the solver's reach prints as 0
+                return f"{0.0 if abs(e[k]) < 1e-12 else e[k]:.6g}"
+            if e["kind"] == "snap" and "dx_left_before" in e:    # the full arch: both ends
                 print(f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
-                      f"{e['P_after']:.8g}, dx {e['dx_before']:.6g} -> {e['dx_after']:.6g}")
+                      f"{e['P_after']:.8g}, dx_left {dx('dx_left_before')} -> "
+                      f"{dx('dx_left_after')}, dx_right {dx('dx_right_before')} -> "
+                      f"{dx('dx_right_after')}; slipping: {', '.join(e['ends_slipping'])}")
+            elif e["kind"] == "snap":
+                print(f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
+                      f"{e['P_after']:.8g}, dx {dx('dx_before')} -> {dx('dx_after')}")
             else:
-                print(f"  {e['kind']} at dy = {e['dy']:.8g}, P = {e['P']:.8g}")
+                end = f" ({e['end']})" if e.get("end") and e["end"] != "both" else ""
+                print(f"  {e['kind']}{end} at dy = {e['dy']:.8g}, P = {e['P']:.8g}")
         print(f"  wrote {out}/: points.csv events.json summary.json"
               + ("" if args.no_figures else " force.png shapes.png"))
     return 0 if result.success else 1
