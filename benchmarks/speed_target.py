@@ -7,6 +7,10 @@ at tol 1e-8 (target: 0.3 s wall on a 2-core machine). Best of five runs each:
 * closed-form shots, elastica/pendulum.py (now, the default), with every reported
   point re-checked by DOP853.
 
+The re-checks of the last two rows run in one batch at the end of the run
+(``arch.verify_many``, session 4); the solve_ivp row has no lean DOP853 and re-checks
+one point at a time, as session 1 did.
+
 It also prints how the cost grows from tol 1e-4 to 1e-10 (target: <= 3x) for the
 three scenes of work_precision.py that shooting covers. Writes the tables to
 benchmarks/speed_target.md and a row to RESULTS.md.

@@ -33,6 +33,7 @@ import time
 import numpy as np
 
 from .contact_rules import ContactRules
+from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.full_arch import FullArch
 from .elastica.supports import slip_sign, state_name
 from .numerics.continuation import Continuation, ContinuationError, Event, newton, tangent
@@ -95,7 +96,9 @@ class Driver(ContactRules):
         row = {"dy": obs["dy"], "P": obs["P"], "fx": obs["fx_right"], "fy": obs["fy_right"],
                "dx": obs["dx_right"], "theta_end": obs["theta_end_right"], "Q": obs["Q"],
                "x_p": obs["x_p"], "model": "half" if prob.symmetric else "full",
-               "residual": prob.verified_residual(u), "method": prob.method,
+               # shooting points are re-checked at the end of the run, in one batch
+               "residual": None if verifies_in_batch(prob) else prob.verified_residual(u),
+               "method": prob.method,
                "_u": np.array(u, dtype=float), "_model": prob}
         if self._last_model is not None and self._last_model is not prob:
             # a retired model keeps its rows (for the shapes), not its evaluation cache
@@ -289,6 +292,7 @@ class Driver(ContactRules):
             self.message += self._no_horizontal_hold(self._current)
         if self.message is None:
             self.message = TERMINATION_MESSAGES[self.status]
+        self._verify_rows()
         self.wall_time = time.perf_counter() - t0
         return self
 
@@ -330,6 +334,13 @@ class Driver(ContactRules):
                 return True
         self._transitions = self._transitions[-7:] + [(kind, end, w, len(self.events))]
         return False
+
+    def _verify_rows(self):
+        """Every row's independent residual, all re-checks in one batch (verify_many)."""
+        rows = [r for r in self.points if r["residual"] is None]
+        rows += [r for branch in self.unstable for r in branch if r["residual"] is None]
+        for r, res in zip(rows, verify_many([(r["_model"], r["_u"]) for r in rows])):
+            r["residual"] = res
 
     def _restick(self, prob, u, reason):
         obs = prob.observe(u)

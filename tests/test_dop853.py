@@ -39,3 +39,50 @@ def test_a_right_hand_side_gone_bad_raises_instead_of_returning_nan():
     with pytest.raises(FloatingPointError):
         dop853.integrate(lambda t, y: np.array([math.nan if t > 0.5 else 1.0]), 0.0, 1.0,
                          [0.0], 1e-10, 1e-10)
+
+
+def test_lanes_meet_each_lanes_own_tolerance():
+    """Lanes share the steps, each with its own error norm: a lane is never less
+    accurate than alone at the same rtol. Reference: solve_ivp at 1e-13 per shot
+    (a second integrator, independent of the lane code); a single-lane run at the
+    same rtol sets the bar."""
+    rng = np.random.default_rng(3)
+    reqs = [([rng.uniform(0.5, 3.0), rng.uniform(-20, 5), rng.uniform(0, 30)],
+             rng.uniform(0.3, 1.7), "theta", 0.0) for _ in range(25)]
+    reqs.append(([0.3, -3.0, 4.0], 1.0, "kappa", 1.92))       # a clamped end
+    rtol = 1e-10
+    Yb = ode.verify_batch(1.92, reqs, rtol)
+    for (q, length, free, te), yb in zip(reqs, Yb):
+        Y1 = ode._end_state(1.92, [q[0]], free, te)[:4]
+        ref = solve_ivp(ode.rhs, (length, 0.0), Y1, method="DOP853", rtol=1e-13, atol=1e-13,
+                        args=(q[1], q[2])).y[:, -1]
+        alone = ode.shoot(1.92, q, rtol, length=length, free=free, theta_end=te,
+                          method="verify").y0
+        assert np.max(np.abs(yb - ref)) <= max(2 * np.max(np.abs(alone - ref)), 10 * rtol)
+    with pytest.raises(ValueError, match="lanes"):
+        dop853.integrate(lambda s, y: -y, 0.0, 1.0, np.ones(5), 1e-8, 1e-8, lanes=2)
+
+
+def test_batched_re_check_equals_the_one_at_a_time_re_check():
+    """verify_many (all re-checks of a run in one integration) against
+    verified_residual point by point, on runs with one, two and dependent shots per
+    point (half arch, full arch, touching ends); and it still fails on a bad point."""
+    from elastica_bvp import run
+    from elastica_bvp.elastica.arch import verify_many
+    for scene in ("examples/fig4a_mu04_pinned_snap.toml",
+                  "examples/fig5d_off_centre_two_snaps.toml",
+                  "examples/fig2b_folding_mu02.toml"):
+        r = run(scene)
+        kinds = {type(m).__name__ for m, _ in r._states}
+        batch = verify_many(r._states)
+        alone = [m.verified_residual(u) for m, u in r._states]
+        assert max(batch) <= 1e-8 and max(alone) <= 1e-8
+        # both are integration noise at rtol 1e-10 on O(1) residual scales
+        assert max(abs(a - b) for a, b in zip(batch, alone)) <= 1e-10
+        assert list(r.points["residual"]) == pytest.approx(batch, abs=1e-10)
+        m, u = r._states[-1]
+        bad = np.array(u, dtype=float)
+        bad[1] += 1e-6 * m.scale[1]
+        assert verify_many([(m, bad)])[0] == pytest.approx(m.verified_residual(bad), rel=1e-3)
+        assert verify_many([(m, bad)])[0] >= 1e-7
+    assert "HalfArchEndsTouching" in kinds

@@ -69,6 +69,95 @@ class Segment:
                          theta_end=self.theta_end, method=method)
 
 
+def verifies_in_batch(m) -> bool:
+    """Whether m's re-check is the shooting one, which verify_many batches. Other
+    re-checks (collocation's defect) depend on the corrector's state at the point
+    and must run when the point is made."""
+    return type(m).verified_residual is ArchModel.verified_residual
+
+
+def verify_many(pairs) -> list:
+    """``verified_residual`` of each (model, u) pair, with the "verify" shots of all
+    of them integrated together (``ode.verify_batch``): the same independent
+    DOP853 re-check, each shot to the same rtol, at about one shot's overhead.
+
+    The shots a point needs are found by evaluating it with each shot answered
+    from the batch, or recorded as missing (and answered by a placeholder). A
+    shot whose input depends on another shot's result (the touching ends' second
+    segment) is recorded again, with its true input, in the next round. A point
+    whose every shot was served from the batch gets its residual. Models with a
+    re-check of their own (collocation's defect) keep it.
+    """
+    if ode.dop853 is None:         # no lean DOP853 (see ode.py): one at a time, solve_ivp
+        return [m.verified_residual(u) for m, u in pairs]
+    out = [None] * len(pairs)
+    known = {}                     # point -> [(shot key, state at the load point)]
+    todo = []
+    for i, (m, u) in enumerate(pairs):
+        if verifies_in_batch(m):
+            known[i] = []
+            todo.append(i)
+        else:
+            out[i] = m.verified_residual(u)
+    for _ in range(8):             # rounds: one per level of shot dependency
+        pending = []
+        for i in todo:
+            m, u = pairs[i]
+            calls, missing = [0], []
+
+            def replay(seg, q, rtol, i=i, m=m, calls=calls, missing=missing):
+                k = calls[0]
+                calls[0] += 1
+                key = (seg.length, seg.free, seg.theta_end, float(q[0]), float(q[1]),
+                       float(q[2]), rtol)
+                have = known[i]
+                if not missing and k < len(have) and have[k][0] == key:
+                    y0 = have[k][1]
+                else:
+                    # only the first missing shot's input is sure (it follows from u
+                    # and served shots); those after it wait for the next round
+                    if not missing:
+                        pending.append((i, k, key, m))
+                    missing.append(k)
+                    y0 = ode._end_state(m.phi, [key[3]], seg.free, seg.theta_end)[:4]
+                return ode.Shot(y0=np.array(y0), dy0=np.full((4, 3), np.nan), nfev=0,
+                                method="verify")
+
+            m._replay = replay
+            try:
+                with np.errstate(all="ignore"):     # placeholders may give anything
+                    res = m._verify_uncached(u)
+            except (ArithmeticError, ValueError):
+                if not missing:
+                    raise
+            finally:
+                m._replay = None
+            if not missing:
+                out[i] = res
+        todo = [i for i in todo if out[i] is None]
+        if not pending:
+            break
+        groups = {}
+        for i, k, key, m in pending:
+            groups.setdefault((m.phi, key[6]), []).append((i, k, key, m))
+        for (phi, rtol), reqs in groups.items():
+            try:
+                Y0 = ode.verify_batch(phi, [((key[3], key[4], key[5]), key[0], key[1],
+                                             key[2]) for _, _, key, _ in reqs], rtol)
+            except FloatingPointError:      # one lane the integrator cannot do: those
+                todo = [i for i in todo if i not in {r[0] for r in reqs}]  # go alone
+                for i, _, _, m in reqs:
+                    out[i] = m.verified_residual(pairs[i][1])
+                continue
+            for (i, k, key, m), y in zip(reqs, Y0):
+                del known[i][k:]
+                known[i].append((key, y))
+                m.shot_counts["verify"] += 1
+    for i in todo:                 # not resolved in the rounds: one at a time
+        out[i] = pairs[i][0].verified_residual(pairs[i][1])
+    return out
+
+
 class ArchModel:
     """Base of the half and full arch. Subclasses define ``ends``, the unknowns
     (``undeformed``), ``_evaluate`` and ``_equations``."""
@@ -102,7 +191,11 @@ class ArchModel:
         # shots by method; with_modes' copies share it, so it counts a whole run
         self.shot_counts = {"closed": 0, "integrate": 0, "verify": 0}
 
+    _replay = None       # set by verify_many: serves "verify" shots from a batch
+
     def _shoot(self, seg, q, rtol, method=None):
+        if method == "verify" and self._replay is not None:
+            return self._replay(seg, q, rtol)
         shot = seg.shoot(q, rtol, method or self.shots)
         self.shot_counts[shot.method] += 1
         return shot
@@ -165,10 +258,21 @@ class ArchModel:
         c = "dy" if self.control == DISPLACEMENT else "P"
         return obs[c] - obs["lam"], g[c] - g["lam"]
 
+    @property
+    def verify_rtol(self) -> float:
+        return max(self.rtol * 1e-2, 3e-14)
+
     def verified_residual(self, u) -> float:
         """Residual re-evaluated by an independent method: DOP853 integration,
-        100x tighter than the corrector's, whichever method the corrector shot with."""
-        G, _ = self.residual_jacobian(u, rtol=max(self.rtol * 1e-2, 3e-14), method="verify")
+        100x tighter than the corrector's, whichever method the corrector shot with.
+        (``verify_many`` does the same for many points in one batch.)"""
+        G, _ = self.residual_jacobian(u, rtol=self.verify_rtol, method="verify")
+        return float(np.max(np.abs(G / self.residual_scale)))
+
+    def _verify_uncached(self, u) -> float:
+        """verified_residual past the cache (verify_many's placeholders must not stick)."""
+        obs, g = self._evaluate(np.asarray(u, dtype=float), self.verify_rtol, "verify")
+        G = np.array([r[0] for r in self._equations(obs, g)])
         return float(np.max(np.abs(G / self.residual_scale)))
 
     def observe(self, u) -> dict:

@@ -170,6 +170,32 @@ def shoot(phi: float, q, rtol: float, dense: bool = False, length: float = 1.0,
                 sol=sol.sol if dense else None, method="integrate")
 
 
+def verify_batch(phi: float, requests, rtol: float) -> np.ndarray:
+    """The "verify" shots of many segments in one DOP853 integration: their states
+    at the load point, shape (len(requests), 4), each to rtol as if shot alone
+    (``dop853.integrate`` with lanes: common steps, every lane's own error norm).
+
+    A request is (q, length, free, theta_end), as ``shoot`` takes them. Each lane
+    runs in sigma = s / length from 1 to 0, so that lanes of different lengths
+    share the steps. One vectorised loop replaces a Python loop per shot: the
+    re-check of a whole run costs about one shot's overhead.
+    """
+    n = len(requests)
+    Y1 = np.array([_end_state(phi, [float(q[0])], free, te)[:4]
+                   for q, _, free, te in requests])
+    fx = np.array([float(r[0][1]) for r in requests])
+    fy = np.array([float(r[0][2]) for r in requests])
+    ln = np.array([float(r[1]) for r in requests])
+
+    def f(sig, Y):
+        Y = Y.reshape(n, 4)
+        c, sn = np.cos(Y[:, 0]), np.sin(Y[:, 0])
+        return (ln[:, None] * np.stack([Y[:, 1], fx * sn + fy * c, c, -sn], axis=1)).ravel()
+
+    Y0, _ = dop853.integrate(f, 1.0, 0.0, Y1.ravel(), rtol, rtol, lanes=n)
+    return Y0.reshape(n, 4)
+
+
 def rolled_tail(phi: float, length: float, n: int):
     """The force-free tail of an end rolling on the substrate, beyond the contact:
     arrays sigma (0 excluded), theta, x, z from the contact, where theta = pi; a

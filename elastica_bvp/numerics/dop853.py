@@ -49,14 +49,23 @@ def _initial_step(f, t0, y0, f0, direction, rtol, atol):
     return min(100 * h0, h1)
 
 
-def integrate(f, t0: float, t1: float, y0, rtol: float, atol: float):
+def integrate(f, t0: float, t1: float, y0, rtol: float, atol: float, lanes: int = 1):
     """y(t1) of y' = f(t, y), y(t0) = y0; returns (y1, nfev).
+
+    ``lanes > 1``: y holds that many independent systems of equal size, one after
+    the other, integrated with common steps. The error norm is then each lane's
+    own (scipy's norm over its components), and the step is accepted only when
+    every lane's is: each lane meets rtol, atol as if integrated alone (with
+    smaller steps than it alone would need).
 
     Raises FloatingPointError when the step size falls below the spacing of
     floating-point numbers, as solve_ivp fails.
     """
     y = np.array(y0, dtype=float)
     n = y.size
+    if lanes < 1 or n % lanes:
+        raise ValueError(f"lanes = {lanes} does not divide the state size {n}")
+    m = n // lanes
     direction = 1.0 if t1 > t0 else -1.0
     t = float(t0)
     fy = f(t, y)
@@ -86,11 +95,18 @@ def integrate(f, t0: float, t1: float, y0, rtol: float, atol: float):
             scale = atol + np.maximum(np.abs(y), np.abs(y_new)) * rtol
             e5 = (_E5 @ K) / scale
             e3 = (_E3 @ K) / scale
-            n5, n3 = float(e5 @ e5), float(e3 @ e3)
-            if n5 == 0.0 and n3 == 0.0:
-                err = 0.0
+            if lanes == 1:
+                n5, n3 = float(e5 @ e5), float(e3 @ e3)
+                if n5 == 0.0 and n3 == 0.0:
+                    err = 0.0
+                else:
+                    err = abs(hs) * n5 / math.sqrt((n5 + 0.01 * n3) * n)
             else:
-                err = abs(hs) * n5 / math.sqrt((n5 + 0.01 * n3) * n)
+                n5 = np.einsum("ij,ij->i", e5.reshape(lanes, m), e5.reshape(lanes, m))
+                n3 = np.einsum("ij,ij->i", e3.reshape(lanes, m), e3.reshape(lanes, m))
+                den = np.sqrt((n5 + 0.01 * n3) * m)
+                err = float(np.max(np.where(den > 0, abs(hs) * n5 / np.where(den > 0, den, 1.0),
+                                            0.0)))
             if err < 1.0:
                 factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR,
                                                            _SAFETY * err ** _EXPONENT)
