@@ -12,23 +12,32 @@ turns into what (COCO's "one segment per mode"):
 * touching -> tip on the axis (``unroll``, at_axis): released, the contact
   rolls back to the tips while they still touch.
 
+A transition that repeats one made at the same point is a dead end (no
+geometry's path leads on); the run stops with status -5 (``_transition_cycle``).
+
 See half_arch.py and ends_touching.py for the mechanics of each geometry.
 """
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .elastica.ends_touching import HalfArchEndsTouching
 from .numerics.continuation import Event
 
+DEAD_END = ("No quasi-static continuation: the contact transitions go round in a cycle "
+            "at one point.")
 STOP_AT_TAIL_OVERLAP = ("The tips' contact force returns to zero while the free tails would "
                         "still overlap: the contact moves from the tips onto the tails, which "
                         "the model does not follow.")
 
 
 class ContactRules:
-    """Needs from the host: ``tol``, ``status``, ``message``, ``_event``, ``_settle``
-    and ``stop_message`` (the status-2 message)."""
+    """Needs from the host: ``tol``, ``status``, ``message``, ``events``, ``_event``,
+    ``_settle`` and ``stop_message`` (the status-2 message)."""
+
+    _transitions = ()    # recent transitions: (kind, end, scaled point, events after it)
 
     # -- which ends do what ------------------------------------------------------------
     @staticmethod
@@ -82,6 +91,35 @@ class ContactRules:
         return rolled.tip_x(v + eps * t) - rolled.tip_x(v - eps * t) < 0
 
     # -- the transitions ---------------------------------------------------------------
+    def _transition_cycle(self, kind, end, prob, u) -> bool:
+        """Whether this contact transition repeats one made at the same point.
+
+        At a point where an end's contact rolls back to its tip while the tip's
+        own path would land again at once (and the friction rules allow neither
+        direction), the transitions would go back and forth without end. No
+        mode set continues the path quasi-statically there, and the model does
+        not say where the system jumps: the run stops (status -5), with the
+        cycle's first round of events kept and the repeat taken back.
+        """
+        if not end and self.events:
+            end = self.events[-1].get("end", "")     # a landing names its end in its event
+        w = np.asarray(u, dtype=float) / prob.scale
+        for k, (kind0, end0, w0, _) in enumerate(self._transitions):
+            if (kind0, end0) == (kind, end) and len(w0) == len(w) and \
+                    np.linalg.norm(w - w0) <= 1e-6 * (1.0 + np.linalg.norm(w)):
+                del self.events[self._transitions[-1][3]:]     # this repeat's own events
+                names = {"substrate_contact": "rolling_contact"}    # a landing tip rolls
+                cycle = [names.get(k0, k0) + (f" ({e0})" if e0 else "")
+                         for k0, e0, _, _ in self._transitions[k:]]
+                self.status = -5
+                self.message = (f"{DEAD_END} At dy = {prob.observe(u)['dy']:.6g} "
+                                f"the events {' -> '.join(cycle)} repeat: each geometry's own "
+                                "path leads straight back to the other, and the jump that "
+                                "follows is not modelled.")
+                return True
+        self._transitions = list(self._transitions[-7:]) + [(kind, end, w, len(self.events))]
+        return False
+
     def _contact_transition(self, kind, end, prob, u, d):
         """The transition an event calls for: (problem, point, tangent or None,
         stopped) to restart from, or None when the event is not one of these."""

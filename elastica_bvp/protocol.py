@@ -21,7 +21,8 @@ arch, whose one end stands for two):
 * ``branch_point``: a symmetric state loses stability to an antisymmetric
   (sidesway) mode. By default the run switches onto the bifurcating branch
   (the full arch); with ``follow = "symmetric"`` it records the point and
-  stays on the symmetric branch, which is then unstable past it.
+  stays on the symmetric branch, which is then unstable past it. Unloading
+  back through it rejoins the symmetric branch (branch_rules.py).
 * ``lift_off``: ``f_y`` returned to 0 at a unilateral end; the run ends.
 * ``substrate_contact`` / ``self_contact``: the arch would touch the substrate
   away from its ends, or itself; the run stops there (status 2).
@@ -32,18 +33,17 @@ import time
 
 import numpy as np
 
-from .contact_rules import ContactRules
+from .branch_rules import BranchRules
+from .contact_rules import DEAD_END, ContactRules
 from .elastica.arch import verifies_in_batch, verify_many
-from .elastica.full_arch import FullArch
 from .elastica.supports import slip_sign, state_name
-from .numerics.continuation import Continuation, ContinuationError, Event, newton, tangent
+from .numerics.continuation import Continuation, ContinuationError, Event, tangent
 
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
 DS_START, DS_MAX = 0.02, 0.15
 DS_MIN = 1e-10
 MAX_STEPS = 20000       # per run: beyond, the path is not going anywhere
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
-BRANCH_OFFSET = 1e-3    # scaled distance along the sidesway mode to land on the new branch
 
 # status codes, scipy style
 TERMINATION_MESSAGES = {
@@ -55,16 +55,16 @@ TERMINATION_MESSAGES = {
     -2: "A snap found no landing on the continued branch.",
     -3: "The maximum number of steps was reached.",
     -4: "The tangent is not defined: the bordered Jacobian is singular.",
-    -5: "No quasi-static continuation: the contact transitions go round in a cycle "
-        "at one point.",
+    -5: DEAD_END,
     3: "Stopped after the first snap, as asked.",
 }
 
 
-class Driver(ContactRules):
+class Driver(ContactRules, BranchRules):
     """Follow an arch model along waypoints; collects points and events."""
 
     stop_message = TERMINATION_MESSAGES[2]
+    stall_message = TERMINATION_MESSAGES[-1]
 
     def __init__(self, model, waypoints, tol: float, progress=None, fallback: bool = False,
                  contacts=("substrate",), follow: str = "bifurcating",
@@ -84,7 +84,6 @@ class Driver(ContactRules):
         self.status, self.message = None, None
         self.models_used = [type(model).__name__]
         self._current = None           # the problem last being settled (for messages)
-        self._transitions = []         # recent contact transitions: (kind, end, scaled point)
         self._last_model = None
 
     # -- recording -----------------------------------------------------------
@@ -306,35 +305,6 @@ class Driver(ContactRules):
                 "the two friction forces balance only for equal end loads, so this mode "
                 "pair has no regular path (load.indenter = 'held' restrains it).")
 
-    def _transition_cycle(self, kind, end, prob, u) -> bool:
-        """Whether this contact transition repeats one made at the same point.
-
-        At a point where an end's contact rolls back to its tip while the tip's
-        own path would land again at once (and the friction rules allow neither
-        direction), the transitions would go back and forth without end. No
-        mode set continues the path quasi-statically there, and the model does
-        not say where the system jumps: the run stops (status -5), with the
-        cycle's first round of events kept and the repeat taken back.
-        """
-        if not end and self.events:
-            end = self.events[-1].get("end", "")     # a landing names its end in its event
-        w = np.asarray(u, dtype=float) / prob.scale
-        for k, (kind0, end0, w0, _) in enumerate(self._transitions):
-            if (kind0, end0) == (kind, end) and len(w0) == len(w) and \
-                    np.linalg.norm(w - w0) <= 1e-6 * (1.0 + np.linalg.norm(w)):
-                del self.events[self._transitions[-1][3]:]     # this repeat's own events
-                names = {"substrate_contact": "rolling_contact"}    # a landing tip rolls
-                cycle = [names.get(k0, k0) + (f" ({e0})" if e0 else "")
-                         for k0, e0, _, _ in self._transitions[k:]]
-                self.status = -5
-                self.message = (f"{TERMINATION_MESSAGES[-5]} At dy = {prob.observe(u)['dy']:.6g} "
-                                f"the events {' -> '.join(cycle)} repeat: each geometry's own "
-                                "path leads straight back to the other, and the jump that "
-                                "follows is not modelled.")
-                return True
-        self._transitions = self._transitions[-7:] + [(kind, end, w, len(self.events))]
-        return False
-
     def _verify_rows(self):
         """Every row's independent residual, all re-checks in one batch (verify_many)."""
         rows = [r for r in self.points if r["residual"] is None]
@@ -456,78 +426,6 @@ class Driver(ContactRules):
                         if self.status is not None:
                             return prob, u
                     break
-
-    # -- branch points ---------------------------------------------------------------
-    def _branch(self, prob, u, t_before, d):
-        """Record a branch point at u; switch onto the bifurcating branch unless told not to.
-
-        Returns (problem, point, tangent on the new branch or None).
-        """
-        if prob.symmetric:
-            v = prob.antisymmetric_mode(u)
-            # deterministic choice between the two mirror-image branches:
-            # the one whose load point moves toward +x (or right end outward)
-            key = v[3] if abs(v[3]) > 1e-12 * np.linalg.norm(v) else -v[0]
-            v = v if key >= 0 else -v
-            self._event("branch_point", prob, u, symmetry="antisymmetric",
-                        followed=self.follow)
-            if self.follow == "symmetric":
-                return prob, u, None
-            full, uf = FullArch.from_half(prob, u)
-            self.models_used.append("FullArch")
-            w = FullArch.antisymmetric_tangent(v) / full.scale
-        else:
-            w, sym = prob.bifurcation_mode(u, t_before)
-            key = w[6] if abs(w[6]) > 1e-9 else w[0]
-            w = w if key >= 0 else -w
-            self._event("branch_point", prob, u, symmetry=sym, followed=self.follow)
-            if self.follow == "symmetric":
-                return prob, u, None
-            full, uf = prob, u
-        w /= np.linalg.norm(w)
-        # one corrector step off the branch point along the mode: the hyperplane
-        # orthogonal to the mode misses the branch we came on, so Newton lands on
-        # the bifurcating one
-        out = newton(full, uf + BRANCH_OFFSET * w * full.scale, w, self.tol)
-        if out is None:
-            self.status = -1
-            self.message = f"{TERMINATION_MESSAGES[-1]} Could not switch branch at the branch point."
-            return full, uf, None
-        u1 = out[0]
-        t1 = tangent(full, u1, w)
-        self._record(full, u1, info={"newton_iters": out[1]})
-        return full, u1, t1
-
-    def _rejoin_symmetric(self, prob, u, d, t_before):
-        """A sidesway branch followed back to its branch point (unloading) folds
-        there in the control: it is a pitchfork, whose other half is the mirror
-        image. The path goes on along the symmetric branch through the same point.
-
-        Returns (problem, point, tangent) on the symmetric branch, or None when the
-        fold is not such a point: a fold of the symmetric branch itself (a snap-back)
-        is reached along a symmetric tangent, a sidesway pitchfork along the mode.
-        """
-        # The full arch's halves are shot separately: their integration error
-        # unfolds the pitchfork by O(sqrt(error)), so the located fold sits that far
-        # off the symmetric states (7e-6 at tol 1e-8); a fold of a sidesway branch
-        # of its own would be O(1) away.
-        eps = min(1e-2, 10 * np.sqrt(self.tol))
-        if prob.symmetric or not hasattr(prob, "is_mirror_symmetric") or \
-                not prob.is_mirror_symmetric(u, eps) or prob.antisymmetric_part(t_before) < 0.5:
-            return None
-        w = prob.symmetric_mode(u)
-        w = w if w[-1] * d > 0 else -w
-        self._event("branch_point", prob, u, symmetry="antisymmetric", followed="symmetric",
-                    rejoined=True)
-        out = newton(prob, u + BRANCH_OFFSET * w * prob.scale, w, self.tol)
-        if out is None:
-            self.status = -1
-            self.message = (f"{TERMINATION_MESSAGES[-1]} Could not step back onto the "
-                            "symmetric branch at the branch point.")
-            return prob, u, None
-        u1 = out[0]
-        self._record(prob, u1, info={"newton_iters": out[1]})
-        return prob, u1, tangent(prob, u1, w)
 
     # -- snaps -----------------------------------------------------------------------
     def _snap(self, prob, u, t, d, cause, lam_star=None):

@@ -1,0 +1,93 @@
+"""The branch-point rules of a loading run: leave a symmetric path at a sidesway
+point, or come back to it. A mixin of ``protocol.Driver``.
+
+* ``branch_point`` (loading): a symmetric state meets an antisymmetric
+  (sidesway) mode, or the full arch's bordered determinant changes sign. The
+  run records it and, unless ``follow = "symmetric"``, steps onto the
+  bifurcating branch along the mode (onto the full arch if it was on the half).
+* ``branch_point`` with ``rejoined`` (unloading): a sidesway branch followed
+  back to its branch point folds there in the control, a pitchfork whose other
+  half is the mirror image; the path carries on along the symmetric branch.
+
+Both steps leave the singular point by one corrector step along the chosen
+direction: the hyperplane orthogonal to it misses the branch arrived on, so
+Newton lands on the other one (BifurcationKit's and AUTO's branch switching).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .elastica.full_arch import FullArch
+from .numerics.continuation import newton, tangent
+
+BRANCH_OFFSET = 1e-3    # scaled distance along the new direction, off the branch point
+
+
+class BranchRules:
+    """Needs from the host: ``tol``, ``follow``, ``status``, ``message``,
+    ``models_used``, ``_event``, ``_record`` and ``stall_message`` (status -1's)."""
+
+    def _step_off(self, prob, u, w, failure):
+        """One corrector step from the branch point u along the scaled unit direction
+        w: (problem, point, tangent there), or the point itself and no tangent with
+        status -1 when Newton fails."""
+        out = newton(prob, u + BRANCH_OFFSET * w * prob.scale, w, self.tol)
+        if out is None:
+            self.status = -1
+            self.message = f"{self.stall_message} {failure}"
+            return prob, u, None
+        u1 = out[0]
+        self._record(prob, u1, info={"newton_iters": out[1]})
+        return prob, u1, tangent(prob, u1, w)
+
+    def _branch(self, prob, u, t_before, d):
+        """Record a branch point at u; switch onto the bifurcating branch unless told not to.
+
+        Returns (problem, point, tangent on the new branch or None).
+        """
+        if prob.symmetric:
+            v = prob.antisymmetric_mode(u)
+            # deterministic choice between the two mirror-image branches:
+            # the one whose load point moves toward +x (or right end outward)
+            key = v[3] if abs(v[3]) > 1e-12 * np.linalg.norm(v) else -v[0]
+            v = v if key >= 0 else -v
+            self._event("branch_point", prob, u, symmetry="antisymmetric",
+                        followed=self.follow)
+            if self.follow == "symmetric":
+                return prob, u, None
+            full, uf = FullArch.from_half(prob, u)
+            self.models_used.append("FullArch")
+            w = FullArch.antisymmetric_tangent(v) / full.scale
+        else:
+            w, sym = prob.bifurcation_mode(u, t_before)
+            key = w[6] if abs(w[6]) > 1e-9 else w[0]
+            w = w if key >= 0 else -w
+            self._event("branch_point", prob, u, symmetry=sym, followed=self.follow)
+            if self.follow == "symmetric":
+                return prob, u, None
+            full, uf = prob, u
+        return self._step_off(full, uf, w / np.linalg.norm(w),
+                              "Could not switch branch at the branch point.")
+
+    def _rejoin_symmetric(self, prob, u, d, t_before):
+        """At a fold reached along a sidesway branch: step back onto the symmetric
+        branch through the same point.
+
+        Returns (problem, point, tangent) on the symmetric branch, or None when the
+        fold is not such a point: a fold of the symmetric branch itself (a snap-back)
+        is reached along a symmetric tangent, a sidesway pitchfork along the mode.
+        """
+        # The full arch's halves are shot separately: their integration error
+        # unfolds the pitchfork by O(sqrt(error)), so the located fold sits that far
+        # off the symmetric states (7e-6 at tol 1e-8); a fold of a sidesway branch
+        # of its own would be O(1) away.
+        eps = min(1e-2, 10 * np.sqrt(self.tol))
+        if prob.symmetric or not hasattr(prob, "is_mirror_symmetric") or \
+                not prob.is_mirror_symmetric(u, eps) or prob.antisymmetric_part(t_before) < 0.5:
+            return None
+        w = prob.symmetric_mode(u)
+        w = w if w[-1] * d > 0 else -w
+        self._event("branch_point", prob, u, symmetry="antisymmetric", followed="symmetric",
+                    rejoined=True)
+        return self._step_off(prob, u, w, "Could not step back onto the symmetric branch "
+                                          "at the branch point.")
