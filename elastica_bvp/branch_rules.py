@@ -21,11 +21,16 @@ from .elastica.full_arch import FullArch
 from .numerics.continuation import newton, tangent
 
 BRANCH_OFFSET = 1e-3    # scaled distance along the new direction, off the branch point
+SINGULAR = 1e-5         # smallest / largest singular value of the scaled J at a branch
+                        # point, or 100 tol (observed: 1.6e-7 at tol 1e-8; a jump, 1e-3)
+JUMP_RETRIES = 40       # steps taken back for branch jumps, per run
 
 
 class BranchRules:
-    """Needs from the host: ``tol``, ``follow``, ``status``, ``message``,
+    """Needs from the host: ``tol``, ``follow``, ``status``, ``message``, ``points``,
     ``models_used``, ``_event``, ``_record`` and ``stall_message`` (status -1's)."""
+
+    _jumps = 0           # branch jumps taken back so far in this run
 
     def _step_off(self, prob, u, w, failure):
         """One corrector step from the branch point u along the scaled unit direction
@@ -39,6 +44,26 @@ class BranchRules:
         u1 = out[0]
         self._record(prob, u1, info={"newton_iters": out[1]})
         return prob, u1, tangent(prob, u1, w)
+
+    def _jumped(self, prob, u, eng, before, st) -> bool:
+        """Whether a located branch point on the full arch is a branch jump: the
+        bordered determinant changed sign because the step landed on a nearby,
+        nearly parallel branch (an imperfect bifurcation: an off-centre load near
+        a sidesway point), not because J became singular. The step is then taken
+        back, with a step a quarter of its length, up to JUMP_RETRIES times; a
+        true branch point stays (its J is singular to the located accuracy)."""
+        if prob.symmetric:
+            return False      # the half arch's test is its antisymmetric Jacobian's own
+        _, J = prob.residual_jacobian(u)
+        sv = np.linalg.svd(J * prob.scale / prob.residual_scale[:, None], compute_uv=False)
+        if sv[-1] <= max(SINGULAR, 100 * self.tol) * sv[0]:
+            return False
+        self._jumps += 1
+        if self._jumps > JUMP_RETRIES:
+            return False
+        self.points.pop()                  # the row of the step that jumped
+        eng.retreat(before, 0.25 * st.arclength)
+        return True
 
     def _branch(self, prob, u, t_before, d):
         """Record a branch point at u; switch onto the bifurcating branch unless told not to.

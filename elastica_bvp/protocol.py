@@ -340,7 +340,8 @@ class Driver(ContactRules, BranchRules):
                 if self.steps >= MAX_STEPS:
                     self.status = -3
                     return prob, u
-                t_before = eng.point.tangent
+                before = eng.point
+                t_before = before.tangent
                 try:
                     st = eng.step()
                 except ContinuationError:
@@ -410,6 +411,9 @@ class Driver(ContactRules, BranchRules):
                     if self.status is not None:
                         return prob, u
                     break
+                if kind == "branch_point" and self._jumped(prob, u, eng, before, st):
+                    u = before.u
+                    continue
                 if kind == "branch_point":
                     prob, u, t_new = self._branch(prob, u, t_before, d)
                     if self.status is not None:

@@ -219,3 +219,23 @@ def test_unloading_a_sidesway_branch_rejoins_the_symmetric_branch():
     # the unloading half of the asymmetric branch is the loading half: same point at 0.2
     i = int(np.argmin(np.abs(free.points["dy"] - 0.2)))
     assert abs(free.points["x_p"][i]) > 0.05
+
+
+def test_a_branch_jump_near_an_imperfect_sidesway_point_is_taken_back():
+    """Off-centre (e/R = 0.077) at mu = 0.37: the far end slips from the start and
+    the path passes close to a sidesway point (the scaled J's smallest singular
+    value dips to 1e-3 of its largest near dy = 0.045). A long step landed on the
+    nearby, nearly parallel branch; the bordered determinant's sign change read as
+    a branch point, and switching from it stalled (-1). A located branch point
+    whose J is regular is now taken back with a shorter step.
+    Independent check: the same scene with waypoints every 0.002 in dy (steps
+    too short to jump) gives the same P at the common waypoints."""
+    ends = {"support": "friction", "mu": 0.37}
+    r = run(sc(110, ends, [0, 0.1, 0.2], offset=0.077))
+    assert r.status == 0, r.message
+    assert not [e for e in r.events if e["kind"] == "branch_point"]
+    assert max(r.points["residual"]) <= TOL
+    dense = run(sc(110, ends, list(np.round(np.arange(0, 0.2001, 0.002), 6)), offset=0.077))
+    assert dense.status == 0 and not [e for e in dense.events if e["kind"] == "branch_point"]
+    for w in (0.1, 0.2):
+        assert at(r, w) == pytest.approx(at(dense, w), rel=10 * TOL)

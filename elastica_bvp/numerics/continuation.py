@@ -156,6 +156,14 @@ class Continuation:
             return None if out is None else (out[0], out[1].get("iters", 1), out[1])
         return newton(self.p, u_pred, t, self.tol)
 
+    def retreat(self, point: Point, ds: float):
+        """Go back to an earlier accepted point and step again from it with ds: for
+        a caller that finds the last step jumped (an event the step cannot have
+        crossed, such as a branch point where the Jacobian is regular)."""
+        self.point = point
+        self.ds = max(min(ds, self.ds_max), self.ds_min)
+        self._g = [self._eval(e, point) for e in self.events]
+
     # -- stepping ----------------------------------------------------------
     def _res(self, u):
         G, _ = self.p.residual_jacobian(u)
