@@ -447,6 +447,7 @@ class Driver(ContactRules, BranchRules):
         self.unstable.append([])
         length = 0.0
         switched_at = set()     # (modes, point) of every mode switch on the way
+        rejected = []           # the crossings of the control that were no landing
         while True:
             key = (tuple(sorted(prob.modes.items())), tuple(np.round(u / prob.scale, 9)))
             if key in switched_at:
@@ -474,6 +475,7 @@ class Driver(ContactRules, BranchRules):
                     why = self._inadmissible(prob, v, st.point.tangent)
                     if why:
                         self._event("landing_rejected", prob, v, reason=why)
+                        rejected.append(f"dy = {prob.observe(v)['dy']:.6g}: {why}")
                         continue
                     return prob, self._landed(prob, v, st, before, cause)
                 if kind in ("slip_out", "slip_in"):
@@ -501,6 +503,8 @@ class Driver(ContactRules, BranchRules):
             self.status = -2
             self.message = (f"{TERMINATION_MESSAGES[-2]} Searched {length:.3g} of scaled "
                             f"arclength from control {lam_star:.6g}."
+                            + (f" Crossings rejected: {'; '.join(rejected[:3])}." if rejected
+                               else "")
                             + self._no_horizontal_hold(prob))
             return prob, u
 

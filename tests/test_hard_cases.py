@@ -330,3 +330,21 @@ def test_snap_into_both_ends_slipping_under_a_free_indenter_says_why():
     slips = [e["end"] for e in r.events if e["kind"] == "stick_to_slip"]
     assert sorted(slips) == ["left", "right"]
     assert r.events[-1].get("during") == "snap"
+
+
+def test_a_snap_without_landing_names_the_crossings_it_rejected():
+    """A known limit of the quasi-static jump rule (held indenter, 132 deg,
+    mu = 0.18, e/R = -0.021): the far end's snap lands with the near end on its
+    cone's edge; the near end's unstable slip then crosses the control only
+    where the far end would slip backwards. The run stops (-2) and its message
+    names that crossing, as the landing_rejected event does. (The centred scene
+    lands, with both ends slipping.)"""
+    base = {"arch": {"phi_deg": 132.426}, "ends": {"support": "friction", "mu": 0.17908},
+            "load": {"path": [0.0, 0.6072], "offset": -0.021, "indenter": "held"}}
+    r = run(base)
+    assert r.status == -2
+    rej = [e for e in r.events if e["kind"] == "landing_rejected"]
+    assert rej and f"Crossings rejected: dy = {rej[0]['dy']:.6g}: {rej[0]['reason']}" in r.message
+    assert "against its friction" in rej[0]["reason"]
+    centred = run({**base, "load": {"path": base["load"]["path"]}})
+    assert centred.status == 0 and [e["kind"] for e in centred.events][-1] == "snap"
