@@ -67,6 +67,11 @@ def _progress_printer():
     return show
 
 
+def _fmt_dx(v) -> str:
+    """A dx for the summary lines: round-off below the solver's reach prints as 0."""
+    return f"{0.0 if abs(v) < 1e-12 else v:.6g}"
+
+
 def cmd_run(args) -> int:
     from .result import check_out_dir, to_json, write_outputs
     from .runner import run
@@ -101,16 +106,15 @@ def cmd_run(args) -> int:
                   f"{c['closed']} closed form, {c['integrate']} integrated, "
                   f"{c['verify']} re-checks")
         for e in result.events:
-            def dx(k):   # round-off below the solver's reach prints as 0
-                return f"{0.0 if abs(e[k]) < 1e-12 else e[k]:.6g}"
             if e["kind"] == "snap" and "dx_left_before" in e:    # the full arch: both ends
                 print(f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
-                      f"{e['P_after']:.8g}, dx_left {dx('dx_left_before')} -> "
-                      f"{dx('dx_left_after')}, dx_right {dx('dx_right_before')} -> "
-                      f"{dx('dx_right_after')}; slipping: {', '.join(e['ends_slipping'])}")
+                      f"{e['P_after']:.8g}, dx_left {_fmt_dx(e['dx_left_before'])} -> "
+                      f"{_fmt_dx(e['dx_left_after'])}, dx_right {_fmt_dx(e['dx_right_before'])} -> "
+                      f"{_fmt_dx(e['dx_right_after'])}; slipping: {', '.join(e['ends_slipping'])}")
             elif e["kind"] == "snap":
                 print(f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
-                      f"{e['P_after']:.8g}, dx {dx('dx_before')} -> {dx('dx_after')}")
+                      f"{e['P_after']:.8g}, dx {_fmt_dx(e['dx_before'])} -> "
+                      f"{_fmt_dx(e['dx_after'])}")
             else:
                 end = f" ({e['end']})" if e.get("end") and e["end"] != "both" else ""
                 print(f"  {e['kind']}{end} at dy = {e['dy']:.8g}, P = {e['P']:.8g}")

@@ -97,20 +97,25 @@ class FullArch(ArchModel):
         v = np.linalg.svd(A)[0][:, -1] @ K
         return v / np.linalg.norm(v)
 
+    @staticmethod
+    def _antisymmetric(w):
+        """The antisymmetric part of a scaled vector w: the ends' difference and the
+        load point's abscissa (both ends share their scales)."""
+        w = np.asarray(w, dtype=float)
+        return np.append(w[0:3] - w[3:6], w[6])
+
     def is_mirror_symmetric(self, u, eps: float) -> bool:
         """Whether u is a symmetric state of a symmetric scene, to eps (scaled)."""
         if not self.symmetric_scene or self.modes["left"] != self.modes["right"] \
                 or len(self.rolling_ends) == 1:
             return False
-        d = np.concatenate([(u[0:3] - u[3:6]) / self.scale[0:3], [u[6] / self.scale[6]]])
-        return bool(np.max(np.abs(d)) <= eps)
+        return bool(np.max(np.abs(self._antisymmetric(np.asarray(u) / self.scale))) <= eps)
 
-    @staticmethod
-    def antisymmetric_part(t) -> float:
-        """Size of the antisymmetric part of a scaled direction t (both ends share
-        their scales): 0 along a symmetric branch, O(1) along a sidesway mode."""
-        t = np.asarray(t, dtype=float)
-        return float(np.linalg.norm(np.append(t[0:3] - t[3:6], t[6])) / np.linalg.norm(t))
+    @classmethod
+    def antisymmetric_part(cls, t) -> float:
+        """Size of the antisymmetric part of a scaled direction t: 0 along a
+        symmetric branch, O(1) along a sidesway mode."""
+        return float(np.linalg.norm(cls._antisymmetric(t)) / np.linalg.norm(t))
 
     def symmetric_mode(self, u):
         """At a sidesway branch point: the symmetric branch's direction (scaled, unit)."""
