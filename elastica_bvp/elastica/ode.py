@@ -187,10 +187,8 @@ def verify_batch(phi: float, requests, rtol: float) -> np.ndarray:
     fy = np.array([float(r[0][2]) for r in requests])
     ln = np.array([float(r[1]) for r in requests])
 
-    def f(sig, Y):
-        Y = Y.reshape(n, 4)
-        c, sn = np.cos(Y[:, 0]), np.sin(Y[:, 0])
-        return (ln[:, None] * np.stack([Y[:, 1], fx * sn + fy * c, c, -sn], axis=1)).ravel()
+    def f(sig, Y):          # lane-major state; rhs takes (4, m) states column-wise
+        return (ln * rhs(sig, Y.reshape(n, 4).T, fx, fy)).T.ravel()
 
     Y0, _ = dop853.integrate(f, 1.0, 0.0, Y1.ravel(), rtol, rtol, lanes=n)
     return Y0.reshape(n, 4)
