@@ -35,6 +35,7 @@ import numpy as np
 
 from .branch_rules import BranchRules
 from .contact_rules import DEAD_END, ContactRules
+from .friction_rules import FrictionRules
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
 from .numerics.continuation import Continuation, ContinuationError, Event, tangent
@@ -60,7 +61,7 @@ TERMINATION_MESSAGES = {
 }
 
 
-class Driver(ContactRules, BranchRules):
+class Driver(FrictionRules, ContactRules, BranchRules):
     """Follow an arch model along waypoints; collects points and events."""
 
     stop_message = TERMINATION_MESSAGES[2]
@@ -131,15 +132,6 @@ class Driver(ContactRules, BranchRules):
         return ev
 
     # -- events of a model ------------------------------------------------------
-    @staticmethod
-    def _rate(prob, u, t, name):
-        """d(name)/d(sigma) along the scaled tangent t."""
-        return float(prob.gradient(u, name) @ (t * prob.scale))
-
-    @staticmethod
-    def _end_forces(obs, end):
-        return {"fx": obs[f"fx_{end}"], "fy": obs[f"fy_{end}"]}
-
     def _end_events(self, prob):
         ev = []
         for end in prob.ends:
@@ -174,91 +166,6 @@ class Driver(ContactRules, BranchRules):
     def _engine(self, prob, u, t, events, ds=DS_START):
         return Continuation(prob, u, t * prob.scale, tol=self.tol, ds=ds, ds_min=DS_MIN,
                             ds_max=DS_MAX, events=events, detect_folds=True)
-
-    # -- mode selection ----------------------------------------------------------
-    def _settle(self, prob, u, d, t=None, last=None):
-        """Choose the admissible modes at u for loading direction d.
-
-        Returns (problem, tangent, stable): stable is False when the admissible
-        motion can only start against the loading (a snap is due). ``last`` is
-        the end whose mode changed last: its motion orients the tangent.
-
-        The rules can go round in a cycle: both ends slipping, one would reverse
-        and sticks, then its friction limit makes it slip again. Then no mode set
-        continues the path quasi-statically, and a snap is due along the first
-        set of the cycle; the cycle's own events are taken back.
-        """
-        hint = np.zeros(len(u))
-        hint[-1] = d
-        seen = {}         # mode set -> (events recorded, last end) when first met
-        for _ in range(4 * len(prob.ends) + 2):
-            key = tuple(sorted(prob.modes.items()))
-            if key in seen:
-                n_events, last = seen[key]
-                del self.events[n_events:]
-                return self._unstable(prob, u, hint, last)
-            seen[key] = (len(self.events), last)
-            self._current = prob
-            t = tangent(prob, u, (hint / prob.scale) if t is None else t)
-            changed = False
-            obs = prob.observe(u)
-            for end in prob.ends:
-                sup = prob.supports[end]
-                if not (sup.has_friction and prob.modes[end] == "stuck"):
-                    continue
-                i_fx, i_fy = self._force_index(prob, end)
-                margin = sup.friction_margin(self._end_forces(obs, end))
-                # the margins are linear in the forces: their rates along t, likewise
-                rate = sup.friction_margin({"fx": t[i_fx] * prob.scale[i_fx],
-                                            "fy": t[i_fy] * prob.scale[i_fy]})
-                for slip in self._slips(prob):
-                    g, gp = margin[slip], rate[slip]
-                    # on the cone's edge: exactly (the stress-free start) or just past it
-                    # (a located event). A margin that is merely small is no edge: the
-                    # friction event catches the crossing, located, if it comes.
-                    if g <= 1e-3 * self.tol * prob.f and gp < 0:
-                        prob = prob.with_modes({end: slip})
-                        self._event("stick_to_slip", prob, u, end=end, direction=slip)
-                        last, changed = end, True
-                        break
-                if changed:
-                    break
-            if changed:
-                t = None
-                continue
-            slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
-            if not slipping:
-                return prob, t, True
-            lead = last if last in slipping else slipping[0]
-            if slip_sign(prob.modes[lead]) * self._rate(prob, u, t, f"dx_{lead}") < 0:
-                t = -t
-            for end in slipping:
-                if end != lead and slip_sign(prob.modes[end]) * self._rate(prob, u, t, f"dx_{end}") < 0:
-                    prob = prob.with_modes({end: "stuck"}, {end: obs[f"dx_{end}"]})
-                    self._event("slip_to_stick", prob, u, end=end, reason="would reverse")
-                    changed = True
-            if changed:
-                t = None
-                continue
-            self._current = prob
-            return prob, t, bool(t[-1] * d > 0)
-        return prob, (tangent(prob, u, hint / prob.scale) if t is None else t), True
-
-    def _unstable(self, prob, u, hint, last):
-        """The mode set's tangent with its lead end moving the way it slips; unstable."""
-        t = tangent(prob, u, hint / prob.scale)
-        slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
-        lead = last if last in slipping else slipping[0]
-        if slip_sign(prob.modes[lead]) * self._rate(prob, u, t, f"dx_{lead}") < 0:
-            t = -t
-        self._current = prob
-        return prob, t, False
-
-    @staticmethod
-    def _force_index(prob, end):
-        if prob.symmetric:
-            return 1, 2
-        return (1, 2) if end == "right" else (4, 5)
 
     # -- the run -------------------------------------------------------------------
     def run(self):
@@ -518,6 +425,7 @@ class Driver(ContactRules, BranchRules):
                          force_drop=before["P"] - after["P"])
         ev["ends_slipping"] = [self._end_label(prob, e) for e in prob.ends
                                if slip_sign(prob.modes[e])]
+        ev["path_obeys_friction"] = self._path_obeys_friction(self.unstable[-1], prob)
         if not prob.symmetric:
             ev.update(dx_left_before=before["dx_left"], dx_left_after=after["dx_left"],
                       dx_right_before=before["dx_right"], dx_right_after=after["dx_right"])

@@ -127,6 +127,43 @@ def test_off_centre_snap_splits_in_two_beyond_a_threshold(offset, snaps_expected
         assert snaps[1]["dy_snap"] > snaps[0]["dy_snap"]
 
 
+def test_where_no_mode_set_obeys_friction_the_snap_says_its_path_is_the_fallback():
+    """e/R = 0.128: the near end reaches |Fx/Fy| = mu while the far end slips.
+    Enumerated here from the model's own tangents: none of the four mode pairs,
+    in either direction along its path, keeps a slipping end moving the way it
+    slips and a stuck end inside its cone. The rate problem has no solution:
+    only dynamics can say how the arch leaves this point. The landing is an
+    admissible equilibrium, but the jump's route is the fallback's, and the
+    snap event says so (path_obeys_friction = False); the first snap's route
+    does obey friction."""
+    from elastica_bvp.numerics.continuation import tangent
+    mu = 0.4
+    r = run(sc(110, {"support": "friction", "mu": mu}, [0, 0.4], offset=0.128))
+    snaps = [e for e in r.events if e["kind"] == "snap"]
+    assert [s["path_obeys_friction"] for s in snaps] == [True, False]
+    i = [k for k, row in enumerate(r.points.rows) if row.get("landing")][1] - 1
+    m, u = r._states[i]
+    assert m.modes == {"left": "slip_out", "right": "stuck"}
+    obs = m.observe(u)
+    assert abs(obs["fx_right"]) == pytest.approx(mu * obs["fy_right"], abs=1e-6)
+    admissible = []
+    for left in ("slip_out", "stuck"):
+        for right in ("slip_out", "stuck"):
+            p = m.with_modes({"left": left, "right": right}, {"left": obs["dx_left"]})
+            t = tangent(p, u, np.eye(len(u))[-1] / p.scale) * p.scale
+            g = {k: float(p.gradient(u, k) @ t) for k in
+                 ("dx_left", "dx_right", "fx_left", "fy_left", "fx_right", "fy_right")}
+            for sgn in (1, -1):
+                ok = True
+                for end, mode in (("left", left), ("right", right)):
+                    if mode == "slip_out":
+                        ok &= sgn * g[f"dx_{end}"] >= 0
+                    else:   # on the cone's outer edge, the margin mu fy + fx must grow
+                        ok &= sgn * (mu * g[f"fy_{end}"] + g[f"fx_{end}"]) >= 0
+                admissible.append(ok)
+    assert not any(admissible)
+
+
 def test_push_and_release_mu02_closes_with_the_linear_backward_slope():
     phi, mu, dy0 = math.radians(110), 0.2, 1e-5
     r = run(sc(110, {"support": "friction", "mu": mu}, [0, 0.3, dy0, 0], tol=1e-10))

@@ -332,19 +332,48 @@ def test_snap_into_both_ends_slipping_under_a_free_indenter_says_why():
     assert r.events[-1].get("during") == "snap"
 
 
-def test_a_snap_without_landing_names_the_crossings_it_rejected():
-    """A known limit of the quasi-static jump rule (held indenter, 132 deg,
-    mu = 0.18, e/R = -0.021): the far end's snap lands with the near end on its
-    cone's edge; the near end's unstable slip then crosses the control only
-    where the far end would slip backwards. The run stops (-2) and its message
-    names that crossing, as the landing_rejected event does. (The centred scene
-    lands, with both ends slipping.)"""
+def jump_rows_obey_friction(r, mu, tol):
+    """Every jump path of r, row by row: a slipping end moves only the way it
+    slips; a stuck end stays in its friction cone (read from the rows alone)."""
+    bad = []
+    for k, branch in enumerate(r.unstable):
+        rows = branch.rows
+        for a, b in zip(rows, rows[1:]):
+            for e in ("left", "right"):
+                mode = b[f"state_{e}"]
+                sgn = {"slip_out": 1, "slip_in": -1}.get(mode, 0)
+                if sgn and a[f"state_{e}"] == mode and sgn * (b[f"dx_{e}"] - a[f"dx_{e}"]) < -10 * tol:
+                    bad.append((k, e, "moves against its slip", b["dy"]))
+                if mode == "stuck" and abs(b[f"fx_{e}"]) > mu * b[f"fy_{e}"] + 100 * tol * b["P"]:
+                    bad.append((k, e, "outside its cone", b["dy"]))
+    return bad
+
+
+def test_two_ends_on_their_cones_edges_choose_their_modes_together():
+    """Held indenter, 132 deg, mu = 0.18, e/R = -0.021 (found by the off-centre
+    sweep). The far end's snap lands with the near end on its cone's edge. Tried
+    one end at a time, the stick/slip rules went round (both slip: the far end
+    would move backwards; it sticks: the near end's slip turns the path, and the
+    stuck end leaves its cone), and the jump found no landing (-2). Chosen
+    together (the rate problem), the near end slips and the far end sticks: a
+    second snap, then both ends slip. Both-slipping states do not depend on the
+    path, and P is even in e (the mirror image), so at the last waypoint P is
+    the centred arch's to O(e^2) = 4e-4."""
+    tol = 1e-8
     base = {"arch": {"phi_deg": 132.426}, "ends": {"support": "friction", "mu": 0.17908},
-            "load": {"path": [0.0, 0.6072], "offset": -0.021, "indenter": "held"}}
-    r = run(base)
-    assert r.status == -2
-    rej = [e for e in r.events if e["kind"] == "landing_rejected"]
-    assert rej and f"Crossings rejected: dy = {rej[0]['dy']:.6g}: {rej[0]['reason']}" in r.message
-    assert "against its friction" in rej[0]["reason"]
+            "load": {"path": [0.0, 0.6072], "offset": -0.021, "indenter": "held"},
+            "solver": {"tol": tol}}
+    r = honest(run(base), tol)
+    assert r.status == 0, r.message
+    snaps = [e for e in r.events if e["kind"] == "snap"]
+    assert [s["ends_slipping"] for s in snaps] == [["right"], ["left"]]
+    assert all(s["force_drop"] > 0 and s["path_obeys_friction"] for s in snaps)
+    assert jump_rows_obey_friction(r, 0.17908, tol) == []
+    joint = [e for e in r.events if e.get("reason") == "joint friction rule"]
+    assert [(e["kind"], e["end"]) for e in joint] == [("slip_to_stick", "right")]
+    last = r.points.rows[-1]
+    assert last["state_left"] == last["state_right"] == "slip_out"
     centred = run({**base, "load": {"path": base["load"]["path"]}})
     assert centred.status == 0 and [e["kind"] for e in centred.events][-1] == "snap"
+    assert last["P"] == pytest.approx(centred.points["P"][-1], rel=10 * 0.021 ** 2)
+

@@ -1,0 +1,223 @@
+"""The friction rules of a loading run: which ends stick and which slip at a point.
+
+A mixin of ``protocol.Driver``. At a point the loading continues from, each
+friction end is stuck (inside its cone, or on its edge and moving into it) or
+slips (on the edge, moving the way its friction resists). ``_settle`` chooses
+the modes one end at a time, which is cheap and right for one end at its
+limit. Two ends on their edges at once (a full arch) can defeat it: the rules
+go round in a cycle, or the lead end's motion turns the tangent against the
+loading while the other end was tested along the loading. There the modes
+are chosen jointly (``_joint_modes``): every combination of the edge ends'
+modes is tried, and one whose motion obeys the friction law at every end is
+taken, a quasi-static one (the control moving the loading's way) first. This
+is the rate problem of frictional contact, solved by enumeration: with two
+ends it has at most four cases.
+"""
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from .elastica.supports import slip_sign
+from .numerics.continuation import tangent
+
+RATE_EPS = 1e-7    # a rate this small (per unit scaled arclength) counts as zero
+
+
+class FrictionRules:
+    """Needs from the host: ``tol``, ``events``, ``_event``, ``_slips`` and ``_current``."""
+
+    @staticmethod
+    def _rate(prob, u, t, name):
+        """d(name)/d(sigma) along the scaled tangent t."""
+        return float(prob.gradient(u, name) @ (t * prob.scale))
+
+    @staticmethod
+    def _end_forces(obs, end):
+        return {"fx": obs[f"fx_{end}"], "fy": obs[f"fy_{end}"]}
+
+    def _settle(self, prob, u, d, t=None, last=None):
+        """Choose the admissible modes at u for loading direction d.
+
+        Returns (problem, tangent, stable): stable is False when the admissible
+        motion can only start against the loading (a snap is due). ``last`` is
+        the end whose mode changed last: its motion orients the tangent.
+
+        The rules can go round in a cycle: both ends slipping, one would reverse
+        and sticks, then its friction limit makes it slip again. The cycle's own
+        events are taken back and the modes are chosen jointly
+        (``_joint_modes``). If no combination obeys the friction law, the rate
+        problem has no solution: a snap is due along the first set of the cycle,
+        and its path is the fallback's (the snap event's path_obeys_friction).
+        """
+        hint = np.zeros(len(u))
+        hint[-1] = d
+        seen = {}         # mode set -> (events recorded, last end) when first met
+        for _ in range(4 * len(prob.ends) + 2):
+            key = tuple(sorted(prob.modes.items()))
+            if key in seen:
+                n_events, last = seen[key]
+                del self.events[n_events:]
+                return self._joint_modes(prob, u, d) or self._unstable(prob, u, hint, last)
+            seen[key] = (len(self.events), last)
+            self._current = prob
+            t = tangent(prob, u, (hint / prob.scale) if t is None else t)
+            changed = False
+            obs = prob.observe(u)
+            for end in prob.ends:
+                sup = prob.supports[end]
+                if not (sup.has_friction and prob.modes[end] == "stuck"):
+                    continue
+                margin = sup.friction_margin(self._end_forces(obs, end))
+                rate = self._margin_rate(prob, t, end)
+                for slip in self._slips(prob):
+                    g, gp = margin[slip], rate[slip]
+                    # on the cone's edge: exactly (the stress-free start) or just past it
+                    # (a located event). A margin that is merely small is no edge: the
+                    # friction event catches the crossing, located, if it comes.
+                    if g <= 1e-3 * self.tol * prob.f and gp < 0:
+                        prob = prob.with_modes({end: slip})
+                        self._event("stick_to_slip", prob, u, end=end, direction=slip)
+                        last, changed = end, True
+                        break
+                if changed:
+                    break
+            if changed:
+                t = None
+                continue
+            slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
+            if not slipping:
+                return prob, t, True
+            lead = last if last in slipping else slipping[0]
+            if slip_sign(prob.modes[lead]) * self._rate(prob, u, t, f"dx_{lead}") < 0:
+                t = -t
+            for end in slipping:
+                if end != lead and slip_sign(prob.modes[end]) * self._rate(prob, u, t, f"dx_{end}") < 0:
+                    prob = prob.with_modes({end: "stuck"}, {end: obs[f"dx_{end}"]})
+                    self._event("slip_to_stick", prob, u, end=end, reason="would reverse")
+                    changed = True
+            if changed:
+                t = None
+                continue
+            self._current = prob
+            if t[-1] * d < 0 and not self._consistent(prob, u, t):
+                # the lead end's motion turned the tangent round, and a stuck end on
+                # its cone's edge (checked along the loading) would now leave the cone
+                joint = self._joint_modes(prob, u, d)
+                if joint:
+                    return joint
+            return prob, t, bool(t[-1] * d > 0)
+        return prob, (tangent(prob, u, hint / prob.scale) if t is None else t), True
+
+    def _unstable(self, prob, u, hint, last):
+        """The mode set's tangent with its lead end moving the way it slips; unstable."""
+        t = tangent(prob, u, hint / prob.scale)
+        slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
+        lead = last if last in slipping else slipping[0]
+        if slip_sign(prob.modes[lead]) * self._rate(prob, u, t, f"dx_{lead}") < 0:
+            t = -t
+        self._current = prob
+        return prob, t, False
+
+    @staticmethod
+    def _force_index(prob, end):
+        if prob.symmetric:
+            return 1, 2
+        return (1, 2) if end == "right" else (4, 5)
+
+    def _margin_rate(self, prob, t, end):
+        """The rates of an end's friction margins along the scaled tangent t (the
+        margins are linear in the forces)."""
+        i_fx, i_fy = self._force_index(prob, end)
+        return prob.supports[end].friction_margin({"fx": t[i_fx] * prob.scale[i_fx],
+                                                   "fy": t[i_fy] * prob.scale[i_fy]})
+
+    def _on_edge(self, prob, obs, end):
+        """The slip directions whose friction limit a stuck end is at (located)."""
+        margin = prob.supports[end].friction_margin(self._end_forces(obs, end))
+        return [s for s in self._slips(prob) if margin[s] <= 1e-3 * self.tol * prob.f]
+
+    def _consistent(self, prob, u, t) -> bool:
+        """Whether motion along t obeys the friction law at every end: a stuck end
+        on its cone's edge moves into the cone, a slipping end the way it slips."""
+        obs = prob.observe(u)
+        for end in prob.ends:
+            sup, mode = prob.supports[end], prob.modes[end]
+            if not sup.has_friction:
+                continue
+            sgn = slip_sign(mode)
+            if sgn and sgn * self._rate(prob, u, t, f"dx_{end}") < -RATE_EPS:
+                return False
+            if mode == "stuck":
+                rate = self._margin_rate(prob, t, end)
+                if any(rate[s] < -RATE_EPS * prob.f for s in self._on_edge(prob, obs, end)):
+                    return False
+        return True
+
+    def _joint_modes(self, prob, u, d):
+        """The modes of all edge ends chosen at once (the rate problem).
+
+        Returns (problem, tangent, stable) for the admissible combination with
+        the fewest mode changes, a quasi-static one (stable) before one that
+        can only move against the loading (a snap along it); None if no
+        combination obeys the friction law. The changes are recorded as events.
+
+        Not used along a jump: there, going back along an all-stuck path is
+        always admissible and would undo the jump.
+        """
+        obs = prob.observe(u)
+        choices = []
+        for end in prob.ends:
+            sup, mode = prob.supports[end], prob.modes[end]
+            if sup.has_friction and slip_sign(mode):
+                choices.append([(end, mode), (end, "stuck")])
+            elif sup.has_friction and mode == "stuck":
+                choices.append([(end, "stuck")] + [(end, s) for s in self._on_edge(prob, obs, end)])
+        hint = np.zeros(len(u))
+        hint[-1] = d
+        found = []
+        for combo in itertools.product(*choices):
+            changes = {e: m for e, m in combo if m != prob.modes[e]}
+            anchors = {e: obs[f"dx_{e}"] for e, m in changes.items() if m == "stuck"}
+            p = prob.with_modes(changes, anchors) if changes else prob
+            try:
+                t = tangent(p, u, hint / p.scale)
+            except np.linalg.LinAlgError:
+                continue            # this combination has no regular path here
+            for sign in (1, -1):
+                if self._consistent(p, u, sign * t):
+                    stable = bool(sign * t[-1] * d > 0)
+                    found.append((not stable, len(changes), len(found), p, sign * t, changes))
+        if not found:
+            return None
+        *_, p, t, changes = min(found, key=lambda f: f[:3])
+        for end, mode in changes.items():
+            if mode == "stuck":
+                self._event("slip_to_stick", p, u, end=end, reason="joint friction rule")
+            else:
+                self._event("stick_to_slip", p, u, end=end, direction=mode,
+                            reason="joint friction rule")
+        self._current = p
+        return p, t, bool(t[-1] * d > 0)
+
+    def _path_obeys_friction(self, rows, prob) -> bool:
+        """Whether a jump's path, as followed (rows in order), obeys the friction
+        law at every end: a slipping end moves only the way it slips, a stuck end
+        stays in its cone. False where the rate problem had no solution on the
+        way (no mode set obeys it) and the path is the fallback's."""
+        step = 10 * self.tol
+        for a, b in zip(rows, rows[1:]):
+            for end in prob.ends:
+                sup = prob.supports[end]
+                if not sup.has_friction:
+                    continue
+                mode = b[f"state_{end}"]
+                sgn = slip_sign(mode)
+                if sgn and mode == a[f"state_{end}"] and \
+                        sgn * (b[f"dx_{end}"] - a[f"dx_{end}"]) < -step:
+                    return False
+                if mode == "stuck" and \
+                        abs(b[f"fx_{end}"]) > sup.mu * b[f"fy_{end}"] + 100 * self.tol * prob.f:
+                    return False
+        return True
