@@ -53,13 +53,14 @@ class FrictionRules:
         """
         hint = np.zeros(len(u))
         hint[-1] = d
+        self._fallback = None
         seen = {}         # mode set -> (events recorded, last end) when first met
         for _ in range(4 * len(prob.ends) + 2):
             key = tuple(sorted(prob.modes.items()))
             if key in seen:
                 n_events, last = seen[key]
                 del self.events[n_events:]
-                return self._joint_modes(prob, u, d) or self._unstable(prob, u, hint, last)
+                return self._joint_or(self._unstable(prob, u, hint, last), u, d)
             seen[key] = (len(self.events), last)
             self._current = prob
             t = tangent(prob, u, (hint / prob.scale) if t is None else t)
@@ -104,11 +105,25 @@ class FrictionRules:
             if t[-1] * d < 0 and not self._consistent(prob, u, t):
                 # the lead end's motion turned the tangent round, and a stuck end on
                 # its cone's edge (checked along the loading) would now leave the cone
-                joint = self._joint_modes(prob, u, d)
-                if joint:
-                    return joint
+                return self._joint_or((prob, t, False), u, d)
             return prob, t, bool(t[-1] * d > 0)
         return prob, (tangent(prob, u, hint / prob.scale) if t is None else t), True
+
+    def _joint_or(self, greedy, u, d):
+        """The joint choice at u, else the one-end-at-a-time rules' ``greedy``.
+
+        Where no mode set continues the loading (a snap), the jump's route is not
+        fixed by statics: the joint choice's is tried first, and the greedy one
+        is kept in ``_fallback`` (with the events it had) for the driver to try
+        if the first finds no landing.
+        """
+        n_events = len(self.events)
+        joint = self._joint_modes(greedy[0], u, d)
+        if joint is None:
+            return greedy
+        if not joint[2]:
+            self._fallback = (n_events, greedy)
+        return joint
 
     def _unstable(self, prob, u, hint, last):
         """The mode set's tangent with its lead end moving the way it slips; unstable."""

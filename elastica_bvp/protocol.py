@@ -234,7 +234,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             prob, t, stable = self._settle(prob, u, d, t=t_keep, last=last)
             last = t_keep = None
             if not stable and self.jumps:
-                prob, u = self._snap(prob, u, t, d, cause="unstable slip")
+                prob, u = self._snap_or_fallback(prob, u, t, d)
                 if self.status is not None:
                     return prob, u
                 continue
@@ -339,7 +339,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     break
 
     # -- snaps -----------------------------------------------------------------------
-    def _snap(self, prob, u, t, d, cause, lam_star=None):
+    def _snap(self, prob, u, t, d, cause, lam_star=None, route=None):
         """Jump at fixed control from u to the next admissible equilibrium on the
         continued branch at the same control.
 
@@ -384,7 +384,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                         self._event("landing_rejected", prob, v, reason=why)
                         rejected.append(f"dy = {prob.observe(v)['dy']:.6g}: {why}")
                         continue
-                    return prob, self._landed(prob, v, st, before, cause)
+                    return prob, self._landed(prob, v, st, before, cause, route)
                 if kind in ("slip_out", "slip_in"):
                     prob = prob.with_modes({end: kind})
                     self._event("stick_to_slip", prob, v, end=end, direction=kind,
@@ -415,7 +415,27 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                             + self._no_horizontal_hold(prob))
             return prob, u
 
-    def _landed(self, prob, v, st, before, cause):
+    def _snap_or_fallback(self, prob, u, t, d):
+        """A snap from an unstable slip along the route ``_settle`` chose; if it finds
+        no landing and the one-end-at-a-time rules had another route, along that."""
+        fallback, n_unstable = self._fallback, len(self.unstable)
+        u0 = u
+        prob, u = self._snap(prob, u0, t, d, cause="unstable slip",
+                             route="joint" if fallback else "sequential")
+        if self.status != -2 or fallback is None:
+            return prob, u
+        first = self.message
+        n_events, (prob, t, _) = fallback
+        del self.events[n_events:]
+        del self.unstable[n_unstable:]
+        self.status = self.message = None
+        prob, u = self._snap(prob, u0, t, d, cause="unstable slip",
+                             route="sequential, the joint route found no landing")
+        if self.status == -2:
+            self.message += f" (The joint friction rule's route: {first})"
+        return prob, u
+
+    def _landed(self, prob, v, st, before, cause, route=None):
         if self.stop_at_snap:
             self.status = 3
         after = prob.observe(v)
@@ -426,6 +446,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         ev["ends_slipping"] = [self._end_label(prob, e) for e in prob.ends
                                if slip_sign(prob.modes[e])]
         ev["path_obeys_friction"] = self._path_obeys_friction(self.unstable[-1], prob)
+        if route:       # how the modes of an unstable slip were chosen (friction_rules.py)
+            ev["route"] = route
         if not prob.symmetric:
             ev.update(dx_left_before=before["dx_left"], dx_left_after=after["dx_left"],
                       dx_right_before=before["dx_right"], dx_right_after=after["dx_right"])

@@ -318,6 +318,30 @@ def test_contact_cycle_at_a_dead_end_stops_with_its_reason():
     assert not any(admissible)
 
 
+def test_a_joint_route_without_landing_falls_back_to_the_sequential_one():
+    """Held indenter, 112 deg, mu = 0.42, e/R = 0.171 (off-centre sweep, seed 4).
+    At the near end's limit no mode pair continues the loading. The joint rule's
+    unstable route (far end sticks, near end slips) runs into a stick/slip cycle
+    in its jump; the one-end-at-a-time route lands, with both ends slipping. The
+    snap says which route it took and that this path does not obey friction
+    everywhere; its landing is an admissible equilibrium at the snap's dy."""
+    tol, mu = 1e-8, 0.42044150418320403
+    r = honest(run({"arch": {"phi_deg": 112.08734562019964},
+                    "ends": {"support": "friction", "mu": mu},
+                    "load": {"path": [0.0, 0.491], "offset": 0.17104076663216294,
+                             "indenter": "held"}, "solver": {"tol": tol}}), tol)
+    assert r.status == 0, r.message
+    snaps = [e for e in r.events if e["kind"] == "snap"]
+    assert [s["ends_slipping"] for s in snaps] == [["left"], ["left", "right"]]
+    assert snaps[1]["route"].startswith("sequential, the joint route found no landing")
+    assert snaps[1]["path_obeys_friction"] is False
+    land = [row for row in r.points.rows if row.get("landing")][-1]
+    assert land["dy"] == pytest.approx(snaps[1]["dy_snap"], abs=tol)
+    for e in ("left", "right"):
+        assert land[f"fy_{e}"] > 0
+        assert land[f"fx_{e}"] == pytest.approx(-mu * land[f"fy_{e}"], abs=10 * tol)
+
+
 def test_snap_into_both_ends_slipping_under_a_free_indenter_says_why():
     """A snap (after the right end unrolls) on which the second end starts to slip,
     with a free indenter: the jump's mode pair has no path (it only slides the arch
