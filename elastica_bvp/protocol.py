@@ -26,6 +26,9 @@ arch, whose one end stands for two):
 * ``lift_off``: ``f_y`` returned to 0 at a unilateral end; the run ends.
 * ``substrate_contact`` / ``self_contact``: the arch would touch the substrate
   away from its ends, or itself; the run stops there (status 2).
+
+Which modes the ends take at a point, and so whether a snap is due, is decided
+in friction_rules.py; contact transitions in contact_rules.py.
 """
 from __future__ import annotations
 
