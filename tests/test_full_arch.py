@@ -164,6 +164,23 @@ def test_where_no_mode_set_obeys_friction_the_snap_says_its_path_is_the_fallback
     assert not any(admissible)
 
 
+@pytest.mark.parametrize("indenter", ["held", "free"])
+def test_off_centre_at_the_texts_mu_02_has_no_snap(indenter):
+    """The paper's text gives mu = 0.2 for the off-centre run of Fig. 5d, its
+    caption 0.4. At 110 deg, mu = 0.2 is in the unfolding phase (linear theory):
+    an end slips from the first touch and no snap comes, under either indenter.
+    So only the caption's 0.4 can show snaps."""
+    assert linear.phase(math.radians(110), 0.2) == "unfolding"
+    r = run(sc(110, {"support": "friction", "mu": 0.2}, [0, 0.6], offset=0.077,
+               indenter=indenter))
+    assert r.status == 0, r.message
+    assert max(r.points["residual"]) <= TOL
+    assert not [e for e in r.events if e["kind"] in ("snap", "fold")]
+    first = [e for e in r.events if e["kind"] == "stick_to_slip"]
+    assert first and first[0]["dy"] == 0.0
+    assert np.all(np.diff(r.points["dy"]) > 0)
+
+
 def test_push_and_release_mu02_closes_with_the_linear_backward_slope():
     phi, mu, dy0 = math.radians(110), 0.2, 1e-5
     r = run(sc(110, {"support": "friction", "mu": mu}, [0, 0.3, dy0, 0], tol=1e-10))
