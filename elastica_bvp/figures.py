@@ -279,9 +279,17 @@ def fig5d(p, tol, out_dir):
             key = ("left", "right") if "both" in slipping else \
                 tuple(x for x in ("left", "right") if x in slipping)
             key = key if key in colors else ("left", "right")
+            # open: no mode pair obeyed friction on the way, the jump's route is the
+            # sequential rules' fallback (friction_rules.py); the landing is admissible
+            obeys = ev.get("path_obeys_friction", True)
             bx.plot([e_r], [ev["dy_snap"]], "o" if i == 0 else "s", color=colors[key], ms=6,
+                    mfc=colors[key] if obeys else "none",
                     label=None if key in seen else names[key])
             seen.add(key)
+            if not obeys and "fallback" not in seen:
+                bx.plot([], [], "o", color="0.3", mfc="none", ms=6,
+                        label="open: jump route not fixed by statics")
+                seen.add("fallback")
     bx.axvline(off, color="0.4", lw=0.8, ls=":")
     bx.text(off, bx.get_ylim()[1], " the paper's e/R", fontsize=7, va="top", color="0.3")
     bx.set_xlabel("e/R (load point toward the right end)")
