@@ -364,9 +364,14 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 # the stick/slip rules cycle at one point (an end on its cone's edge,
                 # at rest): the jump has no admissible way on
                 self.status = -2
+                ends = sorted({e["end"] for e in self.events[-2:] if e.get("during") == "snap"
+                               and e["kind"] in ("stick_to_slip", "slip_to_stick")})
+                who = " and ".join(f"the {e} end" for e in ends) or "an end"
                 self.message = (f"{TERMINATION_MESSAGES[-2]} The stick/slip rules cycle at "
                                 f"dy = {prob.observe(u)['dy']:.6g} during the jump from "
-                                f"control {lam_star:.6g}.")
+                                f"control {lam_star:.6g}: at its friction limit, {who} "
+                                "would move backwards if it slipped and leave its cone if "
+                                "it stuck, so statics gives the jump no route on.")
                 return prob, u
             switched_at.add(key)
             events = [Event("landing", lambda v, tt: d * (v[-1] - lam_star), 0)]

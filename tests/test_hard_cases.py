@@ -342,6 +342,22 @@ def test_a_joint_route_without_landing_falls_back_to_the_sequential_one():
         assert land[f"fx_{e}"] == pytest.approx(-mu * land[f"fy_{e}"], abs=10 * tol)
 
 
+def test_a_jump_stuck_between_stick_and_slip_names_the_end():
+    """110 deg, mu = 0.68, a free indenter on its sidesway branch (random sweep,
+    seed 2). During the jump that follows the right end's unroll, the left end
+    sits at its friction limit: slipping, it would move backwards; stuck, it
+    would leave its cone. The run stops (-2) and says so, naming the end, whose
+    forces are on the cone's edge."""
+    mu = 0.6821524512628068
+    r = run({"arch": {"phi_deg": 110.02904396380487}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": [0.0, 0.5709, 0.0729], "indenter": "free"}})
+    assert r.status == -2
+    assert "the left end would move backwards if it slipped and leave its cone" in r.message
+    last = r.events[-1]
+    assert last["end"] == "left" and last["during"] == "snap"
+    assert abs(last["fx"]) == pytest.approx(mu * last["fy"], rel=1e-6)
+
+
 def test_snap_into_both_ends_slipping_under_a_free_indenter_says_why():
     """A snap (after the right end unrolls) on which the second end starts to slip,
     with a free indenter: the jump's mode pair has no path (it only slides the arch
