@@ -106,15 +106,20 @@ def cmd_run(args) -> int:
                   f"{c['closed']} closed form, {c['integrate']} integrated, "
                   f"{c['verify']} re-checks")
         for e in result.events:
+            # a jump whose route statics does not fix (friction_rules.py) says so
+            route = ("" if e.get("path_obeys_friction", True) else
+                     " (no mode pair obeys friction on the way: the route is the fallback's, "
+                     "the landing admissible)")
             if e["kind"] == "snap" and "dx_left_before" in e:    # the full arch: both ends
                 print(f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
                       f"{e['P_after']:.8g}, dx_left {_fmt_dx(e['dx_left_before'])} -> "
                       f"{_fmt_dx(e['dx_left_after'])}, dx_right {_fmt_dx(e['dx_right_before'])} -> "
-                      f"{_fmt_dx(e['dx_right_after'])}; slipping: {', '.join(e['ends_slipping'])}")
+                      f"{_fmt_dx(e['dx_right_after'])}; slipping: {', '.join(e['ends_slipping'])}"
+                      f"{route}")
             elif e["kind"] == "snap":
                 print(f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
                       f"{e['P_after']:.8g}, dx {_fmt_dx(e['dx_before'])} -> "
-                      f"{_fmt_dx(e['dx_after'])}")
+                      f"{_fmt_dx(e['dx_after'])}{route}")
             else:
                 end = f" ({e['end']})" if e.get("end") and e["end"] != "both" else ""
                 print(f"  {e['kind']}{end} at dy = {e['dy']:.8g}, P = {e['P']:.8g}")

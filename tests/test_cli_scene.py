@@ -68,6 +68,21 @@ def test_run_writes_complete_outputs(tmp_path):
     assert not (out / "force.png").exists()
 
 
+def test_full_arch_snap_lines_name_both_ends_and_an_unfixed_route(tmp_path):
+    """The off-centre example: its snap line gives both ends' dx and which slip,
+    and flags the jump whose route statics does not fix, as events.json does."""
+    out = tmp_path / "o"
+    p = cli("run", str(ROOT / "examples" / "fig5d_off_centre.toml"), "--out", str(out),
+            "--no-figures")
+    assert p.returncode == 0, p.stderr
+    snaps = [e for e in json.loads((out / "events.json").read_text()) if e["kind"] == "snap"]
+    lines = [ln for ln in p.stdout.splitlines() if ln.strip().startswith("snap at")]
+    assert len(lines) == len(snaps) == 1
+    assert "dx_left" in lines[0] and "slipping: left, right" in lines[0]
+    assert snaps[0]["path_obeys_friction"] is False
+    assert "the route is the fallback's" in lines[0]
+
+
 @pytest.mark.parametrize("body,key", [
     ("[arch]\nphi_deg = 180\n", "arch.phi_deg"),
     ("[arch]\nphi_deg = 'x'\n", "arch.phi_deg"),
