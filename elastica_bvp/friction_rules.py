@@ -11,7 +11,11 @@ are chosen jointly (``_joint_modes``): every combination of the edge ends'
 modes is tried, and one whose motion obeys the friction law at every end is
 taken, a quasi-static one (the control moving the loading's way) first. This
 is the rate problem of frictional contact, solved by enumeration: with two
-ends it has at most four cases.
+ends it has at most four cases. If it has no solution, statics does not say
+how the arch leaves the point: the snap then follows the one-end-at-a-time
+route, and reports that its path does not obey friction everywhere
+(``_path_obeys_friction``). If the joint route's snap finds no landing, the
+driver tries the one-end-at-a-time route too.
 """
 from __future__ import annotations
 
@@ -27,6 +31,8 @@ RATE_EPS = 1e-7    # a rate this small (per unit scaled arclength) counts as zer
 
 class FrictionRules:
     """Needs from the host: ``tol``, ``events``, ``_event``, ``_slips`` and ``_current``."""
+
+    _fallback = None     # (events kept, (problem, tangent, stable)): see _joint_or
 
     @staticmethod
     def _rate(prob, u, t, name):
@@ -70,14 +76,9 @@ class FrictionRules:
                 sup = prob.supports[end]
                 if not (sup.has_friction and prob.modes[end] == "stuck"):
                     continue
-                margin = sup.friction_margin(self._end_forces(obs, end))
                 rate = self._margin_rate(prob, t, end)
-                for slip in self._slips(prob):
-                    g, gp = margin[slip], rate[slip]
-                    # on the cone's edge: exactly (the stress-free start) or just past it
-                    # (a located event). A margin that is merely small is no edge: the
-                    # friction event catches the crossing, located, if it comes.
-                    if g <= 1e-3 * self.tol * prob.f and gp < 0:
+                for slip in self._on_edge(prob, obs, end):
+                    if rate[slip] < 0:
                         prob = prob.with_modes({end: slip})
                         self._event("stick_to_slip", prob, u, end=end, direction=slip)
                         last, changed = end, True
@@ -149,7 +150,10 @@ class FrictionRules:
                                                    "fy": t[i_fy] * prob.scale[i_fy]})
 
     def _on_edge(self, prob, obs, end):
-        """The slip directions whose friction limit a stuck end is at (located)."""
+        """The slip directions whose friction limit a stuck end is at: exactly (the
+        stress-free start) or just past it (a located event). A margin that is
+        merely small is no edge: the friction event catches the crossing, located,
+        if it comes."""
         margin = prob.supports[end].friction_margin(self._end_forces(obs, end))
         return [s for s in self._slips(prob) if margin[s] <= 1e-3 * self.tol * prob.f]
 
