@@ -351,7 +351,24 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         a slipping end whose motion reverses sticks. A crossing of the control is
         a landing only if it is admissible (see ``_inadmissible``); an
         inadmissible crossing is recorded as ``landing_rejected`` and passed.
+
+        Where an end starts to slip while another slips already, the other one
+        sticks if it would move backwards (``_others_stick``). That strict route
+        can meet a point where an end can neither slip nor stick; then the jump
+        is searched again without that rule, the route of the sequential rules,
+        whose path need not obey friction everywhere (the snap says so).
         """
+        n_events, n_unstable = len(self.events), len(self.unstable)
+        out = self._jump(prob, u, t, d, cause, lam_star, route, strict=True)
+        if self.status != -2:
+            return out
+        del self.events[n_events:]
+        del self.unstable[n_unstable:]
+        self.status = self.message = None
+        return self._jump(prob, u, t, d, cause, lam_star, route, strict=False)
+
+    def _jump(self, prob, u, t, d, cause, lam_star, route, strict):
+        """One search for the snap's landing (see ``_snap``)."""
         before = prob.observe(u)
         lam_star = before["lam"] if lam_star is None else lam_star
         self.unstable.append([])
@@ -398,6 +415,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     self._event("stick_to_slip", prob, v, end=end, direction=kind,
                                 during="snap")
                     t = self._oriented(prob, v, st.point.tangent, end, slip_sign(kind))
+                    if strict:
+                        prob, t = self._others_stick(prob, v, t, end, slip_sign(kind))
                     u, switched = v, True
                     break
                 if kind == "slip_to_stick":
@@ -481,3 +500,26 @@ class Driver(FrictionRules, ContactRules, BranchRules):
     def _oriented(self, prob, u, t_prev, end, sgn):
         t = tangent(prob, u, t_prev)
         return t if sgn * self._rate(prob, u, t, f"dx_{end}") >= 0 else -t
+
+    def _others_stick(self, prob, u, t, end, sgn):
+        """During a jump, where ``end`` starts to slip: another slipping end that
+        would move backwards along the new path sticks, if the path then obeys
+        friction at every end (its slip_to_stick event cannot fire: its rate is
+        negative from the start). Otherwise the jump goes on as it was."""
+        if self._consistent(prob, u, t):
+            return prob, t
+        obs = prob.observe(u)
+        back = {e: "stuck" for e in prob.ends if e != end and slip_sign(prob.modes[e])
+                and slip_sign(prob.modes[e]) * self._rate(prob, u, t, f"dx_{e}") < 0}
+        if not back:
+            return prob, t
+        p = prob.with_modes(back, {e: obs[f"dx_{e}"] for e in back})
+        try:
+            t2 = self._oriented(p, u, t, end, sgn)
+        except np.linalg.LinAlgError:
+            return prob, t
+        if not self._consistent(p, u, t2):
+            return prob, t
+        for e in back:
+            self._event("slip_to_stick", p, u, end=e, during="snap", reason="would reverse")
+        return p, t2

@@ -342,6 +342,31 @@ def test_a_joint_route_without_landing_falls_back_to_the_sequential_one():
         assert land[f"fx_{e}"] == pytest.approx(-mu * land[f"fy_{e}"], abs=10 * tol)
 
 
+def test_during_a_jump_a_slipping_end_that_would_move_backwards_sticks():
+    """92.5 deg, mu = 0.75, e/R = -0.056, free indenter (off-centre sweep, seed 4).
+    The far end's unstable slip starts a jump; on it the near end reaches its
+    limit, and along the new path the far end would move backwards. It sticks
+    (its slip_to_stick event could not fire: its rate is negative from the
+    start), and the jump lands with the near end slipping. Before, both ends
+    kept slipping, which under a free indenter has no path (-2). Every jump row
+    obeys friction, read from the rows alone."""
+    tol, mu = 1e-6, 0.7534822701685931
+    r = honest(run({"arch": {"phi_deg": 92.51658685994136},
+                    "ends": {"support": "friction", "mu": mu},
+                    "load": {"path": [0.0, 0.391], "offset": -0.055745310577824024,
+                             "indenter": "free"}, "solver": {"tol": tol}}), tol)
+    assert r.status == 0, r.message
+    back = [e for e in r.events if e.get("reason") == "would reverse"]
+    assert [(e["end"], e["during"]) for e in back] == [("left", "snap")]
+    (snap,) = [e for e in r.events if e["kind"] == "snap"]
+    assert snap["ends_slipping"] == ["right"] and snap["path_obeys_friction"]
+    assert snap["force_drop"] > 0
+    assert jump_rows_obey_friction(r, mu, tol) == []
+    land = [row for row in r.points.rows if row.get("landing")][0]
+    assert abs(land["fx_left"]) < mu * land["fy_left"]
+    assert land["fx_right"] == pytest.approx(-mu * land["fy_right"], abs=10 * tol)
+
+
 def test_a_jump_stuck_between_stick_and_slip_names_the_end():
     """110 deg, mu = 0.68, a free indenter on its sidesway branch (random sweep,
     seed 2). During the jump that follows the right end's unroll, the left end
@@ -359,12 +384,16 @@ def test_a_jump_stuck_between_stick_and_slip_names_the_end():
 
 
 def test_snap_into_both_ends_slipping_under_a_free_indenter_says_why():
-    """A snap (after the right end unrolls) on which the second end starts to slip,
-    with a free indenter: the jump's mode pair has no path (it only slides the arch
-    sideways at fixed dy), and the run's message says why rather than only that the
-    search ran out."""
-    r = run({"arch": {"phi_deg": 119.1}, "ends": {"support": "friction", "mu": 0.5713},
-             "load": {"path": [0.0, 0.548], "indenter": "free", "offset": -0.269},
+    """A snap on which the second end starts to slip, with a free indenter (off-
+    centre sweep, seed 4): the jump's mode pair has no path (it only slides the
+    arch sideways at fixed dy), sticking the first end gives no path that obeys
+    friction, so the run's message says why rather than only that the search ran
+    out. (The
+    scene this test used before, 119.1 deg, e/R = -0.269, now lands: there the
+    first end sticks, as in the test above.)"""
+    r = run({"arch": {"phi_deg": 89.86114346261363},
+             "ends": {"support": "friction", "mu": 0.7490647021826446},
+             "load": {"path": [0.0, 0.51], "indenter": "free", "offset": 0.07566714770486228},
              "solver": {"tol": 1e-6}})
     assert r.status == -2 and "holds nothing horizontally" in r.message
     slips = [e["end"] for e in r.events if e["kind"] == "stick_to_slip"]
