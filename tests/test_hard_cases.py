@@ -403,7 +403,9 @@ def test_snap_into_both_ends_slipping_under_a_free_indenter_says_why():
 
 def jump_rows_obey_friction(r, mu, tol):
     """Every jump path of r, row by row: a slipping end moves only the way it
-    slips; a stuck end stays in its friction cone (read from the rows alone)."""
+    slips; a stuck end stays in its friction cone (read from the rows alone, to
+    the driver's allowances: 10 tol in dx, 100 tol in the model's force scale)."""
+    f = r._states[0][0].f
     bad = []
     for k, branch in enumerate(r.unstable):
         rows = branch.rows
@@ -413,9 +415,33 @@ def jump_rows_obey_friction(r, mu, tol):
                 sgn = {"slip_out": 1, "slip_in": -1}.get(mode, 0)
                 if sgn and a[f"state_{e}"] == mode and sgn * (b[f"dx_{e}"] - a[f"dx_{e}"]) < -10 * tol:
                     bad.append((k, e, "moves against its slip", b["dy"]))
-                if mode == "stuck" and abs(b[f"fx_{e}"]) > mu * b[f"fy_{e}"] + 100 * tol * b["P"]:
+                if mode == "stuck" and abs(b[f"fx_{e}"]) > mu * b[f"fy_{e}"] + 100 * tol * f:
                     bad.append((k, e, "outside its cone", b["dy"]))
     return bad
+
+
+@settings(max_examples=8, deadline=None)
+@given(phi_deg=st.floats(100, 118), dmu=st.floats(0.005, 0.06), offset=st.floats(0.03, 0.2))
+def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offset):
+    """Off-centre arches in the pinning phase (mu just above the linear theory's
+    unfolding boundary, so they snap before dy = 0.55), held indenter: every
+    snap's path_obeys_friction agrees with its jump rows read alone, and every
+    landing is an admissible static state (stuck ends inside their cones)."""
+    tol = 1e-6
+    mu = float(linear.mu_unfold_pin(math.radians(phi_deg))) + dmu
+    r = honest(run({"arch": {"phi_deg": phi_deg}, "ends": {"support": "friction", "mu": mu},
+                    "load": {"path": [0, 0.55], "offset": offset, "indenter": "held"},
+                    "solver": {"tol": tol}}), tol)
+    snaps = [e for e in r.events if e["kind"] == "snap"]
+    assert snaps          # the pinned phase, pushed past its snap
+    if r.status == 0:
+        assert len(snaps) == len(r.unstable)
+    for k, snap in enumerate(snaps):
+        bad = [b for b in jump_rows_obey_friction(r, mu, tol) if b[0] == k]
+        assert snap["path_obeys_friction"] == (not bad)
+    for land in (row for row in r.points.rows if row.get("landing")):
+        for e in ("left", "right"):
+            assert abs(land[f"fx_{e}"]) <= mu * land[f"fy_{e}"] + 100 * tol * land["P"]
 
 
 def test_two_ends_on_their_cones_edges_choose_their_modes_together():
