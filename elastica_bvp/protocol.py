@@ -272,11 +272,18 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     self.progress(float(u[-1]), len(self.points))
                 ev = st.event
                 if ev is None:
+                    # the path moved on: earlier contact transitions are no cycle
+                    # (a cycle repeats one at a point without a step between)
+                    self._transitions = ()
                     continue
                 kind, _, end = ev.partition(":")
                 if kind == "waypoint":
                     return prob, u
                 if kind in ("slip_out", "slip_in"):
+                    if self._at_waypoint(prob, u, target):
+                        # unloaded to rest, the cone shrinks to a point and round-off
+                        # crosses its edge: the waypoint is reached, not a friction limit
+                        return prob, u
                     prob = prob.with_modes({end: kind})
                     self._event("stick_to_slip", prob, u, end=end, direction=kind)
                     last = end
@@ -298,7 +305,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     self.status = 2
                     return prob, u
                 if kind == "lift_off":
-                    if abs(u[-1] - target) <= 1e-6 * prob.lam_scale:
+                    if self._at_waypoint(prob, u, target):
                         return prob, u      # the contact force vanishes at the waypoint itself
                     self._event("lift_off", prob, u, end=end)
                     self.status = 1
@@ -340,6 +347,10 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                         if self.status is not None:
                             return prob, u
                     break
+
+    @staticmethod
+    def _at_waypoint(prob, u, target) -> bool:
+        return abs(u[-1] - target) <= 1e-6 * prob.lam_scale
 
     # -- snaps -----------------------------------------------------------------------
     def _snap(self, prob, u, t, d, cause, lam_star=None, route=None):

@@ -213,6 +213,26 @@ def test_push_and_release_mu04_reversible_before_the_snap_hysteretic_after():
     assert len(P) == 2 and P[1] < 0.7 * P[0]
 
 
+def test_off_centre_free_indenter_cycles_back_to_rest_and_retrace():
+    """e/R = 0.077, mu = 0.4, free indenter, two push-release cycles to dy = 0.3.
+    The ends stay stuck (their anchors never move), so the response is elastic:
+    the second push retraces the first, and each release ends at rest. On the
+    way the left end's tangent grazes the substrate at dy ~ 0.24 (rolling_contact
+    and at once unroll), on both pushes: a repeat, no dead end. (At rest the
+    friction cone is a point; round-off crossing its edge there is no slip.)"""
+    r = run(sc(110, {"support": "friction", "mu": 0.4}, [0, 0.3, 0, 0.3, 0], offset=0.077,
+               indenter="free"))
+    assert r.status == 0, r.message
+    assert max(r.points["residual"]) <= TOL
+    assert not [e for e in r.events if e["kind"] in ("stick_to_slip", "snap")]
+    assert [e["kind"] for e in r.events] == ["rolling_contact", "unroll"] * 2
+    P = r.points["P"][np.abs(r.points["dy"] - 0.3) < 1e-9]
+    assert len(P) == 2 and P[1] == pytest.approx(P[0], rel=10 * TOL)
+    rest = r.points.rows[-1]
+    assert abs(rest["dy"]) < 1e-9 and abs(rest["P"]) < 1e-6
+    assert abs(rest["dx_left"]) < 1e-12 and abs(rest["dx_right"]) < 1e-12
+
+
 def test_clamped_clamped_arch_half_full_and_collocation_agree():
     ends = {"support": "clamped"}
     path = [0, 0.1, 0.3]
