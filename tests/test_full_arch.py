@@ -233,6 +233,30 @@ def test_off_centre_free_indenter_cycles_back_to_rest_and_retrace():
     assert abs(rest["dx_left"]) < 1e-12 and abs(rest["dx_right"]) < 1e-12
 
 
+def test_off_centre_two_snap_cycles_repeat_from_the_stress_free_rest():
+    """e/R = 0.128, mu = 0.4, held indenter, pushed past both snaps and released,
+    twice. At P = 0 the ends carry fy = 0, so friction allows no fx, and the
+    unilateral arch can only rest stress-free, with its ends home: each release
+    ends there, and the second cycle repeats the first event for event."""
+    r = run(sc(110, {"support": "friction", "mu": 0.4}, [0, 0.3, 0, 0.3, 0], offset=0.128))
+    assert r.status == 0, r.message
+    assert max(r.points["residual"]) <= TOL
+    rest = [row for row in r.points.rows if abs(row["dy"]) < 1e-9][1:]
+    assert len(rest) >= 2
+    for row in rest:
+        assert abs(row["P"]) < 1e-9
+        assert abs(row["dx_left"]) < 1e-9 and abs(row["dx_right"]) < 1e-9
+    ev = r.events
+    turn = [k for k, e in enumerate(ev) if e.get("reason") == "loading reversed"
+            and abs(e["dy"]) < 1e-9]
+    first, second = ev[:turn[0]], ev[turn[-1] + 1:]
+    assert [e["kind"] for e in first].count("snap") == 2
+    assert [(e["kind"], e.get("end")) for e in second] == [(e["kind"], e.get("end")) for e in first]
+    for a, b in zip(first, second):
+        assert b["dy"] == pytest.approx(a["dy"], abs=10 * TOL)
+        assert b["P"] == pytest.approx(a["P"], abs=10 * TOL * a["P"] + 1e-9)
+
+
 def test_clamped_clamped_arch_half_full_and_collocation_agree():
     ends = {"support": "clamped"}
     path = [0, 0.1, 0.3]
