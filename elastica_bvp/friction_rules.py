@@ -15,7 +15,9 @@ ends it has at most four cases. If it has no solution, statics does not say
 how the arch leaves the point: the snap then follows the one-end-at-a-time
 route, and reports that its path does not obey friction everywhere
 (``_path_obeys_friction``). If the joint route's snap finds no landing, the
-driver tries the one-end-at-a-time route too.
+driver tries the one-end-at-a-time route too. Along a jump only one joint
+rule applies (``_others_stick``): where an end starts to slip, another that
+would move backwards sticks.
 """
 from __future__ import annotations
 
@@ -219,6 +221,35 @@ class FrictionRules:
                             reason="joint friction rule")
         self._current = p
         return p, t, bool(t[-1] * d > 0)
+
+    def _oriented(self, prob, u, t_prev, end, sgn):
+        """The tangent at u nearest t_prev, turned so that ``end`` moves the way
+        it slips (sgn)."""
+        t = tangent(prob, u, t_prev)
+        return t if sgn * self._rate(prob, u, t, f"dx_{end}") >= 0 else -t
+
+    def _others_stick(self, prob, u, t, end, sgn):
+        """During a jump, where ``end`` starts to slip: another slipping end that
+        would move backwards along the new path sticks, if the path then obeys
+        friction at every end (its slip_to_stick event cannot fire: its rate is
+        negative from the start). Otherwise the jump goes on as it was."""
+        if self._consistent(prob, u, t):
+            return prob, t
+        obs = prob.observe(u)
+        back = {e: "stuck" for e in prob.ends if e != end and slip_sign(prob.modes[e])
+                and slip_sign(prob.modes[e]) * self._rate(prob, u, t, f"dx_{e}") < 0}
+        if not back:
+            return prob, t
+        p = prob.with_modes(back, {e: obs[f"dx_{e}"] for e in back})
+        try:
+            t2 = self._oriented(p, u, t, end, sgn)
+        except np.linalg.LinAlgError:
+            return prob, t
+        if not self._consistent(p, u, t2):
+            return prob, t
+        for e in back:
+            self._event("slip_to_stick", p, u, end=e, during="snap", reason="would reverse")
+        return p, t2
 
     def _path_obeys_friction(self, rows, prob) -> bool:
         """Whether a jump's path, as followed (rows in order), obeys the friction

@@ -373,10 +373,15 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         out = self._jump(prob, u, t, d, cause, lam_star, route, strict=True)
         if self.status != -2:
             return out
+        self._rewind(n_events, n_unstable)
+        return self._jump(prob, u, t, d, cause, lam_star, route, strict=False)
+
+    def _rewind(self, n_events, n_unstable):
+        """Take back a jump search that found no landing: its events, its unstable
+        stretch and its stop."""
         del self.events[n_events:]
         del self.unstable[n_unstable:]
         self.status = self.message = None
-        return self._jump(prob, u, t, d, cause, lam_star, route, strict=False)
 
     def _jump(self, prob, u, t, d, cause, lam_star, route, strict):
         """One search for the snap's landing (see ``_snap``)."""
@@ -464,9 +469,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             return prob, u
         first = self.message
         n_events, (prob, t, _) = fallback
-        del self.events[n_events:]
-        del self.unstable[n_unstable:]
-        self.status = self.message = None
+        self._rewind(n_events, n_unstable)
         prob, u = self._snap(prob, u0, t, d, cause="unstable slip",
                              route="sequential, the joint route found no landing")
         if self.status == -2:
@@ -507,30 +510,3 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             if sgn and sgn * self._rate(prob, u, t, f"dx_{end}") < 0:
                 return f"{end} end would slip against its friction"
         return ""
-
-    def _oriented(self, prob, u, t_prev, end, sgn):
-        t = tangent(prob, u, t_prev)
-        return t if sgn * self._rate(prob, u, t, f"dx_{end}") >= 0 else -t
-
-    def _others_stick(self, prob, u, t, end, sgn):
-        """During a jump, where ``end`` starts to slip: another slipping end that
-        would move backwards along the new path sticks, if the path then obeys
-        friction at every end (its slip_to_stick event cannot fire: its rate is
-        negative from the start). Otherwise the jump goes on as it was."""
-        if self._consistent(prob, u, t):
-            return prob, t
-        obs = prob.observe(u)
-        back = {e: "stuck" for e in prob.ends if e != end and slip_sign(prob.modes[e])
-                and slip_sign(prob.modes[e]) * self._rate(prob, u, t, f"dx_{e}") < 0}
-        if not back:
-            return prob, t
-        p = prob.with_modes(back, {e: obs[f"dx_{e}"] for e in back})
-        try:
-            t2 = self._oriented(p, u, t, end, sgn)
-        except np.linalg.LinAlgError:
-            return prob, t
-        if not self._consistent(p, u, t2):
-            return prob, t
-        for e in back:
-            self._event("slip_to_stick", p, u, end=e, during="snap", reason="would reverse")
-        return p, t2
