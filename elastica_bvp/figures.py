@@ -243,12 +243,38 @@ def _fig5(mu):
     return make
 
 
+# panel (c) of Fig. 5d: how each off-centre push snaps (label, colour, marker)
+SNAP_CLASSES = {
+    "one": ("one snap, both ends slip", "tab:purple", "o"),
+    "split": ("two snaps, far end first", "tab:blue", "s"),
+    "slides": ("far end slips from the start", "0.6", "^"),
+    "other": ("other", "tab:red", "x"),
+}
+
+
+def _snap_class(r):
+    """How a push snaps: one snap setting both ends slipping, two snaps whose
+    first sets one end slipping alone, a far end slipping from dy = 0, or other."""
+    slips = [e for e in r.events if e["kind"] == "stick_to_slip"]
+    if slips and slips[0]["dy"] <= 1e-12:
+        return "slides"
+    snaps = [e for e in r.events if e["kind"] == "snap"]
+    both = [s["ends_slipping"] in (["both"], ["left", "right"]) for s in snaps]
+    if both == [True]:
+        return "one"
+    if len(snaps) == 2 and both == [False, True]:
+        return "split"
+    return "other"
+
+
 def fig5d(p, tol, out_dir):
     """(a) P against dy, centred and at two offsets: the caption's e/R = 0.077
     (one snap in the exact model) and e/R = 0.128 (two). (b) Every snap of a scan
-    over e/R: where it happens and which ends it sets slipping. ``params``:
-    ``offset`` (0.077), ``split_offset`` (0.128), ``scan`` (number of offsets, 17;
-    8 under --coarse), ``scan_max`` (0.2), ``dy_max`` (0.6)."""
+    over e/R: where it happens and which ends it sets slipping. (c) How the push
+    snaps on a grid of mu and e/R (``_snap_class``). ``params``: ``offset``
+    (0.077), ``split_offset`` (0.128), ``scan`` (number of offsets, 17; 8 under
+    --coarse, which also halves the grid), ``scan_max`` (0.2), ``dy_max`` (0.6),
+    ``map_mus`` (0.36 to 0.6), ``map_offsets`` (0 to 0.3 by 0.025)."""
     off, off2 = float(p.get("offset", 0.077)), float(p.get("split_offset", 0.128))
     n = int(p.get("n", p.get("scan", 17)))
     sc = _scene(110, [0, float(p.get("dy_max", 0.6))], tol, support="friction", mu=0.4)
@@ -258,8 +284,8 @@ def fig5d(p, tol, out_dir):
         return run(s)
 
     cen, r, r2 = at(0.0), at(off), at(off2)
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.0, 4.6), constrained_layout=True,
-                                 gridspec_kw={"width_ratios": [1.25, 1]})
+    fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(15.0, 4.6), constrained_layout=True,
+                                     gridspec_kw={"width_ratios": [1.25, 1, 0.8]})
     _curve(ax, cen, color="0.5", lw=1.2, ls="--", label="e/R = 0")
     _curve(ax, r, color="tab:purple", lw=1.8, label=f"e/R = {off:g} (one snap)")
     _curve(ax, r2, color="tab:orange", lw=1.4, label=f"e/R = {off2:g} (two snaps)")
@@ -296,6 +322,28 @@ def fig5d(p, tol, out_dir):
     bx.set_ylabel(r"$\Delta_y/L$ at the snap (o first, □ second)")
     bx.set_title("(b) the snaps against the offset", fontsize=10)
     bx.legend(fontsize=7, loc="lower left")
+    # (c) how the push snaps, on a grid of mu and e/R
+    coarse = n <= 8
+    mus = [float(m) for m in p.get("map_mus", [0.36, 0.38, 0.4, 0.45, 0.5, 0.6])]
+    offs = [float(e) for e in p.get("map_offsets", np.arange(0.0, 0.3001, 0.025))]
+    if coarse:
+        mus, offs = mus[::2], offs[::2]
+    drawn = set()
+    for mu in mus:
+        for e_r in offs:
+            s = {**sc, "ends": {**sc["ends"], "mu": mu}}
+            kind = _snap_class(run({**s, "load": {**s["load"], "offset": e_r}} if e_r else s))
+            label, color, marker = SNAP_CLASSES[kind]
+            cx.plot([mu], [e_r], marker, color=color, ms=6,
+                    label=None if kind in drawn else label)
+            drawn.add(kind)
+    cx.plot([0.4], [off], "*", color="k", ms=12, mfc="none",
+            label=f"the paper: μ = 0.4, e/R = {off:g}")
+    cx.set_xlabel("μ")
+    cx.set_ylabel("e/R")
+    cx.set_title("(c) how the push snaps, Φ = 110°", fontsize=10)
+    cx.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2,
+              frameon=False)
     return fig
 
 
