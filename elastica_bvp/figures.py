@@ -273,8 +273,9 @@ def fig5d(p, tol, out_dir):
     over e/R: where it happens and which ends it sets slipping. (c) How the push
     snaps on a grid of mu and e/R (``_snap_class``). ``params``: ``offset``
     (0.077), ``split_offset`` (0.128), ``scan`` (number of offsets, 17; 8 under
-    --coarse, which also halves the grid), ``scan_max`` (0.2), ``dy_max`` (0.6),
-    ``map_mus`` (0.36 to 0.6), ``map_offsets`` (0 to 0.3 by 0.025)."""
+    --coarse, which also keeps every third grid point), ``scan_max`` (0.2),
+    ``dy_max`` (0.6), ``map_mus`` (0.36 to 0.6), ``map_offsets`` (0 to 0.3 by
+    0.025)."""
     off, off2 = float(p.get("offset", 0.077)), float(p.get("split_offset", 0.128))
     n = int(p.get("n", p.get("scan", 17)))
     sc = _scene(110, [0, float(p.get("dy_max", 0.6))], tol, support="friction", mu=0.4)
@@ -327,7 +328,7 @@ def fig5d(p, tol, out_dir):
     mus = [float(m) for m in p.get("map_mus", [0.36, 0.38, 0.4, 0.45, 0.5, 0.6])]
     offs = [float(e) for e in p.get("map_offsets", np.arange(0.0, 0.3001, 0.025))]
     if coarse:
-        mus, offs = mus[::2], offs[::2]
+        mus, offs = mus[::3], offs[::3]
     drawn = set()
     for mu in mus:
         for e_r in offs:
