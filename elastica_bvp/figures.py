@@ -280,9 +280,9 @@ def fig5d(p, tol, out_dir):
     n = int(p.get("n", p.get("scan", 17)))
     sc = _scene(110, [0, float(p.get("dy_max", 0.6))], tol, support="friction", mu=0.4)
 
-    def at(e):
-        s = {**sc, "load": {**sc["load"], "offset": e}} if e else sc
-        return run(s)
+    def at(e, mu=None):
+        s = sc if mu is None else {**sc, "ends": {**sc["ends"], "mu": mu}}
+        return run({**s, "load": {**s["load"], "offset": e}} if e else s)
 
     cen, r, r2 = at(0.0), at(off), at(off2)
     fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(15.0, 4.6), constrained_layout=True,
@@ -332,8 +332,7 @@ def fig5d(p, tol, out_dir):
     drawn = set()
     for mu in mus:
         for e_r in offs:
-            s = {**sc, "ends": {**sc["ends"], "mu": mu}}
-            kind = _snap_class(run({**s, "load": {**s["load"], "offset": e_r}} if e_r else s))
+            kind = _snap_class(at(e_r, mu))
             label, color, marker = SNAP_CLASSES[kind]
             cx.plot([mu], [e_r], marker, color=color, ms=6,
                     label=None if kind in drawn else label)
