@@ -409,7 +409,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             switched_at.add(key)
             events = [Event("landing", lambda v, tt: d * (v[-1] - lam_star), 0)]
             events += [e for e in self._end_events(prob)
-                       if not e.name.startswith(("branch", "lift_off"))]
+                       if not e.name.startswith("branch")]
             eng = self._engine(prob, u, t, events)
             switched = False
             while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
@@ -447,6 +447,17 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     self.status = 2
                     self.message = (f"{TERMINATION_MESSAGES[2]} The jump from control "
                                     f"{lam_star:.6g} reaches this contact before any landing.")
+                    return prob, v
+                if kind == "lift_off":
+                    # beyond, the end would pull on the substrate: no state on is a landing
+                    self._event("lift_off", prob, v, end=end, during="snap")
+                    label = self._end_label(prob, end)
+                    where = "both ends" if label == "both" else f"the {label} end"
+                    self.status = -2
+                    self.message = (f"{TERMINATION_MESSAGES[-2]} The jump from control "
+                                    f"{lam_star:.6g} reaches fy = 0 at {where} "
+                                    f"(dy = {prob.observe(v)['dy']:.6g}) before any landing: "
+                                    "the path on would pull on the substrate.")
                     return prob, v
             if switched:
                 continue

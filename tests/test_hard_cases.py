@@ -444,6 +444,48 @@ def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offs
             assert abs(land[f"fx_{e}"]) <= mu * land[f"fy_{e}"] + 100 * tol * land["P"]
 
 
+def test_a_jump_search_that_returns_to_the_unloaded_arch_stops_there():
+    """116 deg, mu = 0.2832, centred (found by the test below): just inside the
+    pinning phase, the ends slip out, stick at dy = 0.0075, and slip again at
+    dy = 0.268, unstably. Followed back, that slip branch only returns to its
+    own stick point, and the jump's search goes on down to the unloaded arch.
+    Past it the ends would pull on the substrate. The run stops there (-2) and
+    says so; it used to wander into pulling states and stall (-1)."""
+    phi, mu = 116.0, 0.283203125
+    h = (1 - math.cos(math.radians(phi))) / math.radians(phi)
+    r = honest(run({"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": mu},
+                    "load": {"path": [0.0, 0.5 * h, 0.0]}}), 1e-8)
+    assert r.status == -2
+    assert "reaches fy = 0 at both ends" in r.message
+    assert "would pull on the substrate" in r.message
+    assert r.events[-1]["kind"] == "lift_off" and r.events[-1]["during"] == "snap"
+    last = r.unstable[-1].rows[-1]
+    assert abs(last["dy"]) < 1e-9 and abs(last["fy"]) < 1e-9
+
+
+@settings(max_examples=8, deadline=None)
+@given(phi_deg=st.floats(60, 150), mu=st.floats(0.1, 0.8), offset=st.floats(-0.15, 0.15),
+       depth=st.floats(0.2, 0.7))
+def test_a_released_friction_arch_rests_stress_free_with_its_ends_home(phi_deg, mu, offset,
+                                                                       depth):
+    """Push a friction arch (held indenter, any offset) and release it to dy = 0.
+    At P = 0 the unilateral ends carry no fy, so friction allows no fx: the rest
+    state is the stress-free arch, and the held load point forbids a rigid
+    shift, so both ends are home. (A run may end earlier with its reason: a
+    lift-off, a contact, or a snap without landing; it never stalls.)"""
+    tol = 1e-8
+    h = (math.cos(offset) - math.cos(math.radians(phi_deg))) / math.radians(phi_deg)
+    r = honest(run({"arch": {"phi_deg": phi_deg}, "ends": {"support": "friction", "mu": mu},
+                    "load": {"path": [0.0, depth * h, 0.0], "offset": offset,
+                             "indenter": "held"}, "solver": {"tol": tol}}), tol)
+    assert r.status in (0, 1, 2, -2), r.message
+    if r.status == 0:
+        rest = r.points.rows[-1]
+        assert abs(rest["dy"]) < 1e-9 and abs(rest["P"]) < 1e-6
+        for e in ("left", "right"):
+            assert abs(rest[f"dx_{e}"]) < 1e-6 and abs(rest[f"fx_{e}"]) < 1e-6
+
+
 def test_two_ends_on_their_cones_edges_choose_their_modes_together():
     """Held indenter, 132 deg, mu = 0.18, e/R = -0.021 (found by the off-centre
     sweep). The far end's snap lands with the near end on its cone's edge. Tried
