@@ -23,7 +23,8 @@ arch, whose one end stands for two):
   (the full arch); with ``follow = "symmetric"`` it records the point and
   stays on the symmetric branch, which is then unstable past it. Unloading
   back through it rejoins the symmetric branch (branch_rules.py).
-* ``lift_off``: ``f_y`` returned to 0 at a unilateral end; the run ends.
+* ``lift_off``: ``f_y`` returned to 0 at a unilateral end; the run ends. On a
+  snap's search it means no landing lies ahead (status -2).
 * ``substrate_contact`` / ``self_contact``: the arch would touch the substrate
   away from its ends, or itself; the run stops there (status 2).
 
