@@ -110,16 +110,18 @@ def cmd_run(args) -> int:
             route = ("" if e.get("path_obeys_friction", True) else
                      " (no mode pair obeys friction on the way: the route is the fallback's, "
                      "the landing admissible)")
-            if e["kind"] == "snap" and "dx_left_before" in e:    # the full arch: both ends
-                print(f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
-                      f"{e['P_after']:.8g}, dx_left {_fmt_dx(e['dx_left_before'])} -> "
-                      f"{_fmt_dx(e['dx_left_after'])}, dx_right {_fmt_dx(e['dx_right_before'])} -> "
-                      f"{_fmt_dx(e['dx_right_after'])}; slipping: {', '.join(e['ends_slipping'])}"
-                      f"{route}")
-            elif e["kind"] == "snap":
-                print(f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
-                      f"{e['P_after']:.8g}, dx {_fmt_dx(e['dx_before'])} -> "
-                      f"{_fmt_dx(e['dx_after'])}{route}")
+            if e["kind"] == "snap":
+                head = (f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
+                        f"{e['P_after']:.8g}, ")
+                if "dx_left_before" in e:    # the full arch: both ends
+                    body = (f"dx_left {_fmt_dx(e['dx_left_before'])} -> "
+                            f"{_fmt_dx(e['dx_left_after'])}, dx_right "
+                            f"{_fmt_dx(e['dx_right_before'])} -> "
+                            f"{_fmt_dx(e['dx_right_after'])}; slipping: "
+                            f"{', '.join(e['ends_slipping'])}")
+                else:
+                    body = f"dx {_fmt_dx(e['dx_before'])} -> {_fmt_dx(e['dx_after'])}"
+                print(head + body + route)
             else:
                 end = f" ({e['end']})" if e.get("end") and e["end"] != "both" else ""
                 print(f"  {e['kind']}{end} at dy = {e['dy']:.8g}, P = {e['P']:.8g}")

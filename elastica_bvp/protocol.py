@@ -368,14 +368,15 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         sticks if it would move backwards (``_others_stick``). That strict route
         can meet a point where an end can neither slip nor stick; then the jump
         is searched again without that rule, the route of the sequential rules,
-        whose path need not obey friction everywhere (the snap says so).
+        whose path need not obey friction everywhere (the snap says so). A search
+        in which the rule never acted is not repeated: it would be the same.
         """
         n_events, n_unstable = len(self.events), len(self.unstable)
-        out = self._jump(prob, u, t, d, cause, lam_star, route, strict=True)
-        if self.status != -2:
-            return out
+        prob1, u1, acted = self._jump(prob, u, t, d, cause, lam_star, route, strict=True)
+        if self.status != -2 or not acted:
+            return prob1, u1
         self._rewind(n_events, n_unstable)
-        return self._jump(prob, u, t, d, cause, lam_star, route, strict=False)
+        return self._jump(prob, u, t, d, cause, lam_star, route, strict=False)[:2]
 
     def _rewind(self, n_events, n_unstable):
         """Take back a jump search that found no landing: its events, its unstable
@@ -385,7 +386,9 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         self.status = self.message = None
 
     def _jump(self, prob, u, t, d, cause, lam_star, route, strict):
-        """One search for the snap's landing (see ``_snap``)."""
+        """One search for the snap's landing (see ``_snap``): (problem, point,
+        whether the strict rule stuck an end on the way)."""
+        acted = False
         before = prob.observe(u)
         lam_star = before["lam"] if lam_star is None else lam_star
         self.unstable.append([])
@@ -406,7 +409,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                                 f"control {lam_star:.6g}: at its friction limit, {who} "
                                 "would move backwards if it slipped and leave its cone if "
                                 "it stuck, so statics gives the jump no route on.")
-                return prob, u
+                return prob, u, acted
             switched_at.add(key)
             events = [Event("landing", lambda v, tt: d * (v[-1] - lam_star), 0)]
             events += [e for e in self._end_events(prob)
@@ -426,14 +429,16 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                         self._event("landing_rejected", prob, v, reason=why)
                         rejected.append(f"dy = {prob.observe(v)['dy']:.6g}: {why}")
                         continue
-                    return prob, self._landed(prob, v, st, before, cause, route)
+                    return prob, self._landed(prob, v, st, before, cause, route), acted
                 if kind in ("slip_out", "slip_in"):
                     prob = prob.with_modes({end: kind})
                     self._event("stick_to_slip", prob, v, end=end, direction=kind,
                                 during="snap")
                     t = self._oriented(prob, v, st.point.tangent, end, slip_sign(kind))
                     if strict:
-                        prob, t = self._others_stick(prob, v, t, end, slip_sign(kind))
+                        p1, t = self._others_stick(prob, v, t, end, slip_sign(kind))
+                        acted |= p1 is not prob
+                        prob = p1
                     u, switched = v, True
                     break
                 if kind == "slip_to_stick":
@@ -448,7 +453,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     self.status = 2
                     self.message = (f"{TERMINATION_MESSAGES[2]} The jump from control "
                                     f"{lam_star:.6g} reaches this contact before any landing.")
-                    return prob, v
+                    return prob, v, acted
                 if kind == "lift_off":
                     # beyond, the end would pull on the substrate: no state on is a landing
                     self._event("lift_off", prob, v, end=end, during="snap")
@@ -459,7 +464,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                                     f"{lam_star:.6g} reaches fy = 0 at {where} "
                                     f"(dy = {prob.observe(v)['dy']:.6g}) before any landing: "
                                     "the path on would pull on the substrate.")
-                    return prob, v
+                    return prob, v, acted
             if switched:
                 continue
             self.status = -2
@@ -468,7 +473,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                             + (f" Crossings rejected: {'; '.join(rejected[:3])}." if rejected
                                else "")
                             + self._no_horizontal_hold(prob))
-            return prob, u
+            return prob, u, acted
 
     def _snap_or_fallback(self, prob, u, t, d):
         """A snap from an unstable slip along the route ``_settle`` chose; if it finds
