@@ -26,7 +26,8 @@ arch, whose one end stands for two):
 * ``lift_off``: ``f_y`` returned to 0 at a unilateral end; the run ends. On a
   snap's search it means no landing lies ahead (status -2).
 * ``substrate_contact`` / ``self_contact``: the arch would touch the substrate
-  away from its ends, or itself; the run stops there (status 2).
+  away from its ends, or itself; the run stops there (status 2), and the
+  event's ``where`` gives the arc lengths and the point (``describe_contact``).
 
 Which modes the ends take at a point, and so whether a snap is due, is decided
 in friction_rules.py; contact transitions in contact_rules.py.
@@ -63,6 +64,25 @@ TERMINATION_MESSAGES = {
     -5: DEAD_END,
     3: "Stopped after the first snap, as asked.",
 }
+
+
+def describe_contact(kind, prob, where) -> str:
+    """One sentence: which points of the arch meet what, in the scene's units."""
+    at = f"(x = {where['x']:.4g}, y = {where['y']:.4g})"
+    if kind == "substrate_contact":
+        s = where["s"]
+        if abs(s - getattr(prob, "s_e", 0.0)) <= 1e-12:
+            return f"The indented point reaches the substrate {at}."
+        pm = "+-" if prob.symmetric else ""
+        s_txt = f"s = {pm}{abs(s) if pm else s:.4g}"
+        if abs(abs(s) - 1.0) <= 1e-12:
+            return (f"The tangent at the end ({s_txt}) comes down to the substrate {at}: the "
+                    "rod beside the end would touch it.")
+        return f"The arch touches the substrate at {s_txt} {at}."
+    if prob.symmetric:      # the half arch meets its mirror image on the axis
+        return f"The arch touches itself at s = +-{where['s']:.4g} {at}."
+    s_l, s_r = where["s"]
+    return f"The arch touches itself: s = {s_l:.4g} meets s = {s_r:.4g} {at}."
 
 
 class Driver(FrictionRules, ContactRules, BranchRules):
@@ -153,8 +173,11 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 ev.append(Event(f"lift_off:{end}", lambda u, t, e=end: obs(u)[f"fy_{e}"], -1))
         ev += self._contact_events(prob)
         for kind in self.contacts:
+            # the full arch's self gap has an exact sign but not a continuous
+            # magnitude across the crossing (self_gap.py): bisect it
             ev.append(Event(f"{kind}_contact",
-                            lambda u, t, kind=kind: prob.contact_gaps(u)[kind], -1))
+                            lambda u, t, kind=kind: prob.contact_gaps(u)[kind], -1,
+                            bisect=kind == "self" and not prob.symmetric))
         if prob.symmetric and prob.indenter is not None and prob.checks_sidesway:
             ev.append(Event("branch_point", lambda u, t: prob.antisymmetric_det(u), 0))
         elif not prob.symmetric:
@@ -302,8 +325,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                         return prob, u
                     break
                 if kind.endswith("_contact"):
-                    self._event(kind, prob, u, gaps=prob.contact_gaps(u))
-                    self.status = 2
+                    self._contact_stop(kind, prob, u)
                     return prob, u
                 if kind == "lift_off":
                     if self._at_waypoint(prob, u, target):
@@ -348,6 +370,13 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                         if self.status is not None:
                             return prob, u
                     break
+
+    def _contact_stop(self, kind, prob, u, why="", **extra):
+        """Stop at a contact the model does not follow, saying where it is."""
+        where = prob.contact_where(u, kind.split("_")[0])
+        self._event(kind, prob, u, gaps=prob.contact_gaps(u), where=where, **extra)
+        self.status = 2
+        self.message = f"{TERMINATION_MESSAGES[2]} {describe_contact(kind, prob, where)}{why}"
 
     @staticmethod
     def _at_waypoint(prob, u, target) -> bool:
@@ -449,10 +478,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     u, switched = v, True
                     break
                 if kind.endswith("_contact"):
-                    self._event(kind, prob, v, gaps=prob.contact_gaps(v), during="snap")
-                    self.status = 2
-                    self.message = (f"{TERMINATION_MESSAGES[2]} The jump from control "
-                                    f"{lam_star:.6g} reaches this contact before any landing.")
+                    self._contact_stop(kind, prob, v, f" The jump from control {lam_star:.6g} "
+                                       "reaches this contact before any landing.", during="snap")
                     return prob, v, acted
                 if kind == "lift_off":
                     # beyond, the end would pull on the substrate: no state on is a landing

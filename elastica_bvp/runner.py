@@ -103,8 +103,9 @@ def build_model(scene):
         if half and "self" in contacts:
             included.append("touching ends: rolled-up tails that meet on the axis push on each "
                             "other (self_contact followed, ends_separate, unroll at the axis)")
-    excluded.append("other contacts stop the run: away from the ends, tails meeting on the "
-                    "full arch, or a contact that would move onto the tails")
+    excluded.append("other contacts stop the run, located and named: away from the ends, "
+                    "the arms meeting on the full arch, or a contact that would move onto "
+                    "the tails")
     effects = {"included": included, "excluded": excluded, "contacts": contacts}
     return model, name, effects, contacts
 

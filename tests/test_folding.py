@@ -9,6 +9,7 @@ The checks are independent of the shooting that found the points:
 * the contact geometry at the events;
 * reversibility of a stuck (dissipation-free) rolling push and release.
 """
+import copy
 import math
 
 import numpy as np
@@ -130,11 +131,16 @@ def test_full_arch_rolls_as_the_half_arch():
                                                                  abs=10 * TOL)
 
 
-def test_sidesway_branch_rolls_one_end():
+@pytest.fixture(scope="module")
+def sidesway():
+    return run({"arch": {"phi_deg": 170}, "ends": {"support": "friction", "mu": 0.2},
+                "load": {"path": [0.0, 0.3]}, "solver": {"tol": TOL}})
+
+
+def test_sidesway_branch_rolls_one_end(sidesway):
     """By default the 170 deg arch sways at its branch point; on the asymmetric
     branch one end rolls first. The full arch's rolling points pass virtual work."""
-    r = run({"arch": {"phi_deg": 170}, "ends": {"support": "friction", "mu": 0.2},
-             "load": {"path": [0.0, 0.3]}, "solver": {"tol": TOL}})
+    r = sidesway
     kinds = [e["kind"] for e in r.events]
     assert "branch_point" in kinds and "rolling_contact" in kinds
     assert r.events[-1]["kind"] == "self_contact" and r.status == 2
@@ -169,3 +175,72 @@ def test_folded_arch_releases_through_the_axis_back_to_rest():
             assert _virtual_work_gap(p, u) <= 1e-6
     for p, u in at_axis:                                  # pinned on the axis
         assert p.tip_x(u) == pytest.approx(0.0, abs=TOL * p.a)
+
+
+def _dense_arms(prob, u, n=4001):
+    """Both arms sampled densely by DOP853 (not the closed-form shots the run used)."""
+    q = copy.copy(prob)
+    q.shots, q._cache = "integrate", {}
+    return {e: (s, np.column_stack([x, z])) for e, (s, _, x, z) in
+            q._segments(u, n, 1e-12).items()}
+
+
+def _distance_to_polyline(pt, s, poly, s_min):
+    """Distance from pt to the polyline's part beyond arc length s_min, and the
+    arc length of its foot."""
+    keep = s >= s_min
+    a, b, sa = poly[keep][:-1], poly[keep][1:], s[keep]
+    ab = b - a
+    t = np.clip(((pt - a) * ab).sum(1) / (ab * ab).sum(1), 0, 1)
+    d = np.linalg.norm(pt - (a + t[:, None] * ab), axis=1)
+    k = int(np.argmin(d))
+    return float(d[k]), float(sa[k] + t[k] * (sa[k + 1] - sa[k]))
+
+
+def test_sidesway_tails_pass_over_each_other_before_they_touch(sidesway):
+    """On the 170 deg sidesway branch the left end rolls and slides inward; its
+    tail passes over the right tip (their abscissae cross) without touching it.
+    The arms meet later: the right tip, once that end rolls too, curls up under
+    the left tail. Checked on dense DOP853 shapes, brute force."""
+    r = sidesway
+    ev = r.events[-1]
+    assert ev["kind"] == "self_contact" and r.status == 2
+    full = [(p, u, row) for (p, u), row in zip(r._states, r.points.rows) if not p.symmetric]
+    gaps_x, heights = [], []
+    for p, u, row in full:
+        arms = _dense_arms(p, u, 801)
+        gaps_x.append(arms["right"][1][-1, 0] - arms["left"][1][-1, 0])
+        heights.append(arms["left"][1][-1, 1])
+    k = next(i for i in range(1, len(gaps_x)) if gaps_x[i] < 0 <= gaps_x[i - 1])
+    assert full[k][2]["dy"] < ev["dy"] - 0.03      # long before the contact
+    # where the abscissae cross, the left tip is clear above the right one
+    assert heights[k] > 1e-3
+    p, u, _ = full[k]
+    arms = _dense_arms(p, u)
+    d_tip, _ = _distance_to_polyline(arms["left"][1][-1], *arms["right"], 0.5)
+    assert d_tip > 1e-3
+    # at the located contact the right tip is on the left arm, at the reported s
+    p, u = r._states[-1]
+    arms = _dense_arms(p, u)
+    s_r, s_l = ev["where"]["s"][1], -ev["where"]["s"][0]
+    assert s_r == pytest.approx(1.0, abs=1e-6)
+    d, foot = _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.5)
+    assert d <= 1e-6 and foot == pytest.approx(s_l, abs=1e-4)
+    # and the step before it was clear of the arm
+    p, u = r._states[-2]
+    arms = _dense_arms(p, u)
+    assert _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.5)[0] > 1e-6
+
+
+def test_full_arch_finds_the_tips_meeting_where_the_half_arch_does(folding):
+    """Two different gaps: the half arch's distance from the axis (its mirror)
+    and the full arch's distance between its arms (self_gap.py). On the
+    symmetric scene the tips meet at the same dy, to tol."""
+    b = run({**_scene(0.2, [0.0, 0.08]), "solver": {"tol": TOL, "follow": "symmetric",
+                                                      "model": "full"}})
+    meet_a = [e for e in folding.events if e["kind"] == "self_contact"][0]
+    ev = b.events[-1]
+    assert ev["kind"] == "self_contact" and b.status == 2
+    assert ev["dy"] == pytest.approx(meet_a["dy"], abs=10 * TOL)
+    assert ev["where"]["s"] == pytest.approx([-1.0, 1.0], abs=1e-6)
+    assert abs(ev["where"]["x"]) < 1e-9

@@ -84,8 +84,22 @@ def test_deep_arches_with_ends_almost_touching(phi_deg):
     for ends in ({"support": "friction", "mu": 0.2}, {"support": "pinned"}):
         r = honest(run(scene(phi_deg, ends, [0, 0.3])), 1e-8)
         assert r.status == 2                    # the end region meets the substrate
-        gaps = r.events[-1]["gaps"]
+        ev = r.events[-1]
+        gaps = ev["gaps"]
         assert abs(min(gaps.values())) < 1e-6   # located on the contact, not past it
+        # the event says where, and the shape (resampled densely) is there
+        x, y = r._states[-1][0].shape(r._states[-1][1], 4001)
+        w = ev["where"]
+        a, b = np.column_stack([x, y])[:-1], np.column_stack([x, y])[1:]
+        pt, ab = np.array([w["x"], w["y"]]), b - a
+        t = np.clip(((pt - a) * ab).sum(1) / (ab * ab).sum(1), 0, 1)
+        near = np.flatnonzero(np.linalg.norm(pt - (a + t[:, None] * ab), axis=1) < 1e-6)
+        assert len(near) and r.message.endswith(
+            ")." if ev["kind"] == "self_contact" else "touch it.")
+        if ev["kind"] == "substrate_contact":
+            assert abs(w["y"]) < 1e-6
+        else:                   # two points of the arch, far apart along it
+            assert near.max() - near.min() > len(x) // 2 and abs(w["s"][1] - w["s"][0]) > 1.0
 
 
 @pytest.mark.parametrize("phi_deg", [110.0, 160.0])

@@ -151,15 +151,23 @@ class HalfArchEndsTouching(HalfArch):
     def contact_gaps(self, u, n: int = 121):
         """As for the rolling half arch, with the tip itself (on the axis) left out of
         the self gap: there the tail's x(s)/(1 - s) tends to -cos(theta_tip) > 0."""
+        return {k: v for k, (v, _) in self._gaps(u, n).items()}
+
+    def _gaps(self, u, n):
         sc = float(u[0])
         (sl, _, _, xl, zl), (st, _, _, xt, zt) = self._two_shapes(u, n, self.rtol)
         with np.errstate(divide="ignore", invalid="ignore"):
             gx_load = np.where(sl > 0, xl / np.where(sl > 0, sl, 1.0), 1.0)
             gx_tail = np.where(st < 1, xt / np.where(st < 1, 1.0 - st, 1.0),
                                -np.cos(float(u[3])))
+        s, x, z = np.concatenate([sl, st]), np.concatenate([xl, xt]), np.concatenate([zl, zt])
         # both segments are tangent to the substrate at the contact
-        gz = rolled_substrate_gap(np.concatenate([sl, st]), np.concatenate([zl, zt]), sc, self.phi)
-        return {"self": float(min(gx_load.min(), gx_tail.min())), "substrate": float(gz.min())}
+        gz = rolled_substrate_gap(s, z, sc, self.phi)
+        out = {}
+        for kind, g in (("self", np.concatenate([gx_load, gx_tail])), ("substrate", gz)):
+            k = int(np.argmin(g))
+            out[kind] = (float(g[k]), {"s": float(s[k]), "x": float(x[k]), "y": float(z[k])})
+        return out
 
     def energy(self, u, n: int = 401) -> float:
         (sl, _, kal, _, _), (st, _, kat, _, _) = self._two_shapes(u, n, max(self.rtol, 1e-12))

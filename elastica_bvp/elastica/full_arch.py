@@ -31,6 +31,7 @@ import numpy as np
 
 from . import ode
 from .arch import ArchModel, Segment, rolled_substrate_gap, substrate_gap
+from .self_gap import Arm, arm_gap
 
 ENDS = ("left", "right")
 
@@ -272,16 +273,42 @@ class FullArch(ArchModel):
         return np.concatenate([xl[::-1], xr[1:]]), np.concatenate([yl[::-1], yr[1:]])
 
     def contact_gaps(self, u, n: int = 121):
-        """``self``: the gap between the two ends over the arch's half span;
+        """``self``: the signed distance between the two arms (self_gap.py), in L;
         ``substrate``: min over each segment of y/(distance to its end), as on
         the half arch (sin(theta_end) at an end, the load point's height there)."""
+        return {k: v for k, (v, _) in self._gaps(u, n).items()}
+
+    def contact_where(self, u, kind: str, n: int = 121) -> dict:
+        """Where the gap of ``kind`` is smallest: arc lengths s in [-1, 1] (from the
+        centre, positive toward the right end) and the point."""
+        return self._gaps(u, n)[kind][1]
+
+    def _gaps(self, u, n):
+        key = ("gaps", tuple(np.asarray(u, dtype=float)), n)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
         seg = self._segments(u, n, self.rtol)
-        gz = []
+        best, arms = None, {}
         for end, (s, th, x, z) in seg.items():
+            sign = 1.0 if end == "right" else -1.0
+            arms[end] = Arm(s, x, z, sign * np.cos(th), -np.sin(th))
             if end in self.rolling_ends:   # tangent at the contact; the tail curls up
                 ln = float(u[0 if end == "right" else 3])
-                gz.append(rolled_substrate_gap(s, z, ln, self.phi)[s <= ln])
+                keep = s <= ln
+                gz = rolled_substrate_gap(s, z, ln, self.phi)[keep]
             else:
-                gz.append(substrate_gap(s, z, self.seg[end].length, th[-1]))
-        gap = seg["right"][2][-1] - seg["left"][2][-1]
-        return {"self": float(gap / (2 * self.x0)), "substrate": float(np.min(np.concatenate(gz)))}
+                keep = np.ones(len(s), dtype=bool)
+                gz = substrate_gap(s, z, self.seg[end].length, th[-1])
+            k = int(np.argmin(gz))
+            if best is None or gz[k] < best[0]:
+                best = (float(gz[k]), {"s": float(self.s_e + sign * s[keep][k]),
+                                       "x": float(x[keep][k]), "y": float(z[keep][k])})
+        g, w = arm_gap(arms["left"], arms["right"])
+        where = {"s": [float(self.s_e - w["s_left"]), float(self.s_e + w["s_right"])],
+                 "x": w["x"], "y": w["y"]}
+        hit = {"self": (g, where), "substrate": best}
+        if len(self._cache) > 64:
+            self._cache.clear()
+        self._cache[key] = hit
+        return hit

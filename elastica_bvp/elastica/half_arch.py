@@ -220,6 +220,14 @@ class HalfArch(ArchModel):
           phi/2 at the contact, where the rod is tangent to the substrate
           (the tail curls up and cannot touch).
         """
+        return {k: v for k, (v, _) in self._gaps(u, n).items()}
+
+    def contact_where(self, u, kind: str, n: int = 121) -> dict:
+        """Where the gap of ``kind`` is smallest: the arc length s from the centre
+        (on the right half; its mirror image -s touches too) and the point."""
+        return self._gaps(u, n)[kind][1]
+
+    def _gaps(self, u, n):
         s, th, xa, z = self._half_shape(u, n, self.rtol)
         with np.errstate(divide="ignore", invalid="ignore"):
             gx = np.where(s > 0, xa / np.where(s > 0, s, 1.0), 1.0)
@@ -227,10 +235,17 @@ class HalfArch(ArchModel):
                 gx = np.where(s <= 0.5, gx, xa / np.where(s < 1, 1.0 - s, 1.0))
                 gx[-1] = -np.cos(th[-1])
         if self.rolling:       # the tail curls up and cannot touch
-            gz = rolled_substrate_gap(s, z, float(u[0]), self.phi)[s <= u[0]]
+            sub = s <= u[0]
+            gz = rolled_substrate_gap(s, z, float(u[0]), self.phi)[sub]
         else:
+            sub = np.ones(len(s), dtype=bool)
             gz = substrate_gap(s, z, 1.0, th[-1])
-        return {"self": float(np.min(gx)), "substrate": float(np.min(gz))}
+        out = {}
+        for kind, g, ss, xx, zz in (("self", gx, s, xa, z), ("substrate", gz, s[sub], xa[sub],
+                                                              z[sub])):
+            k = int(np.argmin(g))
+            out[kind] = (float(g[k]), {"s": float(ss[k]), "x": float(xx[k]), "y": float(zz[k])})
+        return out
 
     def energy(self, u, n: int = 401) -> float:
         """Bending energy of the whole arch, 2 * int_0^1 (kappa - phi)^2 / 2 ds (B = 1)."""

@@ -41,11 +41,14 @@ class Event:
     """A scalar function of (u, tangent) whose sign change stops a step.
 
     ``direction``: +1 triggers only on - to +, -1 only on + to -, 0 on both.
+    ``bisect``: locate by bisection, for a function whose sign is exact but whose
+    magnitude jumps at the root (regula falsi would crawl there).
     """
 
     name: str
     fn: Callable[[np.ndarray, np.ndarray], float]
     direction: int = 0
+    bisect: bool = False
 
 
 @dataclass
@@ -242,13 +245,13 @@ class Continuation:
         return StepResult(pt, self.events[i].name, sig)
 
     def _locate(self, ev, base, ds, g0, g1, new):
-        """Illinois regula falsi on the arclength sigma in (0, ds), to tol."""
+        """Illinois regula falsi (or bisection) on the arclength sigma in (0, ds), to tol."""
         a, b, ga, gb = 0.0, ds, g0, g1
         pb, side = new, 0
         for _ in range(60):
             if b - a <= self.tol:
                 break
-            m = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
+            m = b - gb * (b - a) / (gb - ga) if gb != ga and not ev.bisect else 0.5 * (a + b)
             if not (a < m < b):
                 m = 0.5 * (a + b)
             pm = self._point_at(base, m)

@@ -1,0 +1,120 @@
+"""The full arch's self gap (elastica/self_gap.py) against exact geometry.
+
+Arms here are analytic curves (lines and circular arcs) sampled the way the
+models sample theirs, so every distance has a closed form: the gap must equal
+it to the Hermite curves' accuracy, and change sign exactly where the curves
+cross.
+"""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from elastica_bvp.elastica.self_gap import Arm, arm_gap
+
+N = 121
+
+
+def line(p0, p1, s0=0.5, n=N):
+    """A straight arm from p0 to its tip p1, arc lengths from s0."""
+    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    ln = np.linalg.norm(p1 - p0)
+    s = np.linspace(0.0, ln, n)
+    t = (p1 - p0) / ln
+    pts = p0 + s[:, None] * t
+    return Arm(s0 + s, pts[:, 0], pts[:, 1], np.full(n, t[0]), np.full(n, t[1]))
+
+
+def arc(c, R, a0, a1, s0=0.5, n=N):
+    """An arm along the circle (centre c, radius R) from angle a0 to its tip at a1."""
+    a = np.linspace(a0, a1, n)
+    sgn = np.sign(a1 - a0)
+    x, z = c[0] + R * np.cos(a), c[1] + R * np.sin(a)
+    return Arm(s0 + R * np.abs(a - a0), x, z, -sgn * np.sin(a), sgn * np.cos(a))
+
+
+def test_parallel_lines_are_their_distance_apart():
+    g, w = arm_gap(line([0, 0], [1, 0]), line([0, 0.3], [1, 0.3]))
+    assert g == pytest.approx(0.3, abs=1e-12)
+
+
+def test_a_tip_passing_over_another_tip_does_not_touch_it():
+    """The left tip lies 0.0025 above the right one: the old test (equal
+    abscissae) called this a contact. The gap is the tips' distance."""
+    left = line([-1, 0.1], [0.05, 0.0025])
+    right = line([1, 0.05], [0.05, 0.0])
+    g, w = arm_gap(left, right)
+    # The closest pair is the left tip and the right line: the left tip's foot
+    # on it is inside the segment, while the right tip's foot on the left line
+    # falls beyond the left tip.
+    d = np.array([-0.95, -0.05]) / math.hypot(0.95, 0.05)
+    exact = abs(d[0] * 0.0025)            # |d x (left tip - right tip)|
+    assert g == pytest.approx(exact, rel=1e-9) and 0 < g < 0.0025
+    assert w["s_left"] == pytest.approx(0.5 + math.hypot(1.05, 0.0975), abs=1e-12)
+
+
+SPACINGS = 2.0 / (N - 1) + 2.4 / (N - 1)     # about the line's and the arc's sample spacing
+
+
+@settings(max_examples=80, deadline=None)
+@given(r=st.one_of(st.floats(0.2, 1.8), st.floats(1 - SPACINGS, 1 + SPACINGS)),
+       ang=st.floats(-0.6, 0.6))
+def test_tip_against_an_arc_is_its_radial_distance(r, ang):
+    """A tip on a radius of the unit circle, r from its centre: the gap is |r - 1|,
+    positive outside, and negative (crossed) inside, where the tip's arm comes
+    from outside the circle. Within two sample spacings it is exact (Hermite
+    curves, Newton); farther, the sampled distance, above it by at most a spacing."""
+    c = np.array([0.0, 0.0])
+    arm_b = arc(c, 1.0, -1.2, 1.2)
+    tip = r * np.array([math.cos(ang), math.sin(ang)])
+    start = 2.5 * np.array([math.cos(ang), math.sin(ang)])
+    g, w = arm_gap(line(start, tip), arm_b)
+    if abs(r - 1.0) < 1e-9:
+        return
+    arc_h = 2.4 / (N - 1)
+    both = (2.5 - r) / (N - 1) + arc_h          # the two spacings
+    # the sampled distance is within half an arc spacing above the exact one
+    exact = r - 1.0 <= both - arc_h / 2
+    if r > 1 and not exact:
+        assert r - 1.0 - 1e-12 <= g <= r - 1.0 + arc_h / 2
+    elif r > 1:
+        assert g == pytest.approx(r - 1.0, abs=1e-9)
+        assert w["s_left"] == pytest.approx(0.5 + 2.5 - r, abs=1e-9)
+        assert w["s_right"] == pytest.approx(0.5 + ang + 1.2, abs=1e-6)
+    else:
+        assert g < 0
+        # Shallow, with a line vertex past the arc, the depth is the tip's, sampled.
+        # (Deeper, the rest of the arc beyond the crossing can be nearer the
+        # line than the tip is to the arc; only the sign locates the contact.)
+        if 0.7 < r < 1 - 2.0 / (N - 1):
+            assert -g == pytest.approx(1.0 - r, abs=2.0 / (N - 1))
+
+
+@settings(max_examples=40, deadline=None)
+@given(d=st.floats(-0.05, 0.05), R=st.floats(0.3, 2.0))
+def test_two_arcs_facing_each_other_touch_where_they_should(d, R):
+    """Two circles of radius R bulging toward each other, their centres
+    2 R + d apart: the interior-interior gap is d, and negative once they overlap."""
+    a = arc(np.array([-R - d / 2, 0.0]), R, -1.0, 1.0)
+    b = arc(np.array([R + d / 2, 0.0]), R, math.pi + 1.0, math.pi - 1.0)
+    g, w = arm_gap(a, b)
+    if abs(d) < 1e-4:
+        return
+    if d > 0:
+        assert g == pytest.approx(d, abs=1e-9)
+        assert w["x"] == pytest.approx(0.0, abs=1e-9) and w["y"] == pytest.approx(0, abs=1e-6)
+    else:
+        assert g < 0
+
+
+def test_the_sign_flips_where_the_curves_cross_not_where_the_chords_do():
+    """A tip moving through an arc sampled coarsely: the sign changes within
+    1e-6 of the exact crossing, although a chord lies 4.5e-4 inside the arc."""
+    c = np.array([0.0, 0.0])
+    b = arc(c, 1.0, -1.2, 1.2, n=41)       # coarse: sagitta 4.5e-4, Hermite error ~3e-8
+    ang = 0.03                              # between two samples
+    u = np.array([math.cos(ang), math.sin(ang)])
+    for r, sign in ((1.0 + 1e-6, 1), (1.0 - 1e-6, -1)):
+        g, _ = arm_gap(line(2.5 * u, r * u), b)
+        assert np.sign(g) == sign
