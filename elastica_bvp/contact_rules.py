@@ -19,18 +19,41 @@ See half_arch.py and ends_touching.py for the mechanics of each geometry.
 """
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 
 from .elastica.ends_touching import HalfArchEndsTouching
-from .numerics.continuation import Event
+from .elastica.supports import slip_sign
+from .friction_rules import RATE_EPS
+from .elastica.tip_on_tail import FullArchTipOnTail
+from .numerics.continuation import Event, tangent
 
 DEAD_END = ("No quasi-static continuation: the contact transitions go round in a cycle "
             "at one point.")
 STOP_AT_TAIL_OVERLAP = ("The tips' contact force returns to zero while the free tails would "
                         "still overlap: the contact moves from the tips onto the tails, which "
                         "the model does not follow.")
+
+
+def describe_contact(kind, prob, where) -> str:
+    """One sentence: which points of the arch meet what, in the scene's units."""
+    at = f"(x = {where['x']:.4g}, y = {where['y']:.4g})"
+    if kind == "substrate_contact":
+        s = where["s"]
+        if abs(s - getattr(prob, "s_e", 0.0)) <= 1e-12:
+            return f"The indented point reaches the substrate {at}."
+        pm = "+-" if prob.symmetric else ""
+        s_txt = f"s = {pm}{abs(s) if pm else s:.4g}"
+        if abs(abs(s) - 1.0) <= 1e-12:
+            return (f"The tangent at the end ({s_txt}) comes down to the substrate {at}: the "
+                    "rod beside the end would touch it.")
+        return f"The arch touches the substrate at {s_txt} {at}."
+    if prob.symmetric:      # the half arch meets its mirror image on the axis
+        return f"The arch touches itself at s = +-{where['s']:.4g} {at}."
+    s_l, s_r = where["s"]
+    return f"The arch touches itself: s = {s_l:.4g} meets s = {s_r:.4g} {at}."
 
 
 class ContactRules:
@@ -90,6 +113,70 @@ class ContactRules:
         eps = 1e-6
         return rolled.tip_x(v + eps * t) - rolled.tip_x(v - eps * t) < 0
 
+    def _touch_or_release(self, free, u, touch, v, d):
+        """At a tip's touch, the rate problem of friction and contact together.
+
+        Each mode set the friction law allows at the ends (as ``_joint_modes``)
+        is tried twice: with the contact held (the push must grow) and released
+        (the tip must move off the tail). Returns (problem, point, tangent,
+        stable, held) for the admissible choice that continues the loading with
+        the fewest mode changes (else one that can only start against it, a
+        snap: stable False), with its mode changes recorded; None if nothing
+        obeys both laws.
+        """
+        found = []
+        for held, model, w in ((True, touch, v), (False, free, u)):
+            obs = model.observe(w)
+            choices = []
+            for end in model.ends:
+                sup, mode = model.supports[end], model.modes[end]
+                if sup.has_friction and slip_sign(mode):
+                    choices.append([(end, mode), (end, "stuck")])
+                elif sup.has_friction and mode == "stuck":
+                    choices.append([(end, "stuck")]
+                                   + [(end, sl) for sl in self._on_edge(model, obs, end)])
+            h = np.zeros(len(w))
+            h[-1] = d
+            for combo in itertools.product(*choices):
+                changes = {e: m for e, m in combo if m != model.modes[e]}
+                anchors = {e: obs[f"dx_{e}"] for e, m in changes.items() if m == "stuck"}
+                p = model.with_modes(changes, anchors) if changes else model
+                try:
+                    t = tangent(p, w, h / p.scale)
+                except np.linalg.LinAlgError:
+                    continue
+                for sign in (1, -1):
+                    ts = sign * t
+                    if not self._consistent(p, w, ts):
+                        continue
+                    if held:
+                        ok = self._rate(p, w, ts, "N_contact") > RATE_EPS * p.fh
+                    else:
+                        ok = not self._tip_would_cross(p, w, ts)
+                    if ok:
+                        stable = bool(ts[-1] * d > 0)
+                        found.append((not stable, len(changes), len(found), p, w, ts, stable,
+                                      held, changes))
+        if not found:
+            return None
+        *_, p, w, t, stable, held, changes = min(found, key=lambda f: f[:3])
+        for end, mode in changes.items():
+            if mode == "stuck":
+                self._event("slip_to_stick", p, w, end=end, reason="contact onset")
+            else:
+                self._event("stick_to_slip", p, w, end=end, direction=mode,
+                            reason="contact onset")
+        return p, w, t, stable, held
+
+    @staticmethod
+    def _tip_would_cross(free, v, t) -> bool:
+        """Whether the free full arch at v, just past a located touch of its arms,
+        moving along its tangent t (scaled), would bring them further together
+        (the tip crossing the tail) instead of apart."""
+        t = t * free.scale
+        eps = 1e-6
+        return free.contact_gaps(v + eps * t)["self"] < free.contact_gaps(v - eps * t)["self"]
+
     # -- the transitions ---------------------------------------------------------------
     def _transition_cycle(self, kind, end, prob, u) -> bool:
         """Whether this contact transition repeats one made at the same point.
@@ -140,6 +227,40 @@ class ContactRules:
             prob, u = prob.switch_rolling(u, end)
             self._event("unroll", prob, u, end=end)
             return prob, u, None, False
+        if kind == "self_contact" and not prob.symmetric:
+            where = prob.contact_where(u, "self")
+            # a state just before the touch: back along the loading tangent
+            t_back = tangent(prob, u, np.eye(len(u))[-1] * d / prob.scale)
+            started = FullArchTipOnTail.start(prob, u, where, u - 1e-4 * t_back * prob.scale)
+            if started is not None:
+                gaps = prob.contact_gaps(u)
+                touch, v = started
+                self._event("self_contact", prob, u, gaps=gaps, where=where,
+                            ends="tip on tail", end=touch.toucher)
+                n_events = len(self.events)
+                onset = self._touch_or_release(prob, u, touch, v, d)
+                if onset is not None and onset[3] and not onset[4]:
+                    # released: the tip grazes the tail and moves off it
+                    p, w, t, _, _ = onset
+                    self.events[n_events - 1].update(followed=False, released=True)
+                    return p, w, t, False
+                del self.events[n_events:]
+                self.events[-1]["followed"] = False
+                self.status = 2
+                if onset is None:
+                    why = ("no quasi-static path goes on: held there the contact would have "
+                           "to pull, and released the tip would cross the tail, in every mode "
+                           "set the friction law allows (the arch would jump)")
+                elif not onset[3]:
+                    why = ("no quasi-static path goes on: a snap would be due, which is not "
+                           "followed from a contact")
+                else:
+                    why = ("the contact would hold, with the push growing; the model does "
+                           "not follow a tip resting on a tail")
+                self.message = (f"{self.stop_message} {describe_contact('self_contact', prob, where)}"
+                                f" The {touch.toucher} tip meets the {touch.other} end's tail: "
+                                f"{why}.")
+                return prob, u, None, True
         if kind == "self_contact" and self._tips_meet(prob, u):
             gaps = prob.contact_gaps(u)
             prob, u = HalfArchEndsTouching.from_rolling(prob, u)

@@ -39,7 +39,7 @@ import time
 import numpy as np
 
 from .branch_rules import BranchRules
-from .contact_rules import DEAD_END, ContactRules
+from .contact_rules import DEAD_END, ContactRules, describe_contact
 from .friction_rules import FrictionRules
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
@@ -64,25 +64,6 @@ TERMINATION_MESSAGES = {
     -5: DEAD_END,
     3: "Stopped after the first snap, as asked.",
 }
-
-
-def describe_contact(kind, prob, where) -> str:
-    """One sentence: which points of the arch meet what, in the scene's units."""
-    at = f"(x = {where['x']:.4g}, y = {where['y']:.4g})"
-    if kind == "substrate_contact":
-        s = where["s"]
-        if abs(s - getattr(prob, "s_e", 0.0)) <= 1e-12:
-            return f"The indented point reaches the substrate {at}."
-        pm = "+-" if prob.symmetric else ""
-        s_txt = f"s = {pm}{abs(s) if pm else s:.4g}"
-        if abs(abs(s) - 1.0) <= 1e-12:
-            return (f"The tangent at the end ({s_txt}) comes down to the substrate {at}: the "
-                    "rod beside the end would touch it.")
-        return f"The arch touches the substrate at {s_txt} {at}."
-    if prob.symmetric:      # the half arch meets its mirror image on the axis
-        return f"The arch touches itself at s = +-{where['s']:.4g} {at}."
-    s_l, s_r = where["s"]
-    return f"The arch touches itself: s = {s_l:.4g} meets s = {s_r:.4g} {at}."
 
 
 class Driver(FrictionRules, ContactRules, BranchRules):
@@ -134,7 +115,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 row[f"{k}_{end}"] = obs[f"{k}_{end}"]
             row[f"state_{end}"] = state_name(prob.modes[src], prob.supports[src].kind)
         row["state"] = row["state_right"]
-        for key in ("s_contact", "s_contact_left", "s_contact_right", "N_tips"):
+        for key in ("s_contact", "s_contact_left", "s_contact_right", "N_tips", "N_contact"):
             if key in obs:          # only where the geometry has them (rolling, touching)
                 row[key] = obs[key]
         if info:

@@ -103,6 +103,11 @@ def build_model(scene):
         if half and "self" in contacts:
             included.append("touching ends: rolled-up tails that meet on the axis push on each "
                             "other (self_contact followed, ends_separate, unroll at the axis)")
+        if "self" in contacts and (not half or scene.follow != "symmetric"):
+            # the full arch runs the scene, or takes over at a branch point
+            included.append("a tip meeting the other end's rolled tail (full arch): whether "
+                            "the contact can hold or release there, friction and contact "
+                            "together")
     excluded.append("other contacts stop the run, located and named: away from the ends, "
                     "the arms meeting on the full arch, or a contact that would move onto "
                     "the tails")

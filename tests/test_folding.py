@@ -17,7 +17,8 @@ import pytest
 
 from elastica_bvp import run
 from elastica_bvp.elastica.ends_touching import HalfArchEndsTouching
-from elastica_bvp.numerics.continuation import tangent
+from elastica_bvp.elastica.tip_on_tail import FullArchTipOnTail
+from elastica_bvp.numerics.continuation import newton, tangent
 
 TOL = 1e-8
 
@@ -244,3 +245,67 @@ def test_full_arch_finds_the_tips_meeting_where_the_half_arch_does(folding):
     assert ev["dy"] == pytest.approx(meet_a["dy"], abs=10 * TOL)
     assert ev["where"]["s"] == pytest.approx([-1.0, 1.0], abs=1e-6)
     assert abs(ev["where"]["x"]) < 1e-9
+
+
+def _touching_onset(r):
+    """The tip-on-tail model at the run's last (located) self contact, N = 0."""
+    p, u = r._states[-1]
+    where = r.events[-1]["where"]
+    t = tangent(p, u, np.eye(len(u))[-1] / p.scale)
+    return p, u, FullArchTipOnTail.start(p, u, where, u - 1e-4 * t * p.scale)
+
+
+def test_the_sidesway_tip_on_tail_admits_no_quasi_static_path(sidesway):
+    """Where the right tip meets the left tail, the run stops and says no
+    quasi-static path goes on. Checked here from the models' own tangents:
+    for every mode pair friction allows (the left end at its inward limit may
+    slip on or stick; the right one, inside its cone, sticks), the contact held
+    needs a pull (N falls as dy grows). Released, the tip moves into the tail
+    (the arms' gap falls) if the left end slips on, and the left end leaves its
+    cone if it sticks."""
+    r = sidesway
+    assert r.events[-1]["followed"] is False and "no quasi-static path" in r.message
+    assert any("tip meeting the other end's rolled tail" in e for e in r.effects["included"])
+    p, u, (touch, v) = _touching_onset(r)
+    assert touch.toucher == "right"
+    obs = p.observe(u)
+    assert obs["fx_left"] == pytest.approx(-0.2 * obs["fy_left"], abs=1e-8) or \
+        obs["fx_left"] == pytest.approx(0.2 * obs["fy_left"], abs=1e-8)
+    assert abs(obs["fx_right"]) < 0.2 * obs["fy_right"] - 1e-3      # inside its cone
+    for left in ("slip_in", "stuck"):
+        modes, anchors = {"left": left, "right": "stuck"}, {"left": obs["dx_left"]}
+        for model, w in ((touch, v), (p, u)):
+            q = model.with_modes(modes, anchors)
+            t = tangent(q, w, np.eye(len(w))[-1] / q.scale) * q.scale
+            t = t if t[-1] > 0 else -t                                # dy grows
+            if model is touch:
+                assert t[8] < 0                                       # N would fall
+            elif left == "slip_in":
+                eps = 1e-6
+                assert q.contact_gaps(w + eps * t)["self"] < q.contact_gaps(w - eps * t)["self"]
+            else:       # released and stuck, the left end would leave its cone
+                rates = {k: q.gradient(w, f"{k}_left") @ t for k in ("fx", "fy")}
+                assert q.supports["left"].friction_margin(rates)["slip_in"] < 0
+
+
+def test_a_tip_held_on_a_tail_balances_virtual_work(sidesway):
+    """The model the onset is decided with: along its branch, where the push N > 0
+    (dy decreasing from the touch), the bending energy's rate equals the work of
+    P and the ends' friction forces; the frictionless push, normal to the tail
+    at a point sliding along it, does none. The tip stays on the tail, on dense
+    DOP853 shapes."""
+    p, u, (touch, v) = _touching_onset(sidesway)
+    t = tangent(touch, v, -np.eye(len(v))[-1] / touch.scale)
+    checked = 0
+    for _ in range(4):
+        out = newton(touch, v + 0.05 * t * touch.scale, t, TOL)
+        assert out is not None
+        v = out[0]
+        t = tangent(touch, v, t)
+        if touch.observe(v)["N_contact"] > 1e-3:
+            assert _virtual_work_gap(touch, v) <= 1e-6
+            arms = _dense_arms(touch, v)
+            d, _ = _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.5)
+            assert d <= 1e-6
+            checked += 1
+    assert checked >= 3

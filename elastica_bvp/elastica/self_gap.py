@@ -195,6 +195,17 @@ def arm_gap(left: Arm, right: Arm):
         hits = _crossings(sa, pa, sb, pb)
         if not len(hits):
             return dist, where
+        # they cross elsewhere: where is the crossing nearest the closest pair
+        best = None
+        for hi, hj in hits:
+            ii = int(np.clip(np.searchsorted(left.s, sa[hi]), 0, len(left.s) - 1))
+            jj = int(np.clip(np.searchsorted(right.s, sb[hj]), 0, len(right.s) - 1))
+            c = _closest(left, right, ii, jj)
+            if best is None or c[2] < best[2]:
+                best = c
+        pos = 0.5 * (left.at(best[0])[0] + right.at(best[1])[0])
+        where = {"s_left": float(best[0]), "s_right": float(best[1]), "x": float(pos[0]),
+                 "y": float(pos[1])}
     else:
         # Newton has found a crossing (distance 0 to round-off)
         sa, pa, sb, pb = left.s, left.p, right.s, right.p

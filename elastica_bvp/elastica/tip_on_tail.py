@@ -1,0 +1,259 @@
+"""A full arch whose one tip rests on the other end's rolled tail.
+
+On a deep arch folding asymmetrically (a sidesway branch) both ends roll on
+the substrate, and their curled tails come together off the axis. The first
+touch is generically a tip on the other arm (self_gap.py). Where the
+*toucher*'s tip lands on the *other* end's rolled tail, between its rolling
+contact and its tip, this model holds it there: the two push on each other
+with a frictionless force N >= 0 along the tail's normal, and the contact
+point may slide along the tail. The protocol uses it at the touch, to decide
+whether the contact can hold (the push grows along the loading) or must
+release (contact_rules.py, ``_touch_or_release``); it does not follow it on.
+Four pieces of rod carry force:
+
+* the toucher's tail, from its tip (moment-free: kappa = phi, angle
+  ``theta_tip``) under the push N n, to its rolling contact, where
+  theta = pi;
+* the toucher's loaded segment, from that contact (theta = pi, the tail's
+  curvature there) under N n plus the substrate's force, to the load point;
+* the other's tail between its rolling contact and the contact point, a
+  distance ``tau`` along it, shot from the contact point (kappa = phi, since
+  the tail beyond is stress-free again; angle ``theta_t``) under -N n, to its
+  rolling contact, where theta = pi;
+* the other's loaded segment, as the toucher's.
+
+Unknowns ``u = (s_R, fx_R, fy_R, s_L, fx_L, fy_L, x_p, theta_tip, N, theta_t,
+tau, lam)``: those of the rolling full arch (full_arch.py), with the four of
+the contact before the control. The four equations added: theta = pi at
+both rolling contacts, and the tip on the contact point (x and y).
+
+The Jacobian is by central differences (the pieces feed each other: a chain
+rule through four shots is long and buys little in a regime this rare).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .arch import Segment
+from .full_arch import ENDS, FullArch
+
+FD_STEP = 1e-6      # relative to each unknown's scale: central differences, error ~1e-11
+IDX = {"right": 0, "left": 3}
+
+
+def _recast(model, cls, **attrs):
+    new = cls.__new__(cls)
+    new.__dict__.update(model.__dict__)
+    new.__dict__.update(attrs)
+    new._cache = {}
+    new._rescale()
+    return new
+
+
+def _tangent(end, theta):
+    """The arm's unit tangent (toward its tip) in substrate coordinates, from the
+    angle in the end's frame (the left frame is mirrored)."""
+    return np.array([np.cos(theta) if end == "right" else -np.cos(theta), -np.sin(theta)])
+
+
+def _to_frame(end, F):
+    return np.array([F[0], F[1]]) if end == "right" else np.array([-F[0], F[1]])
+
+
+class FullArchTipOnTail(FullArch):
+    rolling_ends = frozenset(ENDS)
+    toucher = "right"
+    side = 1.0           # the side of the other's tail (along its left normal) the tip is on
+
+    @property
+    def other(self):
+        return "left" if self.toucher == "right" else "right"
+
+    @property
+    def symmetric_scene(self) -> bool:
+        return False     # a tip on a tail is never the mirror image of itself
+
+    def is_mirror_symmetric(self, u, eps: float) -> bool:
+        return False
+
+    def _rescale(self):
+        f, fh, a, ang = self.f, self.fh, self.a, self.ang
+        self.scale = np.array([ang, fh, f, ang, fh, f, a, ang, fh, ang, a, self.lam_scale])
+        self.residual_scale = np.array([
+            ang, 1.0, a, self.lam_scale, self.horizontal_scale("right"),
+            self.horizontal_scale("left"), a if self.indenter == "held" else fh,
+            ang, ang, a, a])
+
+    # -- the transitions -----------------------------------------------------------
+    @classmethod
+    def start(cls, full, u, where, u_before):
+        """At a located self contact of a rolling full arch: the touching model and
+        its unknowns (N = 0), or None where the contact is not a tip on the other's
+        rolled tail. ``u_before`` is a state of ``full`` just before the touch: the
+        side the tip came from is the side it rests on."""
+        if set(full.rolling_ends) != set(ENDS) or isinstance(full, cls):
+            return None
+        s_from = {"right": where["s"][1] - full.s_e, "left": full.s_e - where["s"][0]}
+        for toucher, other in (("right", "left"), ("left", "right")):
+            ln_t, ln_o = full.seg[toucher].length, full.seg[other].length
+            s_c = float(u[IDX[other]])
+            if abs(s_from[toucher] - ln_t) <= 1e-6 and s_c < s_from[other] < ln_o:
+                tau = s_from[other] - s_c
+                new = _recast(full, cls, toucher=toucher)
+                th_tip = np.pi + full.phi * (ln_t - float(u[IDX[toucher]]))
+                th_t = np.pi + full.phi * tau
+                v = np.concatenate([u[:7], [th_tip, 0.0, th_t, tau], u[7:8]])
+                x, z = full._segments(u_before, 41)[toucher][2:]
+                pt, t = new._contact_point(v)
+                normal = np.array([-t[1], t[0]])
+                new.side = 1.0 if (np.array([x[-1], z[-1]]) - pt) @ normal > 0 else -1.0
+                new._cache = {}      # evaluated above with the default side
+                return new, v
+        return None
+
+    # -- the mechanics -------------------------------------------------------------
+    def _push(self, u):
+        """The contact's force on the toucher's tip, substrate coordinates."""
+        t = _tangent(self.other, float(u[9]))
+        return float(u[8]) * self.side * np.array([-t[1], t[0]])
+
+    def _shots(self, u, rtol, method):
+        F = self._push(u)
+        out = {}
+        for end, force, th0, ln_tail in (
+                (self.toucher, F, float(u[7]),
+                 self.seg[self.toucher].length - float(u[IDX[self.toucher]])),
+                (self.other, -F, float(u[9]), float(u[10]))):
+            k = IDX[end]
+            Ff = _to_frame(end, force)
+            sup = self.supports[end]
+            tail = self._shoot(Segment(self.phi, ln_tail, sup), [th0, Ff[0], Ff[1]], rtol,
+                               method)
+            load = self._shoot(Segment(self.phi, float(u[k]), sup, free="kappa",
+                                       theta_end=np.pi),
+                               [tail.y0[1], Ff[0] + u[k + 1], Ff[1] + u[k + 2]], rtol, method)
+            out[end] = (tail, load)
+        return out
+
+    def _values(self, u, rtol, method):
+        shots = self._shots(u, rtol, method)
+        R, L = shots["right"][1].y0, shots["left"][1].y0
+        x_p = float(u[6])
+        x_c = {"right": x_p - R[2], "left": x_p + L[2]}
+        pos = {}
+        for end in ENDS:
+            d = shots[end][0].y0      # the piece's far end (the rolling contact) minus its start
+            pos[end] = np.array([x_c[end] - d[2] if end == "right" else x_c[end] + d[2], -d[3]])
+        gap = pos[self.toucher] - pos[self.other]
+        obs = {"theta_R0": R[0], "theta_L0": L[0], "kappa_R0": R[1], "kappa_L0": L[1],
+               "z_R": R[3], "z_L": L[3], "fx_right": u[1], "fy_right": u[2],
+               "fx_left": u[4], "fy_left": u[5],
+               "dx_right": x_c["right"] - self.x0 + self._rolled_off("right", u),
+               "dx_left": -x_c["left"] - self.x0 + self._rolled_off("left", u),
+               "dy": self.z_p0 - R[3], "P": u[2] + u[5], "lam": u[11], "x_p": x_p,
+               "Q": u[4] - u[1], "N_contact": u[8],
+               "theta_c_toucher": shots[self.toucher][0].y0[0],
+               "theta_c_other": shots[self.other][0].y0[0],
+               "gap_x": gap[0], "gap_y": gap[1]}
+        for end in ENDS:
+            obs[f"theta_end_{end}"] = np.pi
+            obs[f"kappa_end_{end}"] = self.phi
+            obs[f"s_contact_{end}"] = u[IDX[end]]
+        return {k: float(v) for k, v in obs.items()}
+
+    def _evaluate(self, u, rtol, method=None):
+        obs = self._values(u, rtol, method)
+        if method == "verify":          # a residual only: no Jacobian
+            return obs, {k: np.full(len(u), np.nan) for k in obs}
+        g = {k: np.zeros(len(u)) for k in obs}
+        for i in range(len(u)):
+            h = FD_STEP * self.scale[i]
+            up, dn = np.array(u, dtype=float), np.array(u, dtype=float)
+            up[i] += h
+            dn[i] -= h
+            a, b = self._values(up, rtol, method), self._values(dn, rtol, method)
+            for k in obs:
+                g[k][i] = (a[k] - b[k]) / (2 * h)
+        return obs, g
+
+    def _equations(self, obs, g):
+        rows = super()._equations(obs, g)
+        return rows + [(obs["theta_c_toucher"] - np.pi, g["theta_c_toucher"]),
+                       (obs["theta_c_other"] - np.pi, g["theta_c_other"]),
+                       (obs["gap_x"], g["gap_x"]), (obs["gap_y"], g["gap_y"])]
+
+    def _contact_point(self, u):
+        """The contact point on the other's tail and the tail's tangent there."""
+        shots = self._shots(u, self.rtol, None)
+        o = self.other
+        y0 = shots[o][1].y0
+        x_c = float(u[6]) - y0[2] if o == "right" else float(u[6]) + y0[2]
+        d = shots[o][0].y0
+        pt = np.array([x_c - d[2] if o == "right" else x_c + d[2], -d[3]])
+        return pt, _tangent(o, float(u[9]))
+
+    # -- shapes, gaps, energy ----------------------------------------------------------
+    def _pieces(self, u, n, rtol=None):
+        """Per end: (s, theta, kappa, x, z) from the load point to the tip, in
+        substrate coordinates."""
+        rtol = rtol or max(self.rtol, 1e-10)
+        obs = self.observe(u)
+        F = self._push(u)
+        out = {}
+        for end in ENDS:
+            k = IDX[end]
+            sign = 1.0 if end == "right" else -1.0
+            Ff = _to_frame(end, F if end == self.toucher else -F)
+            sup, s_c, ln = self.supports[end], float(u[k]), self.seg[end].length
+            th0, ln_tail = ((float(u[7]), ln - s_c) if end == self.toucher
+                            else (float(u[9]), float(u[10])))
+            nt = max(5, 2 * int(n * ln_tail / 2) + 3)
+            st, tht, kat, xt, zt = Segment(self.phi, ln_tail, sup).shape(
+                [th0, Ff[0], Ff[1]], rtol, nt, self.shots)
+            nl = max(5, 2 * int(n * s_c / 2) + 1)
+            sl, thl, kal, xl, zl = Segment(self.phi, s_c, sup, free="kappa",
+                                           theta_end=np.pi).shape(
+                [kat[0], Ff[0] + u[k + 1], Ff[1] + u[k + 2]], rtol, nl, self.shots)
+            x_end = self.x0 + obs[f"dx_{end}"] - self._rolled_off(end, u)   # the contact
+            s = np.concatenate([sl, s_c + st[1:]])
+            th = np.concatenate([thl, tht[1:]])
+            ka = np.concatenate([kal, kat[1:]])
+            x = np.concatenate([x_end + xl, x_end + xt[1:] - xt[0]])
+            z = np.concatenate([zl, zt[1:] - zt[0]])
+            if end == self.other:       # the stress-free rest of the tail, beyond
+                rest = ln - s_c - ln_tail
+                sig = np.linspace(0.0, rest, max(3, int(n * rest) + 2))[1:]
+                th_r = th[-1] + self.phi * sig
+                s = np.concatenate([s, s[-1] + sig])
+                x = np.concatenate([x, x[-1] + (np.sin(th_r) - np.sin(th[-1])) / self.phi])
+                z = np.concatenate([z, z[-1] + (np.cos(th_r) - np.cos(th[-1])) / self.phi])
+                th = np.concatenate([th, th_r])
+                ka = np.concatenate([ka, np.full(len(sig), self.phi)])
+            out[end] = (s, th, ka, sign * x, z)
+        return out
+
+    def _segments(self, u, n, rtol=None):
+        return {e: (s, th, x, z) for e, (s, th, _, x, z) in self._pieces(u, n, rtol).items()}
+
+    def _arm_points(self, u, n):
+        return {e: (s, np.column_stack([x, z])) for e, (s, _, x, z) in
+                self._segments(u, n).items()}
+
+    def energy(self, u, n: int = 401) -> float:
+        from .half_arch import _simpson
+        e = 0.0
+        for end, (s, _, ka, _, _) in self._pieces(u, n, max(self.rtol, 1e-12)).items():
+            # Simpson on each loaded piece (equally spaced samples, an odd number
+            # each); the other's tail beyond the contact is stress-free
+            s_c = float(u[IDX[end]])
+            s_end = self.seg[end].length if end == self.toucher else s_c + float(u[10])
+            for lo, hi in ((0.0, s_c), (s_c, s_end)):
+                sel = (s >= lo - 1e-12) & (s <= hi + 1e-12)
+                e += 0.5 * _simpson((ka[sel] - self.phi) ** 2, s[sel])
+        return float(e)
+
+    def contact_gaps(self, u, n: int = 121):   # pragma: no cover - never followed
+        raise NotImplementedError("the protocol does not follow a tip on a tail")
+
+    def as_collocation(self, u):   # pragma: no cover - guarded by the protocol
+        raise ValueError("collocation does not follow a tip on a tail")
