@@ -255,11 +255,11 @@ class ContactRules:
                     why = ("no quasi-static path goes on: a snap would be due, which is not "
                            "followed from a contact")
                 else:
-                    why = ("the contact would hold, with the push growing; the model does "
-                           "not follow a tip resting on a tail")
+                    why = ("the contact would hold, with the push growing, which the model "
+                           "does not follow")
                 self.message = (f"{self.stop_message} {describe_contact('self_contact', prob, where)}"
-                                f" The {touch.toucher} tip meets the {touch.other} end's tail: "
-                                f"{why}.")
+                                f" The {touch.toucher} tip meets the {touch.other} end's tail, "
+                                f"and {why}.")
                 return prob, u, None, True
         if kind == "self_contact" and self._tips_meet(prob, u):
             gaps = prob.contact_gaps(u)
