@@ -19,13 +19,11 @@ See half_arch.py and ends_touching.py for the mechanics of each geometry.
 """
 from __future__ import annotations
 
-import itertools
 import math
 
 import numpy as np
 
 from .elastica.ends_touching import HalfArchEndsTouching
-from .elastica.supports import slip_sign
 from .friction_rules import RATE_EPS
 from .elastica.tip_on_tail import FullArchTipOnTail
 from .numerics.continuation import Event, tangent
@@ -58,7 +56,8 @@ def describe_contact(kind, prob, where) -> str:
 
 class ContactRules:
     """Needs from the host: ``tol``, ``status``, ``message``, ``events``, ``_event``,
-    ``_settle`` and ``stop_message`` (the status-2 message)."""
+    ``stop_message`` (the status-2 message), and from the friction rules
+    ``_settle``, ``_rate``, ``_mode_sets`` and ``_record_changes``."""
 
     _transitions = ()    # recent transitions: (kind, end, scaled point, events after it)
 
@@ -116,8 +115,8 @@ class ContactRules:
     def _touch_or_release(self, free, u, touch, v, d):
         """At a tip's touch, the rate problem of friction and contact together.
 
-        Each mode set the friction law allows at the ends (as ``_joint_modes``)
-        is tried twice: with the contact held (the push must grow) and released
+        Each mode set the friction law allows at the ends (``_mode_sets``) is
+        tried twice: with the contact held (the push must grow) and released
         (the tip must move off the tail). Returns (problem, point, tangent,
         stable, held) for the admissible choice that continues the loading with
         the fewest mode changes (else one that can only start against it, a
@@ -126,46 +125,19 @@ class ContactRules:
         """
         found = []
         for held, model, w in ((True, touch, v), (False, free, u)):
-            obs = model.observe(w)
-            choices = []
-            for end in model.ends:
-                sup, mode = model.supports[end], model.modes[end]
-                if sup.has_friction and slip_sign(mode):
-                    choices.append([(end, mode), (end, "stuck")])
-                elif sup.has_friction and mode == "stuck":
-                    choices.append([(end, "stuck")]
-                                   + [(end, sl) for sl in self._on_edge(model, obs, end)])
-            h = np.zeros(len(w))
-            h[-1] = d
-            for combo in itertools.product(*choices):
-                changes = {e: m for e, m in combo if m != model.modes[e]}
-                anchors = {e: obs[f"dx_{e}"] for e, m in changes.items() if m == "stuck"}
-                p = model.with_modes(changes, anchors) if changes else model
-                try:
-                    t = tangent(p, w, h / p.scale)
-                except np.linalg.LinAlgError:
-                    continue
-                for sign in (1, -1):
-                    ts = sign * t
-                    if not self._consistent(p, w, ts):
-                        continue
-                    if held:
-                        ok = self._rate(p, w, ts, "N_contact") > RATE_EPS * p.fh
-                    else:
-                        ok = not self._tip_would_cross(p, w, ts)
-                    if ok:
-                        stable = bool(ts[-1] * d > 0)
-                        found.append((not stable, len(changes), len(found), p, w, ts, stable,
-                                      held, changes))
+            for p, ts, changes in self._mode_sets(model, w, d):
+                if held:
+                    ok = self._rate(p, w, ts, "N_contact") > RATE_EPS * p.fh
+                else:
+                    ok = not self._tip_would_cross(p, w, ts)
+                if ok:
+                    stable = bool(ts[-1] * d > 0)
+                    found.append((not stable, len(changes), len(found), p, w, ts, stable, held,
+                                  changes))
         if not found:
             return None
         *_, p, w, t, stable, held, changes = min(found, key=lambda f: f[:3])
-        for end, mode in changes.items():
-            if mode == "stuck":
-                self._event("slip_to_stick", p, w, end=end, reason="contact onset")
-            else:
-                self._event("stick_to_slip", p, w, end=end, direction=mode,
-                            reason="contact onset")
+        self._record_changes(p, w, changes, "contact onset")
         return p, w, t, stable, held
 
     @staticmethod

@@ -187,6 +187,22 @@ class FrictionRules:
         Not used along a jump: there, going back along an all-stuck path is
         always admissible and would undo the jump.
         """
+        found = []
+        for p, t, changes in self._mode_sets(prob, u, d):
+            stable = bool(t[-1] * d > 0)
+            found.append((not stable, len(changes), len(found), p, t, changes))
+        if not found:
+            return None
+        *_, p, t, changes = min(found, key=lambda f: f[:3])
+        self._record_changes(p, u, changes, "joint friction rule")
+        self._current = p
+        return p, t, bool(t[-1] * d > 0)
+
+    def _mode_sets(self, prob, u, d):
+        """Each mode set the friction law allows at u, with a tangent along which
+        it obeys it: (problem, tangent, changes), both ways along the path. A
+        slipping end may slip on or stick; a stuck end on its cone's edge may
+        stick or slip."""
         obs = prob.observe(u)
         choices = []
         for end in prob.ends:
@@ -197,7 +213,6 @@ class FrictionRules:
                 choices.append([(end, "stuck")] + [(end, s) for s in self._on_edge(prob, obs, end)])
         hint = np.zeros(len(u))
         hint[-1] = d
-        found = []
         for combo in itertools.product(*choices):
             changes = {e: m for e, m in combo if m != prob.modes[e]}
             anchors = {e: obs[f"dx_{e}"] for e, m in changes.items() if m == "stuck"}
@@ -208,19 +223,14 @@ class FrictionRules:
                 continue            # this combination has no regular path here
             for sign in (1, -1):
                 if self._consistent(p, u, sign * t):
-                    stable = bool(sign * t[-1] * d > 0)
-                    found.append((not stable, len(changes), len(found), p, sign * t, changes))
-        if not found:
-            return None
-        *_, p, t, changes = min(found, key=lambda f: f[:3])
+                    yield p, sign * t, changes
+
+    def _record_changes(self, p, u, changes, reason):
         for end, mode in changes.items():
             if mode == "stuck":
-                self._event("slip_to_stick", p, u, end=end, reason="joint friction rule")
+                self._event("slip_to_stick", p, u, end=end, reason=reason)
             else:
-                self._event("stick_to_slip", p, u, end=end, direction=mode,
-                            reason="joint friction rule")
-        self._current = p
-        return p, t, bool(t[-1] * d > 0)
+                self._event("stick_to_slip", p, u, end=end, direction=mode, reason=reason)
 
     def _oriented(self, prob, u, t_prev, end, sgn):
         """The tangent at u nearest t_prev, turned so that ``end`` moves the way

@@ -44,6 +44,17 @@ def rolled_substrate_gap(s, z, s_c, phi):
         return np.where(off, z / np.where(off, (s - s_c) ** 2, 1.0), 0.5 * phi)
 
 
+def recast(model, cls, **attrs):
+    """The same arch under another class (another end geometry): the physics, the
+    modes and the shot counters carry over; the cache and the scales do not."""
+    new = cls.__new__(cls)
+    new.__dict__.update(model.__dict__)
+    new.__dict__.update(attrs)
+    new._cache = {}
+    new._rescale()
+    return new
+
+
 class Segment:
     """The rod between the load point and one end, shot from the end.
 

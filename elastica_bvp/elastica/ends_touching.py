@@ -26,19 +26,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import Segment, rolled_substrate_gap
+from .arch import Segment, recast as _recast, rolled_substrate_gap
 from .half_arch import HalfArch, _simpson
-
-
-def _recast(model, cls, **attrs):
-    """The same arch under another class (another end geometry): the physics, the
-    modes and the shot counters carry over; the cache and the scales do not."""
-    new = cls.__new__(cls)
-    new.__dict__.update(model.__dict__)
-    new.__dict__.update(attrs)
-    new._cache = {}
-    new._rescale()
-    return new
 
 
 class HalfArchEndsTouching(HalfArch):

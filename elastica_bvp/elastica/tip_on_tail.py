@@ -34,20 +34,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .arch import Segment
+from .arch import Segment, recast
 from .full_arch import ENDS, FullArch
 
 FD_STEP = 1e-6      # relative to each unknown's scale: central differences, error ~1e-11
 IDX = {"right": 0, "left": 3}
-
-
-def _recast(model, cls, **attrs):
-    new = cls.__new__(cls)
-    new.__dict__.update(model.__dict__)
-    new.__dict__.update(attrs)
-    new._cache = {}
-    new._rescale()
-    return new
 
 
 def _tangent(end, theta):
@@ -99,7 +90,7 @@ class FullArchTipOnTail(FullArch):
             s_c = float(u[IDX[other]])
             if abs(s_from[toucher] - ln_t) <= 1e-6 and s_c < s_from[other] < ln_o:
                 tau = s_from[other] - s_c
-                new = _recast(full, cls, toucher=toucher)
+                new = recast(full, cls, toucher=toucher)
                 th_tip = np.pi + full.phi * (ln_t - float(u[IDX[toucher]]))
                 th_t = np.pi + full.phi * tau
                 v = np.concatenate([u[:7], [th_tip, 0.0, th_t, tau], u[7:8]])
