@@ -294,3 +294,26 @@ class ArchModel:
 
     def lam_index(self) -> int:
         return len(self.scale) - 1
+
+    # -- contact ----------------------------------------------------------------------
+    def contact_gaps(self, u, n: int = 121) -> dict:
+        """Signed gaps ``self`` and ``substrate``, each > 0 while the arch is clear
+        of that contact (each geometry's ``_gaps`` says how it is measured)."""
+        return {k: v for k, (v, _) in self._gaps_cached(u, n).items()}
+
+    def contact_where(self, u, kind: str, n: int = 121) -> dict:
+        """Where the gap of ``kind`` is smallest: the arc length s from the centre
+        (positive toward the right end; on the half arch its mirror image -s
+        touches too) or the two that meet, and the point."""
+        return self._gaps_cached(u, n)[kind][1]
+
+    def _gaps_cached(self, u, n):
+        # both gaps come from one shape, and each contact event asks at the same point
+        key = ("gaps", tuple(np.asarray(u, dtype=float)), n)
+        hit = self._cache.get(key)
+        if hit is None:
+            hit = self._gaps(u, n)
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = hit
+        return hit

@@ -137,12 +137,9 @@ class HalfArchEndsTouching(HalfArch):
         return (np.concatenate([sl, st[1:]]), np.concatenate([thl, tht[1:]]),
                 np.concatenate([xl, xt[1:]]), np.concatenate([zl, zt[1:]]))
 
-    def contact_gaps(self, u, n: int = 121):
+    def _gaps(self, u, n):
         """As for the rolling half arch, with the tip itself (on the axis) left out of
         the self gap: there the tail's x(s)/(1 - s) tends to -cos(theta_tip) > 0."""
-        return {k: v for k, (v, _) in self._gaps(u, n).items()}
-
-    def _gaps(self, u, n):
         sc = float(u[0])
         (sl, _, _, xl, zl), (st, _, _, xt, zt) = self._two_shapes(u, n, self.rtol)
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -272,22 +272,11 @@ class FullArch(ArchModel):
         (_, _, xl, yl), (_, _, xr, yr) = seg["left"], seg["right"]
         return np.concatenate([xl[::-1], xr[1:]]), np.concatenate([yl[::-1], yr[1:]])
 
-    def contact_gaps(self, u, n: int = 121):
-        """``self``: the signed distance between the two arms (self_gap.py), in L;
-        ``substrate``: min over each segment of y/(distance to its end), as on
-        the half arch (sin(theta_end) at an end, the load point's height there)."""
-        return {k: v for k, (v, _) in self._gaps(u, n).items()}
-
-    def contact_where(self, u, kind: str, n: int = 121) -> dict:
-        """Where the gap of ``kind`` is smallest: arc lengths s in [-1, 1] (from the
-        centre, positive toward the right end) and the point."""
-        return self._gaps(u, n)[kind][1]
-
     def _gaps(self, u, n):
-        key = ("gaps", tuple(np.asarray(u, dtype=float)), n)
-        hit = self._cache.get(key)
-        if hit is not None:
-            return hit
+        """``self``: the signed distance between the two arms (self_gap.py), in L,
+        where s in [-1, 1] from the centre; ``substrate``: min over each segment
+        of y/(distance to its end), as on the half arch (sin(theta_end) at an
+        end, the load point's height there)."""
         seg = self._segments(u, n, self.rtol)
         best, arms = None, {}
         for end, (s, th, x, z) in seg.items():
@@ -307,8 +296,4 @@ class FullArch(ArchModel):
         g, w = arm_gap(arms["left"], arms["right"])
         where = {"s": [float(self.s_e - w["s_left"]), float(self.s_e + w["s_right"])],
                  "x": w["x"], "y": w["y"]}
-        hit = {"self": (g, where), "substrate": best}
-        if len(self._cache) > 64:
-            self._cache.clear()
-        self._cache[key] = hit
-        return hit
+        return {"self": (g, where), "substrate": best}

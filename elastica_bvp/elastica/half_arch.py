@@ -208,8 +208,9 @@ class HalfArch(ArchModel):
             x, z = np.concatenate([x, xt]), np.concatenate([z, zt])
         return s, th, xe + x, z
 
-    def contact_gaps(self, u, n: int = 121):
-        """Signed gaps, both > 0 while the arch is clear of contact:
+    def _gaps(self, u, n):
+        """Signed gaps, both > 0 while the arch is clear of contact, each with
+        where it is smallest (``contact_where``):
 
         * ``self``: min over s of x(s)/s, the distance of the half arch from the
           symmetry axis (where its mirror image lies) relative to s; it tends to
@@ -220,14 +221,6 @@ class HalfArch(ArchModel):
           phi/2 at the contact, where the rod is tangent to the substrate
           (the tail curls up and cannot touch).
         """
-        return {k: v for k, (v, _) in self._gaps(u, n).items()}
-
-    def contact_where(self, u, kind: str, n: int = 121) -> dict:
-        """Where the gap of ``kind`` is smallest: the arc length s from the centre
-        (on the right half; its mirror image -s touches too) and the point."""
-        return self._gaps(u, n)[kind][1]
-
-    def _gaps(self, u, n):
         s, th, xa, z = self._half_shape(u, n, self.rtol)
         with np.errstate(divide="ignore", invalid="ignore"):
             gx = np.where(s > 0, xa / np.where(s > 0, s, 1.0), 1.0)

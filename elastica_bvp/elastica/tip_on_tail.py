@@ -145,7 +145,8 @@ class FullArchTipOnTail(FullArch):
                "Q": u[4] - u[1], "N_contact": u[8],
                "theta_c_toucher": shots[self.toucher][0].y0[0],
                "theta_c_other": shots[self.other][0].y0[0],
-               "gap_x": gap[0], "gap_y": gap[1]}
+               "gap_x": gap[0], "gap_y": gap[1],
+               "x_t": pos[self.other][0], "y_t": pos[self.other][1]}
         for end in ENDS:
             obs[f"theta_end_{end}"] = np.pi
             obs[f"kappa_end_{end}"] = self.phi
@@ -175,13 +176,8 @@ class FullArchTipOnTail(FullArch):
 
     def _contact_point(self, u):
         """The contact point on the other's tail and the tail's tangent there."""
-        shots = self._shots(u, self.rtol, None)
-        o = self.other
-        y0 = shots[o][1].y0
-        x_c = float(u[6]) - y0[2] if o == "right" else float(u[6]) + y0[2]
-        d = shots[o][0].y0
-        pt = np.array([x_c - d[2] if o == "right" else x_c + d[2], -d[3]])
-        return pt, _tangent(o, float(u[9]))
+        obs = self._values(u, self.rtol, None)
+        return np.array([obs["x_t"], obs["y_t"]]), _tangent(self.other, float(u[9]))
 
     # -- shapes, gaps, energy ----------------------------------------------------------
     def _pieces(self, u, n, rtol=None):
@@ -226,10 +222,6 @@ class FullArchTipOnTail(FullArch):
     def _segments(self, u, n, rtol=None):
         return {e: (s, th, x, z) for e, (s, th, _, x, z) in self._pieces(u, n, rtol).items()}
 
-    def _arm_points(self, u, n):
-        return {e: (s, np.column_stack([x, z])) for e, (s, _, x, z) in
-                self._segments(u, n).items()}
-
     def energy(self, u, n: int = 401) -> float:
         from .half_arch import _simpson
         e = 0.0
@@ -243,7 +235,7 @@ class FullArchTipOnTail(FullArch):
                 e += 0.5 * _simpson((ka[sel] - self.phi) ** 2, s[sel])
         return float(e)
 
-    def contact_gaps(self, u, n: int = 121):   # pragma: no cover - never followed
+    def _gaps(self, u, n):   # pragma: no cover - never followed
         raise NotImplementedError("the protocol does not follow a tip on a tail")
 
     def as_collocation(self, u):   # pragma: no cover - guarded by the protocol
