@@ -30,9 +30,12 @@ from .numerics.continuation import Event, tangent
 
 DEAD_END = ("No quasi-static continuation: the contact transitions go round in a cycle "
             "at one point.")
+# At the stop the tips meet at an angle (theta_tip ~ 200 deg on Fig. 2b(ii), not
+# the 270 deg at which a contact could slide smoothly onto the tails), so they
+# would have to slip past each other.
 STOP_AT_TAIL_OVERLAP = ("The tips' contact force returns to zero while the free tails would "
-                        "still overlap: the contact moves from the tips onto the tails, which "
-                        "the model does not follow.")
+                        "still overlap: one tip would have to slide past the other, onto its "
+                        "tail, which breaks the mirror symmetry; the model does not follow.")
 
 
 def describe_contact(kind, prob, where) -> str:

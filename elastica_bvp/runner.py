@@ -109,8 +109,8 @@ def build_model(scene):
                             "the contact can hold or release there, friction and contact "
                             "together")
     excluded.append("other contacts stop the run, located and named: away from the ends, "
-                    "the arms meeting on the full arch, or a contact that would move onto "
-                    "the tails")
+                    "the arms meeting on the full arch, or touching tips that would slide "
+                    "past each other")
     effects = {"included": included, "excluded": excluded, "contacts": contacts}
     return model, name, effects, contacts
 

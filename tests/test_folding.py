@@ -50,6 +50,10 @@ def test_folds_rolls_and_the_ends_meet(folding):
     kinds = [e["kind"] for e in r.events]
     assert kinds[:4] == ["stick_to_slip", "branch_point", "rolling_contact", "self_contact"]
     assert r.status == 2 and "tails" in r.message
+    # where the push returns to zero the tips meet at an angle: a contact could
+    # slide smoothly onto the tails only with a vertical tangent at the tips
+    p, u = [(p, u) for p, u in r._states if isinstance(p, HalfArchEndsTouching)][-1]
+    assert math.pi < u[3] < 1.25 * math.pi and "slide past" in r.message
     roll = r.events[2]
     meet = r.events[3]
     assert meet["followed"] and meet["dy"] > roll["dy"]
