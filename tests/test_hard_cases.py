@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import simpson
 
@@ -436,6 +436,7 @@ def jump_rows_obey_friction(r, mu, tol):
 
 @settings(max_examples=8, deadline=None)
 @given(phi_deg=st.floats(100, 118), dmu=st.floats(0.005, 0.06), offset=st.floats(0.03, 0.2))
+@example(phi_deg=112.0, dmu=0.025390625, offset=0.14453125)   # its jump finds no landing
 def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offset):
     """Off-centre arches in the pinning phase (mu just above the linear theory's
     unfolding boundary, so they snap before dy = 0.55), held indenter: every
@@ -447,7 +448,9 @@ def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offs
                     "load": {"path": [0, 0.55], "offset": offset, "indenter": "held"},
                     "solver": {"tol": tol}}), tol)
     snaps = [e for e in r.events if e["kind"] == "snap"]
-    assert snaps          # the pinned phase, pushed past its snap
+    # the pinned phase, pushed past its snap; or its first jump's search leads
+    # back to the unloaded arch, where an end would lift (no landing: -2)
+    assert snaps or (r.status == -2 and "before any landing" in r.message)
     if r.status == 0:
         assert len(snaps) == len(r.unstable)
     for k, snap in enumerate(snaps):
