@@ -152,6 +152,13 @@ class ContactRules:
         eps = 1e-6
         return free.contact_gaps(v + eps * t)["self"] < free.contact_gaps(v - eps * t)["self"]
 
+    def _contact_stop(self, kind, prob, u, why="", **extra):
+        """Stop at a contact the model does not follow, saying where it is."""
+        where = prob.contact_where(u, kind.split("_")[0])
+        self._event(kind, prob, u, gaps=prob.contact_gaps(u), where=where, **extra)
+        self.status = 2
+        self.message = f"{self.stop_message} {describe_contact(kind, prob, where)}{why}"
+
     # -- the transitions ---------------------------------------------------------------
     def _transition_cycle(self, kind, end, prob, u) -> bool:
         """Whether this contact transition repeats one made at the same point.
@@ -208,20 +215,17 @@ class ContactRules:
             t_back = tangent(prob, u, np.eye(len(u))[-1] * d / prob.scale)
             started = FullArchTipOnTail.start(prob, u, where, u - 1e-4 * t_back * prob.scale)
             if started is not None:
-                gaps = prob.contact_gaps(u)
                 touch, v = started
-                self._event("self_contact", prob, u, gaps=gaps, where=where,
-                            ends="tip on tail", end=touch.toucher)
                 n_events = len(self.events)
+                self._event("self_contact", prob, u, gaps=prob.contact_gaps(u), where=where,
+                            ends="tip on tail", end=touch.toucher, followed=False,
+                            released=True)
                 onset = self._touch_or_release(prob, u, touch, v, d)
                 if onset is not None and onset[3] and not onset[4]:
                     # released: the tip grazes the tail and moves off it
                     p, w, t, _, _ = onset
-                    self.events[n_events - 1].update(followed=False, released=True)
                     return p, w, t, False
-                del self.events[n_events:]
-                self.events[-1]["followed"] = False
-                self.status = 2
+                del self.events[n_events:]      # the stop records the contact afresh
                 if onset is None:
                     why = ("no quasi-static path goes on: held there the contact would have "
                            "to pull, and released the tip would cross the tail, in every mode "
@@ -232,9 +236,9 @@ class ContactRules:
                 else:
                     why = ("the contact would hold, with the push growing, which the model "
                            "does not follow")
-                self.message = (f"{self.stop_message} {describe_contact('self_contact', prob, where)}"
-                                f" The {touch.toucher} tip meets the {touch.other} end's tail, "
-                                f"and {why}.")
+                self._contact_stop("self_contact", prob, u, f" The {touch.toucher} tip meets "
+                                   f"the {touch.other} end's tail, and {why}.",
+                                   ends="tip on tail", end=touch.toucher, followed=False)
                 return prob, u, None, True
         if kind == "self_contact" and self._tips_meet(prob, u):
             gaps = prob.contact_gaps(u)

@@ -27,7 +27,7 @@ arch, whose one end stands for two):
   snap's search it means no landing lies ahead (status -2).
 * ``substrate_contact`` / ``self_contact``: the arch would touch the substrate
   away from its ends, or itself; the run stops there (status 2), and the
-  event's ``where`` gives the arc lengths and the point (``describe_contact``).
+  event's ``where`` gives the arc lengths and the point (contact_rules.py).
 
 Which modes the ends take at a point, and so whether a snap is due, is decided
 in friction_rules.py; contact transitions in contact_rules.py.
@@ -39,7 +39,7 @@ import time
 import numpy as np
 
 from .branch_rules import BranchRules
-from .contact_rules import DEAD_END, ContactRules, describe_contact
+from .contact_rules import DEAD_END, ContactRules
 from .friction_rules import FrictionRules
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
@@ -351,13 +351,6 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                         if self.status is not None:
                             return prob, u
                     break
-
-    def _contact_stop(self, kind, prob, u, why="", **extra):
-        """Stop at a contact the model does not follow, saying where it is."""
-        where = prob.contact_where(u, kind.split("_")[0])
-        self._event(kind, prob, u, gaps=prob.contact_gaps(u), where=where, **extra)
-        self.status = 2
-        self.message = f"{TERMINATION_MESSAGES[2]} {describe_contact(kind, prob, where)}{why}"
 
     @staticmethod
     def _at_waypoint(prob, u, target) -> bool:

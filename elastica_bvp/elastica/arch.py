@@ -44,6 +44,12 @@ def rolled_substrate_gap(s, z, s_c, phi):
         return np.where(off, z / np.where(off, (s - s_c) ** 2, 1.0), 0.5 * phi)
 
 
+def smallest(g, s, x, z):
+    """(min of the gap g, where: the arc length s and the point) over samples."""
+    k = int(np.argmin(g))
+    return float(g[k]), {"s": float(s[k]), "x": float(x[k]), "y": float(z[k])}
+
+
 def recast(model, cls, **attrs):
     """The same arch under another class (another end geometry): the physics, the
     modes and the shot counters carry over; the cache and the scales do not."""

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import Segment, recast as _recast, rolled_substrate_gap
+from .arch import Segment, recast as _recast, rolled_substrate_gap, smallest
 from .half_arch import HalfArch, _simpson
 
 
@@ -149,11 +149,8 @@ class HalfArchEndsTouching(HalfArch):
         s, x, z = np.concatenate([sl, st]), np.concatenate([xl, xt]), np.concatenate([zl, zt])
         # both segments are tangent to the substrate at the contact
         gz = rolled_substrate_gap(s, z, sc, self.phi)
-        out = {}
-        for kind, g in (("self", np.concatenate([gx_load, gx_tail])), ("substrate", gz)):
-            k = int(np.argmin(g))
-            out[kind] = (float(g[k]), {"s": float(s[k]), "x": float(x[k]), "y": float(z[k])})
-        return out
+        return {"self": smallest(np.concatenate([gx_load, gx_tail]), s, x, z),
+                "substrate": smallest(gz, s, x, z)}
 
     def energy(self, u, n: int = 401) -> float:
         (sl, _, kal, _, _), (st, _, kat, _, _) = self._two_shapes(u, n, max(self.rtol, 1e-12))

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import ArchModel, Segment, rolled_substrate_gap, substrate_gap
+from .arch import ArchModel, Segment, rolled_substrate_gap, smallest, substrate_gap
 from .self_gap import Arm, arm_gap
 
 ENDS = ("left", "right")
@@ -289,10 +289,9 @@ class FullArch(ArchModel):
             else:
                 keep = np.ones(len(s), dtype=bool)
                 gz = substrate_gap(s, z, self.seg[end].length, th[-1])
-            k = int(np.argmin(gz))
-            if best is None or gz[k] < best[0]:
-                best = (float(gz[k]), {"s": float(self.s_e + sign * s[keep][k]),
-                                       "x": float(x[keep][k]), "y": float(z[keep][k])})
+            here = smallest(gz, self.s_e + sign * s[keep], x[keep], z[keep])
+            if best is None or here[0] < best[0]:
+                best = here
         g, w = arm_gap(arms["left"], arms["right"])
         where = {"s": [float(self.s_e - w["s_left"]), float(self.s_e + w["s_right"])],
                  "x": w["x"], "y": w["y"]}

@@ -38,7 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import ArchModel, Segment, rolled_substrate_gap, substrate_gap
+from .arch import ArchModel, Segment, rolled_substrate_gap, smallest, substrate_gap
 from .supports import slip_sign
 
 
@@ -233,12 +233,7 @@ class HalfArch(ArchModel):
         else:
             sub = np.ones(len(s), dtype=bool)
             gz = substrate_gap(s, z, 1.0, th[-1])
-        out = {}
-        for kind, g, ss, xx, zz in (("self", gx, s, xa, z), ("substrate", gz, s[sub], xa[sub],
-                                                              z[sub])):
-            k = int(np.argmin(g))
-            out[kind] = (float(g[k]), {"s": float(ss[k]), "x": float(xx[k]), "y": float(zz[k])})
-        return out
+        return {"self": smallest(gx, s, xa, z), "substrate": smallest(gz, s[sub], xa[sub], z[sub])}
 
     def energy(self, u, n: int = 401) -> float:
         """Bending energy of the whole arch, 2 * int_0^1 (kappa - phi)^2 / 2 ds (B = 1)."""

@@ -96,7 +96,7 @@ def _closest(a: Arm, b: Arm, i: int, j: int):
             if np.any(np.linalg.eigvalsh(Hf) <= 0):       # not a minimum's basin: descend
                 sf = -g[free] / max(np.abs(np.diag(Hf)).max(), 1.0)
             step[free] = sf
-        # a step no longer than a sample spacing keeps Newton local
+        # steps no longer than two sample spacings keep Newton local
         lim = 2 * max(a.s[1] - a.s[0], b.s[1] - b.s[0])
         step = np.clip(step, -lim, lim)
         sig = min(max(sig + step[0], a.s[0]), a.s[-1])
@@ -162,6 +162,11 @@ def _depth(s, p, other, idx):
     return best
 
 
+def _where(left: Arm, right: Arm, sl, sr) -> dict:
+    pos = 0.5 * (left.at(sl)[0] + right.at(sr)[0])
+    return {"s_left": float(sl), "s_right": float(sr), "x": float(pos[0]), "y": float(pos[1])}
+
+
 def arm_gap(left: Arm, right: Arm):
     """(gap, where): the signed gap between the arms (module docstring) and the
     closest or crossing pair, ``{"s_left", "s_right", "x", "y"}`` (arc lengths from
@@ -182,12 +187,8 @@ def arm_gap(left: Arm, right: Arm):
         if sl_n + sr_n >= S_NEAR:
             sl, sr, dist = sl_n, sr_n, dist_n
     else:
-        where = {"s_left": float(sl), "s_right": float(sr),
-                 "x": float(0.5 * (left.p[i, 0] + right.p[j, 0])),
-                 "y": float(0.5 * (left.p[i, 1] + right.p[j, 1]))}
-        return dist, where
-    pos = 0.5 * (left.at(sl)[0] + right.at(sr)[0])
-    where = {"s_left": float(sl), "s_right": float(sr), "x": float(pos[0]), "y": float(pos[1])}
+        return dist, _where(left, right, sl, sr)
+    where = _where(left, right, sl, sr)
     if dist > TOUCH:
         # apart at the closest pair: crossed only if they cross elsewhere
         sa, pa = _insert(left, sl)
@@ -203,9 +204,7 @@ def arm_gap(left: Arm, right: Arm):
             c = _closest(left, right, ii, jj)
             if best is None or c[2] < best[2]:
                 best = c
-        pos = 0.5 * (left.at(best[0])[0] + right.at(best[1])[0])
-        where = {"s_left": float(best[0]), "s_right": float(best[1]), "x": float(pos[0]),
-                 "y": float(pos[1])}
+        where = _where(left, right, best[0], best[1])
     else:
         # Newton has found a crossing (distance 0 to round-off)
         sa, pa, sb, pb = left.s, left.p, right.s, right.p

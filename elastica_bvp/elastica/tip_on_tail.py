@@ -64,9 +64,6 @@ class FullArchTipOnTail(FullArch):
     def symmetric_scene(self) -> bool:
         return False     # a tip on a tail is never the mirror image of itself
 
-    def is_mirror_symmetric(self, u, eps: float) -> bool:
-        return False
-
     def _rescale(self):
         f, fh, a, ang = self.f, self.fh, self.a, self.ang
         self.scale = np.array([ang, fh, f, ang, fh, f, a, ang, fh, ang, a, self.lam_scale])
@@ -98,7 +95,6 @@ class FullArchTipOnTail(FullArch):
                 pt, t = new._contact_point(v)
                 normal = np.array([-t[1], t[0]])
                 new.side = 1.0 if (np.array([x[-1], z[-1]]) - pt) @ normal > 0 else -1.0
-                new._cache = {}      # evaluated above with the default side
                 return new, v
         return None
 
@@ -108,15 +104,21 @@ class FullArchTipOnTail(FullArch):
         t = _tangent(self.other, float(u[9]))
         return float(u[8]) * self.side * np.array([-t[1], t[0]])
 
-    def _shots(self, u, rtol, method):
+    def _tail_piece(self, end, u):
+        """The end's loaded tail piece: the force on it (in the end's frame), its
+        start angle and its length. The toucher's runs from its tip, the other's
+        from the contact point."""
         F = self._push(u)
+        if end == self.toucher:
+            return (_to_frame(end, F), float(u[7]),
+                    self.seg[end].length - float(u[IDX[end]]))
+        return _to_frame(end, -F), float(u[9]), float(u[10])
+
+    def _shots(self, u, rtol, method):
         out = {}
-        for end, force, th0, ln_tail in (
-                (self.toucher, F, float(u[7]),
-                 self.seg[self.toucher].length - float(u[IDX[self.toucher]])),
-                (self.other, -F, float(u[9]), float(u[10]))):
+        for end in ENDS:
             k = IDX[end]
-            Ff = _to_frame(end, force)
+            Ff, th0, ln_tail = self._tail_piece(end, u)
             sup = self.supports[end]
             tail = self._shoot(Segment(self.phi, ln_tail, sup), [th0, Ff[0], Ff[1]], rtol,
                                method)
@@ -184,16 +186,13 @@ class FullArchTipOnTail(FullArch):
         """Per end: (s, theta, kappa, x, z) from the load point to the tip, in
         substrate coordinates."""
         rtol = rtol or max(self.rtol, 1e-10)
-        obs = self.observe(u)
-        F = self._push(u)
+        obs = self._values(u, self.rtol, None)      # no Jacobian needed here
         out = {}
         for end in ENDS:
             k = IDX[end]
             sign = 1.0 if end == "right" else -1.0
-            Ff = _to_frame(end, F if end == self.toucher else -F)
+            Ff, th0, ln_tail = self._tail_piece(end, u)
             sup, s_c, ln = self.supports[end], float(u[k]), self.seg[end].length
-            th0, ln_tail = ((float(u[7]), ln - s_c) if end == self.toucher
-                            else (float(u[9]), float(u[10])))
             nt = max(5, 2 * int(n * ln_tail / 2) + 3)
             st, tht, kat, xt, zt = Segment(self.phi, ln_tail, sup).shape(
                 [th0, Ff[0], Ff[1]], rtol, nt, self.shots)
