@@ -105,11 +105,19 @@ def cmd_run(args) -> int:
                   f"max residual {s['max_residual']:.2e} (tol {scene.tol:g}); shots: "
                   f"{c['closed']} closed form, {c['integrate']} integrated, "
                   f"{c['verify']} re-checks")
+            if "chain_points" in s:
+                bal = s["chain_settled_out_of_balance"]
+                print(f"  of these, {s['chain_points']} chain points after the dead end; "
+                      "their out-of-balance force at the waypoints <= "
+                      + ("(none settled)" if bal is None else f"{bal:.2e}")
+                      + f" (settle {scene.chain['settle']:g})")
         for e in result.events:
             # a jump whose route statics does not fix (friction_rules.py) says so
             route = ("" if e.get("path_obeys_friction", True) else
                      " (no mode pair obeys friction on the way: the route is the fallback's, "
                      "the landing admissible)")
+            # after a hand-off (solver.dead_end = "chain") the chain's events say so
+            tag = " [chain]" if e.get("model") == "chain" and scene.model != "chain" else ""
             if e["kind"] == "snap":
                 head = (f"  snap at dy = {e['dy_snap']:.8g}: P {e['P_before']:.8g} -> "
                         f"{e['P_after']:.8g}, ")
@@ -121,10 +129,15 @@ def cmd_run(args) -> int:
                             f"{', '.join(e['ends_slipping'])}")
                 else:
                     body = f"dx {_fmt_dx(e['dx_before'])} -> {_fmt_dx(e['dx_after'])}"
-                print(head + body + route)
+                print(head + body + route + tag)
+            elif e["kind"] == "handoff":
+                print(f"  handoff to the chain (N = {e['nodes']}) at dy = {e['dy']:.8g}: P = "
+                      f"{e['P']:.8g} exact, {e['P_chain']:.8g} on the chain "
+                      + ("in balance" if e["relaxed"] else
+                         f"(no balance near: out of balance by {e['balance']:.2e})"))
             else:
                 end = f" ({e['end']})" if e.get("end") and e["end"] != "both" else ""
-                print(f"  {e['kind']}{end} at dy = {e['dy']:.8g}, P = {e['P']:.8g}")
+                print(f"  {e['kind']}{end} at dy = {e['dy']:.8g}, P = {e['P']:.8g}{tag}")
         print(f"  wrote {out}/: points.csv events.json summary.json"
               + ("" if args.no_figures else " force.png shapes.png"))
     return 0 if result.success else 1

@@ -14,7 +14,8 @@ _EVENT_STYLE = {"stick_to_slip": ("o", "tab:orange"), "slip_to_stick": ("s", "ta
                 "branch_point": ("*", "tab:red"), "lift_off": ("v", "tab:gray"),
                 "substrate_contact": ("X", "k"), "self_contact": ("X", "tab:pink"),
                 "rolling_contact": ("P", "tab:olive"), "unroll": ("P", "tab:cyan"),
-                "ends_separate": ("h", "tab:pink"), "method_switch": ("x", "k")}
+                "ends_separate": ("h", "tab:pink"), "method_switch": ("x", "k"),
+                "handoff": ("d", "tab:orange")}
 
 
 def _linear_slope(scene):
@@ -48,11 +49,19 @@ def force_figure(result):
     dy, P = pts["dy"], pts["P"]
     x, y, xl, yl = dy, P, r"$\Delta_y/L$", r"$PL^2/B$"   # the paper's axes, either control
     # break the line at snaps so that jumps are drawn as jumps, not as slopes
-    cuts = [i for i, r in enumerate(pts.rows) if r.get("landing")]
-    start = 0
-    for j, c in enumerate(cuts + [len(x)]):
-        ax.plot(x[start:c], y[start:c], "-", color="tab:blue", lw=1.8,
-                label=_model_label(result) if j == 0 else None)
+    # and at a hand-off to the chain (solver.dead_end = "chain"), drawn in its own colour
+    chain = [r.get("model") == "chain" and sc.model != "chain" for r in pts.rows]
+    cuts = [i for i, r in enumerate(pts.rows) if r.get("landing")
+            or (i and chain[i] != chain[i - 1])]
+    start, labelled = 0, set()
+    for c in cuts + [len(x)]:
+        if c > start:
+            later = chain[start]
+            label = (f"discrete chain, N = {sc.chain['nodes']}, after the dead end" if later
+                     else _model_label(result))
+            ax.plot(x[start:c], y[start:c], "-", color="tab:orange" if later else "tab:blue",
+                    lw=1.8, label=None if label in labelled else label)
+            labelled.add(label)
         start = c
     for k, br in enumerate(result.unstable):
         ax.plot(br["dy"], br["P"], ":", color="0.55", lw=1.2,

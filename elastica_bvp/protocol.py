@@ -89,6 +89,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         self.steps = 0
         self.status, self.message = None, None
         self.models_used = [type(model).__name__]
+        self.leg = 1                   # the waypoint being loaded toward
         self._current = None           # the problem last being settled (for messages)
         self._last_model = None
 
@@ -184,7 +185,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         lam = 0.0
         prev_d = 0
         try:
-            for target in self.wp[1:]:
+            for self.leg, target in enumerate(self.wp[1:], start=1):
                 d = 1 if target > lam else -1
                 if prev_d and d != prev_d:
                     prob = self._restick(prob, u, "loading reversed")

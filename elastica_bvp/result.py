@@ -97,7 +97,13 @@ class Result:
 
     def summary(self) -> dict:
         res = self.points["residual"]
-        return {
+        chain = [r for r in self.points.rows if r.get("model") == "chain"]
+        handed = bool(chain) and len(chain) < len(self.points)
+        if handed:      # solver.dead_end = "chain": the exact rows' residual against tol,
+            # the chain's out-of-balance apart (a different measure, nonzero in motion)
+            res = np.array([r["residual"] for r in self.points.rows
+                            if r.get("model") != "chain"])
+        out = {
             "scene": self.scene.as_dict(),
             "model": self.model,
             "effects": self.effects,
@@ -111,6 +117,11 @@ class Result:
             "success": self.success,
             "message": self.message,
         }
+        if handed:
+            settled = [r["residual"] for r in chain if r.get("settled")]
+            out.update(chain_points=len(chain), chain_settled_out_of_balance=max(
+                settled, default=None))
+        return out
 
 
 def _jsonable(obj):

@@ -9,9 +9,11 @@ and what it left out, with why.
 """
 from __future__ import annotations
 
+from .chain.model import Chain
 from .elastica.full_arch import FullArch
 from .elastica.half_arch import HalfArch, HalfArchCollocation
 from .elastica.supports import Support
+from .handoff import DEAD_ENDS, continue_on_chain
 from .protocol import Driver
 from .result import Points, Result
 from .scene import load_scene
@@ -166,8 +168,7 @@ def run_chain(scene, progress=None) -> Result:
                   model=f"chain ({sim.chain.n} nodes, damped explicit dynamics)",
                   effects=_chain_effects(scene, sim), solver=solver,
                   wall_time=sim.wall_time,
-                  _states=[(sim.chain, z) for z in sim.states],
-                  _shape_fn=lambda st, n: (st[1].real.copy(), st[1].imag.copy()))
+                  _states=[(sim.chain, z) for z in sim.states], _shape_fn=_shape)
 
 
 def run(scene, progress=None) -> Result:
@@ -196,12 +197,40 @@ def run(scene, progress=None) -> Result:
     if "FullArch" in drv.models_used and isinstance(model, HalfArch):
         name += "; full_arch from the branch point on"
     solver = {"method": scene.method, "tol": scene.tol, "model": scene.model,
-              "follow": scene.follow,
+              "follow": scene.follow, "dead_end": scene.dead_end,
               "methods_used": sorted({r["method"] for r in drv.points}),
               "integrator_rtol": model.rtol, "steps": drv.steps,
               "shots": scene.shots, "shot_counts": dict(model.shot_counts)}
-    return Result(scene=scene, points=Points(drv.points), events=drv.events,
-                  status=drv.status, message=drv.message, model=name,
-                  effects=effects, solver=solver, wall_time=drv.wall_time,
+    rows, events, status, message = drv.points, drv.events, drv.status, drv.message
+    wall = drv.wall_time
+    if scene.dead_end == "chain" and status in DEAD_ENDS:
+        sim, handoff = continue_on_chain(scene, drv, states, progress)
+        rows, events = rows + sim.rows, events + [handoff] + sim.events
+        states = states + [(sim.chain, z) for z in sim.states]
+        status, wall = sim.status, wall + sim.wall_time
+        message = (f"{message} From dy = {handoff['dy']:.6g} on, the discrete chain "
+                   f"(N = {sim.chain.n}) followed the dynamics (solver.dead_end = 'chain'): "
+                   f"{sim.message}")
+        name += f"; chain ({sim.chain.n} nodes, damped dynamics) from dy = {handoff['dy']:.6g} on"
+        chain = _chain_effects(scene, sim)
+        effects["included"].append("at the dead end, the discrete chain: " + "; ".join(
+            chain["included"]))
+        effects["excluded"] += [f"on the chain: {e}" for e in chain["excluded"]]
+        solver.update(exact_status=drv.status, handoff_dy=handoff["dy"],
+                      chain={**scene.chain, "dt_used": sim.dt, "steps": sim.steps},
+                      methods_used=solver["methods_used"] + ["chain"])
+    elif scene.dead_end == "chain":
+        effects["excluded"].append("the chain (solver.dead_end = 'chain'): no dead end met")
+    return Result(scene=scene, points=Points(rows), events=events,
+                  status=status, message=message, model=name,
+                  effects=effects, solver=solver, wall_time=wall,
                   unstable=[Points(b) for b in drv.unstable if b],
-                  _states=states, _shape_fn=lambda st, n: st[0].shape(st[1], n))
+                  _states=states, _shape_fn=_shape)
+
+
+def _shape(state, n):
+    """(x, y) of a stored state: an exact model's (model, u), or a chain's (chain, z)."""
+    owner, q = state
+    if isinstance(owner, Chain):
+        return q.real.copy(), q.imag.copy()
+    return owner.shape(q, n)

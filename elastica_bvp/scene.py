@@ -58,6 +58,10 @@ SCHEMA = {
                      "every shot)"),
     "solver.follow": (str, "bifurcating", "at a branch point: bifurcating (switch onto the new "
                       "branch) | symmetric (stay, e.g. to reproduce the paper)"),
+    "solver.dead_end": (str, "stop", "where quasi-statics has no answer (a snap with no landing "
+                        "or no route, no regular path, a contact cycle: status -2, -4, -5): "
+                        "stop | chain (hand the last equilibrium to the discrete chain, "
+                        "[chain], and follow the rest of the path with its damped dynamics)"),
     "chain.nodes": (int, 41, "number of nodes N, odd (a node at the centre), >= 5"),
     "chain.stretch": (float, 1e4, "stretching stiffness EA L^2/B of the inter-node springs, > 0"),
     "chain.dt": (float, 0.0, "time step in L^2 sqrt(rho/B); 0: half the explicit stability limit"),
@@ -74,6 +78,7 @@ PROTOCOLS = ("quasistatic", "arclength")
 SHOTS = ("closed", "integrate")
 MODELS = ("auto", "half", "full", "chain")
 FOLLOWS = ("bifurcating", "symmetric")
+DEAD_ENDS = ("stop", "chain")
 
 
 @dataclass(frozen=True)
@@ -92,6 +97,7 @@ class Scene:
     tol: float = 1e-8
     model: str = "auto"
     follow: str = "bifurcating"
+    dead_end: str = "stop"
     shots: str = "closed"
     chain: dict = field(default_factory=dict)
     name: str = ""
@@ -209,20 +215,25 @@ def _end(f: dict, side: str) -> dict:
 
 
 def _chain(f: dict, out: dict) -> dict:
-    """The [chain] options, with defaults; only for solver.model = 'chain'."""
+    """The [chain] options, with defaults; only for solver.model = 'chain' or
+    solver.dead_end = 'chain'."""
     keys = [k for k in SCHEMA if k.startswith("chain.")]
     given = [k for k in keys if k in f]
-    if out["model"] != "chain":
+    whole = out["model"] == "chain"
+    if not whole and out["dead_end"] != "chain":
         if given:
-            raise ValueError(f"{given[0]} applies to solver.model = 'chain' only")
+            raise ValueError(f"{given[0]} applies to solver.model = 'chain' or "
+                             "solver.dead_end = 'chain' only")
         return {}
-    for key, val, why in (("load.control", "displacement", "the chain's indenter imposes "
-                           "the displacement, as in the paper"),
-                          ("load.protocol", "quasistatic", "the chain's dynamics snap by "
-                           "themselves"),
-                          ("solver.method", "auto", "the chain has its own time stepping")):
+    uses = "solver.model = 'chain'" if whole else "solver.dead_end = 'chain'"
+    checks = [("load.control", "displacement", "the chain's indenter imposes the "
+               "displacement, as in the paper"),
+              ("load.protocol", "quasistatic", "the chain's dynamics snap by themselves")]
+    if whole:
+        checks.append(("solver.method", "auto", "the chain has its own time stepping"))
+    for key, val, why in checks:
         if out[key.split(".")[1]] != val:
-            raise ValueError(f"{key} must be {val!r} with solver.model = 'chain': {why}")
+            raise ValueError(f"{key} must be {val!r} with {uses}: {why}")
     opts = {}
     for key in keys:
         typ, default, _ = SCHEMA[key]
@@ -337,6 +348,10 @@ def load_scene(src) -> Scene:
     out["model"] = _choice("solver.model", f.get("solver.model", "auto"), MODELS)
     out["follow"] = _choice("solver.follow", f.get("solver.follow", "bifurcating"), FOLLOWS)
     out["shots"] = _choice("solver.shots", f.get("solver.shots", "closed"), SHOTS)
+    out["dead_end"] = _choice("solver.dead_end", f.get("solver.dead_end", "stop"), DEAD_ENDS)
+    if out["dead_end"] == "chain" and out["model"] == "chain":
+        raise ValueError("solver.dead_end = 'chain' hands an exact run to the chain: with "
+                         "solver.model = 'chain' the whole run is on the chain already")
     sym = offset == 0.0 and out["left"] == out["right"]
     if out["model"] == "half" and not sym:
         raise ValueError("solver.model = 'half' needs a symmetric scene (load.offset = 0 and "

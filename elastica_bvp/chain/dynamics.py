@@ -108,6 +108,105 @@ class ChainRun:
         self.h = h = (1 - math.cos(phi)) / phi
         self.fscale = 0.1 * float(K_pin(phi)) * h
 
+    def configuration(self, x, y, dy, shift, reactions):
+        """The nodes laid on a continuous shape, for a hand-off from the exact solver.
+
+        ``x, y``: the shape sampled finely from s = -1 to 1 (its arc length is
+        measured along the samples); ``dy``, ``shift``: the indented point's drop and
+        horizontal displacement; ``reactions``: for each end, the substrate's force
+        on its arm (complex, global axes) and the s where it acts (the end, or a
+        rolling contact), or None for an end that carries none.
+
+        Each segment lies along the shape's chord, at the length its spring needs to
+        carry the arm's axial force (the reaction's component along it; zero on a
+        rolled tail beyond the contact): at rest length the springs would start the
+        chain with no axial force at all, a 30 % error in P at Phi = 110 deg. The
+        nodes are built outward from the indented node, placed where the indenter
+        holds it; each end node is then moved to where the chain's support puts it
+        (a fixed node at its rest place, an end on the substrate at its static
+        penetration fy / k_w), the move spread linearly along the arm. The result is
+        within O(a^2) of the shape, the chain's own discretisation error; other
+        loads (tips pushing each other) are left to the dynamics to take up.
+        """
+        ch, c, z0 = self.chain, self.c, self.z0
+        arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+        s = -1.0 + 2.0 * arc / arc[-1]
+        sn = -1.0 + np.arange(ch.n) * ch.a
+        d = np.diff(np.interp(sn, s, x) + 1j * np.interp(sn, s, y))
+        t = d / np.abs(d)
+        mid = sn[:-1] + ch.a / 2
+        tension = np.zeros(ch.n - 1)
+        for end, sign in (("left", -1.0), ("right", 1.0)):
+            if reactions.get(end) is None:
+                continue
+            R, s_at = reactions[end]
+            arm = (mid > sn[c]) if sign > 0 else (mid < sn[c])
+            arm &= sign * mid < sign * s_at
+            # the piece beyond a cut is held by the reaction alone: tension = R.t
+            # on the right arm (t toward the end), -R.t on the left one
+            tension[arm] = sign * (R.real * t[arm].real + R.imag * t[arm].imag)
+        d = t * (ch.a + tension / ch.ks)
+        z = np.empty(ch.n, dtype=complex)
+        z[c] = (z0[c].real + shift) + 1j * (z0[c].imag - dy)
+        z[c + 1:] = z[c] + np.cumsum(d[c:])
+        z[:c] = z[c] - np.cumsum(d[:c][::-1])[::-1]
+        for end, idx in self.ends.items():
+            if self.fixed[idx]:
+                target = z0[idx]
+            elif reactions.get(end) is not None and abs(reactions[end][1]) == 1.0:
+                target = z[idx].real - 1j * reactions[end][0].imag / ch.kw
+            else:
+                continue
+            arm = np.arange(c, idx + 1) if idx > c else np.arange(idx, c + 1)
+            z[arm] += (target - z[idx]) * np.abs(arm - c) / abs(idx - c)
+        z[self.fixed] = z0[self.fixed]        # a clamp's second node keeps its angle too
+        return z
+
+    def relax(self, z, dy, tol: float = 1e-9, iters: int = 25):
+        """The chain's static balance near z at the drop dy, by Newton's method: the
+        indented node held (its x free under a free indenter), fixed nodes fixed,
+        nodes pressing on a friction substrate stuck where they are, every other
+        coordinate free. The springs are stiff (EA / a), so a shape laid on the
+        chain to O(a^2) is out of balance by O(EA a): it must be relaxed before the
+        dynamics start, or they start with a jolt. Returns (z, the relative
+        out-of-balance force, converged); z as given if Newton does not converge
+        (the chain then has no balance near z: its own fold came earlier)."""
+        n = self.chain.n
+        fix = np.concatenate([self.fixed.copy(), self.fixed.copy()])
+        fix[n + self.c] = True
+        fix[self.c] |= not self.free_x
+        fix[:n] |= (z.imag <= 0.0) & (self.mu > 0.0)
+        free = ~fix
+        zeros = np.zeros(n, dtype=complex)
+        base = np.concatenate([z.real, z.imag])
+
+        def balance(q):
+            w = base.copy()
+            w[free] = q
+            zz = w[:n] + 1j * w[n:]
+            self._skip = 0                 # evaluate the self-contact every time
+            F = self._forces(zz, zeros)[0]
+            return np.concatenate([F.real, F.imag])[free], zz
+
+        q = base[free].copy()
+        scale = self.fscale
+        r, zz = balance(q)
+        h = 1e-7 * self.chain.a
+        for _ in range(iters):
+            if np.max(np.abs(r)) < tol * scale:
+                return zz, float(np.max(np.abs(r)) / scale), True
+            J = np.empty((len(q), len(q)))
+            for k in range(len(q)):
+                dq = q.copy()
+                dq[k] += h
+                J[:, k] = (balance(dq)[0] - r) / h
+            try:
+                q = q - np.linalg.solve(J, r)
+            except np.linalg.LinAlgError:
+                break
+            r, zz = balance(q)
+        return z, float(np.max(np.abs(balance(base[free])[0])) / scale), False
+
     # -- one batch of steps ----------------------------------------------------------
     def _forces(self, z, v):
         ch = self.chain
@@ -279,10 +378,16 @@ class ChainRun:
             self._event("self_contact", o, distance=o["dmin"], followed=True)
 
     # -- the protocol ----------------------------------------------------------------
-    def run(self):
+    def run(self, start=None):
+        """Follow the scene's path from the stress-free chain; or, with ``start`` =
+        (z, dy, path), from the configuration z at rest at dy along ``path`` (its
+        first waypoint dy): a hand-off from the exact solver (handoff.py)."""
         t0 = time.perf_counter()
-        path = list(self.scene.path)
-        z, v, dy = self.z0.copy(), np.zeros(self.chain.n, dtype=complex), 0.0
+        if start is None:
+            z, dy, path = self.z0.copy(), 0.0, list(self.scene.path)
+        else:
+            z, dy, path = np.array(start[0], dtype=complex), float(start[1]), list(start[2])
+        v = np.zeros(self.chain.n, dtype=complex)
         self._last = (np.zeros(self.chain.n, complex), np.zeros(self.chain.n),
                       np.zeros(self.chain.n), None)
         z, v, dy = self._step(z, v, dy, 0.0, 1)

@@ -1,0 +1,159 @@
+"""solver.dead_end = "chain": where quasi-statics has no answer, the run hands its last
+equilibrium to the discrete chain and follows the rest of the path dynamically.
+
+Checked against independent sources: the chain's own dynamics (the hand-off's
+relaxed state is the state the chain reaches by itself), the exact elastica (the
+chain's force within its discretisation error), and Amontons-Coulomb at every
+settled chain state."""
+import math
+
+import numpy as np
+import pytest
+
+from elastica_bvp import load_scene, run
+from elastica_bvp.chain.dynamics import ChainRun, Options
+from elastica_bvp.handoff import _reactions
+
+PHI = 110.0
+# the seed-1 free-indenter dead end: the near end slips first (mu below its peak
+# |fx/fy| = 0.390), the jump ends with both ends slipping, no landing (-2)
+DEAD = {"arch": {"phi_deg": PHI}, "ends": {"support": "friction", "mu": 0.38},
+        "load": {"path": [0.0, 0.11], "offset": 0.077, "indenter": "free"}}
+
+
+def test_the_relaxed_hand_off_is_the_state_the_chain_reaches_by_itself():
+    """Lay a 21-node chain on the exact shape of a pinned, off-centre arch and relax it:
+    it must be the equilibrium the chain's own damped dynamics settle to at that dy,
+    to the settle tolerance, however differently it was reached."""
+    n, settle = 21, 1e-8
+    offset = 0.1 * math.radians(PHI)          # s_e = 0.1: on a node of the 21-node chain
+    exact = {"arch": {"phi_deg": PHI}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.05], "offset": offset}}
+    r = run(exact)
+    assert r.status == 0
+    chained = dict(exact, solver={"model": "chain"},
+                   chain={"nodes": n, "settle": settle, "damping": 4.0})
+    dyn = run(chained)
+    assert dyn.status == 0 and dyn.points.rows[-1]["settled"]
+    scene = load_scene(chained)
+    sim = ChainRun(scene, Options(**scene.chain))
+    assert abs(sim.s_c - scene.s_e) < 1e-12
+    row = r.points.rows[-1]
+    model, u = r._states[-1]
+    x, y = model.shape(u, 2001)
+    z = sim.configuration(x, y, row["dy"], row["x_p"] - r.points.rows[0]["x_p"],
+                          _reactions(scene, row))
+    z, balance, relaxed = sim.relax(z, row["dy"])
+    assert relaxed and balance < 1e-9
+    z_dyn = dyn._states[-1][1]
+    P = dyn.points.rows[-1]["P"]
+    # the settled state is out of balance by at most settle (relative to max(P, the
+    # force scale)); through the arch's softest stiffness, of order its own P / dy,
+    # that is a position error of settle max(P, fscale) dy / P
+    assert np.max(np.abs(z - z_dyn)) < settle * max(P, sim.fscale) * row["dy"] / P
+    F = sim._forces(z, np.zeros(n, dtype=complex))[0]
+    assert F[sim.c].imag == pytest.approx(P, rel=1e-5)
+
+
+def test_the_chain_laid_on_the_exact_shape_converges_to_the_exact_elastica():
+    """Relaxed at N = 41 and 81 with stiff springs (EA = 1e6), the chain's force
+    extrapolates (Richardson, O(a^2)) to the exact P: what is left is the finite
+    stretching, 0.43 % at EA = 1e4 (the same extrapolation), so 4e-5 here."""
+    offset = 0.1 * math.radians(PHI)
+    exact = {"arch": {"phi_deg": PHI}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.05], "offset": offset}}
+    r = run(exact)
+    row = r.points.rows[-1]
+    model, u = r._states[-1]
+    x, y = model.shape(u, 4001)
+    P = {}
+    for n in (41, 81):
+        scene = load_scene(dict(exact, solver={"model": "chain"},
+                                chain={"nodes": n, "stretch": 1e6}))
+        sim = ChainRun(scene, Options(**scene.chain))
+        z = sim.configuration(x, y, row["dy"], row["x_p"] - r.points.rows[0]["x_p"],
+                              _reactions(scene, row))
+        z, balance, relaxed = sim.relax(z, row["dy"])
+        assert relaxed
+        P[n] = sim._forces(z, np.zeros(n, dtype=complex))[0][sim.c].imag
+    assert abs(P[81] / row["P"] - 1) > 1e-3          # the chain alone is further off
+    assert (4 * P[81] - P[41]) / 3 == pytest.approx(row["P"], rel=2e-4)
+
+
+@pytest.fixture(scope="module")
+def handed():
+    return run(dict(DEAD, solver={"dead_end": "chain"}, chain={"nodes": 51}))
+
+
+def test_a_dead_end_is_handed_to_the_chain_and_the_path_completes(handed):
+    stop = run(DEAD)
+    assert stop.status == -2
+    r = handed
+    assert r.status == 0 and r.solver["exact_status"] == -2
+    assert "solver.dead_end = 'chain'" in r.message and stop.message in r.message
+    rows = r.points.rows
+    k = len(stop.points)
+    # the exact part is the stopped run's, row for row; everything after is the chain's
+    assert [row["P"] for row in rows[:k]] == pytest.approx(list(stop.points["P"]), rel=1e-12)
+    assert all(row["model"] != "chain" for row in rows[:k])
+    assert all(row["model"] == "chain" for row in rows[k:]) and len(rows) > k
+    assert max(row["residual"] for row in rows[:k]) <= r.scene.tol
+    (h,) = [e for e in r.events if e["kind"] == "handoff"]
+    assert h["dy"] == rows[k - 1]["dy"] and h["exact_status"] == -2 and h["relaxed"]
+    # the chain starts within its discretisation error of the exact state (N = 51)
+    assert h["P_chain"] == pytest.approx(h["P"], rel=0.02)
+    assert rows[-1]["dy"] == pytest.approx(0.11) and rows[-1]["settled"]
+    assert rows[-1]["residual"] < r.scene.chain["settle"]
+    assert all(e["model"] == "chain" for e in r.events[r.events.index(h) + 1:])
+    s = r.summary()
+    assert s["chain_points"] == len(rows) - k and s["max_residual"] <= r.scene.tol
+    assert r.solver["handoff_dy"] == h["dy"] and "chain" in r.solver["methods_used"]
+    assert any("at the dead end, the discrete chain" in e for e in r.effects["included"])
+
+
+def test_every_settled_chain_state_after_the_hand_off_obeys_friction(handed):
+    mu = DEAD["ends"]["mu"]
+    settled = [row for row in handed.points.rows if row.get("settled")]
+    assert settled
+    for row in settled:
+        for end in ("left", "right"):
+            assert row[f"fy_{end}"] > 0
+            # a settled end is at rest: static friction must hold it
+            assert abs(row[f"fx_{end}"]) <= mu * row[f"fy_{end}"] * (1 + 1e-3)
+
+
+def test_the_shapes_and_figures_of_a_handed_run(handed, tmp_path):
+    from elastica_bvp.result import write_outputs
+    x, y = handed.shapes(0.11)
+    assert len(x) == 51 and abs(y[0]) < 1e-3 and abs(y[-1]) < 1e-3
+    x0, _ = handed.shapes(0.05)
+    assert len(x0) > 51          # an exact state, sampled
+    out = write_outputs(handed, tmp_path / "out")
+    assert (out / "force.png").stat().st_size > 0
+
+
+def test_a_run_without_a_dead_end_is_unchanged_and_says_the_chain_was_not_used():
+    sc = {"arch": {"phi_deg": PHI}, "ends": {"support": "friction", "mu": 0.4},
+          "load": {"path": [0.0, 0.05]}}
+    a, b = run(sc), run(dict(sc, solver={"dead_end": "chain"}))
+    assert a.status == b.status == 0
+    assert list(b.points["P"]) == list(a.points["P"])
+    assert any("no dead end met" in e for e in b.effects["excluded"])
+    assert "chain_points" not in b.summary()
+
+
+@pytest.mark.parametrize("extra, key", [
+    ({"solver": {"dead_end": "dynamics"}}, "solver.dead_end"),
+    ({"chain": {"nodes": 51}}, "chain.nodes"),
+    ({"solver": {"dead_end": "chain", "model": "chain"}}, "solver.dead_end"),
+    ({"solver": {"dead_end": "chain"}, "load": {"path": [0.0, 5.0], "control": "force"}},
+     "load.control"),
+    ({"solver": {"dead_end": "chain"}, "load": {"path": [0.0, 0.1], "protocol": "arclength"}},
+     "load.protocol"),
+])
+def test_dead_end_options_are_checked(extra, key):
+    sc = {"arch": {"phi_deg": PHI}, "ends": {"support": "friction", "mu": 0.4},
+          "load": {"path": [0.0, 0.1]}}
+    sc.update(extra)
+    with pytest.raises(ValueError, match=key.replace(".", r"\.")):
+        load_scene(sc)
