@@ -132,6 +132,12 @@ def test_examples_run_coarse(path):
         assert settled.any() and max(r.points["residual"][settled]) <= 1e-5
         return
     raw.setdefault("solver", {})["tol"] = 1e-5      # coarse: the examples must run, fast
+    if raw["solver"].get("dead_end") == "chain":
+        # just past the hand-off (dy = 0.088): the whole example takes ~25 s
+        raw["load"]["path"] = [0.0, 0.095]
     r = run(raw)
     assert r.success, r.message
-    assert max(r.points["residual"]) <= 1e-5
+    # the exact rows against tol (a hand-off's chain rows have their own measure)
+    assert r.summary()["max_residual"] <= 1e-5
+    if raw["solver"].get("dead_end") == "chain":
+        assert r.solver["exact_status"] < 0 and r.points.rows[-1]["settled"]
