@@ -8,10 +8,10 @@ With ``solver.dead_end = "chain"`` the run hands its last equilibrium to the
 paper's discrete chain and follows the rest of the loading path with the
 chain's damped dynamics ([chain] options, chain/dynamics.py).
 
-The hand-off: the chain's nodes are laid on the exact shape, each spring at the
-length that carries its arm's axial force (``ChainRun.configuration``), and the
-chain's own static balance is then found from there by Newton's method, with
-every stuck end held where it stands (``ChainRun.relax``). The chain thus starts
+The hand-off: the chain's nodes are laid on the exact shape, its ends where the
+exact ends stand (``ChainRun.configuration``), and the chain's own static balance
+is then found from there by Newton's method, with every stuck end held where it
+stands (``ChainRun.relax``). The chain thus starts
 at rest, in balance, within its discretisation error (O(a^2)) of the exact
 state; the dynamics decide from there. The rows after the hand-off are chain
 rows (``model = "chain"``), with the chain's evidence: the out-of-balance force
@@ -26,20 +26,14 @@ DEAD_ENDS = (-2, -4, -5)
 SHAPE_SAMPLES = 2001        # per arm: the shape's linear interpolation is then ~1e-8 off
 
 
-def _reactions(scene, row):
-    """For each end, the substrate's force on its arm (complex, global axes) and the
-    s in [-1, 1] where it acts (the end, or a rolling contact); None where the end
-    carries none (lifted)."""
+def _standing(row):
+    """For each end that stands on the substrate, its (dx, fy); None for a lifted end
+    or one whose tail has rolled (its tip is in the air)."""
     out = {}
-    for end, sign in (("left", -1.0), ("right", 1.0)):
-        fx, fy = row[f"fx_{end}"], row[f"fy_{end}"]
-        if fy <= 0.0:
-            out[end] = None
-            continue
-        ln = row.get(f"s_contact_{end}", row.get("s_contact"))
-        s_at = sign if ln is None else (scene.s_e + sign * ln if f"s_contact_{end}" in row
-                                        else sign * ln)
-        out[end] = (sign * fx + 1j * fy, float(s_at))
+    for end in ("left", "right"):
+        rolled = f"s_contact_{end}" in row or "s_contact" in row
+        out[end] = None if rolled or row[f"fy_{end}"] <= 0.0 else (row[f"dx_{end}"],
+                                                                   row[f"fy_{end}"])
     return out
 
 
@@ -54,7 +48,7 @@ def continue_on_chain(scene, drv, states, progress=None):
     sim = ChainRun(scene, Options(**scene.chain), progress=progress)
     x, y = model.shape(u, SHAPE_SAMPLES)
     z = sim.configuration(x, y, row["dy"], row["x_p"] - drv.points[0]["x_p"],
-                          _reactions(scene, row))
+                          _standing(row))
     z, balance, relaxed = sim.relax(z, row["dy"])
     path = [row["dy"]] + list(drv.wp[drv.leg:])
     sim.run(start=(z, row["dy"], path))

@@ -95,7 +95,8 @@ def test_chain_snaps_near_the_exact_snap():
 
 
 def test_chain_keys_need_the_chain_model():
-    with pytest.raises(ValueError, match="chain.nodes applies to solver.model = 'chain' only"):
+    with pytest.raises(ValueError, match="chain.nodes applies to solver.model = 'chain' or "
+                                         "solver.dead_end = 'chain' only"):
         load_scene({"arch": {"phi_deg": 90}, "ends": {"support": "pinned"},
                     "chain": {"nodes": 21}})
     with pytest.raises(ValueError, match="load.control must be 'displacement'"):

@@ -12,7 +12,7 @@ import pytest
 
 from elastica_bvp import load_scene, run
 from elastica_bvp.chain.dynamics import ChainRun, Options
-from elastica_bvp.handoff import _reactions
+from elastica_bvp.handoff import _standing
 
 PHI = 110.0
 # the seed-1 free-indenter dead end: the near end slips first (mu below its peak
@@ -42,7 +42,7 @@ def test_the_relaxed_hand_off_is_the_state_the_chain_reaches_by_itself():
     model, u = r._states[-1]
     x, y = model.shape(u, 2001)
     z = sim.configuration(x, y, row["dy"], row["x_p"] - r.points.rows[0]["x_p"],
-                          _reactions(scene, row))
+                          _standing(row))
     z, balance, relaxed = sim.relax(z, row["dy"])
     assert relaxed and balance < 1e-9
     z_dyn = dyn._states[-1][1]
@@ -72,7 +72,7 @@ def test_the_chain_laid_on_the_exact_shape_converges_to_the_exact_elastica():
                                 chain={"nodes": n, "stretch": 1e6}))
         sim = ChainRun(scene, Options(**scene.chain))
         z = sim.configuration(x, y, row["dy"], row["x_p"] - r.points.rows[0]["x_p"],
-                              _reactions(scene, row))
+                              _standing(row))
         z, balance, relaxed = sim.relax(z, row["dy"])
         assert relaxed
         P[n] = sim._forces(z, np.zeros(n, dtype=complex))[0][sim.c].imag

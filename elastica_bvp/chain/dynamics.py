@@ -108,53 +108,39 @@ class ChainRun:
         self.h = h = (1 - math.cos(phi)) / phi
         self.fscale = 0.1 * float(K_pin(phi)) * h
 
-    def configuration(self, x, y, dy, shift, reactions):
-        """The nodes laid on a continuous shape, for a hand-off from the exact solver.
+    def configuration(self, x, y, dy, shift, standing):
+        """The nodes laid on a continuous shape: the start of a hand-off from the
+        exact solver, to be relaxed (``relax``).
 
         ``x, y``: the shape sampled finely from s = -1 to 1 (its arc length is
         measured along the samples); ``dy``, ``shift``: the indented point's drop and
-        horizontal displacement; ``reactions``: for each end, the substrate's force
-        on its arm (complex, global axes) and the s where it acts (the end, or a
-        rolling contact), or None for an end that carries none.
+        horizontal displacement; ``standing``: for each end that stands on the
+        substrate, its (dx, fy), else None (a lifted end, a rolled tip).
 
-        Each segment lies along the shape's chord, at the length its spring needs to
-        carry the arm's axial force (the reaction's component along it; zero on a
-        rolled tail beyond the contact): at rest length the springs would start the
-        chain with no axial force at all, a 30 % error in P at Phi = 110 deg. The
-        nodes are built outward from the indented node, placed where the indenter
-        holds it; each end node is then moved to where the chain's support puts it
-        (a fixed node at its rest place, an end on the substrate at its static
-        penetration fy / k_w), the move spread linearly along the arm. The result is
-        within O(a^2) of the shape, the chain's own discretisation error; other
-        loads (tips pushing each other) are left to the dynamics to take up.
+        Each segment, of rest length a, lies along the shape's chord; the nodes are
+        built outward from the indented node, placed where the indenter holds it.
+        Each end node is then moved to where the chain's support puts it: a fixed
+        node to its rest place, a standing end to its dx and its static penetration
+        fy / k_w, the move spread linearly along the arm. So the ends keep the
+        exact dx, and the rest is within O(a^2) of the shape.
         """
         ch, c, z0 = self.chain, self.c, self.z0
         arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
         s = -1.0 + 2.0 * arc / arc[-1]
         sn = -1.0 + np.arange(ch.n) * ch.a
         d = np.diff(np.interp(sn, s, x) + 1j * np.interp(sn, s, y))
-        t = d / np.abs(d)
-        mid = sn[:-1] + ch.a / 2
-        tension = np.zeros(ch.n - 1)
-        for end, sign in (("left", -1.0), ("right", 1.0)):
-            if reactions.get(end) is None:
-                continue
-            R, s_at = reactions[end]
-            arm = (mid > sn[c]) if sign > 0 else (mid < sn[c])
-            arm &= sign * mid < sign * s_at
-            # the piece beyond a cut is held by the reaction alone: tension = R.t
-            # on the right arm (t toward the end), -R.t on the left one
-            tension[arm] = sign * (R.real * t[arm].real + R.imag * t[arm].imag)
-        d = t * (ch.a + tension / ch.ks)
+        d *= ch.a / np.abs(d)
         z = np.empty(ch.n, dtype=complex)
         z[c] = (z0[c].real + shift) + 1j * (z0[c].imag - dy)
         z[c + 1:] = z[c] + np.cumsum(d[c:])
         z[:c] = z[c] - np.cumsum(d[:c][::-1])[::-1]
         for end, idx in self.ends.items():
+            out = 1.0 if idx > c else -1.0
             if self.fixed[idx]:
                 target = z0[idx]
-            elif reactions.get(end) is not None and abs(reactions[end][1]) == 1.0:
-                target = z[idx].real - 1j * reactions[end][0].imag / ch.kw
+            elif standing.get(end) is not None:
+                dx, fy = standing[end]
+                target = (z0[idx].real + out * dx) - 1j * fy / ch.kw
             else:
                 continue
             arm = np.arange(c, idx + 1) if idx > c else np.arange(idx, c + 1)
@@ -166,9 +152,9 @@ class ChainRun:
         """The chain's static balance near z at the drop dy, by Newton's method: the
         indented node held (its x free under a free indenter), fixed nodes fixed,
         nodes pressing on a friction substrate stuck where they are, every other
-        coordinate free. The springs are stiff (EA / a), so a shape laid on the
-        chain to O(a^2) is out of balance by O(EA a): it must be relaxed before the
-        dynamics start, or they start with a jolt. Returns (z, the relative
+        coordinate free. The springs are stiff (EA / a): a shape laid on the chain
+        to O(a^2), its springs at rest length, starts some 30 % off in P at Phi =
+        110 deg, and the dynamics would start with a jolt that can slip the ends. Returns (z, the relative
         out-of-balance force, converged); z as given if Newton does not converge
         (the chain then has no balance near z: its own fold came earlier)."""
         n = self.chain.n
