@@ -11,9 +11,9 @@ chain's damped dynamics ([chain] options, chain/dynamics.py).
 The hand-off: the chain's nodes are laid on the exact shape, its ends where the
 exact ends stand (``ChainRun.configuration``), and the chain's own static balance
 is then found from there by Newton's method, with every stuck end held where it
-stands (``ChainRun.relax``). The chain thus starts
-at rest, in balance, within its discretisation error (O(a^2)) of the exact
-state; the dynamics decide from there. The rows after the hand-off are chain
+stands (``ChainRun.relax``). The chain thus starts at rest, in balance, within
+its discretisation error (O(a^2)) of the exact state; the dynamics decide from
+there. The rows after the hand-off are chain
 rows (``model = "chain"``), with the chain's evidence: the out-of-balance force
 as ``residual``, and ``ke``. One-way: the run does not return to the exact
 model.
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 
 # the statuses that only dynamics can resolve (protocol.TERMINATION_MESSAGES)
-DEAD_ENDS = (-2, -4, -5)
+DYNAMICS_ONLY = (-2, -4, -5)
 SHAPE_SAMPLES = 2001        # per arm: the shape's linear interpolation is then ~1e-8 off
 
 

@@ -13,7 +13,7 @@ from .chain.model import Chain
 from .elastica.full_arch import FullArch
 from .elastica.half_arch import HalfArch, HalfArchCollocation
 from .elastica.supports import Support
-from .handoff import DEAD_ENDS, continue_on_chain
+from .handoff import DYNAMICS_ONLY, continue_on_chain
 from .protocol import Driver
 from .result import Points, Result
 from .scene import load_scene
@@ -203,7 +203,7 @@ def run(scene, progress=None) -> Result:
               "shots": scene.shots, "shot_counts": dict(model.shot_counts)}
     rows, events, status, message = drv.points, drv.events, drv.status, drv.message
     wall = drv.wall_time
-    if scene.dead_end == "chain" and status in DEAD_ENDS:
+    if scene.dead_end == "chain" and status in DYNAMICS_ONLY:
         sim, handoff = continue_on_chain(scene, drv, states, progress)
         rows, events = rows + sim.rows, events + [handoff] + sim.events
         states = states + [(sim.chain, z) for z in sim.states]

@@ -154,11 +154,12 @@ class ChainRun:
         nodes pressing on a friction substrate stuck where they are, every other
         coordinate free. The springs are stiff (EA / a): a shape laid on the chain
         to O(a^2), its springs at rest length, starts some 30 % off in P at Phi =
-        110 deg, and the dynamics would start with a jolt that can slip the ends. Returns (z, the relative
-        out-of-balance force, converged); z as given if Newton does not converge
-        (the chain then has no balance near z: its own fold came earlier)."""
+        110 deg, and the dynamics would start with a jolt that can slip the ends.
+        Returns (z, the relative out-of-balance force, converged); z as given if
+        Newton does not converge (the chain then has no balance near z: its own
+        fold came earlier)."""
         n = self.chain.n
-        fix = np.concatenate([self.fixed.copy(), self.fixed.copy()])
+        fix = np.concatenate([self.fixed, self.fixed])
         fix[n + self.c] = True
         fix[self.c] |= not self.free_x
         fix[:n] |= (z.imag <= 0.0) & (self.mu > 0.0)
@@ -177,6 +178,7 @@ class ChainRun:
         q = base[free].copy()
         scale = self.fscale
         r, zz = balance(q)
+        r0 = float(np.max(np.abs(r)) / scale)
         h = 1e-7 * self.chain.a
         for _ in range(iters):
             if np.max(np.abs(r)) < tol * scale:
@@ -191,7 +193,7 @@ class ChainRun:
             except np.linalg.LinAlgError:
                 break
             r, zz = balance(q)
-        return z, float(np.max(np.abs(balance(base[free])[0])) / scale), False
+        return z, r0, False
 
     # -- one batch of steps ----------------------------------------------------------
     def _forces(self, z, v):
