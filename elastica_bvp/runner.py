@@ -208,9 +208,13 @@ def run(scene, progress=None) -> Result:
         rows, events = rows + sim.rows, events + [handoff] + sim.events
         states = states + [(sim.chain, z) for z in sim.states]
         status, wall = sim.status, wall + sim.wall_time
+        # unrelaxed, the chain starts with a jolt: its first rows are not a continuation
+        start = ("" if handoff["relaxed"] else
+                 f", starting out of balance by {handoff['balance']:.2e} of the force scale "
+                 f"(the hand-off found no balance of the chain near the exact state)")
         message = (f"{message} From dy = {handoff['dy']:.6g} on, the discrete chain "
-                   f"(N = {sim.chain.n}) followed the dynamics (solver.dead_end = 'chain'): "
-                   f"{sim.message}")
+                   f"(N = {sim.chain.n}) followed the dynamics (solver.dead_end = 'chain')"
+                   f"{start}: {sim.message}")
         name += f"; chain ({sim.chain.n} nodes, damped dynamics) from dy = {handoff['dy']:.6g} on"
         chain = _chain_effects(scene, sim)
         effects["included"].append("at the dead end, the discrete chain: " + "; ".join(

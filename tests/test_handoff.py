@@ -55,10 +55,13 @@ def test_the_relaxed_hand_off_is_the_state_the_chain_reaches_by_itself():
     assert F[sim.c].imag == pytest.approx(P, rel=1e-5)
 
 
-def test_the_chain_laid_on_the_exact_shape_converges_to_the_exact_elastica():
+@pytest.mark.parametrize("stretch", [1e6, 1e8])
+def test_the_chain_laid_on_the_exact_shape_converges_to_the_exact_elastica(stretch):
     """Relaxed at N = 41 and 81 with stiff springs (EA = 1e6), the chain's force
     extrapolates (Richardson, O(a^2)) to the exact P: what is left is the finite
-    stretching, 0.43 % at EA = 1e4 (the same extrapolation), so 4e-5 here."""
+    stretching, 0.43 % at EA = 1e4 (the same extrapolation), so 4e-5 here, and
+    the O(a^4) remainder. At EA = 1e8 the forces are rounded to ~1e-8 of P, above
+    relax's own tol: Newton stops at that floor instead of failing."""
     offset = 0.1 * math.radians(PHI)
     exact = {"arch": {"phi_deg": PHI}, "ends": {"support": "pinned"},
              "load": {"path": [0.0, 0.05], "offset": offset}}
@@ -69,7 +72,7 @@ def test_the_chain_laid_on_the_exact_shape_converges_to_the_exact_elastica():
     P = {}
     for n in (41, 81):
         scene = load_scene(dict(exact, solver={"model": "chain"},
-                                chain={"nodes": n, "stretch": 1e6}))
+                                chain={"nodes": n, "stretch": stretch}))
         sim = ChainRun(scene, Options(**scene.chain))
         z = sim.configuration(x, y, row["dy"], row["x_p"] - r.points.rows[0]["x_p"],
                               _standing(row))
@@ -130,6 +133,23 @@ def test_the_shapes_and_figures_of_a_handed_run(handed, tmp_path):
     assert len(x0) > 51          # an exact state, sampled
     out = write_outputs(handed, tmp_path / "out")
     assert (out / "force.png").stat().st_size > 0
+
+
+def test_a_hand_off_without_balance_says_so(monkeypatch):
+    """If Newton finds no balance of the chain near the exact state (here: it is given
+    no iterations), the chain starts from the laid-on shape, and the event, the run's
+    message and the CLI say by how much it is out of balance."""
+    import functools
+    monkeypatch.setattr(ChainRun, "relax", functools.partialmethod(ChainRun.relax, iters=0))
+    r = run(dict(DEAD, solver={"dead_end": "chain"}, chain={"nodes": 21}))
+    (h,) = [e for e in r.events if e["kind"] == "handoff"]
+    assert not h["relaxed"]
+    # the laid-on chain (springs at rest length, ends moved) is far from balance
+    assert h["balance"] > 1e-2
+    assert f"starting out of balance by {h['balance']:.2e}" in r.message
+    # the chain still settles at the waypoints, with its own evidence
+    assert r.status == 0 and r.points.rows[-1]["settled"]
+    assert r.points.rows[-1]["residual"] < r.scene.chain["settle"]
 
 
 def test_a_run_without_a_dead_end_is_unchanged_and_says_the_chain_was_not_used():

@@ -177,6 +177,10 @@ class ChainRun:
 
         q = base[free].copy()
         scale = self.fscale
+        # the forces' rounding floor: a spring's tension k_s (1 - a/l) u is rounded to
+        # about eps k_s a = eps EA, so with stiff springs (EA = 1e8: 1e-8 relative)
+        # Newton cannot reach a tol below a few times that
+        tol = max(tol, 64.0 * np.finfo(float).eps * self.chain.ks * self.chain.a / scale)
         r, zz = balance(q)
         r0 = float(np.max(np.abs(r)) / scale)
         h = 1e-7 * self.chain.a
