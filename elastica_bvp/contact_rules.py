@@ -10,7 +10,10 @@ turns into what (COCO's "one segment per mode"):
 * touching -> rolling (``ends_separate``): the tips' push returns to zero and
   the free tails move apart; if they would overlap instead, the run stops;
 * touching -> tip on the axis (``unroll``, at_axis): released, the contact
-  rolls back to the tips while they still touch.
+  rolls back to the tips while they still touch;
+* hinge -> pressed (``end_pressed``): a pinned end's tangent reaches the
+  substrate, which then holds it there with a reaction moment;
+* pressed -> hinge (``end_released``): that moment returns to zero.
 
 A transition that repeats one made at the same point is a dead end (no
 geometry's path leads on); the run stops with status -5 (``_transition_cycle``).
@@ -48,6 +51,11 @@ def describe_contact(kind, prob, where) -> str:
         pm = "+-" if prob.symmetric else ""
         s_txt = f"s = {pm}{abs(s) if pm else s:.4g}"
         if abs(abs(s) - 1.0) <= 1e-12:
+            end = "right" if prob.symmetric or s > 0 else "left"
+            if getattr(prob, "pressed", False) or end in getattr(prob, "pressed_ends", ()):
+                # kappa_end -> 0 at a pressed hinge (half_arch.py)
+                return (f"Beside the pressed hinge ({s_txt}) the rod comes down onto the "
+                        f"substrate {at}: it would lie along it.")
             return (f"The tangent at the end ({s_txt}) comes down to the substrate {at}: the "
                     "rod beside the end would touch it.")
         return f"The arch touches the substrate at {s_txt} {at}."
@@ -76,8 +84,17 @@ class ContactRules:
             return ("right",) if getattr(prob, "rolling", False) else ()
         return tuple(e for e in prob.ends if e in prob.rolling_ends)
 
+    @staticmethod
+    def _pressed_ends(prob):
+        if prob.symmetric:
+            return ("right",) if getattr(prob, "pressed", False) else ()
+        return tuple(e for e in prob.ends if e in getattr(prob, "pressed_ends", ()))
+
     def _contact_events(self, prob):
         ev = []
+        for end in self._pressed_ends(prob):
+            # the reaction moment returns to zero: the hinge turns freely again
+            ev.append(Event(f"unpress:{end}", lambda u, t, e=end: prob.press_margin(u, e), -1))
         for end in self._rolling_ends(prob):
             # the contact has rolled back to the tip: the end lifts its tail again
             ev.append(Event(f"unroll:{end}", lambda u, t, e=end: prob.unroll_margin(u, e), -1))
@@ -96,6 +113,20 @@ class ContactRules:
             if end in self._rolling_ends(prob) or not prob.can_roll(end):
                 continue
             if abs(math.sin(obs[f"theta_end_{end}"])) <= max(1e-6, 100 * self.tol):
+                return end
+        return None
+
+    def _end_presses(self, prob, u):
+        """The hinged end whose tangent itself comes down to the substrate, turned
+        inward (theta_end = pi), if the model can press it; else None."""
+        if not hasattr(prob, "can_press"):
+            return None
+        obs = prob.observe(u)
+        for end in prob.ends:
+            if end in self._pressed_ends(prob) or not prob.can_press(end):
+                continue
+            th = obs[f"theta_end_{end}"]
+            if abs(math.sin(th)) <= max(1e-6, 100 * self.tol) and math.cos(th) < 0:
                 return end
         return None
 
@@ -200,6 +231,17 @@ class ContactRules:
                 prob, u = prob.switch_rolling(u, landing)
                 self._event("rolling_contact", prob, u, end=landing)
                 landing = self._tip_lands(prob, u)
+            return prob, u, None, False
+        pressing = self._end_presses(prob, u) if kind == "substrate_contact" else None
+        if pressing:
+            while pressing:        # both ends of a symmetric full arch together
+                prob, u = prob.switch_pressed(u, pressing)
+                self._event("end_pressed", prob, u, end=pressing)
+                pressing = self._end_presses(prob, u)
+            return prob, u, None, False
+        if kind == "unpress":
+            prob, u = prob.switch_pressed(u, end)
+            self._event("end_released", prob, u, end=end)
             return prob, u, None, False
         if kind == "unroll":
             if isinstance(prob, HalfArchEndsTouching):

@@ -115,6 +115,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             for k in ("fx", "fy", "dx"):
                 row[f"{k}_{end}"] = obs[f"{k}_{end}"]
             row[f"state_{end}"] = state_name(prob.modes[src], prob.supports[src].kind)
+            if getattr(prob, "pressed", False) or src in getattr(prob, "pressed_ends", ()):
+                row[f"state_{end}"] = "pressed"      # a hinge held at theta = pi
         row["state"] = row["state_right"]
         for key in ("s_contact", "s_contact_left", "s_contact_right", "N_tips", "N_contact"):
             if key in obs:          # only where the geometry has them (rolling, touching)
@@ -263,7 +265,9 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 except ContinuationError:
                     if not (self.fallback and prob.method == "shooting"
                             and hasattr(prob, "as_collocation")
-                            and not getattr(prob, "rolling", False)):
+                            and not getattr(prob, "rolling", False)
+                            and not getattr(prob, "pressed", False)
+                            and not getattr(prob, "pressed_ends", ())):
                         raise
                     # solver.method = "auto": collocation takes over where the
                     # shooting corrector stalls (large forces: ill-conditioned IVP)

@@ -98,6 +98,13 @@ def build_model(scene):
                         "the arch would touch "
                         + " or ".join({"substrate": "the substrate", "self": "itself"}[c]
                                       for c in contacts))
+    hinges = [e for e, s in sups.items() if s.kind == "pinned"]
+    if scene.substrate and scene.method != "collocation" and hinges:
+        included.append("pressed hinges: a pinned end whose tangent reaches the substrate is "
+                        "held there by a one-sided reaction moment (end_pressed, end_released)")
+    elif scene.substrate and hinges:
+        excluded.append("pressed hinges: not under solver.method = 'collocation' (its "
+                        "boundary-value problem has the hinge's conditions); the run stops there")
     rolls = [e for e, s in sups.items() if s.kind in ("friction", "frictionless")]
     if scene.substrate and scene.method != "collocation" and rolls:
         included.append("rolling contact: an end whose tangent reaches the substrate rolls on "

@@ -94,8 +94,12 @@ def test_deep_arches_with_ends_almost_touching(phi_deg):
         pt, ab = np.array([w["x"], w["y"]]), b - a
         t = np.clip(((pt - a) * ab).sum(1) / (ab * ab).sum(1), 0, 1)
         near = np.flatnonzero(np.linalg.norm(pt - (a + t[:, None] * ab), axis=1) < 1e-6)
+        # a hinge is pressed first, and the rod beside it then lands (pressed hinges)
+        landed = ("would lie along it." if ends["support"] == "pinned" else "touch it.")
         assert len(near) and ("The arch touches itself: s = " in r.message
-                              if ev["kind"] == "self_contact" else r.message.endswith("touch it."))
+                              if ev["kind"] == "self_contact" else r.message.endswith(landed))
+        if ends["support"] == "pinned":
+            assert [e["kind"] for e in r.events[:-1]] == ["end_pressed"]
         if ev["kind"] == "substrate_contact":
             assert abs(w["y"]) < 1e-6
         else:                   # two points of the arch, far apart along it

@@ -23,7 +23,9 @@ Q = fx_L - fx_R is the indenter's horizontal force on the rod (positive to +x).
 An end in ``rolling_ends`` rolls on the substrate as on the half arch
 (half_arch.py): its q is then the loaded segment's length, from the load point
 to the contact, where theta = pi in the end's frame, and its dx is that of the
-anchor, the contact's abscissa plus the rolled-off length.
+anchor, the contact's abscissa plus the rolled-off length. An end in
+``pressed_ends`` is a hinge pressed on the substrate (half_arch.py): held at
+theta = pi in its frame, its q is the end's curvature.
 """
 from __future__ import annotations
 
@@ -40,6 +42,7 @@ class FullArch(ArchModel):
     ends = ENDS
     symmetric = False
     rolling_ends = frozenset()
+    pressed_ends = frozenset()
 
     def __init__(self, phi, supports: dict, control, tol, s_e=0.0, indenter="held",
                  modes=None, dx_stick=None):
@@ -74,6 +77,9 @@ class FullArch(ArchModel):
         full.shots, full.shot_counts = half.shots, half.shot_counts
         if getattr(half, "rolling", False):
             full.rolling_ends = frozenset(ENDS)
+        if getattr(half, "pressed", False):
+            full.seg = {e: full._pressed_segment(e) for e in ENDS}
+            full.pressed_ends = frozenset(ENDS)
         q = np.asarray(u_half[:3], dtype=float)
         return full, np.concatenate([q, q, [0.0, u_half[3]]])
 
@@ -108,7 +114,7 @@ class FullArch(ArchModel):
     def is_mirror_symmetric(self, u, eps: float) -> bool:
         """Whether u is a symmetric state of a symmetric scene, to eps (scaled)."""
         if not self.symmetric_scene or self.modes["left"] != self.modes["right"] \
-                or len(self.rolling_ends) == 1:
+                or len(self.rolling_ends) == 1 or len(self.pressed_ends) == 1:
             return False
         return bool(np.max(np.abs(self._antisymmetric(np.asarray(u) / self.scale))) <= eps)
 
@@ -156,6 +162,34 @@ class FullArch(ArchModel):
         """As on the half arch: moment-free unilateral ends, shot (not collocated)."""
         return (self.supports[end].kind in ("friction", "frictionless")
                 and self.seg[end].free == "theta" and self.method == "shooting")
+
+    # -- pressed hinges (half_arch.py) ------------------------------------------------
+    def can_press(self, end) -> bool:
+        return (self.supports[end].kind == "pinned" and self.seg[end].free == "theta"
+                and self.method == "shooting")
+
+    def press_margin(self, u, end) -> float:
+        return self.phi - float(u[0 if end == "right" else 3])
+
+    def _pressed_segment(self, end):
+        return Segment(self.phi, self.seg[end].length, self.supports[end], free="kappa",
+                       theta_end=np.pi)
+
+    def switch_pressed(self, u, end):
+        """The same state with this end pressed (kappa_end free) or released (a hinge)."""
+        new = self.with_modes()
+        k = 0 if end == "right" else 3
+        v = np.array(u, dtype=float)
+        new.seg = dict(self.seg)
+        if end in self.pressed_ends:
+            new.pressed_ends = self.pressed_ends - {end}
+            new.seg[end] = Segment(self.phi, self.seg[end].length, self.supports[end])
+            v[k] = np.pi
+        else:
+            new.pressed_ends = self.pressed_ends | {end}
+            new.seg[end] = self._pressed_segment(end)
+            v[k] = self.phi
+        return new, v
 
     def unroll_margin(self, u, end) -> float:
         return self.seg[end].length - float(u[0 if end == "right" else 3])
@@ -206,7 +240,7 @@ class FullArch(ArchModel):
                "Q": u[4] - u[1]}
         for end, k in (("right", 0), ("left", 3)):
             free_theta = self.seg[end].free == "theta"
-            obs[f"theta_end_{end}"] = u[k] if free_theta else self.phi
+            obs[f"theta_end_{end}"] = u[k] if free_theta else self.seg[end].theta_end
             obs[f"kappa_end_{end}"] = self.phi if free_theta else u[k]
             if end in self.rolling_ends:
                 obs[f"theta_end_{end}"] = np.pi
@@ -286,6 +320,10 @@ class FullArch(ArchModel):
                 ln = float(u[0 if end == "right" else 3])
                 keep = s <= ln
                 gz = rolled_substrate_gap(s, z, ln, self.phi)[keep]
+            elif end in self.pressed_ends:     # tangent at the hinge, rising as kappa s^2/2
+                keep = np.ones(len(s), dtype=bool)
+                gz = rolled_substrate_gap(s, z, self.seg[end].length,
+                                          float(u[0 if end == "right" else 3]))
             else:
                 keep = np.ones(len(s), dtype=bool)
                 gz = substrate_gap(s, z, self.seg[end].length, th[-1])

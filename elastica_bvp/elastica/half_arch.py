@@ -27,6 +27,16 @@ slip keeps ``x_c + s_c`` fixed (the material point at the contact is at rest),
 so the end's ``dx`` is that of the *anchor* x_c + s_c - 1, which is the tip's
 dx at the onset (s_c = 1) and what friction acts on.
 
+A *hinged* (pinned) end whose tangent comes down to the substrate cannot roll:
+the hinge holds its tip. It is *pressed* (``pressed``) instead: the rod beside
+the hinge leans on the substrate, and that push and the hinge's pull form a
+couple, so that in the limit of a point hinge the end is held at theta = pi by
+a reaction moment, like a clamp; its curvature ``u[0]`` is then the unknown.
+The constraint is one-sided (theta_end <= pi), so the moment has one sign: the
+bending moment kappa_end - phi <= 0 (the Lagrange multiplier's). The hinge is
+released when it returns to zero, and the rod beside it, which rises as
+kappa_end s^2 / 2, comes down onto the substrate where kappa_end reaches 0.
+
 Symmetric states can lose stability to antisymmetric (sidesway) modes, which
 the half arch cannot represent. ``antisymmetric_det`` is the determinant of the
 full arch's Jacobian restricted to antisymmetric perturbations, assembled from
@@ -58,6 +68,7 @@ class HalfArch(ArchModel):
     ends = ("right",)
     symmetric = True
     rolling = False            # the end rolls on the substrate (module docstring)
+    pressed = False            # a hinged end held at theta = pi by the substrate
     # The tip sits on the axis against its mirror image (a folded arch released
     # until its contact rolled back to the tip). Stuck there, it can only leave
     # outward: the mirror blocks inward motion with whatever push N >= 0 it
@@ -96,6 +107,27 @@ class HalfArch(ArchModel):
         and so does collocation (its boundary-value problem has the tip's conditions)."""
         return (self.support.kind in ("friction", "frictionless") and self.seg.free == "theta"
                 and self.method == "shooting")
+
+    def can_press(self, end="right") -> bool:
+        """Hinged ends press on the substrate (module docstring); shot, not collocated."""
+        return (self.support.kind == "pinned" and self.seg.free == "theta"
+                and self.method == "shooting")
+
+    def press_margin(self, u, end="right") -> float:
+        """Minus the pressed end's bending moment, phi - kappa_end: >= 0 while the
+        substrate holds it, 0 when the hinge is released."""
+        return self.phi - float(u[0])
+
+    def switch_pressed(self, u, end="right"):
+        """The same state with the end pressed (theta_end = pi, kappa_end free) or
+        released (a hinge again): at the switch kappa_end = phi and theta_end = pi."""
+        new = self.with_modes()
+        new.pressed = not self.pressed
+        new.seg = (Segment(self.phi, 1.0, self.support, free="kappa", theta_end=np.pi)
+                   if new.pressed else Segment(self.phi, 1.0, self.support))
+        v = np.array(u, dtype=float)
+        v[0] = self.phi if new.pressed else np.pi
+        return new, v
 
     def with_rolling(self, rolling: bool):
         new = self.with_modes()
@@ -146,7 +178,7 @@ class HalfArch(ArchModel):
         obs = {"theta0": y0[0], "kappa0": y0[1], "fx_right": u[1], "fy_right": u[2],
                "dx_right": -y0[2] - self.x0, "dy": self.h - y0[3], "P": 2.0 * u[2],
                "lam": u[3], "Q": 0.0, "x_p": 0.0,
-               "theta_end_right": u[0] if free_theta else self.phi,
+               "theta_end_right": u[0] if free_theta else self.seg.theta_end,
                "kappa_end_right": self.phi if free_theta else u[0]}
         if self.rolling:
             obs.update(dx_right=obs["dx_right"] + u[0] - 1.0, theta_end_right=np.pi,
@@ -219,7 +251,8 @@ class HalfArch(ArchModel):
           at the end, and is the indented point's height at s = 0. Rolling, it
           is min of y(s)/(s_c - s)^2 over the loaded segment, which tends to
           phi/2 at the contact, where the rod is tangent to the substrate
-          (the tail curls up and cannot touch).
+          (the tail curls up and cannot touch). Pressed, it is min of
+          y(s)/(1 - s)^2, which tends to kappa_end/2 at the hinge.
         """
         s, th, xa, z = self._half_shape(u, n, self.rtol)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -230,6 +263,9 @@ class HalfArch(ArchModel):
         if self.rolling:       # the tail curls up and cannot touch
             sub = s <= u[0]
             gz = rolled_substrate_gap(s, z, float(u[0]), self.phi)[sub]
+        elif self.pressed:     # tangent at the hinge, the rod rising as kappa_end s^2 / 2
+            sub = np.ones(len(s), dtype=bool)
+            gz = rolled_substrate_gap(s, z, 1.0, float(u[0]))
         else:
             sub = np.ones(len(s), dtype=bool)
             gz = substrate_gap(s, z, 1.0, th[-1])

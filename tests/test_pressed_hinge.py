@@ -1,0 +1,118 @@
+"""Pressed hinges: a pinned end whose tangent comes down to the substrate is held there.
+
+The model (half_arch.py): past that point the rod beside the hinge leans on the
+substrate, and in the limit of a point hinge the end is held at theta = pi by a
+one-sided reaction moment. Checked against independent sources: the discrete
+chain, which knows nothing of this rule (its substrate pushes on the node next
+to the hinge, one segment away); the sign the Lagrange multiplier must have; the
+reversibility of a frictionless, conservative arch; and the full arch.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from elastica_bvp import load_scene, run
+from elastica_bvp.chain.dynamics import ChainRun, Options
+from elastica_bvp.handoff import _standing
+
+PHI = 140.0
+PINNED = {"arch": {"phi_deg": PHI}, "ends": {"support": "pinned"}}
+
+
+def _kappa_end(r, end="right"):
+    return [m.observe(u)[f"kappa_end_{end}"] for m, u in r._states]
+
+
+def test_the_chain_converges_to_the_pressed_hinge():
+    """140 deg, pinned, pushed to dy = 0.45, past the point (dy = 0.299) where the
+    ends' tangents reach the substrate. The chain relaxed there at N = 41, 81 and
+    161 (EA = 1e6) extrapolates to the exact P. The chain's couple has an arm of one
+    segment, so its error has an O(a) part besides the O(a^2): the fit is
+    P0 + c1 a + c2 a^2, and what is left is the finite stretching (4e-5 at
+    EA = 1e6) and the O(a^3) remainder. A hinge that ignored the substrate would
+    carry 14 % less."""
+    sc = dict(PINNED, load={"path": [0.0, 0.45]})
+    r = run(sc)
+    assert r.status == 0 and [e["kind"] for e in r.events] == ["end_pressed"]
+    row = r.points.rows[-1]
+    model, u = r._states[-1]
+    x, y = model.shape(u, 4001)
+    ns, P = (41, 81, 161), []
+    for n in ns:
+        scene = load_scene(dict(sc, solver={"model": "chain"}, chain={"nodes": n, "stretch": 1e6}))
+        sim = ChainRun(scene, Options(**scene.chain))
+        z = sim.configuration(x, y, row["dy"], 0.0, _standing(row))
+        z, balance, relaxed = sim.relax(z, row["dy"])
+        assert relaxed
+        F, N = sim._forces(z, np.zeros(n, dtype=complex))
+        # the chain's substrate holds the node beside each hinge, and only that one
+        assert N[1] > 0 and N[-2] > 0 and np.all(N[2:-2] == 0)
+        P.append(F[sim.c].imag)
+    a = np.array([2.0 / (n - 1) for n in ns])
+    P0 = np.linalg.solve(np.vstack([np.ones(3), a, a ** 2]).T, P)[0]
+    assert P0 == pytest.approx(row["P"], rel=5e-4)
+    assert abs(P[-1] / row["P"] - 1) > 2e-3          # the finest chain alone is further off
+    free = run(dict(sc, contact={"substrate": False}))     # the hinge turns on, into the table
+    assert free.points.rows[-1]["P"] < 0.9 * row["P"]
+
+
+def test_the_reaction_moment_has_the_multipliers_sign_and_the_loop_is_reversible():
+    """The constraint is theta_end <= pi, so the bending moment at the pressed end,
+    kappa_end - phi, must be <= 0 (KKT). A pinned arch has no friction: unloaded, it
+    retraces its path, and the hinge is released where it was pressed."""
+    r = run(dict(PINNED, load={"path": [0.0, 0.45, 0.4, 0.35, 0.2, 0.0]}))
+    assert r.status == 0
+    (on,) = [e for e in r.events if e["kind"] == "end_pressed"]
+    (off,) = [e for e in r.events if e["kind"] == "end_released"]
+    tol = r.scene.tol
+    assert off["dy"] == pytest.approx(on["dy"], abs=10 * tol)
+    assert off["P"] == pytest.approx(on["P"], rel=10 * tol)
+    phi = math.radians(PHI)
+    pressed = [k for (m, _), k in zip(r._states, _kappa_end(r)) if m.pressed]
+    assert pressed and max(pressed) <= phi + 10 * tol and min(pressed) < phi - 1.0
+    # unloading passes through the loading states: compare at the waypoints, where
+    # both runs land to tol
+    up = run(dict(PINNED, load={"path": [0.0, 0.2, 0.35, 0.4]}))
+    half = len(r.points.rows) // 2
+    for w in (0.2, 0.35, 0.4):
+        (a,) = [row for row in up.points.rows if abs(row["dy"] - w) < 1e-9]
+        (b,) = [row for row in r.points.rows[half:] if abs(row["dy"] - w) < 1e-9]
+        assert b["P"] == pytest.approx(a["P"], rel=100 * tol)
+    assert r.points.rows[-1]["P"] == pytest.approx(0.0, abs=1e-8)
+
+
+def test_half_and_full_arch_agree_on_pressed_hinges():
+    sc = dict(PINNED, load={"path": [0.0, 0.4]})
+    half, full = run(sc), run(dict(sc, solver={"model": "full"}))
+    assert half.status == full.status == 0
+    assert [e["end"] for e in full.events if e["kind"] == "end_pressed"] == ["left", "right"]
+    (h,) = [e for e in half.events if e["kind"] == "end_pressed"]
+    for e in full.events:
+        assert e["dy"] == pytest.approx(h["dy"], abs=10 * half.scene.tol)
+    assert full.points.rows[-1]["P"] == pytest.approx(half.points.rows[-1]["P"], rel=1e-6)
+
+
+def test_off_centre_each_hinge_presses_on_its_own_and_the_rod_beside_it_lands():
+    """150 deg, e/R = 0.3: the near (right) end presses first, then the left one; the
+    right end's curvature then falls to 0, where the rod beside the hinge comes down
+    onto the substrate, a contact the model does not follow: a located stop."""
+    r = run(dict(PINNED, arch={"phi_deg": 150.0},
+                 load={"path": [0.0, 0.6], "offset": 0.3}))
+    pressed = [e for e in r.events if e["kind"] == "end_pressed"]
+    assert [e["end"] for e in pressed] == ["right", "left"]
+    assert pressed[0]["dy"] < pressed[1]["dy"]
+    assert r.status == 2 and "Beside the pressed hinge (s = 1)" in r.message
+    assert r.events[-1]["kind"] == "substrate_contact"
+    assert _kappa_end(r, "right")[-1] == pytest.approx(0.0, abs=1e-6)
+    assert max(row["residual"] for row in r.points.rows) <= r.scene.tol
+
+
+def test_the_run_reports_pressed_hinges_only_where_they_can_occur():
+    inc = run(dict(PINNED, load={"path": [0.0, 0.01]})).effects["included"]
+    assert any(e.startswith("pressed hinges") for e in inc)
+    fr = run({"arch": {"phi_deg": PHI}, "ends": {"support": "friction", "mu": 0.4},
+              "load": {"path": [0.0, 0.01]}}).effects["included"]
+    assert not any(e.startswith("pressed hinges") for e in fr)
+    off = run(dict(PINNED, load={"path": [0.0, 0.01]}, contact={"substrate": False}))
+    assert not any(e.startswith("pressed hinges") for e in off.effects["included"])
