@@ -13,7 +13,10 @@ turns into what (COCO's "one segment per mode"):
   rolls back to the tips while they still touch;
 * hinge -> pressed (``end_pressed``): a pinned end's tangent reaches the
   substrate, which then holds it there with a reaction moment;
-* pressed -> hinge (``end_released``): that moment returns to zero.
+* pressed -> hinge (``end_released``): that moment returns to zero;
+* pressed -> lying (``lying_contact``): the rod beside the pressed hinge comes
+  down onto the substrate and lies on it;
+* lying -> pressed (``lying_released``): the flat part shrinks back to the hinge.
 
 A transition that repeats one made at the same point is a dead end (no
 geometry's path leads on); the run stops with status -5 (``_transition_cycle``).
@@ -50,8 +53,11 @@ def describe_contact(kind, prob, where) -> str:
             return f"The indented point reaches the substrate {at}."
         pm = "+-" if prob.symmetric else ""
         s_txt = f"s = {pm}{abs(s) if pm else s:.4g}"
+        end = "right" if prob.symmetric or s > 0 else "left"
+        if end in ContactRules._lying_ends(prob) and abs(s) < 1.0:
+            return (f"The rod lying beside the hinge ({s_txt}) would peel off the substrate "
+                    f"{at}: its contact force there returns to zero.")
         if abs(abs(s) - 1.0) <= 1e-12:
-            end = "right" if prob.symmetric or s > 0 else "left"
             if getattr(prob, "pressed", False) or end in getattr(prob, "pressed_ends", ()):
                 # kappa_end -> 0 at a pressed hinge (half_arch.py)
                 return (f"Beside the pressed hinge ({s_txt}) the rod comes down onto the "
@@ -90,9 +96,20 @@ class ContactRules:
             return ("right",) if getattr(prob, "pressed", False) else ()
         return tuple(e for e in prob.ends if e in getattr(prob, "pressed_ends", ()))
 
+    @staticmethod
+    def _lying_ends(prob):
+        if prob.symmetric:
+            return ("right",) if getattr(prob, "lying", False) else ()
+        return tuple(e for e in prob.ends if e in getattr(prob, "lying_ends", ()))
+
     def _contact_events(self, prob):
         ev = []
+        lying = self._lying_ends(prob)
         for end in self._pressed_ends(prob):
+            if end in lying:
+                # the flat part shrinks back to the hinge: pressed again
+                ev.append(Event(f"unlie:{end}", lambda u, t, e=end: prob.lie_margin(u, e), -1))
+                continue
             # the reaction moment returns to zero: the hinge turns freely again
             ev.append(Event(f"unpress:{end}", lambda u, t, e=end: prob.press_margin(u, e), -1))
         for end in self._rolling_ends(prob):
@@ -127,6 +144,16 @@ class ContactRules:
                 continue
             th = obs[f"theta_end_{end}"]
             if abs(math.sin(th)) <= max(1e-6, 100 * self.tol) and math.cos(th) < 0:
+                return end
+        return None
+
+    def _end_lies(self, prob, u):
+        """The pressed end whose neighbouring rod comes down onto the substrate
+        (kappa_end = 0), if any."""
+        obs = prob.observe(u)
+        lying = self._lying_ends(prob)
+        for end in self._pressed_ends(prob):
+            if end not in lying and abs(obs[f"kappa_end_{end}"]) <= max(1e-6, 100 * self.tol):
                 return end
         return None
 
@@ -203,13 +230,14 @@ class ContactRules:
         """
         if not end and self.events:
             end = self.events[-1].get("end", "")     # a landing names its end in its event
+        # named by the event the transition recorded (a landing may roll, press or lie)
+        label = self.events[-1]["kind"] if self.events else kind
         w = np.asarray(u, dtype=float) / prob.scale
         for k, (kind0, end0, w0, _) in enumerate(self._transitions):
-            if (kind0, end0) == (kind, end) and len(w0) == len(w) and \
+            if (kind0, end0) == (label, end) and len(w0) == len(w) and \
                     np.linalg.norm(w - w0) <= 1e-6 * (1.0 + np.linalg.norm(w)):
                 del self.events[self._transitions[-1][3]:]     # this repeat's own events
-                names = {"substrate_contact": "rolling_contact"}    # a landing tip rolls
-                cycle = [names.get(k0, k0) + (f" ({e0})" if e0 else "")
+                cycle = [k0 + (f" ({e0})" if e0 else "")
                          for k0, e0, _, _ in self._transitions[k:]]
                 self.status = -5
                 self.message = (f"{DEAD_END} At dy = {prob.observe(u)['dy']:.6g} "
@@ -217,7 +245,7 @@ class ContactRules:
                                 "path leads straight back to the other, and the jump that "
                                 "follows is not modelled.")
                 return True
-        self._transitions = list(self._transitions[-7:]) + [(kind, end, w, len(self.events))]
+        self._transitions = list(self._transitions[-7:]) + [(label, end, w, len(self.events))]
         return False
 
     def _contact_transition(self, kind, end, prob, u, d):
@@ -238,6 +266,17 @@ class ContactRules:
                 prob, u = prob.switch_pressed(u, pressing)
                 self._event("end_pressed", prob, u, end=pressing)
                 pressing = self._end_presses(prob, u)
+            return prob, u, None, False
+        lies = self._end_lies(prob, u) if kind == "substrate_contact" else None
+        if lies:
+            while lies:
+                prob, u = prob.switch_lying(u, lies)
+                self._event("lying_contact", prob, u, end=lies)
+                lies = self._end_lies(prob, u)
+            return prob, u, None, False
+        if kind == "unlie":
+            prob, u = prob.switch_lying(u, end)
+            self._event("lying_released", prob, u, end=end)
             return prob, u, None, False
         if kind == "unpress":
             prob, u = prob.switch_pressed(u, end)

@@ -116,7 +116,9 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 row[f"{k}_{end}"] = obs[f"{k}_{end}"]
             row[f"state_{end}"] = state_name(prob.modes[src], prob.supports[src].kind)
             if getattr(prob, "pressed", False) or src in getattr(prob, "pressed_ends", ()):
-                row[f"state_{end}"] = "pressed"      # a hinge held at theta = pi
+                # a hinge held at theta = pi, or with the rod beside it lying flat
+                lying = getattr(prob, "lying", False) or src in getattr(prob, "lying_ends", ())
+                row[f"state_{end}"] = "lying" if lying else "pressed"
         row["state"] = row["state_right"]
         for key in ("s_contact", "s_contact_left", "s_contact_right", "N_tips", "N_contact"):
             if key in obs:          # only where the geometry has them (rolling, touching)
@@ -210,6 +212,13 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         if self.message is None:
             self.message = TERMINATION_MESSAGES[self.status]
         self._verify_rows()
+        over = [r for r in self.points if not r["residual"] <= self.tol]    # NaN too
+        if over:    # never a silent miss: say which points are good to less than tol
+            worst = max(over, key=lambda r: np.nan_to_num(r["residual"], nan=np.inf))
+            self.message += (f" {len(over)} of {len(self.points)} points exceed tol on the "
+                             f"independent re-check (largest {worst['residual']:.2e} at dy = "
+                             f"{worst['dy']:.6g}): the shooting is ill-conditioned there, and "
+                             "they hold to that residual only.")
         self.wall_time = time.perf_counter() - t0
         return self
 

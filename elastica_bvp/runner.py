@@ -101,7 +101,9 @@ def build_model(scene):
     hinges = [e for e, s in sups.items() if s.kind == "pinned"]
     if scene.substrate and scene.method != "collocation" and hinges:
         included.append("pressed hinges: a pinned end whose tangent reaches the substrate is "
-                        "held there by a one-sided reaction moment (end_pressed, end_released)")
+                        "held there by a one-sided reaction moment (end_pressed, end_released), and "
+                        "the rod beside it lies on the substrate where its curvature reaches 0 "
+                        "(lying_contact, lying_released)")
     elif scene.substrate and hinges:
         excluded.append("pressed hinges: not under solver.method = 'collocation' (its "
                         "boundary-value problem has the hinge's conditions); the run stops there")

@@ -81,7 +81,12 @@ def test_phi_c_exactly():
 
 @pytest.mark.parametrize("phi_deg", [175.0, 179.5])
 def test_deep_arches_with_ends_almost_touching(phi_deg):
-    for ends in ({"support": "friction", "mu": 0.2}, {"support": "pinned"}):
+    # hinges are pressed, and then the rod beside each lies on the substrate: the path
+    # completes, every point to tol (pressed hinges)
+    r = honest(run(scene(phi_deg, {"support": "pinned"}, [0, 0.3])), 1e-8)
+    assert r.status == 0 and [e["kind"] for e in r.events] == ["end_pressed", "lying_contact"]
+    assert 0.0 < r.points.rows[-1]["s_contact"] < 1.0 and r.points.rows[-1]["fy"] > 0
+    for ends in ({"support": "friction", "mu": 0.2},):
         r = honest(run(scene(phi_deg, ends, [0, 0.3])), 1e-8)
         assert r.status == 2                    # the end region meets the substrate
         ev = r.events[-1]
@@ -94,12 +99,8 @@ def test_deep_arches_with_ends_almost_touching(phi_deg):
         pt, ab = np.array([w["x"], w["y"]]), b - a
         t = np.clip(((pt - a) * ab).sum(1) / (ab * ab).sum(1), 0, 1)
         near = np.flatnonzero(np.linalg.norm(pt - (a + t[:, None] * ab), axis=1) < 1e-6)
-        # a hinge is pressed first, and the rod beside it then lands (pressed hinges)
-        landed = ("would lie along it." if ends["support"] == "pinned" else "touch it.")
         assert len(near) and ("The arch touches itself: s = " in r.message
-                              if ev["kind"] == "self_contact" else r.message.endswith(landed))
-        if ends["support"] == "pinned":
-            assert [e["kind"] for e in r.events[:-1]] == ["end_pressed"]
+                              if ev["kind"] == "self_contact" else r.message.endswith("touch it."))
         if ev["kind"] == "substrate_contact":
             assert abs(w["y"]) < 1e-6
         else:                   # two points of the arch, far apart along it

@@ -1,4 +1,5 @@
-"""Pressed hinges: a pinned end whose tangent comes down to the substrate is held there.
+"""Pressed hinges: a pinned end whose tangent comes down to the substrate is held there,
+and the rod beside it then lies on the substrate.
 
 The model (half_arch.py): past that point the rod beside the hinge leans on the
 substrate, and in the limit of a point hinge the end is held at theta = pi by a
@@ -93,19 +94,81 @@ def test_half_and_full_arch_agree_on_pressed_hinges():
     assert full.points.rows[-1]["P"] == pytest.approx(half.points.rows[-1]["P"], rel=1e-6)
 
 
-def test_off_centre_each_hinge_presses_on_its_own_and_the_rod_beside_it_lands():
-    """150 deg, e/R = 0.3: the near (right) end presses first, then the left one; the
-    right end's curvature then falls to 0, where the rod beside the hinge comes down
-    onto the substrate, a contact the model does not follow: a located stop."""
+def test_off_centre_each_hinge_presses_and_lies_on_its_own_and_the_loop_closes():
+    """150 deg, e/R = 0.3, pushed to dy = 0.6 and released: the near (right) end presses
+    first, then the left one; each end's curvature falls to 0 in turn, where the rod
+    beside its hinge lies down on the substrate. The arch is conservative, so
+    unloading undoes every transition in reverse order at the same dy."""
     r = run(dict(PINNED, arch={"phi_deg": 150.0},
-                 load={"path": [0.0, 0.6], "offset": 0.3}))
-    pressed = [e for e in r.events if e["kind"] == "end_pressed"]
-    assert [e["end"] for e in pressed] == ["right", "left"]
-    assert pressed[0]["dy"] < pressed[1]["dy"]
-    assert r.status == 2 and "Beside the pressed hinge (s = 1)" in r.message
-    assert r.events[-1]["kind"] == "substrate_contact"
-    assert _kappa_end(r, "right")[-1] == pytest.approx(0.0, abs=1e-6)
-    assert max(row["residual"] for row in r.points.rows) <= r.scene.tol
+                 load={"path": [0.0, 0.6, 0.0], "offset": 0.3}))
+    assert r.status == 0
+    tol = r.scene.tol
+    ev = [(e["kind"], e["end"], e["dy"]) for e in r.events]
+    on = [e for e in ev if e[0] in ("end_pressed", "lying_contact")]
+    off = [e for e in ev if e[0] in ("end_released", "lying_released")]
+    assert [e[:2] for e in on] == [("end_pressed", "right"), ("end_pressed", "left"),
+                                  ("lying_contact", "right"), ("lying_contact", "left")]
+    assert [e[1] for e in off] == [e[1] for e in on][::-1]
+    for a, b in zip(on, off[::-1]):
+        assert b[2] == pytest.approx(a[2], abs=10 * tol)
+    # the last pressed state before the rod lies down: its curvature has come to 0
+    for end in ("right", "left"):
+        lying = [end in m.lying_ends for m, _ in r._states]
+        i = lying.index(True) - 1
+        assert r._states[i][0].pressed_ends >= {end} and not lying[i]
+        assert _kappa_end(r, end)[i] == pytest.approx(0.0, abs=100 * tol)
+    assert max(row["residual"] for row in r.points.rows) <= tol
+
+
+@pytest.mark.parametrize("phi_deg, dys, stage", [
+    (140.0, (0.20, 0.21, 0.22), "hinge"),
+    (140.0, (0.40, 0.41, 0.42), "pressed"),
+    (175.0, (0.25, 0.26, 0.27), "lying")])
+def test_virtual_work_the_force_is_the_energys_slope_in_every_stage(phi_deg, dys, stage):
+    """A pinned arch is conservative: E(dy2) - E(dy0) = int P ddy. The integral by
+    Simpson's rule over three waypoints h = 0.01 apart (error ~ h^5 P^(4)/90) and the
+    bending energy, flat rod included, by Simpson on 4001 samples: they agree to
+    1e-6. A wrong reaction (the hinge's couple, the lying contact's force) or a
+    wrong flat length would show at first order."""
+    r = run(dict(PINNED, arch={"phi_deg": phi_deg}, load={"path": [0.0, *dys]}))
+    E, P = [], []
+    for w in dys:
+        (i,) = [k for k, row in enumerate(r.points.rows) if abs(row["dy"] - w) < 1e-9]
+        m, u = r._states[i]
+        E.append(m.energy(u, 4001))
+        P.append(r.points.rows[i]["P"])
+    assert {"hinge": not m.pressed, "pressed": m.pressed and not m.lying,
+            "lying": m.lying}[stage]
+    h = dys[1] - dys[0]
+    assert E[2] - E[0] == pytest.approx(h / 3 * (P[0] + 4 * P[1] + P[2]), rel=1e-6)
+
+
+def test_the_chain_converges_to_the_lying_rod():
+    """168 deg at dy = 0.30, 0.034 of rod lying flat beside each hinge: relaxed chains
+    (N = 41, 81, 161, EA = 1e6) extrapolate to the exact P as for the pressed hinge;
+    the lying contact's place is O(a) on the chain too, so 1e-3. The chain's
+    substrate holds the nodes the exact flat part covers, give or take one."""
+    sc = dict(PINNED, arch={"phi_deg": 168.0}, load={"path": [0.0, 0.30]})
+    r = run(sc)
+    assert [e["kind"] for e in r.events] == ["end_pressed", "lying_contact"]
+    row = r.points.rows[-1]
+    flat = 1.0 - row["s_contact"]
+    model, u = r._states[-1]
+    x, y = model.shape(u, 4001)
+    ns, P = (41, 81, 161), []
+    for n in ns:
+        scene = load_scene(dict(sc, solver={"model": "chain"}, chain={"nodes": n, "stretch": 1e6}))
+        sim = ChainRun(scene, Options(**scene.chain))
+        z = sim.configuration(x, y, row["dy"], 0.0, _standing(row))
+        z, balance, relaxed = sim.relax(z, row["dy"])
+        assert relaxed
+        F, N = sim._forces(z, np.zeros(n, dtype=complex))
+        held = int(np.count_nonzero(N[1:n // 2]))          # beside the left hinge
+        assert abs(held - flat / sim.chain.a) <= 1.5
+        P.append(F[sim.c].imag)
+    a = np.array([2.0 / (n - 1) for n in ns])
+    P0 = np.linalg.solve(np.vstack([np.ones(3), a, a ** 2]).T, P)[0]
+    assert P0 == pytest.approx(row["P"], rel=1e-3)
 
 
 def test_the_run_reports_pressed_hinges_only_where_they_can_occur():

@@ -22,11 +22,15 @@ DISPLACEMENT, FORCE = "displacement", "force"
 FH_CAP = 10.0   # ~ the Euler loads pi^2/4 .. pi^2 of the flattened arch, in B/L^2
 
 
+MIN_RTOL = 3e-14      # DOP853's floor, about 100 machine epsilons
+
+
 def integrator_rtol(tol: float) -> float:
     """Integration tolerance for a requested tol: 100x tighter, so that the
     integration error does not count against the corrector's tolerance; not
-    below DOP853's floor of 100 machine epsilons."""
-    return max(1e-2 * tol, 3e-14)
+    below DOP853's floor of 100 machine epsilons (tightened per shot where a
+    shot amplifies it: ``ArchModel._shoot``)."""
+    return max(1e-2 * tol, MIN_RTOL)
 
 
 def substrate_gap(s, z, length, theta_end):
@@ -84,6 +88,24 @@ class Segment:
     def shape(self, q, rtol, n, method="closed"):
         return ode.shape(self.phi, q, rtol=rtol, n=n, length=self.length, free=self.free,
                          theta_end=self.theta_end, method=method)
+
+
+def rolled_segment(phi, length, support, lying=False) -> Segment:
+    """The loaded segment of an end that touches the substrate at s = length with
+    theta = pi: rolling (kappa = phi there, the moment-free tail curls up), or
+    lying (kappa = 0: a pressed hinge's rod lies flat along the substrate)."""
+    if lying:
+        return Segment(phi, length, support, free="kappa", theta_end=np.pi)
+    return Segment(phi, length, support)
+
+
+def lying_substrate_gap(s, z, s_c, fy):
+    """Clearance of a rod that leaves the substrate at s = s_c with theta = pi and
+    kappa = 0 (a lying contact): z/(s_c - s)^3, which tends to fy/6 there (the
+    curvature grows as fy (s_c - s)); it vanishes where the contact force does."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        off = s < s_c
+        return np.where(off, z / np.where(off, (s_c - s) ** 3, 1.0), fy / 6.0)
 
 
 def verifies_in_batch(m) -> bool:
@@ -209,22 +231,35 @@ class ArchModel:
         self.shot_counts = {"closed": 0, "integrate": 0, "verify": 0}
 
     _replay = None       # set by verify_many: serves "verify" shots from a batch
+    max_amplification = None     # the half arch's hand-over to collocation (half_arch.py)
 
     def _shoot(self, seg, q, rtol, method=None):
         if method == "verify" and self._replay is not None:
             return self._replay(seg, q, rtol)
         shot = seg.shoot(q, rtol, method or self.shots)
         self.shot_counts[shot.method] += 1
+        if shot.method == "integrate" and self.max_amplification is None:
+            # An integrated shot's error grows with the segment, as an end perturbation
+            # does (dy0[:, 0]: ~exp(sqrt(f) length) at large forces). Where that would
+            # lift it above tol, shoot again tighter: the corrector's rtol = tol/100
+            # is then not enough (a 170 deg pinned arch at P ~ 130: 1e-8 off).
+            # (The half arch under solver.method = "auto" hands such points to
+            # collocation instead: max_amplification.)
+            amp = float(np.max(np.abs(shot.dy0[:, 0])))
+            if amp * rtol > self.tol and rtol > MIN_RTOL:
+                shot = seg.shoot(q, max(self.tol / amp, MIN_RTOL), "integrate")
+                self.shot_counts["integrate"] += 1
         return shot
 
-    def _shoot_rolled(self, end, length, fx, fy, rtol, method=None):
+    def _shoot_rolled(self, end, length, fx, fy, rtol, method=None, lying=False):
         """The loaded segment of a rolling end, from its contact back to the load point.
 
-        The end state is fixed (theta = pi, kappa = phi) and the length varies,
-        so column 0 of dy0 is d/d(length): -f at s = 0, the flow being autonomous.
+        The end state is fixed (theta = pi, kappa = phi; lying, kappa = 0) and the
+        length varies, so column 0 of dy0 is d/d(length): -f at s = 0, the flow
+        being autonomous.
         """
-        shot = self._shoot(Segment(self.phi, length, self.supports[end]), [np.pi, fx, fy],
-                           rtol, method)
+        shot = self._shoot(rolled_segment(self.phi, length, self.supports[end], lying),
+                           [0.0 if lying else np.pi, fx, fy], rtol, method)
         d0 = shot.dy0.copy()
         d0[:, 0] = -ode.rhs(0.0, shot.y0, fx, fy)
         return dataclasses.replace(shot, dy0=d0)

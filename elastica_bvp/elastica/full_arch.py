@@ -25,14 +25,17 @@ An end in ``rolling_ends`` rolls on the substrate as on the half arch
 to the contact, where theta = pi in the end's frame, and its dx is that of the
 anchor, the contact's abscissa plus the rolled-off length. An end in
 ``pressed_ends`` is a hinge pressed on the substrate (half_arch.py): held at
-theta = pi in its frame, its q is the end's curvature.
+theta = pi in its frame, its q is the end's curvature; one in ``lying_ends`` has
+the rod beside the hinge lying flat on the substrate, and its q is the loaded
+segment's length to where it leaves the substrate (kappa = 0 there).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from . import ode
-from .arch import ArchModel, Segment, rolled_substrate_gap, smallest, substrate_gap
+from .arch import (ArchModel, Segment, lying_substrate_gap, rolled_segment,
+                   rolled_substrate_gap, smallest, substrate_gap)
 from .self_gap import Arm, arm_gap
 
 ENDS = ("left", "right")
@@ -43,6 +46,7 @@ class FullArch(ArchModel):
     symmetric = False
     rolling_ends = frozenset()
     pressed_ends = frozenset()
+    lying_ends = frozenset()          # a subset of pressed_ends
 
     def __init__(self, phi, supports: dict, control, tol, s_e=0.0, indenter="held",
                  modes=None, dx_stick=None):
@@ -80,6 +84,8 @@ class FullArch(ArchModel):
         if getattr(half, "pressed", False):
             full.seg = {e: full._pressed_segment(e) for e in ENDS}
             full.pressed_ends = frozenset(ENDS)
+        if getattr(half, "lying", False):
+            full.lying_ends = frozenset(ENDS)
         q = np.asarray(u_half[:3], dtype=float)
         return full, np.concatenate([q, q, [0.0, u_half[3]]])
 
@@ -114,7 +120,8 @@ class FullArch(ArchModel):
     def is_mirror_symmetric(self, u, eps: float) -> bool:
         """Whether u is a symmetric state of a symmetric scene, to eps (scaled)."""
         if not self.symmetric_scene or self.modes["left"] != self.modes["right"] \
-                or len(self.rolling_ends) == 1 or len(self.pressed_ends) == 1:
+                or len(self.rolling_ends) == 1 or len(self.pressed_ends) == 1 \
+                or len(self.lying_ends) == 1:
             return False
         return bool(np.max(np.abs(self._antisymmetric(np.asarray(u) / self.scale))) <= eps)
 
@@ -191,6 +198,26 @@ class FullArch(ArchModel):
             v[k] = self.phi
         return new, v
 
+    def lie_margin(self, u, end) -> float:
+        return self.seg[end].length - float(u[0 if end == "right" else 3])
+
+    def switch_lying(self, u, end):
+        """Pressed (kappa_end = 0) <-> lying (the loaded segment its full length)."""
+        new = self.with_modes()
+        k = 0 if end == "right" else 3
+        v = np.array(u, dtype=float)
+        if end in self.lying_ends:
+            new.lying_ends = self.lying_ends - {end}
+            v[k] = 0.0
+        else:
+            new.lying_ends = self.lying_ends | {end}
+            v[k] = self.seg[end].length
+        return new, v
+
+    def _anchored(self, end) -> bool:
+        """The end's dx is the anchor's: the contact plus the rod beyond it."""
+        return end in self.rolling_ends or end in self.lying_ends
+
     def unroll_margin(self, u, end) -> float:
         return self.seg[end].length - float(u[0 if end == "right" else 3])
 
@@ -210,19 +237,23 @@ class FullArch(ArchModel):
     def _segment_for(self, end, u):
         k = 0 if end == "right" else 3
         seg = self.seg[end]
+        if end in self.lying_ends:
+            return (rolled_segment(self.phi, float(u[k]), seg.support, lying=True),
+                    np.array([0.0, u[k + 1], u[k + 2]]))
         if end not in self.rolling_ends:
             return seg, u[k:k + 3]
         return Segment(self.phi, float(u[k]), seg.support), np.array([np.pi, u[k + 1], u[k + 2]])
 
     def _shot(self, end, u, rtol, method):
         k = 0 if end == "right" else 3
-        if end in self.rolling_ends:
-            return self._shoot_rolled(end, float(u[k]), u[k + 1], u[k + 2], rtol, method)
+        if self._anchored(end):
+            return self._shoot_rolled(end, float(u[k]), u[k + 1], u[k + 2], rtol, method,
+                                      lying=end in self.lying_ends)
         return self._shoot(self.seg[end], u[k:k + 3], rtol, method)
 
     def _rolled_off(self, end, u):
-        """The anchor's shift from the contact: the rolled-off length (0 at the tip)."""
-        if end not in self.rolling_ends:
+        """The anchor's shift from the contact: the rolled-off (or lying) length."""
+        if not self._anchored(end):
             return 0.0
         k = 0 if end == "right" else 3
         return float(u[k]) - self.seg[end].length
@@ -242,9 +273,11 @@ class FullArch(ArchModel):
             free_theta = self.seg[end].free == "theta"
             obs[f"theta_end_{end}"] = u[k] if free_theta else self.seg[end].theta_end
             obs[f"kappa_end_{end}"] = self.phi if free_theta else u[k]
-            if end in self.rolling_ends:
+            if self._anchored(end):
                 obs[f"theta_end_{end}"] = np.pi
                 obs[f"s_contact_{end}"] = u[k]
+            if end in self.lying_ends:
+                obs[f"kappa_end_{end}"] = 0.0
         e = np.eye(8)
 
         def right(row):
@@ -256,8 +289,8 @@ class FullArch(ArchModel):
         g = {"theta_R0": right(0), "theta_L0": left(0), "kappa_R0": right(1),
              "kappa_L0": left(1), "z_R": right(3), "z_L": left(3),
              "fx_right": e[1], "fy_right": e[2], "fx_left": e[4], "fy_left": e[5],
-             "dx_right": e[6] - right(2) + (e[0] if "right" in self.rolling_ends else 0.0),
-             "dx_left": -e[6] - left(2) + (e[3] if "left" in self.rolling_ends else 0.0),
+             "dx_right": e[6] - right(2) + (e[0] if self._anchored("right") else 0.0),
+             "dx_left": -e[6] - left(2) + (e[3] if self._anchored("left") else 0.0),
              "dy": -right(3),
              "P": e[2] + e[5], "lam": e[7], "x_p": e[6], "Q": e[4] - e[1]}
         return obs, g
@@ -284,8 +317,9 @@ class FullArch(ArchModel):
             s, th, ka, x, z = seg.shape(q, rtol, n, self.shots)
             # the end's (or contact's) abscissa in the end's frame
             x_end = self.x0 + obs[f"dx_{end}"] - self._rolled_off(end, u)
-            if end in self.rolling_ends:     # the force-free tail curls up from the contact
-                sig, tht, xt, zt = ode.rolled_tail(self.phi, self.seg[end].length - seg.length, n)
+            if self._anchored(end):     # the force-free tail curls up, or the rod lies flat
+                tail = ode.lying_tail if end in self.lying_ends else ode.rolled_tail
+                sig, tht, xt, zt = tail(self.phi, self.seg[end].length - seg.length, n)
                 s, th = np.concatenate([s, seg.length + sig]), np.concatenate([th, tht])
                 x, z = np.concatenate([x, xt]), np.concatenate([z, zt])
             out[end] = (s, th, sign * (x_end + x), z)
@@ -299,6 +333,8 @@ class FullArch(ArchModel):
             seg, q = self._segment_for(end, u)      # a rolling end's tail is stress-free
             s, th, ka, x, z = seg.shape(q, max(self.rtol, 1e-12), n, self.shots)
             e += 0.5 * _simpson((ka - self.phi) ** 2, s)
+            if end in self.lying_ends:           # the flat rod: kappa = 0
+                e += 0.5 * self.phi ** 2 * (self.seg[end].length - seg.length)
         return float(e)
 
     def shape(self, u, n: int = 101):
@@ -320,6 +356,10 @@ class FullArch(ArchModel):
                 ln = float(u[0 if end == "right" else 3])
                 keep = s <= ln
                 gz = rolled_substrate_gap(s, z, ln, self.phi)[keep]
+            elif end in self.lying_ends:       # leaves the substrate as f_y (s_c - s)^3 / 6
+                k = 0 if end == "right" else 3
+                keep = s <= float(u[k])
+                gz = lying_substrate_gap(s, z, float(u[k]), float(u[k + 2]))[keep]
             elif end in self.pressed_ends:     # tangent at the hinge, rising as kappa s^2/2
                 keep = np.ones(len(s), dtype=bool)
                 gz = rolled_substrate_gap(s, z, self.seg[end].length,

@@ -34,8 +34,16 @@ couple, so that in the limit of a point hinge the end is held at theta = pi by
 a reaction moment, like a clamp; its curvature ``u[0]`` is then the unknown.
 The constraint is one-sided (theta_end <= pi), so the moment has one sign: the
 bending moment kappa_end - phi <= 0 (the Lagrange multiplier's). The hinge is
-released when it returns to zero, and the rod beside it, which rises as
-kappa_end s^2 / 2, comes down onto the substrate where kappa_end reaches 0.
+released when it returns to zero. The rod beside it rises as kappa_end s^2 / 2,
+so where kappa_end reaches 0 it comes down onto the substrate and *lies* on it
+(``lying``): flat from the hinge to s_c = ``u[0]``, where the loaded segment
+leaves the substrate with theta = pi and kappa = 0 (the flat rod's moment, -phi,
+is carried by the couple at the hinge). The segment's end state is known and its
+length s_c is the unknown, as for a rolling end; the hinge sits at the contact
+abscissa minus the flat length 1 - s_c. The substrate's push at s_c is the end's
+f_y, and the rod leaves the substrate as f_y (s_c - s)^3 / 6: where f_y returns to
+0 it would peel, a contact the model does not follow. When s_c returns to 1 the
+hinge is pressed again.
 
 Symmetric states can lose stability to antisymmetric (sidesway) modes, which
 the half arch cannot represent. ``antisymmetric_det`` is the determinant of the
@@ -48,7 +56,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import ArchModel, Segment, rolled_substrate_gap, smallest, substrate_gap
+from .arch import (ArchModel, Segment, lying_substrate_gap, rolled_segment,
+                   rolled_substrate_gap, smallest, substrate_gap)
 from .supports import slip_sign
 
 
@@ -69,6 +78,7 @@ class HalfArch(ArchModel):
     symmetric = True
     rolling = False            # the end rolls on the substrate (module docstring)
     pressed = False            # a hinged end held at theta = pi by the substrate
+    lying = False              # ... and the rod beside it lies flat on the substrate
     # The tip sits on the axis against its mirror image (a folded arch released
     # until its contact rolled back to the tip). Stuck there, it can only leave
     # outward: the mirror blocks inward motion with whatever push N >= 0 it
@@ -129,6 +139,18 @@ class HalfArch(ArchModel):
         v[0] = self.phi if new.pressed else np.pi
         return new, v
 
+    def lie_margin(self, u, end="right") -> float:
+        """How much rod lies flat beside the pressed hinge (0: none, pressed again)."""
+        return 1.0 - float(u[0])
+
+    def switch_lying(self, u, end="right"):
+        """Pressed (kappa_end = 0) <-> lying (s_c = 1): the same state."""
+        new = self.with_modes()
+        new.lying = not self.lying
+        v = np.array(u, dtype=float)
+        v[0] = 1.0 if new.lying else 0.0
+        return new, v
+
     def with_rolling(self, rolling: bool):
         new = self.with_modes()
         new.rolling = rolling
@@ -148,12 +170,17 @@ class HalfArch(ArchModel):
     def tip_x(self, u) -> float:
         """Abscissa of the tip; rolling, that of the free tail's tip."""
         x_end = -float(self.observe(u)["_x_load"])
+        if self.lying:                 # the hinge, inward of the contact
+            return x_end - (1.0 - float(u[0]))
         if not self.rolling:
             return x_end
         return x_end + float(ode.rolled_tail(self.phi, 1.0 - float(u[0]), 1)[2][-1])
 
     def _segment_for(self, u):
         """The loaded segment and its shooting parameters at u."""
+        if self.lying:
+            return (rolled_segment(self.phi, float(u[0]), self.support, lying=True),
+                    np.array([0.0, u[1], u[2]]))
         if not self.rolling:
             return self.seg, u[:3]
         return Segment(self.phi, float(u[0]), self.support), np.array([np.pi, u[1], u[2]])
@@ -163,9 +190,15 @@ class HalfArch(ArchModel):
     # collocation takes over; None disables the check (explicit shooting, collocation).
     max_amplification = None
 
+    @property
+    def _anchored(self) -> bool:
+        """The end's dx is the anchor's: the contact plus the rod beyond it."""
+        return self.rolling or self.lying
+
     def _evaluate(self, u, rtol, method=None):
-        if self.rolling:
-            shot = self._shoot_rolled("right", float(u[0]), u[1], u[2], rtol, method)
+        if self.rolling or self.lying:
+            shot = self._shoot_rolled("right", float(u[0]), u[1], u[2], rtol, method,
+                                      lying=self.lying)
         else:
             shot = self._shoot(self.seg, u[:3], rtol, method)
         y0, d0 = shot.y0, shot.dy0
@@ -180,16 +213,16 @@ class HalfArch(ArchModel):
                "lam": u[3], "Q": 0.0, "x_p": 0.0,
                "theta_end_right": u[0] if free_theta else self.seg.theta_end,
                "kappa_end_right": self.phi if free_theta else u[0]}
-        if self.rolling:
+        if self.rolling or self.lying:
             obs.update(dx_right=obs["dx_right"] + u[0] - 1.0, theta_end_right=np.pi,
-                       kappa_end_right=self.phi, s_contact=u[0])
+                       kappa_end_right=0.0 if self.lying else self.phi, s_contact=u[0])
         obs["_x_load"] = y0[2]      # x(0) - x(end or contact): places the shape
         for k in ("fx", "fy", "dx", "theta_end", "kappa_end"):
             obs[f"{k}_left"] = obs[f"{k}_right"]
         e = np.eye(4)
         g = {"theta0": np.append(d0[0], 0.0), "kappa0": np.append(d0[1], 0.0),
              "fx_right": e[1], "fy_right": e[2],
-             "dx_right": np.append(-d0[2], 0.0) + (e[0] if self.rolling else 0.0),
+             "dx_right": np.append(-d0[2], 0.0) + (e[0] if self._anchored else 0.0),
              "dy": np.append(-d0[3], 0.0), "lam": e[3], "P": 2.0 * e[2],
              "_d0": d0}
         return obs, g
@@ -211,7 +244,7 @@ class HalfArch(ArchModel):
         obs, g = self.evaluate(u)
         d0 = g["_d0"]
         gg = {"fx_right": np.array([0.0, 1.0, 0.0, 0.0]), "fy_right": np.array([0.0, 0.0, 1.0, 0.0]),
-              "dx_right": np.append(-d0[2], 1.0) + (np.eye(4)[0] if self.rolling else 0.0)}
+              "dx_right": np.append(-d0[2], 1.0) + (np.eye(4)[0] if self._anchored else 0.0)}
         _, dh = self.end_condition("right", obs, gg)
         ind = np.array([0.0, 0.0, 0.0, 1.0]) if self.indenter == "held" else gg["fx_right"]
         A = np.vstack([np.append(d0[1], 0.0), np.append(d0[3], 0.0), dh, ind])
@@ -234,8 +267,9 @@ class HalfArch(ArchModel):
         seg, q = self._segment_for(u)
         s, th, ka, x, z = seg.shape(q, rtol or max(self.rtol, 1e-10), n, self.shots)
         xe = -float(self.observe(u)["_x_load"])       # abscissa of the end (or contact)
-        if self.rolling:
-            sig, tht, xt, zt = ode.rolled_tail(self.phi, 1.0 - seg.length, n)
+        if self.rolling or self.lying:
+            tail = ode.lying_tail if self.lying else ode.rolled_tail
+            sig, tht, xt, zt = tail(self.phi, 1.0 - seg.length, n)
             s, th = np.concatenate([s, seg.length + sig]), np.concatenate([th, tht])
             x, z = np.concatenate([x, xt]), np.concatenate([z, zt])
         return s, th, xe + x, z
@@ -263,6 +297,9 @@ class HalfArch(ArchModel):
         if self.rolling:       # the tail curls up and cannot touch
             sub = s <= u[0]
             gz = rolled_substrate_gap(s, z, float(u[0]), self.phi)[sub]
+        elif self.lying:       # leaves the substrate at s_c as f_y (s_c - s)^3 / 6
+            sub = s <= u[0]
+            gz = lying_substrate_gap(s, z, float(u[0]), float(u[2]))[sub]
         elif self.pressed:     # tangent at the hinge, the rod rising as kappa_end s^2 / 2
             sub = np.ones(len(s), dtype=bool)
             gz = rolled_substrate_gap(s, z, 1.0, float(u[0]))
@@ -275,7 +312,8 @@ class HalfArch(ArchModel):
         """Bending energy of the whole arch, 2 * int_0^1 (kappa - phi)^2 / 2 ds (B = 1)."""
         seg, q = self._segment_for(u)     # a rolling end's tail is stress-free
         s, th, ka, x, z = seg.shape(q, max(self.rtol, 1e-12), n, self.shots)
-        return float(_simpson((ka - self.phi) ** 2, s))
+        flat = self.phi ** 2 * (1.0 - seg.length) if self.lying else 0.0   # kappa = 0 there
+        return float(_simpson((ka - self.phi) ** 2, s)) + flat
 
     def shape(self, u, n: int = 101):
         """Full arch (mirror of the half) in substrate coordinates: x, y arrays."""

@@ -202,6 +202,13 @@ def rolled_tail(phi: float, length: float, n: int):
     return sig, np.pi + phi * sig, -np.sin(phi * sig) / phi, (1.0 - np.cos(phi * sig)) / phi
 
 
+def lying_tail(phi: float, length: float, n: int):
+    """The rod lying flat on the substrate beyond a lying contact (a pressed hinge's
+    neighbour), as ``rolled_tail``: theta = pi, straight, z = 0."""
+    sig = np.linspace(0.0, length, max(3, int(n * length) + 2))[1:]
+    return sig, np.full_like(sig, np.pi), -sig, np.zeros_like(sig)
+
+
 def shape(phi: float, q, rtol: float = 1e-10, n: int = 201, length: float = 1.0,
           free: str = "theta", theta_end: float = 0.0, method: str = "closed"):
     """Shape of a segment from the load point (s = 0) to its end (s = length):
