@@ -202,6 +202,9 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 self.status = 0
         except ContinuationError as exc:
             self.status, self.message = -1, f"{TERMINATION_MESSAGES[-1]} {exc}"
+            why = getattr(self._current, "refused", None)
+            if why:         # the corrector failed because the shots cannot reach tol
+                self.message += f" Why: {why}."
         except np.linalg.LinAlgError:
             # a singular bordered Jacobian: the tangent is not defined (a rigid mode,
             # or a higher-order singular point the engine does not resolve)

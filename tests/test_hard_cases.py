@@ -536,3 +536,16 @@ def test_two_ends_on_their_cones_edges_choose_their_modes_together():
     assert centred.status == 0 and [e["kind"] for e in centred.events][-1] == "snap"
     assert last["P"] == pytest.approx(centred.points["P"][-1], rel=10 * 0.021 ** 2)
 
+
+
+def test_full_arch_at_large_forces_meets_tol_on_the_re_check():
+    """170 deg, pinned, off-centre (e/R = 0.294), free indenter, pushed until P ~ 130
+    with the near end lying: the far end's long segment amplifies the integrator's
+    error some 1e4-fold, and at the default rtol (tol/100) its points read 1.1e-8 on
+    the independent re-check. Shot again tighter where they amplify it, every point
+    holds to tol."""
+    r = honest(run({"arch": {"phi_deg": 170.17}, "ends": {"support": "pinned"},
+                    "load": {"path": [0.0, 0.59], "indenter": "free", "offset": 0.294}}), 1e-8)
+    assert r.status == 0 and r.points.rows[-1]["P"] > 100
+    assert r.solver["shot_counts"]["integrate"] > 0
+    assert "exceed tol" not in r.message

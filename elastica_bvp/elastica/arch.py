@@ -232,13 +232,17 @@ class ArchModel:
 
     _replay = None       # set by verify_many: serves "verify" shots from a batch
     max_amplification = None     # the half arch's hand-over to collocation (half_arch.py)
+    refused = None               # why the last shot refused: it cannot reach tol
 
     def _shoot(self, seg, q, rtol, method=None):
         if method == "verify" and self._replay is not None:
             return self._replay(seg, q, rtol)
         shot = seg.shoot(q, rtol, method or self.shots)
         self.shot_counts[shot.method] += 1
-        if shot.method == "integrate" and self.max_amplification is None:
+        self.refused = None
+        # (collocation models shoot only for tangents and rates: not their accuracy)
+        if (shot.method == "integrate" and self.max_amplification is None
+                and self.method == "shooting"):
             # An integrated shot's error grows with the segment, as an end perturbation
             # does (dy0[:, 0]: ~exp(sqrt(f) length) at large forces). Where that would
             # lift it above tol, shoot again tighter: the corrector's rtol = tol/100
@@ -247,8 +251,20 @@ class ArchModel:
             # collocation instead: max_amplification.)
             amp = float(np.max(np.abs(shot.dy0[:, 0])))
             if amp * rtol > self.tol and rtol > MIN_RTOL:
-                shot = seg.shoot(q, max(self.tol / amp, MIN_RTOL), "integrate")
+                r2 = max(self.tol / amp, MIN_RTOL)
+                tight = seg.shoot(q, r2, "integrate")
                 self.shot_counts["integrate"] += 1
+                # the two shots' difference is the first one's error; DOP853's error
+                # scales with rtol, which gives the tight one's
+                err = float(np.max(np.abs(tight.y0 - shot.y0))) * r2 / rtol
+                if err > 0.1 * self.tol:
+                    self.refused = (f"the shooting cannot reach tol here: at rtol {r2:.2g} "
+                                    f"its error is still ~{err:.1g} (forces |f| = "
+                                    f"{float(np.hypot(q[1], q[2])):.3g} amplify it "
+                                    f"{amp:.3g}-fold over a segment of length "
+                                    f"{seg.length:.3g})")
+                    raise FloatingPointError(self.refused)
+                shot = tight
         return shot
 
     def _shoot_rolled(self, end, length, fx, fy, rtol, method=None, lying=False):
