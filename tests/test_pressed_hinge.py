@@ -25,6 +25,28 @@ def _kappa_end(r, end="right"):
     return [m.observe(u)[f"kappa_end_{end}"] for m, u in r._states]
 
 
+def _relaxed_chains(sc, r, ns=(41, 81, 161)):
+    """Chains laid on the run's last exact state and relaxed there (EA = 1e6): for
+    each N, the chain's P and its substrate forces N_i; and P0, the fit
+    P0 + c1 a + c2 a^2 over a = 2/(N - 1) (the couple at a hinge has an arm of one
+    segment, so the chain's error has an O(a) part)."""
+    row = r.points.rows[-1]
+    model, u = r._states[-1]
+    x, y = model.shape(u, 4001)
+    out = []
+    for n in ns:
+        scene = load_scene(dict(sc, solver={"model": "chain"}, chain={"nodes": n, "stretch": 1e6}))
+        sim = ChainRun(scene, Options(**scene.chain))
+        z = sim.configuration(x, y, row["dy"], 0.0, _standing(row))
+        z, balance, relaxed = sim.relax(z, row["dy"])
+        assert relaxed
+        F, N = sim._forces(z, np.zeros(n, dtype=complex))
+        out.append((sim, F[sim.c].imag, N))
+    a = np.array([2.0 / (n - 1) for n in ns])
+    P0 = np.linalg.solve(np.vstack([np.ones(3), a, a ** 2]).T, [P for _, P, _ in out])[0]
+    return out, P0
+
+
 def test_the_chain_converges_to_the_pressed_hinge():
     """140 deg, pinned, pushed to dy = 0.45, past the point (dy = 0.299) where the
     ends' tangents reach the substrate. The chain relaxed there at N = 41, 81 and
@@ -37,23 +59,12 @@ def test_the_chain_converges_to_the_pressed_hinge():
     r = run(sc)
     assert r.status == 0 and [e["kind"] for e in r.events] == ["end_pressed"]
     row = r.points.rows[-1]
-    model, u = r._states[-1]
-    x, y = model.shape(u, 4001)
-    ns, P = (41, 81, 161), []
-    for n in ns:
-        scene = load_scene(dict(sc, solver={"model": "chain"}, chain={"nodes": n, "stretch": 1e6}))
-        sim = ChainRun(scene, Options(**scene.chain))
-        z = sim.configuration(x, y, row["dy"], 0.0, _standing(row))
-        z, balance, relaxed = sim.relax(z, row["dy"])
-        assert relaxed
-        F, N = sim._forces(z, np.zeros(n, dtype=complex))
+    chains, P0 = _relaxed_chains(sc, r)
+    for sim, P, N in chains:
         # the chain's substrate holds the node beside each hinge, and only that one
         assert N[1] > 0 and N[-2] > 0 and np.all(N[2:-2] == 0)
-        P.append(F[sim.c].imag)
-    a = np.array([2.0 / (n - 1) for n in ns])
-    P0 = np.linalg.solve(np.vstack([np.ones(3), a, a ** 2]).T, P)[0]
     assert P0 == pytest.approx(row["P"], rel=5e-4)
-    assert abs(P[-1] / row["P"] - 1) > 2e-3          # the finest chain alone is further off
+    assert abs(chains[-1][1] / row["P"] - 1) > 2e-3      # the finest chain alone is further off
     free = run(dict(sc, contact={"substrate": False}))     # the hinge turns on, into the table
     assert free.points.rows[-1]["P"] < 0.9 * row["P"]
 
@@ -153,21 +164,10 @@ def test_the_chain_converges_to_the_lying_rod():
     assert [e["kind"] for e in r.events] == ["end_pressed", "lying_contact"]
     row = r.points.rows[-1]
     flat = 1.0 - row["s_contact"]
-    model, u = r._states[-1]
-    x, y = model.shape(u, 4001)
-    ns, P = (41, 81, 161), []
-    for n in ns:
-        scene = load_scene(dict(sc, solver={"model": "chain"}, chain={"nodes": n, "stretch": 1e6}))
-        sim = ChainRun(scene, Options(**scene.chain))
-        z = sim.configuration(x, y, row["dy"], 0.0, _standing(row))
-        z, balance, relaxed = sim.relax(z, row["dy"])
-        assert relaxed
-        F, N = sim._forces(z, np.zeros(n, dtype=complex))
-        held = int(np.count_nonzero(N[1:n // 2]))          # beside the left hinge
+    chains, P0 = _relaxed_chains(sc, r)
+    for sim, P, N in chains:
+        held = int(np.count_nonzero(N[1:sim.chain.n // 2]))     # beside the left hinge
         assert abs(held - flat / sim.chain.a) <= 1.5
-        P.append(F[sim.c].imag)
-    a = np.array([2.0 / (n - 1) for n in ns])
-    P0 = np.linalg.solve(np.vstack([np.ones(3), a, a ** 2]).T, P)[0]
     assert P0 == pytest.approx(row["P"], rel=1e-3)
 
 
