@@ -54,11 +54,11 @@ def describe_contact(kind, prob, where) -> str:
         pm = "+-" if prob.symmetric else ""
         s_txt = f"s = {pm}{abs(s) if pm else s:.4g}"
         end = "right" if prob.symmetric or s > 0 else "left"
-        if end in ContactRules._lying_ends(prob) and abs(s) < 1.0:
+        if end in ContactRules._ends_in(prob, "lying") and abs(s) < 1.0:
             return (f"The rod lying beside the hinge ({s_txt}) would peel off the substrate "
                     f"{at}: its contact force there returns to zero.")
         if abs(abs(s) - 1.0) <= 1e-12:
-            if getattr(prob, "pressed", False) or end in getattr(prob, "pressed_ends", ()):
+            if end in ContactRules._ends_in(prob, "pressed"):
                 # kappa_end -> 0 at a pressed hinge (half_arch.py)
                 return (f"Beside the pressed hinge ({s_txt}) the rod comes down onto the "
                         f"substrate {at}: it would lie along it.")
@@ -85,27 +85,20 @@ class ContactRules:
         return ("slip_out",) if getattr(prob, "at_axis", False) else ("slip_out", "slip_in")
 
     @staticmethod
-    def _rolling_ends(prob):
+    def _ends_in(prob, geometry):
+        """The ends in an end geometry ("rolling", "pressed", "lying"): the half
+        arch's one end by its flag, the full arch's by its set ``<geometry>_ends``."""
         if prob.symmetric:
-            return ("right",) if getattr(prob, "rolling", False) else ()
-        return tuple(e for e in prob.ends if e in prob.rolling_ends)
+            return ("right",) if getattr(prob, geometry, False) else ()
+        return tuple(e for e in prob.ends if e in getattr(prob, f"{geometry}_ends", ()))
 
-    @staticmethod
-    def _pressed_ends(prob):
-        if prob.symmetric:
-            return ("right",) if getattr(prob, "pressed", False) else ()
-        return tuple(e for e in prob.ends if e in getattr(prob, "pressed_ends", ()))
-
-    @staticmethod
-    def _lying_ends(prob):
-        if prob.symmetric:
-            return ("right",) if getattr(prob, "lying", False) else ()
-        return tuple(e for e in prob.ends if e in getattr(prob, "lying_ends", ()))
+    def _rolling_ends(self, prob):
+        return self._ends_in(prob, "rolling")
 
     def _contact_events(self, prob):
         ev = []
-        lying = self._lying_ends(prob)
-        for end in self._pressed_ends(prob):
+        lying = self._ends_in(prob, "lying")
+        for end in self._ends_in(prob, "pressed"):
             if end in lying:
                 # the flat part shrinks back to the hinge: pressed again
                 ev.append(Event(f"unlie:{end}", lambda u, t, e=end: prob.lie_margin(u, e), -1))
@@ -140,7 +133,7 @@ class ContactRules:
             return None
         obs = prob.observe(u)
         for end in prob.ends:
-            if end in self._pressed_ends(prob) or not prob.can_press(end):
+            if end in self._ends_in(prob, "pressed") or not prob.can_press(end):
                 continue
             th = obs[f"theta_end_{end}"]
             if abs(math.sin(th)) <= max(1e-6, 100 * self.tol) and math.cos(th) < 0:
@@ -151,8 +144,8 @@ class ContactRules:
         """The pressed end whose neighbouring rod comes down onto the substrate
         (kappa_end = 0), if any."""
         obs = prob.observe(u)
-        lying = self._lying_ends(prob)
-        for end in self._pressed_ends(prob):
+        lying = self._ends_in(prob, "lying")
+        for end in self._ends_in(prob, "pressed"):
             if end not in lying and abs(obs[f"kappa_end_{end}"]) <= max(1e-6, 100 * self.tol):
                 return end
         return None
@@ -251,36 +244,26 @@ class ContactRules:
     def _contact_transition(self, kind, end, prob, u, d):
         """The transition an event calls for: (problem, point, tangent or None,
         stopped) to restart from, or None when the event is not one of these."""
-        landing = self._tip_lands(prob, u) if kind == "substrate_contact" else None
-        if landing:
-            # Ends that land at the same point (a symmetric full arch) switch together,
-            # before any mode is chosen for the new geometry.
-            while landing:
-                prob, u = prob.switch_rolling(u, landing)
-                self._event("rolling_contact", prob, u, end=landing)
-                landing = self._tip_lands(prob, u)
-            return prob, u, None, False
-        pressing = self._end_presses(prob, u) if kind == "substrate_contact" else None
-        if pressing:
-            while pressing:        # both ends of a symmetric full arch together
-                prob, u = prob.switch_pressed(u, pressing)
-                self._event("end_pressed", prob, u, end=pressing)
-                pressing = self._end_presses(prob, u)
-            return prob, u, None, False
-        lies = self._end_lies(prob, u) if kind == "substrate_contact" else None
-        if lies:
-            while lies:
-                prob, u = prob.switch_lying(u, lies)
-                self._event("lying_contact", prob, u, end=lies)
-                lies = self._end_lies(prob, u)
-            return prob, u, None, False
-        if kind == "unlie":
-            prob, u = prob.switch_lying(u, end)
-            self._event("lying_released", prob, u, end=end)
-            return prob, u, None, False
-        if kind == "unpress":
-            prob, u = prob.switch_pressed(u, end)
-            self._event("end_released", prob, u, end=end)
+        if kind == "substrate_contact":
+            # an end's own contact: its tip lands and rolls, a hinge is pressed, or the
+            # rod beside a pressed hinge lies down. Ends that meet it at the same point
+            # (a symmetric full arch) switch together, before any mode is chosen.
+            for found, switch, event in ((self._tip_lands, "switch_rolling", "rolling_contact"),
+                                         (self._end_presses, "switch_pressed", "end_pressed"),
+                                         (self._end_lies, "switch_lying", "lying_contact")):
+                which = found(prob, u)
+                if which:
+                    while which:
+                        prob, u = getattr(prob, switch)(u, which)
+                        self._event(event, prob, u, end=which)
+                        which = found(prob, u)
+                    return prob, u, None, False
+        releases = {"unpress": ("switch_pressed", "end_released"),
+                    "unlie": ("switch_lying", "lying_released")}
+        if kind in releases:
+            switch, event = releases[kind]
+            prob, u = getattr(prob, switch)(u, end)
+            self._event(event, prob, u, end=end)
             return prob, u, None, False
         if kind == "unroll":
             if isinstance(prob, HalfArchEndsTouching):

@@ -115,10 +115,9 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             for k in ("fx", "fy", "dx"):
                 row[f"{k}_{end}"] = obs[f"{k}_{end}"]
             row[f"state_{end}"] = state_name(prob.modes[src], prob.supports[src].kind)
-            if getattr(prob, "pressed", False) or src in getattr(prob, "pressed_ends", ()):
-                # a hinge held at theta = pi, or with the rod beside it lying flat
-                lying = getattr(prob, "lying", False) or src in getattr(prob, "lying_ends", ())
-                row[f"state_{end}"] = "lying" if lying else "pressed"
+            for geometry in ("pressed", "lying"):     # a hinge held on the substrate
+                if src in self._ends_in(prob, geometry):
+                    row[f"state_{end}"] = geometry
         row["state"] = row["state_right"]
         for key in ("s_contact", "s_contact_left", "s_contact_right", "N_tips", "N_contact"):
             if key in obs:          # only where the geometry has them (rolling, touching)
