@@ -6,11 +6,14 @@ a NaN anywhere in the points, a point whose residual exceeds tol, a missing mess
 Prints a table and appends a row to benchmarks/RESULTS.md.
 
     python benchmarks/random_scenes.py [--n 200] [--seed 1] [--workers N]
-                                       [--focus all|offcentre] [--timeout 120]
+                                       [--focus all|offcentre|pinned] [--timeout 120]
 
 ``--focus offcentre`` draws friction ends only (60-175 deg, mu 0.1-0.8), every load
 off-centre (|e/R| < 0.3 Phi) under a free or a held indenter: where the stick/slip
-rules meet rolling contacts and sidesway. A scene that takes longer than
+rules meet rolling contacts and sidesway. ``--focus pinned`` draws deep hinged
+arches on the substrate (110-179 deg; a fifth with one unlike end), centred or
+off-centre, under either indenter, pushed up to 0.95 of their height and often
+released: where hinges are pressed and the rod beside them lies down. A scene that takes longer than
 ``--timeout`` seconds counts as unexplained (a run must never loop without end).
 """
 import argparse
@@ -63,6 +66,25 @@ def offcentre_scene(rng):
             "solver": {"tol": float(rng.choice([1e-6, 1e-8]))}}
 
 
+def pinned_scene(rng):
+    phi = float(rng.uniform(110, 179))
+    offset = float(rng.uniform(-0.3, 0.3)) * math.radians(phi) if rng.random() < 0.5 else 0.0
+    h = (math.cos(offset) - math.cos(math.radians(phi))) / math.radians(phi)
+    top = float(rng.uniform(0.3, 0.95)) * h
+    path = [0.0, top] if rng.random() < 0.5 else [0.0, top, float(rng.uniform(0, 0.6)) * top]
+    ends = {"support": "pinned"}
+    if rng.random() < 0.2:
+        other = str(rng.choice(["clamped", "friction", "spring"]))
+        right = {"support": other, **({"mu": 0.3} if other == "friction" else {}),
+                 **({"k": 5.0} if other == "spring" else {})}
+        ends = {"left": {"support": "pinned"}, "right": right}
+    load = {"path": path, "indenter": "free" if rng.random() < 0.3 else "held"}
+    if offset:
+        load["offset"] = offset
+    return {"arch": {"phi_deg": phi}, "ends": ends, "load": load,
+            "solver": {"tol": float(rng.choice([1e-6, 1e-8]))}}
+
+
 def one(scene):
     from elastica_bvp import load_scene, run
     t0 = time.perf_counter()
@@ -93,11 +115,11 @@ def main():
     ap.add_argument("--n", type=int, default=200)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--workers", type=int, default=os.cpu_count())
-    ap.add_argument("--focus", choices=("all", "offcentre"), default="all")
+    ap.add_argument("--focus", choices=("all", "offcentre", "pinned"), default="all")
     ap.add_argument("--timeout", type=float, default=120.0)
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
-    draw = random_scene if args.focus == "all" else offcentre_scene
+    draw = {"all": random_scene, "offcentre": offcentre_scene, "pinned": pinned_scene}[args.focus]
     scenes = [draw(rng) for _ in range(args.n)]
     t0 = time.perf_counter()
     pool = multiprocessing.Pool(args.workers)
@@ -122,7 +144,8 @@ def main():
             s, TERMINATION_MESSAGES.get(s, "exception"))
         print(f"| {s} | {n} | {meaning} |")
     slowest = max(out, key=lambda o: o.get("seconds", 0.0))
-    label = "random scenes" if args.focus == "all" else "off-centre friction scenes"
+    label = {"all": "random scenes", "offcentre": "off-centre friction scenes",
+             "pinned": "deep pinned scenes"}[args.focus]
     print(f"\n{args.n} {label} (seed {args.seed}) in {wall:.0f} s on {args.workers} "
           f"processes: {len(bad)} unexplained failures; slowest scene "
           f"{slowest.get('seconds', 0.0):.1f} s")

@@ -181,3 +181,33 @@ def test_auto_hands_over_to_collocation_when_shooting_stalls(monkeypatch):
     monkeypatch.setattr(cont.Continuation, "correct", orig)
     ref = run(scene(110, "pinned", [0, 0.2], tol=tol, method="shooting"))
     assert r.points["P"][-1] == pytest.approx(ref.points["P"][-1], rel=10 * tol)
+
+
+def test_a_point_the_problem_refuses_shrinks_the_step_instead_of_crashing():
+    """The engine on the unit circle x^2 + y^2 = 1, with a problem that refuses to be
+    evaluated (FloatingPointError: it cannot vouch for its accuracy) at converged
+    points beyond y = 1/2. Newton's iterates are not converged (|G| > 1e-14), so the
+    first refused evaluation is the tangent's, at the corrector's final update: the
+    step must fail and shrink, as a diverging corrector does, and the run end in a
+    stall, never in the problem's exception."""
+    from elastica_bvp.numerics.continuation import Continuation
+
+    class Circle:
+        scale = np.ones(2)
+        residual_scale = np.ones(1)
+        refuse_after = 0.5          # refuse every point with y > this
+
+        def residual_jacobian(self, u):
+            G = u @ u - 1.0
+            if u[1] > self.refuse_after and abs(G) < 1e-14:
+                raise FloatingPointError("refused")
+            return np.array([G]), 2.0 * u[None, :]
+
+    eng = Continuation(Circle(), np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=1e-10,
+                       ds=0.1, ds_min=1e-6, ds_max=0.2)
+    with pytest.raises(Exception) as info:
+        for _ in range(200):
+            st = eng.step()
+            assert st.point.u[1] <= Circle.refuse_after + 0.2
+            assert abs(st.point.u @ st.point.u - 1.0) < 1e-9
+    assert not isinstance(info.value, FloatingPointError)    # a stall, said as one

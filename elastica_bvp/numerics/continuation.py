@@ -177,8 +177,14 @@ class Continuation:
         if out is None:
             return None
         u, iters, info = out
-        t = self.tangent(u, base.tangent)
-        return Point(u, t, iters, self._res(u), info)
+        try:
+            # the corrector's last update is evaluated here for the first time: a
+            # problem that refuses it (it cannot vouch for its accuracy) fails the
+            # step as a corrector that diverges does
+            t = self.tangent(u, base.tangent)
+            return Point(u, t, iters, self._res(u), info)
+        except (FloatingPointError, ValueError):
+            return None
 
     @staticmethod
     def _eval(ev: Event, pt: Point) -> float:
