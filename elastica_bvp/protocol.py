@@ -276,9 +276,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 except ContinuationError:
                     if not (self.fallback and prob.method == "shooting"
                             and hasattr(prob, "as_collocation")
-                            and not getattr(prob, "rolling", False)
-                            and not getattr(prob, "pressed", False)
-                            and not getattr(prob, "pressed_ends", ())):
+                            and not any(self._ends_in(prob, g)
+                                        for g in ("rolling", "pressed"))):
                         raise
                     # solver.method = "auto": collocation takes over where the
                     # shooting corrector stalls (large forces: ill-conditioned IVP)

@@ -90,13 +90,11 @@ class Segment:
                          theta_end=self.theta_end, method=method)
 
 
-def rolled_segment(phi, length, support, lying=False) -> Segment:
-    """The loaded segment of an end that touches the substrate at s = length with
-    theta = pi: rolling (kappa = phi there, the moment-free tail curls up), or
-    lying (kappa = 0: a pressed hinge's rod lies flat along the substrate)."""
-    if lying:
-        return Segment(phi, length, support, free="kappa", theta_end=np.pi)
-    return Segment(phi, length, support)
+def along_substrate(phi, length, support) -> Segment:
+    """A segment whose end lies along the substrate (theta = pi there) with its
+    curvature the unknown: a pressed hinge (kappa_end), a lying rod where it leaves
+    the substrate (kappa = 0), a touching tip's loaded segment at its contact."""
+    return Segment(phi, length, support, free="kappa", theta_end=np.pi)
 
 
 def lying_substrate_gap(s, z, s_c, fy):
@@ -274,8 +272,9 @@ class ArchModel:
         length varies, so column 0 of dy0 is d/d(length): -f at s = 0, the flow
         being autonomous.
         """
-        shot = self._shoot(rolled_segment(self.phi, length, self.supports[end], lying),
-                           [0.0 if lying else np.pi, fx, fy], rtol, method)
+        sup = self.supports[end]
+        seg = along_substrate(self.phi, length, sup) if lying else Segment(self.phi, length, sup)
+        shot = self._shoot(seg, [0.0 if lying else np.pi, fx, fy], rtol, method)
         d0 = shot.dy0.copy()
         d0[:, 0] = -ode.rhs(0.0, shot.y0, fx, fy)
         return dataclasses.replace(shot, dy0=d0)

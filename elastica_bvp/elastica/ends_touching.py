@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import Segment, recast as _recast, rolled_substrate_gap, smallest
+from .arch import Segment, along_substrate, recast as _recast, rolled_substrate_gap, smallest
 from .half_arch import HalfArch, _simpson
 
 
@@ -72,7 +72,7 @@ class HalfArchEndsTouching(HalfArch):
         the contact: theta = pi known, its curvature the tail's there)."""
         sc = float(u[0])
         return (Segment(self.phi, 1.0 - sc, self.support),
-                Segment(self.phi, sc, self.support, free="kappa", theta_end=np.pi))
+                along_substrate(self.phi, sc, self.support))
 
     def _shots(self, u, rtol, method):
         sc, fx, fy, th_tip, N = (float(v) for v in u[:5])

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import (ArchModel, Segment, lying_substrate_gap, rolled_segment,
+from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap,
                    rolled_substrate_gap, smallest, substrate_gap)
 from .self_gap import Arm, arm_gap
 
@@ -82,7 +82,7 @@ class FullArch(ArchModel):
         if getattr(half, "rolling", False):
             full.rolling_ends = frozenset(ENDS)
         if getattr(half, "pressed", False):
-            full.seg = {e: full._pressed_segment(e) for e in ENDS}
+            full.seg = {e: along_substrate(full.phi, full.seg[e].length, sup) for e in ENDS}
             full.pressed_ends = frozenset(ENDS)
         if getattr(half, "lying", False):
             full.lying_ends = frozenset(ENDS)
@@ -178,10 +178,6 @@ class FullArch(ArchModel):
     def press_margin(self, u, end) -> float:
         return self.phi - float(u[0 if end == "right" else 3])
 
-    def _pressed_segment(self, end):
-        return Segment(self.phi, self.seg[end].length, self.supports[end], free="kappa",
-                       theta_end=np.pi)
-
     def switch_pressed(self, u, end):
         """The same state with this end pressed (kappa_end free) or released (a hinge)."""
         new = self.with_modes()
@@ -194,7 +190,7 @@ class FullArch(ArchModel):
             v[k] = np.pi
         else:
             new.pressed_ends = self.pressed_ends | {end}
-            new.seg[end] = self._pressed_segment(end)
+            new.seg[end] = along_substrate(self.phi, self.seg[end].length, self.supports[end])
             v[k] = self.phi
         return new, v
 
@@ -238,7 +234,7 @@ class FullArch(ArchModel):
         k = 0 if end == "right" else 3
         seg = self.seg[end]
         if end in self.lying_ends:
-            return (rolled_segment(self.phi, float(u[k]), seg.support, lying=True),
+            return (along_substrate(self.phi, float(u[k]), seg.support),
                     np.array([0.0, u[k + 1], u[k + 2]]))
         if end not in self.rolling_ends:
             return seg, u[k:k + 3]

@@ -56,7 +56,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import (ArchModel, Segment, lying_substrate_gap, rolled_segment,
+from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap,
                    rolled_substrate_gap, smallest, substrate_gap)
 from .supports import slip_sign
 
@@ -133,8 +133,7 @@ class HalfArch(ArchModel):
         released (a hinge again): at the switch kappa_end = phi and theta_end = pi."""
         new = self.with_modes()
         new.pressed = not self.pressed
-        new.seg = (Segment(self.phi, 1.0, self.support, free="kappa", theta_end=np.pi)
-                   if new.pressed else Segment(self.phi, 1.0, self.support))
+        new.seg = (along_substrate(self.phi, 1.0, self.support) if new.pressed else Segment(self.phi, 1.0, self.support))
         v = np.array(u, dtype=float)
         v[0] = self.phi if new.pressed else np.pi
         return new, v
@@ -179,7 +178,7 @@ class HalfArch(ArchModel):
     def _segment_for(self, u):
         """The loaded segment and its shooting parameters at u."""
         if self.lying:
-            return (rolled_segment(self.phi, float(u[0]), self.support, lying=True),
+            return (along_substrate(self.phi, float(u[0]), self.support),
                     np.array([0.0, u[1], u[2]]))
         if not self.rolling:
             return self.seg, u[:3]
