@@ -183,13 +183,16 @@ def test_auto_hands_over_to_collocation_when_shooting_stalls(monkeypatch):
     assert r.points["P"][-1] == pytest.approx(ref.points["P"][-1], rel=10 * tol)
 
 
-def test_a_point_the_problem_refuses_shrinks_the_step_instead_of_crashing():
+@pytest.mark.parametrize("own_corrector", [False, True])
+def test_a_point_the_problem_refuses_shrinks_the_step_instead_of_crashing(own_corrector):
     """The engine on the unit circle x^2 + y^2 = 1, with a problem that refuses to be
     evaluated (FloatingPointError: it cannot vouch for its accuracy) at converged
     points beyond y = 1/2. Newton's iterates are not converged (|G| > 1e-14), so the
-    first refused evaluation is the tangent's, at the corrector's final update: the
-    step must fail and shrink, as a diverging corrector does, and the run end in a
-    stall, never in the problem's exception."""
+    first refused evaluation is at the corrector's final update: Newton's residual
+    check there, or, for a problem with a corrector of its own (projected exactly
+    onto the circle here), the tangent's. Either way the step must fail and shrink,
+    as a diverging corrector does, and the run end in a stall, never in the
+    problem's exception."""
     from elastica_bvp.numerics.continuation import Continuation
 
     class Circle:
@@ -203,7 +206,12 @@ def test_a_point_the_problem_refuses_shrinks_the_step_instead_of_crashing():
                 raise FloatingPointError("refused")
             return np.array([G]), 2.0 * u[None, :]
 
-    eng = Continuation(Circle(), np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=1e-10,
+    class OwnCorrector(Circle):
+        def correct(self, u_pred, t, tol):
+            return u_pred / np.linalg.norm(u_pred), {"iters": 1}
+
+    prob = OwnCorrector() if own_corrector else Circle()
+    eng = Continuation(prob, np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=1e-10,
                        ds=0.1, ds_min=1e-6, ds_max=0.2)
     with pytest.raises(Exception) as info:
         for _ in range(200):
@@ -211,3 +219,29 @@ def test_a_point_the_problem_refuses_shrinks_the_step_instead_of_crashing():
             assert st.point.u[1] <= Circle.refuse_after + 0.2
             assert abs(st.point.u @ st.point.u - 1.0) < 1e-9
     assert not isinstance(info.value, FloatingPointError)    # a stall, said as one
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8, 1e-10])
+def test_newton_converges_in_the_residual_not_only_in_the_step(tol):
+    """G = A (x - y) with A = 1e6 (ill-conditioned, as a deep arch at large forces
+    amplifies its end parameter) and a Jacobian 1 % off (as one computed to a finite
+    tolerance is). Newton's steps shrink by 100x each, and a step below tol/10
+    still leaves a residual A x step ~ 1e5 tol. The point returned must hold to
+    tol/10 in its residual, evaluated here afresh."""
+    from elastica_bvp.numerics.continuation import newton
+
+    A = 1e6
+
+    class Stiff:
+        scale = np.ones(2)
+        residual_scale = np.ones(1)
+
+        def residual_jacobian(self, u):
+            return np.array([A * (u[0] - u[1])]), 1.01 * A * np.array([[1.0, -1.0]])
+
+    t = np.array([1.0, 1.0]) / math.sqrt(2.0)
+    out = newton(Stiff(), np.array([1.0 + 1e-3, 1.0]), t, tol)
+    assert out is not None
+    u, iters, _ = out
+    assert abs(A * (u[0] - u[1])) <= 0.1 * tol
+    assert abs(t @ (u - np.array([1.0 + 1e-3, 1.0]))) <= 0.1 * tol     # on its hyperplane

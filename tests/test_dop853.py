@@ -86,3 +86,28 @@ def test_batched_re_check_equals_the_one_at_a_time_re_check():
         assert verify_many([(m, bad)])[0] == pytest.approx(m.verified_residual(bad), rel=1e-3)
         assert verify_many([(m, bad)])[0] >= 1e-7
     assert "HalfArchEndsTouching" in kinds
+
+
+def test_below_the_relative_floor_the_tolerance_is_kept_as_the_absolute_one():
+    """A segment at large forces (132 deg, |f| = 120, length 1.28: its flow amplifies
+    an end perturbation 8e5-fold). Asked for 1e-16, below DOP853's relative floor,
+    a shot keeps that as its absolute tolerance (``ode.tolerances``) and lands
+    within 1e-9 of Radau's (rtol 1e-13, atol 1e-16; it moves by 3e-11 at atol
+    1e-18), several times closer than at the floor itself."""
+    phi, q, length = math.radians(132.23), [0.324, 119.8, -13.65], 1.28
+    assert np.max(np.abs(ode.shoot(phi, q, 1e-10, length=length,
+                                   method="integrate").dy0[:, 0])) > 1e5
+    assert ode.tolerances(1e-16) == (ode.RTOL_FLOOR, 1e-16)
+    assert ode.tolerances(1e-9) == (1e-9, 1e-9)
+    Y1 = ode._end_state(phi, [q[0]], "theta", 0.0)[:4]
+    ref = solve_ivp(ode.rhs, (length, 0.0), Y1, method="Radau", rtol=1e-13, atol=1e-16,
+                    args=(q[1], q[2])).y[:, -1]
+
+    def err(tol):
+        return np.max(np.abs(ode.shoot(phi, q, tol, length=length, method="verify").y0 - ref))
+
+    assert err(1e-16) <= 1e-9
+    assert err(1e-16) < 0.25 * err(ode.RTOL_FLOOR)
+    # the batched re-check keeps it too
+    lanes = ode.verify_batch(phi, [(q, length, "theta", 0.0)] * 2, 1e-16)
+    assert np.max(np.abs(lanes - ref)) <= 1e-9

@@ -549,3 +549,32 @@ def test_full_arch_at_large_forces_meets_tol_on_the_re_check():
     assert r.status == 0 and r.points.rows[-1]["P"] > 100
     assert r.solver["shot_counts"]["integrate"] > 0
     assert "exceed tol" not in r.message
+    # The re-check is itself accurate there: at the last points (the flow amplifies
+    # errors ~1e4-fold) it agrees within tol/10 with the same residual re-shot by a
+    # second, implicit integrator (Radau, rtol 1e-13, atol 1e-16). At its default
+    # rtol (tol/1e4, not tightened where the corrector's shots showed the
+    # amplification) it was 1.1e-9 off at the last point.
+    for m, u in r._states[-3:]:
+        assert abs(m.verified_residual(u) - _residual_by_radau(m, u)) <= 0.1 * 1e-8
+
+
+def _residual_by_radau(m, u):
+    """m's scaled residual at u with every segment shot by scipy's Radau."""
+    from scipy.integrate import solve_ivp
+
+    from elastica_bvp.elastica import ode
+
+    def shoot(phi, q, rtol, dense=False, length=1.0, free="theta", theta_end=0.0,
+              method="closed"):
+        y1 = ode._end_state(phi, [float(q[0])], free, theta_end)[:4]
+        sol = solve_ivp(ode.rhs, (length, 0.0), y1, method="Radau", rtol=1e-13, atol=1e-16,
+                        args=(float(q[1]), float(q[2])))
+        assert sol.status == 0, sol.message
+        return ode.Shot(y0=sol.y[:, -1], dy0=np.full((4, 3), np.nan), nfev=sol.nfev,
+                        method="verify")
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(ode, "shoot", shoot)
+        obs, g = m._evaluate(np.asarray(u, dtype=float), 1e-13, "verify")
+    G = np.array([row[0] for row in m._equations(obs, g)])
+    return float(np.max(np.abs(G / m.residual_scale)))

@@ -22,7 +22,7 @@ DISPLACEMENT, FORCE = "displacement", "force"
 FH_CAP = 10.0   # ~ the Euler loads pi^2/4 .. pi^2 of the flattened arch, in B/L^2
 
 
-MIN_RTOL = 3e-14      # DOP853's floor, about 100 machine epsilons
+MIN_RTOL = ode.RTOL_FLOOR    # DOP853's floor, about 100 machine epsilons
 
 
 def integrator_rtol(tol: float) -> float:
@@ -227,17 +227,25 @@ class ArchModel:
         self._cache = {}
         # shots by method; with_modes' copies share it, so it counts a whole run
         self.shot_counts = {"closed": 0, "integrate": 0, "verify": 0}
+        # shot -> its amplification, where that would lift the re-check's error
+        # (amplification x verify_rtol) toward tol; shared by the copies, like
+        # shot_counts, since the re-check runs at the end of the run
+        self._amplified = {}
 
     _replay = None       # set by verify_many: serves "verify" shots from a batch
     max_amplification = None     # the half arch's hand-over to collocation (half_arch.py)
     refused = None               # why the last shot refused: it cannot reach tol
 
     def _shoot(self, seg, q, rtol, method=None):
-        if method == "verify" and self._replay is not None:
-            return self._replay(seg, q, rtol)
+        if method == "verify":
+            rtol = self._verify_rtol_at(seg, q, rtol)
+            if self._replay is not None:
+                return self._replay(seg, q, rtol)
         shot = seg.shoot(q, rtol, method or self.shots)
         self.shot_counts[shot.method] += 1
         self.refused = None
+        if shot.method != "verify":
+            self._note_amplification(seg, q, shot)
         # (collocation models shoot only for tangents and rates: not their accuracy)
         if (shot.method == "integrate" and self.max_amplification is None
                 and self.method == "shooting"):
@@ -264,6 +272,31 @@ class ArchModel:
                     raise FloatingPointError(self.refused)
                 shot = tight
         return shot
+
+    AMPLIFIED_KEPT = 20000       # bounds the record; a shot dropped from it keeps the default
+
+    @staticmethod
+    def _shot_key(seg, q):
+        return (seg.length, seg.free, seg.theta_end, float(q[0]), float(q[1]), float(q[2]))
+
+    def _note_amplification(self, seg, q, shot):
+        amp = float(np.max(np.abs(shot.dy0[:, 0])))
+        if amp * self.verify_rtol > 1e-2 * self.tol:
+            rec = self._amplified
+            rec[self._shot_key(seg, q)] = amp
+            if len(rec) > self.AMPLIFIED_KEPT:
+                rec.pop(next(iter(rec)))
+
+    def _verify_rtol_at(self, seg, q, rtol):
+        """The re-check's rtol for this shot: verify_rtol, or tighter where the
+        corrector's shot of the same segment at the same q showed that the flow
+        amplifies the integration error (large forces), so that the re-check's own
+        error stays 100x below tol (below DOP853's relative floor, as an absolute
+        tolerance: ``ode.tolerances``). Without it the re-check is the less accurate
+        of the two where the corrector's shots were tightened (``_shoot``), and
+        reads a point as missing tol that meets it."""
+        amp = self._amplified.get(self._shot_key(seg, q))
+        return rtol if amp is None else min(rtol, 1e-2 * self.tol / amp)
 
     def _shoot_rolled(self, end, length, fx, fy, rtol, method=None, lying=False):
         """The loaded segment of a rolling end, from its contact back to the load point.
@@ -327,7 +360,7 @@ class ArchModel:
 
     @property
     def verify_rtol(self) -> float:
-        return max(self.rtol * 1e-2, 3e-14)
+        return max(self.rtol * 1e-2, MIN_RTOL)
 
     def verified_residual(self, u) -> float:
         """Residual re-evaluated by an independent method: DOP853 integration,

@@ -131,6 +131,20 @@ def _end_state(phi: float, q, free: str, theta_end: float):
     return Y1
 
 
+RTOL_FLOOR = 3e-14    # DOP853's relative floor, about 100 machine epsilons
+
+
+def tolerances(tol: float):
+    """(rtol, atol) of an integration asked for to tol: both tol, except below
+    DOP853's relative floor, where rtol stops at the floor and tol is kept as the
+    absolute tolerance. Where a flow amplifies errors (large forces), the ones
+    that matter come from components that start at or pass near zero (a lying
+    rod's curvature at its contact, x and z at the end), and only the absolute
+    part reaches them: a deep pinned arch at P ~ 300 re-checked at rtol = atol
+    = 3e-14 reads 1e-8, at atol 1e-18 7e-10, and Radau at 1e-13 2e-10."""
+    return max(tol, RTOL_FLOOR), tol
+
+
 # "verify": integrate the state alone, for a residual (dy0 is NaN: no Jacobian)
 METHODS = ("closed", "integrate", "verify")
 
@@ -142,26 +156,28 @@ def shoot(phi: float, q, rtol: float, dense: bool = False, length: float = 1.0,
     q = (q0, f_x, f_y), q0 being the end's free parameter (see ``_end_state``).
     ``method = "closed"`` tries the closed form first and integrates only where
     it refuses; ``"integrate"`` always integrates. ``rtol`` is the integrator's,
-    with an absolute tolerance of the same size (every state is O(1) or O(phi)).
+    with an absolute tolerance of the same size (every state is O(1) or O(phi));
+    below DOP853's floor, the absolute one only (``tolerances``).
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     fx, fy = float(q[1]), float(q[2])
     Y1 = _end_state(phi, [float(q[0])], free, theta_end)
+    rt, at = tolerances(rtol)
     if method == "closed" and not dense:
         got = pendulum.shot(Y1[:2], 0 if free == "theta" else 1, fx, fy, length)
         if got is not None:
             return Shot(y0=got[0], dy0=got[1], nfev=0, method="closed")
     if method == "verify" and not dense and dop853 is not None:
         Y0, nfev = dop853.integrate(lambda s, Y: _rhs_lean(Y, fx, fy), length, 0.0, Y1[:4],
-                                    rtol, rtol)
+                                    rt, at)
         return Shot(y0=Y0, dy0=np.full((4, 3), np.nan), nfev=nfev, method="verify")
     if not dense and dop853 is not None:
         # the lean DOP853 (same method and numbers as solve_ivp's, ~4x less overhead)
         Y0, nfev = dop853.integrate(lambda s, Y: _rhs_var_lean(Y, fx, fy), length, 0.0, Y1,
-                                    rtol, rtol)
+                                    rt, at)
         return Shot(y0=Y0[:4].copy(), dy0=Y0[4:].reshape(4, 3).copy(), nfev=nfev)
-    sol = solve_ivp(_rhs_var, (length, 0.0), Y1, method=_METHOD, rtol=rtol, atol=rtol,
+    sol = solve_ivp(_rhs_var, (length, 0.0), Y1, method=_METHOD, rtol=rt, atol=at,
                     args=(fx, fy), dense_output=dense)
     if sol.status != 0:
         raise FloatingPointError(f"shooting integration failed: {sol.message}")
@@ -190,7 +206,7 @@ def verify_batch(phi: float, requests, rtol: float) -> np.ndarray:
     def f(sig, Y):          # lane-major state; rhs takes (4, m) states column-wise
         return (ln * rhs(sig, Y.reshape(n, 4).T, fx, fy)).T.ravel()
 
-    Y0, _ = dop853.integrate(f, 1.0, 0.0, Y1.ravel(), rtol, rtol, lanes=n)
+    Y0, _ = dop853.integrate(f, 1.0, 0.0, Y1.ravel(), *tolerances(rtol), lanes=n)
     return Y0.reshape(n, 4)
 
 

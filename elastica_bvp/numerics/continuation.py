@@ -83,17 +83,29 @@ def newton(problem, u_pred, t, tol):
     """Newton on [G(u); t.(u - u_pred)/scale] = 0 (t: unit tangent, scaled).
 
     Returns (u, iterations, {}) or None when it diverges or does not converge
-    within MAX_NEWTON iterations to a step below tol/10.
+    within MAX_NEWTON iterations to a step below tol/10 after which the residual
+    is below tol/10 too (so that the independent re-check, with its own error
+    ~tol/100, finds the point within tol).
+
+    The residual is checked at the point returned, not only the step: where the
+    Jacobian is ill-conditioned (a deep arch at P ~ 200 amplifies its end
+    parameter 1e6-fold) a step below tol/10 can leave a residual of 3e-6 against
+    tol 1e-6, when the Jacobian is a little off. The check costs no shot: the
+    tangent at the point asks for the same evaluation next (problems cache it).
     """
     s = np.asarray(problem.scale, dtype=float)
     rs = np.asarray(problem.residual_scale, dtype=float)
     w = u_pred / s
     w_pred = w.copy()
     prev = np.inf
-    for it in range(1, MAX_NEWTON + 1):
+    for it in range(1, MAX_NEWTON + 2):
         try:
             G, J = problem.residual_jacobian(w * s)
         except (FloatingPointError, ValueError):
+            return None
+        if prev <= 0.1 * tol and np.max(np.abs(G / rs)) <= 0.1 * tol:
+            return w * s, it - 1, {}
+        if it > MAX_NEWTON:
             return None
         F = np.append(G / rs, t @ (w - w_pred))
         A = np.vstack([J * s / rs[:, None], t])
@@ -106,8 +118,6 @@ def newton(problem, u_pred, t, tol):
         if not np.all(np.isfinite(w)) or step > 2 * prev + 1e-14:
             return None   # diverging: let the step size shrink
         prev = step
-        if step <= 0.1 * tol:
-            return w * s, it, {}
     return None
 
 
