@@ -135,6 +135,13 @@ def cmd_run(args) -> int:
                       f"{e['P']:.8g} exact, {e['P_chain']:.8g} on the chain "
                       + ("in balance" if e["relaxed"] else
                          f"(no balance near: out of balance by {e['balance']:.2e})"))
+            elif e["kind"] == "handback":
+                modes = ", ".join(f"{k} {v}" for k, v in e["modes"].items())
+                print(f"  handback to the exact elastica at dy = {e['dy']:.8g}: P = "
+                      f"{e['P']:.8g} exact, {e['P_chain']:.8g} on the chain ({modes}; "
+                      f"residual {e['residual']:.2e})")
+            elif e["kind"] == "handback_declined":
+                print(f"  handback declined at dy = {e['dy']:.8g}: {e['reason']} [chain]")
             else:
                 end = f" ({e['end']})" if e.get("end") and e["end"] != "both" else ""
                 print(f"  {e['kind']}{end} at dy = {e['dy']:.8g}, P = {e['P']:.8g}{tag}")

@@ -15,7 +15,8 @@ _EVENT_STYLE = {"stick_to_slip": ("o", "tab:orange"), "slip_to_stick": ("s", "ta
                 "substrate_contact": ("X", "k"), "self_contact": ("X", "tab:pink"),
                 "rolling_contact": ("P", "tab:olive"), "unroll": ("P", "tab:cyan"),
                 "ends_separate": ("h", "tab:pink"), "method_switch": ("x", "k"),
-                "handoff": ("d", "tab:orange"), "end_pressed": ("p", "tab:olive"),
+                "handoff": ("d", "tab:orange"), "handback": ("d", "tab:blue"),
+                "handback_declined": ("d", "0.55"), "end_pressed": ("p", "tab:olive"),
                 "end_released": ("p", "tab:cyan"), "lying_contact": ("H", "tab:olive"),
                 "lying_released": ("H", "tab:cyan")}
 

@@ -180,12 +180,14 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                             ds_max=DS_MAX, events=events, detect_folds=True)
 
     # -- the run -------------------------------------------------------------------
-    def run(self):
+    def run(self, start=None):
+        """Follow the waypoints from the stress-free arch; or, with ``start`` =
+        (model, u), from the equilibrium u of model at the first waypoint (the
+        chain's hand-back, handoff.py)."""
         t0 = time.perf_counter()
-        prob = self.m
-        u = prob.undeformed()
+        prob, u = start if start is not None else (self.m, self.m.undeformed())
         self._record(prob, u)
-        lam = 0.0
+        lam = float(u[prob.lam_index()]) if start is not None else 0.0
         prev_d = 0
         try:
             for self.leg, target in enumerate(self.wp[1:], start=1):

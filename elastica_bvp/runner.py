@@ -13,7 +13,7 @@ from .chain.model import Chain
 from .elastica.full_arch import FullArch
 from .elastica.half_arch import HalfArch, HalfArchCollocation
 from .elastica.supports import Support
-from .handoff import DYNAMICS_ONLY, continue_on_chain
+from .handoff import DYNAMICS_ONLY, back_to_exact, continue_on_chain
 from .protocol import Driver
 from .result import Points, Result
 from .scene import load_scene
@@ -198,11 +198,7 @@ def run(scene, progress=None) -> Result:
     drv = Driver(model, scene.path, scene.tol, progress=progress,
                  fallback=(scene.method == "auto"), contacts=contacts,
                  follow=scene.follow, protocol=scene.protocol).run()
-    states = [(row.pop("_model"), row.pop("_u")) for row in drv.points]
-    for branch in drv.unstable:
-        for row in branch:
-            row.pop("_u", None)
-            row.pop("_model", None)
+    states = _detach(drv)
     if "FullArch" in drv.models_used and isinstance(model, HalfArch):
         name += "; full_arch from the branch point on"
     solver = {"method": scene.method, "tol": scene.tol, "model": scene.model,
@@ -211,34 +207,105 @@ def run(scene, progress=None) -> Result:
               "integrator_rtol": model.rtol, "steps": drv.steps,
               "shots": scene.shots, "shot_counts": dict(model.shot_counts)}
     rows, events, status, message = drv.points, drv.events, drv.status, drv.message
-    wall = drv.wall_time
+    wall, unstable = drv.wall_time, drv.unstable
     if scene.dead_end == "chain" and status in DYNAMICS_ONLY:
-        sim, handoff = continue_on_chain(scene, drv, states, progress)
+        rows, events, states, status, message, name, wall, unstable = _through_dead_ends(
+            scene, drv, states, contacts, progress, name, effects, solver)
+    elif scene.dead_end == "chain":
+        effects["excluded"].append("the chain (solver.dead_end = 'chain'): no dead end met")
+    return Result(scene=scene, points=Points(rows), events=events,
+                  status=status, message=message, model=name,
+                  effects=effects, solver=solver, wall_time=wall,
+                  unstable=[Points(b) for b in unstable if b],
+                  _states=states, _shape_fn=_shape)
+
+
+def _detach(drv) -> list:
+    """A driver's (model, u) per row, taken off its rows (and its unstable branches'),
+    which go out as plain tables."""
+    states = [(row.pop("_model"), row.pop("_u")) for row in drv.points]
+    for branch in drv.unstable:
+        for row in branch:
+            row.pop("_u", None)
+            row.pop("_model", None)
+    return states
+
+
+MAX_HANDBACKS = 4      # round trips exact -> chain -> exact in one run (each costs a jump)
+
+
+def _through_dead_ends(scene, drv, states, contacts, progress, name, effects, solver):
+    """The rest of the path after an exact run's dead end: on the chain, and, with
+    solver.hand_back, on the exact elastica again once the chain has landed from
+    its jump (handoff.py); as often as dead ends come, up to MAX_HANDBACKS."""
+    rows, events, wall = list(drv.points), list(drv.events), drv.wall_time
+    message, backs, unstable = drv.message, [], list(drv.unstable)
+    solver.update(exact_status=drv.status, methods_used=solver["methods_used"] + ["chain"])
+    while True:
+        taken = {}
+
+        def on_landing(sim, z, dy, leg):
+            if not scene.hand_back or len(backs) >= MAX_HANDBACKS:
+                return False
+            m, u, ev = back_to_exact(scene, sim, z, dy)
+            if m is None:         # among the chain's events, where it happened
+                sim.events.append({"kind": "handback_declined", "dy": float(dy),
+                                   "P": float(sim.rows[-1]["P"]), "reason": ev})
+                return False
+            taken.update(model=m, u=u, event=ev, leg=leg)
+            return True
+
+        sim, handoff = continue_on_chain(scene, drv, states, progress, on_landing)
         rows, events = rows + sim.rows, events + [handoff] + sim.events
         states = states + [(sim.chain, z) for z in sim.states]
-        status, wall = sim.status, wall + sim.wall_time
+        wall += sim.wall_time
         # unrelaxed, the chain starts with a jolt: its first rows are not a continuation
         start = ("" if handoff["relaxed"] else
                  f", starting out of balance by {handoff['balance']:.2e} of the force scale "
                  f"(the hand-off found no balance of the chain near the exact state)")
         message = (f"{message} From dy = {handoff['dy']:.6g} on, the discrete chain "
                    f"(N = {sim.chain.n}) followed the dynamics (solver.dead_end = 'chain')"
-                   f"{start}: {sim.message}")
+                   f"{start}: ")
         name += f"; chain ({sim.chain.n} nodes, damped dynamics) from dy = {handoff['dy']:.6g} on"
-        chain = _chain_effects(scene, sim)
-        effects["included"].append("at the dead end, the discrete chain: " + "; ".join(
-            chain["included"]))
-        effects["excluded"] += [f"on the chain: {e}" for e in chain["excluded"]]
-        solver.update(exact_status=drv.status, handoff_dy=handoff["dy"],
-                      chain={**scene.chain, "dt_used": sim.dt, "steps": sim.steps},
-                      methods_used=solver["methods_used"] + ["chain"])
-    elif scene.dead_end == "chain":
-        effects["excluded"].append("the chain (solver.dead_end = 'chain'): no dead end met")
-    return Result(scene=scene, points=Points(rows), events=events,
-                  status=status, message=message, model=name,
-                  effects=effects, solver=solver, wall_time=wall,
-                  unstable=[Points(b) for b in drv.unstable if b],
-                  _states=states, _shape_fn=_shape)
+        solver.setdefault("handoff_dy", handoff["dy"])
+        solver["chain"] = {**scene.chain, "dt_used": sim.dt,
+                           "steps": solver.get("chain", {}).get("steps", 0) + sim.steps}
+        if not backs:
+            chain = _chain_effects(scene, sim)
+            effects["included"].append("at the dead end, the discrete chain: " + "; ".join(
+                chain["included"]))
+            effects["excluded"] += [f"on the chain: {e}" for e in chain["excluded"]]
+        if sim.handed_back is None:
+            return (rows, events, states, sim.status, message + sim.message, name, wall,
+                    unstable)
+        # the exact elastica again, from the chain's landing, along the rest of its path
+        leg, dy = sim.handed_back
+        back = taken["event"]
+        backs.append(back)
+        solver.setdefault("handback_dy", []).append(back["dy"])
+        if len(backs) == 1:
+            effects["included"].append(
+                "the hand-back (solver.hand_back): the exact elastica resumes where the chain "
+                "has landed from its jump, its equilibrium found by Newton from the chain's")
+        path = [drv.points[-1]["dy"]] + list(drv.wp[drv.leg:])
+        drv = Driver(taken["model"], [dy] + path[leg:], scene.tol, progress=progress,
+                     fallback=False, contacts=contacts, follow=scene.follow,
+                     protocol=scene.protocol).run(start=(taken["model"], taken["u"]))
+        states, rows = states + _detach(drv), rows + drv.points
+        events += [back] + drv.events
+        wall += drv.wall_time
+        unstable += drv.unstable
+        solver["steps"] += drv.steps
+        for k, v in taken["model"].shot_counts.items():
+            solver["shot_counts"][k] = solver["shot_counts"].get(k, 0) + v
+        message += (f"it landed from its jump at dy = {dy:.6g}, and the exact elastica took "
+                    f"the path back (P = {back['P']:.6g} exact, {back['P_chain']:.6g} on the "
+                    f"chain): {drv.message}")
+        name += f"; full_arch again from dy = {dy:.6g} on"
+        solver["methods_used"] = sorted(set(solver["methods_used"])
+                                        | {r["method"] for r in drv.points})
+        if drv.status not in DYNAMICS_ONLY:
+            return rows, events, states, drv.status, message, name, wall, unstable
 
 
 def _shape(state, n):

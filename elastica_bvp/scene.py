@@ -62,6 +62,9 @@ SCHEMA = {
                         "or no route, no regular path, a contact cycle: status -2, -4, -5): "
                         "stop | chain (hand the last equilibrium to the discrete chain, "
                         "[chain], and follow the rest of the path with its damped dynamics)"),
+    "solver.hand_back": (bool, True, "with solver.dead_end = 'chain': once the chain has landed "
+                         "from its jump, the exact elastica takes the path back (false: the "
+                         "chain to the end)"),
     "chain.nodes": (int, 41, "number of nodes N, odd (a node at the centre), >= 5"),
     "chain.stretch": (float, 1e4, "stretching stiffness EA L^2/B of the inter-node springs, > 0"),
     "chain.dt": (float, 0.0, "time step in L^2 sqrt(rho/B); 0: half the explicit stability limit"),
@@ -98,6 +101,7 @@ class Scene:
     model: str = "auto"
     follow: str = "bifurcating"
     dead_end: str = "stop"
+    hand_back: bool = True
     shots: str = "closed"
     chain: dict = field(default_factory=dict)
     name: str = ""
@@ -352,6 +356,12 @@ def load_scene(src) -> Scene:
     if out["dead_end"] == "chain" and out["model"] == "chain":
         raise ValueError("solver.dead_end = 'chain' hands an exact run to the chain: with "
                          "solver.model = 'chain' the whole run is on the chain already")
+    hb = f.get("solver.hand_back", True)
+    if not isinstance(hb, bool):
+        raise ValueError(f"solver.hand_back must be true or false, got {hb!r}")
+    if "solver.hand_back" in f and out["dead_end"] != "chain":
+        raise ValueError("solver.hand_back applies to solver.dead_end = 'chain' only")
+    out["hand_back"] = hb
     sym = offset == 0.0 and out["left"] == out["right"]
     if out["model"] == "half" and not sym:
         raise ValueError("solver.model = 'half' needs a symmetric scene (load.offset = 0 and "

@@ -170,6 +170,8 @@ def test_a_run_without_a_dead_end_is_unchanged_and_says_the_chain_was_not_used()
      "load.control"),
     ({"solver": {"dead_end": "chain"}, "load": {"path": [0.0, 0.1], "protocol": "arclength"}},
      "load.protocol"),
+    ({"solver": {"hand_back": False}}, "solver.hand_back"),
+    ({"solver": {"dead_end": "chain", "hand_back": 1}}, "solver.hand_back"),
 ])
 def test_dead_end_options_are_checked(extra, key):
     sc = {"arch": {"phi_deg": PHI}, "ends": {"support": "friction", "mu": 0.4},
@@ -177,3 +179,66 @@ def test_dead_end_options_are_checked(extra, key):
     sc.update(extra)
     with pytest.raises(ValueError, match=key.replace(".", r"\.")):
         load_scene(sc)
+
+
+# the -5 contact cycle of the free indenter at mu = 0.4 (test_hard_cases): at dy = 0.3985
+# the far end's rolling contact and its tip lead back to each other; a jump must follow
+BACK = {"arch": {"phi_deg": PHI}, "ends": {"support": "friction", "mu": 0.4},
+        "load": {"path": [0.0, 0.6], "offset": 0.077, "indenter": "free"}}
+
+
+@pytest.fixture(scope="module")
+def back():
+    return run(dict(BACK, solver={"dead_end": "chain"}))
+
+
+def test_after_its_jump_the_chain_hands_the_path_back_to_the_exact_elastica(back):
+    """The chain snaps (both ends slip), lands and comes to rest; from there the exact
+    elastica follows the rest of the path. Checked against the chain alone
+    (hand_back = false) to the end, within the chain's error (~1 % at N = 41, see
+    test_chain), against Amontons-Coulomb at every exact row after, and by the
+    independent re-check of each exact row."""
+    r, tol, mu = back, back.scene.tol, BACK["ends"]["mu"]
+    assert r.status == 0 and r.solver["exact_status"] == -5
+    kinds = [e["kind"] for e in r.events]
+    i_off, i_back = kinds.index("handoff"), kinds.index("handback")
+    assert "snap" in kinds[i_off:i_back]
+    hb = r.events[i_back]
+    rows = r.points.rows
+    k = next(j for j, row in enumerate(rows) if row["model"] == "chain")
+    kb = next(j for j in range(k, len(rows)) if rows[j]["model"] != "chain")
+    assert all(row["model"] != "chain" for row in rows[kb:]) and len(rows) - kb > 10
+    assert rows[kb]["dy"] == pytest.approx(hb["dy"], abs=tol)
+    assert rows[kb]["P"] == pytest.approx(hb["P"], rel=1e-12)
+    assert rows[-1]["dy"] == pytest.approx(0.6, abs=tol)
+    assert hb["residual"] <= tol and max(row["residual"] for row in rows[kb:]) <= tol
+    # the exact state found is the chain's landing (the guard allows 2a = 10 %)
+    assert hb["P"] == pytest.approx(hb["P_chain"], rel=0.02)
+    alone = run(dict(BACK, solver={"dead_end": "chain", "hand_back": False}))
+    assert all(row["model"] == "chain" for row in alone.points.rows[k:])
+    assert "handback" not in [e["kind"] for e in alone.events]
+    assert r.points["P"][-1] == pytest.approx(alone.points["P"][-1], rel=0.02)
+    for row in rows[kb:]:
+        for end in ("left", "right"):
+            assert row[f"fy_{end}"] > 0
+            assert abs(row[f"fx_{end}"]) <= mu * row[f"fy_{end}"] + 10 * tol
+            if row[f"state_{end}"].startswith("slip"):
+                assert abs(row[f"fx_{end}"]) == pytest.approx(mu * row[f"fy_{end}"], abs=10 * tol)
+    assert "took the path back" in r.message and "full_arch again" in r.model
+    assert r.solver["handback_dy"] == [hb["dy"]]
+    assert any("the hand-back" in e for e in r.effects["included"])
+
+
+def test_a_declined_hand_back_is_said_and_the_chain_goes_on(monkeypatch):
+    """Where the exact equilibrium cannot be taken (here: refused by a stand-in),
+    the run records why among the chain's events and the chain follows the rest."""
+    import elastica_bvp.runner as runner
+    monkeypatch.setattr(runner, "back_to_exact", lambda *a: (None, None, "stand-in refusal"))
+    r = run(dict(BACK, load=dict(BACK["load"], path=[0.0, 0.45]),
+                 solver={"dead_end": "chain"}))
+    assert r.status == 0
+    (d,) = [e for e in r.events if e["kind"] == "handback_declined"]
+    assert d["reason"] == "stand-in refusal" and d["model"] == "chain"
+    k = next(j for j, row in enumerate(r.points.rows) if row["model"] == "chain")
+    assert all(row["model"] == "chain" for row in r.points.rows[k:])
+    assert "handback" not in [e["kind"] for e in r.events]

@@ -103,6 +103,7 @@ class ChainRun:
         self._end_states = None        # the ends' confirmed states
         self._pending = {}             # end -> (new state, its first observation, count)
         self.status, self.message = 0, ""
+        self.handed_back = None        # (leg, dy) where on_landing took the path back
         self.steps = 0
         from ..linear import K_pin
         self.h = h = (1 - math.cos(phi)) / phi
@@ -370,10 +371,15 @@ class ChainRun:
             self._event("self_contact", o, distance=o["dmin"], followed=True)
 
     # -- the protocol ----------------------------------------------------------------
-    def run(self, start=None):
+    def run(self, start=None, on_landing=None):
         """Follow the scene's path from the stress-free chain; or, with ``start`` =
         (z, dy, path), from the configuration z at rest at dy along ``path`` (its
-        first waypoint dy): a hand-off from the exact solver (handoff.py)."""
+        first waypoint dy): a hand-off from the exact solver (handoff.py).
+
+        ``on_landing(run, z, dy, leg)``, if given, is asked after each snap has settled
+        (the chain at rest at dy, loading toward ``path[leg]``); if it answers
+        True, the run ends there (``handed_back`` = (leg, dy)): the exact solver
+        takes the path on (handoff.py)."""
         t0 = time.perf_counter()
         if start is None:
             z, dy, path = self.z0.copy(), 0.0, list(self.scene.path)
@@ -421,6 +427,11 @@ class ChainRun:
                     if not ok:
                         return self._end(-2, "A dynamic transient did not settle within "
                                              f"{MAX_SETTLE:g} time units.", t0)
+                    if (on_landing is not None and self.rows[-1].get("landing")
+                            and on_landing(self, z, dy, i)):
+                        self.handed_back = (i, dy)
+                        return self._end(0, "The chain landed from its jump and handed "
+                                            "the path back to the exact elastica.", t0)
                     continue
                 if sign * (dy - next_sample) >= 0 and sign * (target - dy) > 0.5 * spacing:
                     self.record(z, v, dy, o)
