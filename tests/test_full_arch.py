@@ -102,6 +102,39 @@ def test_off_centre_indentation():
             assert e["end"] in ("left", "right")
 
 
+def test_the_near_end_slips_first_only_at_the_chains_loading_rate():
+    """Phi = 110, mu = 0.4, e/R = 0.077 under a free indenter (a node displaced
+    vertically, its x free). Quasi-statically (the exact elastica) the arch sways,
+    and the near end's |fx/fy| peaks just below mu, at 0.390 near dy = 0.105: it
+    does not slip there. The discrete chain at its default loading speed (0.02, as
+    fast as the paper's kind of simulation) lags behind the slow sway near the
+    imperfect sidesway point, and its near end reaches mu at dy ~ 0.1 and slips
+    first, the order the paper reports. Four times slower it does not, and its
+    ratio at dy = 0.1 comes within 0.005 of the exact one (N = 51 puts a node at
+    the load point)."""
+    base = {"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+            "load": {"path": [0, 0.1, 0.115], "offset": 0.077, "indenter": "free"}}
+    exact = run(dict(base, solver={"tol": TOL}))
+    assert exact.status == 0 and max(exact.points["residual"]) <= TOL
+    assert not [e for e in exact.events if e["kind"] == "stick_to_slip"]
+    ratio = -exact.points["fx_right"][1:] / exact.points["fy_right"][1:]
+    assert 0.385 < ratio.max() < 0.4 - 0.005
+    at_01 = -at(exact, 0.1, "fx_right") / at(exact, 0.1, "fy_right")
+
+    def chain(rate):
+        return run(dict(base, solver={"model": "chain"},
+                        chain={"nodes": 51, "rate": rate}))
+
+    fast = chain(0.02)
+    first = [e for e in fast.events if e["kind"] == "stick_to_slip" and e["dy"] > 0.01]
+    assert first and first[0]["end"] == "right" and 0.09 < first[0]["dy"] < 0.11
+    slow = chain(0.005)
+    assert not [e for e in slow.events if e["kind"] == "stick_to_slip" and e["dy"] > 0.01]
+    row = min(slow.points.rows, key=lambda r: abs(r["dy"] - 0.1))
+    assert abs(row["dy"] - 0.1) < 1e-9
+    assert -row["fx_right"] / row["fy_right"] == pytest.approx(at_01, abs=0.005)
+
+
 @pytest.mark.parametrize("offset,snaps_expected", [(0.11, 1), (0.128, 2)])
 def test_off_centre_snap_splits_in_two_beyond_a_threshold(offset, snaps_expected):
     """Phi = 110, mu = 0.4. At e/R = 0.11 the far end's unstable slip drags the
