@@ -89,12 +89,12 @@ def _end_angle(z, end):
     return float(t1 + 0.5 * (t1 - t2))
 
 
-def back_to_exact(scene, sim, z, dy):
-    """The exact equilibrium at the chain's state z, at rest at dy: (model, u, event)
-    or (None, None, why not). See the module's docstring."""
+def back_to_exact(scene, sim, z, dy, sups):
+    """The exact equilibrium at the chain's state z, at rest at dy, for the ends'
+    supports ``sups``: (model, u, event) or (None, None, why not). See the
+    module's docstring."""
     from .elastica.full_arch import FullArch
     from .numerics.continuation import newton
-    from .runner import _support
     row = sim.rows[-1]
     if scene.control != "displacement":
         return None, None, "the hand-back needs displacement control"
@@ -108,7 +108,6 @@ def back_to_exact(scene, sim, z, dy):
         return None, None, "the chain touches the substrate away from its ends"
     if o["dmin"] is not None and o["dmin"] < sim.chain.d0:
         return None, None, "the chain touches itself"
-    sups = {"left": _support(scene.left), "right": _support(scene.right)}
     model = FullArch(scene.phi, sups, scene.control, scene.tol, scene.s_e, scene.indenter)
     model.shots = scene.shots
     x_p = model.x_p0 + (row["x_p"] - sim.z0[sim.c].real if scene.indenter == "free" else 0.0)

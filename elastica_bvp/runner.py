@@ -240,6 +240,7 @@ def _through_dead_ends(scene, drv, states, contacts, progress, name, effects, so
     its jump (handoff.py); as often as dead ends come, up to MAX_HANDBACKS."""
     rows, events, wall = list(drv.points), list(drv.events), drv.wall_time
     message, backs, unstable = drv.message, [], list(drv.unstable)
+    sups = {"left": _support(scene.left), "right": _support(scene.right)}
     solver.update(exact_status=drv.status, methods_used=solver["methods_used"] + ["chain"])
     while True:
         taken = {}
@@ -247,7 +248,7 @@ def _through_dead_ends(scene, drv, states, contacts, progress, name, effects, so
         def on_landing(sim, z, dy, leg):
             if not scene.hand_back or len(backs) >= MAX_HANDBACKS:
                 return False
-            m, u, ev = back_to_exact(scene, sim, z, dy)
+            m, u, ev = back_to_exact(scene, sim, z, dy, sups)
             if m is None:         # among the chain's events, where it happened
                 sim.events.append({"kind": "handback_declined", "dy": float(dy),
                                    "P": float(sim.rows[-1]["P"]), "reason": ev})
