@@ -15,6 +15,10 @@ arches on the substrate (110-179 deg; a fifth with one unlike end), centred or
 off-centre, under either indenter, pushed up to 0.95 of their height and often
 released: where hinges are pressed and the rod beside them lies down. A scene that takes longer than
 ``--timeout`` seconds counts as unexplained (a run must never loop without end).
+``--dead-end chain`` runs every scene with ``solver.dead_end = "chain"``: the dead
+ends (-2, -4, -5) go on through the chain and, where it lands, back on the exact
+elastica; the table then also counts the hand-offs and hand-backs. Residuals are
+then the exact rows' (``Result.summary``): a chain row's is its out-of-balance force.
 """
 import argparse
 import collections
@@ -103,11 +107,16 @@ def one(scene):
     for c in NUMERIC:
         if not np.all(np.isfinite(r.points[c])):
             why = f"NaN in {c}"
-    if np.max(r.points["residual"]) > scene["solver"]["tol"]:
-        why = f"residual {np.max(r.points['residual']):.2e} > tol"
+    worst = r.summary()["max_residual"]       # the exact rows' (chain rows apart)
+    if worst > scene["solver"]["tol"]:
+        why = f"residual {worst:.2e} > tol"
+    kinds = [e["kind"] for e in r.events]
     return {"verdict": "unexplained" if why else "explained", "why": why or "",
             "status": r.status, "message": r.message[:100], "seconds": time.perf_counter() - t0,
-            "last_event": r.events[-1]["kind"] if r.events else "", "scene": scene}
+            "last_event": kinds[-1] if kinds else "", "handoffs": kinds.count("handoff"),
+            "handbacks": kinds.count("handback"),
+            "declined": [e["reason"] for e in r.events if e["kind"] == "handback_declined"],
+            "scene": scene}
 
 
 def main():
@@ -117,10 +126,14 @@ def main():
     ap.add_argument("--workers", type=int, default=os.cpu_count())
     ap.add_argument("--focus", choices=("all", "offcentre", "pinned"), default="all")
     ap.add_argument("--timeout", type=float, default=120.0)
+    ap.add_argument("--dead-end", choices=("stop", "chain"), default="stop")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     draw = {"all": random_scene, "offcentre": offcentre_scene, "pinned": pinned_scene}[args.focus]
     scenes = [draw(rng) for _ in range(args.n)]
+    if args.dead_end == "chain":        # drawn first: the same scenes as without it
+        for sc in scenes:
+            sc["solver"]["dead_end"] = "chain"
     t0 = time.perf_counter()
     pool = multiprocessing.Pool(args.workers)
     jobs = [pool.apply_async(one, (sc,)) for sc in scenes]
@@ -146,6 +159,11 @@ def main():
     slowest = max(out, key=lambda o: o.get("seconds", 0.0))
     label = {"all": "random scenes", "offcentre": "off-centre friction scenes",
              "pinned": "deep pinned scenes"}[args.focus]
+    if args.dead_end == "chain":
+        label += " (dead_end = chain)"
+        print(f"\nhand-offs to the chain: {sum(o.get('handoffs', 0) for o in out)}, "
+              f"hand-backs to the exact elastica: {sum(o.get('handbacks', 0) for o in out)}; "
+              f"declined: {dict(collections.Counter(w for o in out for w in o.get('declined', [])))}")
     print(f"\n{args.n} {label} (seed {args.seed}) in {wall:.0f} s on {args.workers} "
           f"processes: {len(bad)} unexplained failures; slowest scene "
           f"{slowest.get('seconds', 0.0):.1f} s")

@@ -43,12 +43,17 @@ DYNAMICS_ONLY = (-2, -4, -5)
 SHAPE_SAMPLES = 2001        # per arm: the shape's linear interpolation is then ~1e-8 off
 
 
-def _standing(row):
+def _standing(row, arms=None, near=0.0):
     """For each end that stands on the substrate, its (dx, fy); None for a lifted end
-    or one whose tail has rolled (its tip is in the air)."""
+    or one whose tail has rolled (its tip is in the air). A rolled end whose contact
+    lies within ``near`` of its tip (``arms``: each arm's length) stands: at a
+    contact cycle's dead end the contact has rolled back to the tip, and a tip left
+    where the laid-on chain puts it (~1e-3 above the substrate) carries no load,
+    so that the chain's balance is not found."""
     out = {}
     for end in ("left", "right"):
-        rolled = f"s_contact_{end}" in row or "s_contact" in row
+        s_c = row.get(f"s_contact_{end}", row.get("s_contact"))
+        rolled = s_c is not None and not (arms and arms[end] - s_c <= near)
         out[end] = None if rolled or row[f"fy_{end}"] <= 0.0 else (row[f"dx_{end}"],
                                                                    row[f"fy_{end}"])
     return out
@@ -65,8 +70,9 @@ def continue_on_chain(scene, drv, states, progress=None, on_landing=None):
     row = drv.points[-1]
     sim = ChainRun(scene, Options(**scene.chain), progress=progress)
     x, y = model.shape(u, SHAPE_SAMPLES)
+    arms = {"left": 1.0 + scene.s_e, "right": 1.0 - scene.s_e}
     z = sim.configuration(x, y, row["dy"], row["x_p"] - getattr(model, "x_p0", 0.0),
-                          _standing(row))
+                          _standing(row, arms, sim.chain.a))
     z, balance, relaxed = sim.relax(z, row["dy"])
     path = [row["dy"]] + list(drv.wp[drv.leg:])
     sim.run(start=(z, row["dy"], path), on_landing=on_landing)

@@ -204,6 +204,11 @@ def test_after_its_jump_the_chain_hands_the_path_back_to_the_exact_elastica(back
     i_off, i_back = kinds.index("handoff"), kinds.index("handback")
     assert "snap" in kinds[i_off:i_back]
     hb = r.events[i_back]
+    # at the dead end the far end's contact has rolled back to its tip: the chain's
+    # tip is put on the substrate, so that its balance is found and the chain starts
+    # within its error of the exact P
+    off = r.events[i_off]
+    assert off["relaxed"] and off["P_chain"] == pytest.approx(off["P"], rel=0.02)
     rows = r.points.rows
     k = next(j for j, row in enumerate(rows) if row["model"] == "chain")
     kb = next(j for j in range(k, len(rows)) if rows[j]["model"] != "chain")
