@@ -106,8 +106,8 @@ def test_the_near_end_slips_first_only_at_the_chains_loading_rate():
     """Phi = 110, mu = 0.4, e/R = 0.077 under a free indenter (a node displaced
     vertically, its x free). Quasi-statically (the exact elastica) the arch sways,
     and the near end's |fx/fy| peaks just below mu, at 0.390 near dy = 0.105: it
-    does not slip there. The discrete chain at its default loading speed (0.02, as
-    fast as the paper's kind of simulation) lags behind the slow sway near the
+    does not slip there. The discrete chain (a damped dynamic simulation, as the
+    paper's) at its default loading speed, 0.02, lags behind the slow sway near the
     imperfect sidesway point, and its near end reaches mu at dy ~ 0.1 and slips
     first, the order the paper reports. Four times slower it does not, and its
     ratio at dy = 0.1 comes within 0.005 of the exact one (N = 51 puts a node at
