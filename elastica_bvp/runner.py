@@ -245,7 +245,7 @@ def _through_dead_ends(scene, drv, states, contacts, progress, name, effects, so
     while True:
         taken = {}
 
-        def on_landing(sim, z, dy, leg):
+        def on_landing(sim, z, dy):
             if not scene.hand_back or len(backs) >= MAX_HANDBACKS:
                 return False
             m, u, ev = back_to_exact(scene, sim, z, dy, sups)
@@ -253,7 +253,7 @@ def _through_dead_ends(scene, drv, states, contacts, progress, name, effects, so
                 sim.events.append({"kind": "handback_declined", "dy": float(dy),
                                    "P": float(sim.rows[-1]["P"]), "reason": ev})
                 return False
-            taken.update(model=m, u=u, event=ev, leg=leg)
+            taken.update(model=m, u=u, event=ev)
             return True
 
         sim, handoff = continue_on_chain(scene, drv, states, progress, on_landing)
@@ -280,7 +280,7 @@ def _through_dead_ends(scene, drv, states, contacts, progress, name, effects, so
             return (rows, events, states, sim.status, message + sim.message, name, wall,
                     unstable)
         # the exact elastica again, from the chain's landing, along the rest of its path
-        leg, dy = sim.handed_back
+        dy, ahead = sim.handed_back
         back = taken["event"]
         backs.append(back)
         solver.setdefault("handback_dy", []).append(back["dy"])
@@ -288,8 +288,7 @@ def _through_dead_ends(scene, drv, states, contacts, progress, name, effects, so
             effects["included"].append(
                 "the hand-back (solver.hand_back): the exact elastica resumes where the chain "
                 "has landed from its jump, its equilibrium found by Newton from the chain's")
-        path = [drv.points[-1]["dy"]] + list(drv.wp[drv.leg:])
-        drv = Driver(taken["model"], [dy] + path[leg:], scene.tol, progress=progress,
+        drv = Driver(taken["model"], [dy] + list(ahead), scene.tol, progress=progress,
                      fallback=False, contacts=contacts, follow=scene.follow,
                      protocol=scene.protocol).run(start=(taken["model"], taken["u"]))
         states, rows = states + _detach(drv), rows + drv.points

@@ -103,7 +103,7 @@ class ChainRun:
         self._end_states = None        # the ends' confirmed states
         self._pending = {}             # end -> (new state, its first observation, count)
         self.status, self.message = 0, ""
-        self.handed_back = None        # (leg, dy) where on_landing took the path back
+        self.handed_back = None        # (dy, waypoints ahead) where on_landing took it back
         self.steps = 0
         from ..linear import K_pin
         self.h = h = (1 - math.cos(phi)) / phi
@@ -376,10 +376,10 @@ class ChainRun:
         (z, dy, path), from the configuration z at rest at dy along ``path`` (its
         first waypoint dy): a hand-off from the exact solver (handoff.py).
 
-        ``on_landing(run, z, dy, leg)``, if given, is asked after each snap has settled
-        (the chain at rest at dy, loading toward ``path[leg]``); if it answers
-        True, the run ends there (``handed_back`` = (leg, dy)): the exact solver
-        takes the path on (handoff.py)."""
+        ``on_landing(run, z, dy)``, if given, is asked after each snap has settled
+        (the chain at rest at dy); if it answers True, the run ends there
+        (``handed_back`` = (dy, the waypoints still ahead)): the exact solver takes
+        the path on (handoff.py)."""
         t0 = time.perf_counter()
         if start is None:
             z, dy, path = self.z0.copy(), 0.0, list(self.scene.path)
@@ -428,8 +428,8 @@ class ChainRun:
                         return self._end(-2, "A dynamic transient did not settle within "
                                              f"{MAX_SETTLE:g} time units.", t0)
                     if (on_landing is not None and self.rows[-1].get("landing")
-                            and on_landing(self, z, dy, i)):
-                        self.handed_back = (i, dy)
+                            and on_landing(self, z, dy)):
+                        self.handed_back = (dy, path[i:])
                         return self._end(0, "The chain landed from its jump and handed "
                                             "the path back to the exact elastica.", t0)
                     continue
