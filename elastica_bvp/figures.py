@@ -15,7 +15,7 @@ import tomllib
 import numpy as np
 
 from . import linear
-from .plots import plt
+from .plots import force_curve, plt
 from .runner import run
 
 
@@ -26,11 +26,10 @@ def _scene(phi_deg, path, tol, **ends):
 
 def _curve(ax, r, **kw):
     """P vs dy of a run, broken at snaps, with the snaps drawn as vertical jumps."""
-    dy, P = r.points["dy"], r.points["P"]
-    cuts = [i for i, row in enumerate(r.points.rows) if row.get("landing")] + [len(dy)]
+    cuts = [i for i, row in enumerate(r.points.rows) if row.get("landing")] + [len(r.points)]
     start, label = 0, kw.pop("label", None)
     for c in cuts:
-        ax.plot(dy[start:c], P[start:c], label=label, **kw)
+        ax.plot(*force_curve(r, start, c), label=label, **kw)
         label, start = None, c
     for e in r.events:
         if e["kind"] == "snap":

@@ -45,24 +45,79 @@ def _model_label(result):
     return "exact elastica"
 
 
+HERMITE_POINTS = 16     # drawn per interval between two computed points
+HERMITE_MAX_TURN = 1.0  # rad between a tangent and its chord: beyond, draw the chord
+
+
+def force_curve(result, start: int = 0, stop: int | None = None):
+    """(dy, P) to draw for the rows start:stop: each interval between two computed
+    points is a cubic Hermite curve through them, with the path's own tangents at
+    both (each row's ``_dir``, from the continuation), so that the curve between
+    steps is the elastica's to O(h^4) rather than a chord. An interval is drawn as
+    its chord where a row has no tangent (chain rows, rows read from disk), where
+    the model changes across it (a stick/slip or contact transition: a true kink),
+    or where a tangent turns more than HERMITE_MAX_TURN from the chord."""
+    rows = result.points.rows[start:stop]
+    states = result._states[start:stop] if len(result._states) == len(result.points) else None
+    dy = np.array([r["dy"] for r in rows], dtype=float)
+    P = np.array([r["P"] for r in rows], dtype=float)
+    if len(rows) < 2:
+        return dy, P
+    # tangents are compared in the figure's proportions, where angles are what one sees
+    span = np.array([max(float(np.nanmax(result.points[k]) - np.nanmin(result.points[k])),
+                         1e-12) for k in ("dy", "P")])
+    xs, ys = [dy[:1]], [P[:1]]
+    for i in range(len(rows) - 1):
+        p0, p1 = np.array([dy[i], P[i]]) / span, np.array([dy[i + 1], P[i + 1]]) / span
+        chord = p1 - p0
+        length = float(np.linalg.norm(chord))
+        d = [rows[k].get("_dir") for k in (i, i + 1)]
+        same = states is not None and states[i][0] is states[i + 1][0]
+        tangents = []
+        if same and length > 0 and all(v is not None for v in d):
+            for v in d:
+                v = np.asarray(v, dtype=float) / span
+                n = float(np.linalg.norm(v))
+                if n == 0 or not np.all(np.isfinite(v)):
+                    break
+                v = v / n * (1.0 if v @ chord >= 0 else -1.0)   # a tangent has no sense
+                if np.arccos(min(1.0, float(v @ chord) / length)) > HERMITE_MAX_TURN:
+                    break
+                tangents.append(v)
+        if len(tangents) == 2:
+            tau = np.linspace(0.0, 1.0, HERMITE_POINTS + 1)[1:, None]
+            h00, h10 = 2 * tau**3 - 3 * tau**2 + 1, tau**3 - 2 * tau**2 + tau
+            h01, h11 = -2 * tau**3 + 3 * tau**2, tau**3 - tau**2
+            c = (h00 * p0 + h10 * length * tangents[0] + h01 * p1
+                 + h11 * length * tangents[1]) * span
+            c[-1] = dy[i + 1], P[i + 1]          # the computed point itself, unrounded
+            xs.append(c[:, 0])
+            ys.append(c[:, 1])
+        else:
+            xs.append(dy[i + 1:i + 2])
+            ys.append(P[i + 1:i + 2])
+    return np.concatenate(xs), np.concatenate(ys)
+
+
 def force_figure(result):
     sc = result.scene
     fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
     pts = result.points
     dy, P = pts["dy"], pts["P"]
-    x, y, xl, yl = dy, P, r"$\Delta_y/L$", r"$PL^2/B$"   # the paper's axes, either control
+    xl, yl = r"$\Delta_y/L$", r"$PL^2/B$"   # the paper's axes, either control
     # break the line at snaps so that jumps are drawn as jumps, not as slopes
     # and at a hand-off to the chain (solver.dead_end = "chain"), drawn in its own colour
     chain = [r.get("model") == "chain" and sc.model != "chain" for r in pts.rows]
     cuts = [i for i, r in enumerate(pts.rows) if r.get("landing")
             or (i and chain[i] != chain[i - 1])]
     start, labelled = 0, set()
-    for c in cuts + [len(x)]:
+    for c in cuts + [len(dy)]:
         if c > start:
             later = chain[start]
             label = (f"discrete chain, N = {sc.chain['nodes']}, after the dead end" if later
                      else _model_label(result))
-            ax.plot(x[start:c], y[start:c], "-", color="tab:orange" if later else "tab:blue",
+            ax.plot(*force_curve(result, start, c), "-",
+                    color="tab:orange" if later else "tab:blue",
                     lw=1.8, label=None if label in labelled else label)
             labelled.add(label)
         start = c

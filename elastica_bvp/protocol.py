@@ -97,7 +97,9 @@ class Driver(FrictionRules, ContactRules, BranchRules):
     def _end_label(self, prob, end):
         return "both" if prob.symmetric else end
 
-    def _record(self, prob, u, branch="stable", info=None):
+    def _record(self, prob, u, branch="stable", info=None, t=None):
+        """One row of the points table; ``t``, the path's unit tangent at u (scaled),
+        gives the row ``_dir``: (d dy, d P) along the path, for the figure's curve."""
         obs = prob.observe(u)
         row = {"dy": obs["dy"], "P": obs["P"], "fx": obs["fx_right"], "fy": obs["fy_right"],
                "dx": obs["dx_right"], "theta_end": obs["theta_end_right"], "Q": obs["Q"],
@@ -124,6 +126,9 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 row[key] = obs[key]
         if info:
             row.update(info)
+        if t is not None:
+            v = np.asarray(t) * prob.scale
+            row["_dir"] = (float(prob.gradient(u, "dy") @ v), float(prob.gradient(u, "P") @ v))
         (self.points if branch == "stable" else self.unstable[-1]).append(row)
         return row
 
@@ -289,7 +294,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 self.steps += 1
                 u = st.point.u
                 self._record(prob, u, info={"newton_iters": st.point.newton_iters,
-                                            **st.point.info})
+                                            **st.point.info}, t=st.point.tangent)
                 if self.progress:
                     self.progress(float(u[-1]), len(self.points))
                 ev = st.event
@@ -528,7 +533,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             ev.update(dx_left_before=before["dx_left"], dx_left_after=after["dx_left"],
                       dx_right_before=before["dx_right"], dx_right_after=after["dx_right"])
         self._record(prob, v, info={"landing": True, "newton_iters": st.point.newton_iters,
-                                    **st.point.info})
+                                    **st.point.info}, t=st.point.tangent)
         return v
 
     def _inadmissible(self, prob, u, t):

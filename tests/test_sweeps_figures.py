@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from elastica_bvp import linear, run
@@ -159,3 +160,57 @@ def test_every_sweep_example_runs_coarse(spec, tmp_path):
     s = run_sweep(sw, tmp_path / "sw", executor="serial", progress=False)
     assert s["done"] == s["points"] and s["failed"] == 0
     assert (tmp_path / "sw" / "map.png").stat().st_size > 0
+
+
+def test_the_drawn_curve_between_steps_is_the_elastica_not_a_chord():
+    """The force figure draws each interval between two computed points as a cubic
+    Hermite curve with the path's own tangents. Checked against exact points at
+    every interval's midpoint (a second run with a waypoint there): within 1e-4 of
+    P_max, a thirtieth of a pixel of the figure; the chord is off by ~3e-3 (a
+    pixel), so the check has teeth."""
+    from elastica_bvp.plots import force_curve
+    sc = {"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+          "load": {"path": [0, 0.3]}, "solver": {"tol": 1e-8}}
+    r = run(sc)
+    dy, P = r.points["dy"], r.points["P"]
+    x, y = force_curve(r)
+    assert np.all(np.diff(x) > 0)                  # the pinned branch rises in dy
+    mids = 0.5 * (dy[1:] + dy[:-1])
+    fine = run(dict(sc, load={"path": [0.0, *mids, 0.3]}))
+    exact = []
+    for m in mids:
+        row = min(fine.points.rows, key=lambda q: abs(q["dy"] - m))
+        assert abs(row["dy"] - m) < 1e-9 and row["residual"] <= 1e-8
+        exact.append(row["P"])
+    drawn = np.abs(np.interp(mids, x, y) - exact) / P.max()
+    chord = np.abs(0.5 * (P[1:] + P[:-1]) - exact) / P.max()
+    assert drawn.max() <= 1e-4
+    assert chord.max() >= 1e-3
+
+
+def test_the_drawn_curve_passes_through_every_point_and_keeps_kinks():
+    """Push past the snap and release (mu = 0.2 at 110 deg: slip out, re-stick on
+    reversal, slip in): the drawn curve goes through every computed point, and an
+    interval across a change of model (a stick/slip transition: a true kink) is its
+    chord, not a curve smoothed over the kink."""
+    from elastica_bvp.plots import force_curve
+    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.2},
+             "load": {"path": [0, 0.2, 0]}, "solver": {"tol": 1e-6}})
+    assert r.status == 0
+    x, y = force_curve(r)
+    rows = r.points.rows
+    # walk the drawn curve: each computed point in turn, and how many drawn points
+    # lie between it and the next (0: the chord)
+    at, between = 0, []
+    assert (x[0], y[0]) == (rows[0]["dy"], rows[0]["P"])
+    for q in rows[1:]:
+        hit = at + 1
+        while (x[hit], y[hit]) != (q["dy"], q["P"]):
+            hit += 1
+        between.append(hit - at - 1)
+        at = hit
+    assert at == len(x) - 1
+    kinks = [i for i in range(len(rows) - 1) if r._states[i][0] is not r._states[i + 1][0]]
+    assert kinks                                   # the re-stick at reversal, the slip in
+    assert all(between[i] == 0 for i in kinks)
+    assert sum(b > 0 for b in between) > len(rows) // 2    # most intervals are curves
