@@ -63,6 +63,7 @@ TERMINATION_MESSAGES = {
     -4: "The tangent is not defined: the bordered Jacobian is singular.",
     -5: DEAD_END,
     3: "Stopped after the first snap, as asked.",
+    4: "Stopped where P reached solver.max_force, as asked.",
 }
 
 
@@ -74,9 +75,11 @@ class Driver(FrictionRules, ContactRules, BranchRules):
 
     def __init__(self, model, waypoints, tol: float, progress=None, fallback: bool = False,
                  contacts=("substrate",), follow: str = "bifurcating",
-                 protocol: str = "quasistatic", stop_at_snap: bool = False):
+                 protocol: str = "quasistatic", stop_at_snap: bool = False,
+                 max_force: float | None = None):
         self.m = model
         self.stop_at_snap = stop_at_snap
+        self.max_force = max_force     # displacement control: stop once P reaches it
         # "arclength": follow the equilibrium curve through its folds, no jumps
         self.jumps = protocol == "quasistatic"
         self.tol = tol
@@ -180,6 +183,12 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         _, J = prob.residual_jacobian(u)
         return float(np.linalg.det(np.vstack([J * prob.scale / prob.residual_scale[:, None], t])))
 
+    def _force_cap(self, prob):
+        """The max_force event, where the scene asks for one (displacement control)."""
+        if self.max_force is None or prob.control != "displacement":
+            return []
+        return [Event("max_force", lambda v, tt: prob.observe(v)["P"] - self.max_force, 1)]
+
     def _engine(self, prob, u, t, events, ds=DS_START):
         return Continuation(prob, u, t * prob.scale, tol=self.tol, ds=ds, ds_min=DS_MIN,
                             ds_max=DS_MAX, events=events, detect_folds=True)
@@ -271,7 +280,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             eng = self._engine(prob, u, t, [
                 Event("waypoint", lambda v, tt: d * (target - v[-1]), -1),
                 Event("limit_point", lambda v, tt: self._rate(prob, v, tt, other), 0),
-            ] + self._end_events(prob))
+            ] + self._end_events(prob) + self._force_cap(prob))
             while True:
                 if self.steps >= MAX_STEPS:
                     self.status = -3
@@ -335,6 +344,10 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                         return prob, u      # the contact force vanishes at the waypoint itself
                     self._event("lift_off", prob, u, end=end)
                     self.status = 1
+                    return prob, u
+                if kind == "max_force":
+                    self._event("max_force", prob, u, max_force=self.max_force)
+                    self.status = 4
                     return prob, u
                 if kind == "limit_point":
                     self._event("limit_point", prob, u,

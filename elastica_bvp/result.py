@@ -55,7 +55,8 @@ class Points:
 class Result:
     """What ``elastica_bvp.run`` returns, with scipy-style status and message.
 
-    ``status``: 0 path completed, 1 ended at lift-off, < 0 failed (see
+    ``status``: 0 path completed, 1 ended at lift-off, 2 stopped at a contact, 3 and
+    4 stopped as asked (the first snap, solver.max_force), < 0 failed (see
     ``protocol.TERMINATION_MESSAGES``). ``success`` is ``status >= 0``.
     """
 

@@ -197,12 +197,14 @@ def run(scene, progress=None) -> Result:
     model, name, effects, contacts = build_model(scene)
     drv = Driver(model, scene.path, scene.tol, progress=progress,
                  fallback=(scene.method == "auto"), contacts=contacts,
-                 follow=scene.follow, protocol=scene.protocol).run()
+                 follow=scene.follow, protocol=scene.protocol,
+                 max_force=scene.max_force).run()
     states = _detach(drv)
     if "FullArch" in drv.models_used and isinstance(model, HalfArch):
         name += "; full_arch from the branch point on"
     solver = {"method": scene.method, "tol": scene.tol, "model": scene.model,
               "follow": scene.follow, "dead_end": scene.dead_end,
+              "max_force": scene.max_force,
               "methods_used": sorted({r["method"] for r in drv.points}),
               "integrator_rtol": model.rtol, "steps": drv.steps,
               "shots": scene.shots, "shot_counts": dict(model.shot_counts)}
@@ -290,7 +292,8 @@ def _through_dead_ends(scene, drv, states, contacts, progress, name, effects, so
                 "has landed from its jump, its equilibrium found by Newton from the chain's")
         drv = Driver(taken["model"], [dy] + list(ahead), scene.tol, progress=progress,
                      fallback=False, contacts=contacts, follow=scene.follow,
-                     protocol=scene.protocol).run(start=(taken["model"], taken["u"]))
+                     protocol=scene.protocol,
+                     max_force=scene.max_force).run(start=(taken["model"], taken["u"]))
         states, rows = states + _detach(drv), rows + drv.points
         events += [back] + drv.events
         wall += drv.wall_time

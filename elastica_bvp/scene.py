@@ -65,6 +65,10 @@ SCHEMA = {
     "solver.hand_back": (bool, True, "with solver.dead_end = 'chain': once the chain has landed "
                          "from its jump, the exact elastica takes the path back (false: the "
                          "chain to the end)"),
+    "solver.max_force": (float, None, "stop once P L^2/B reaches this (status 4, event "
+                         "max_force), > 0; displacement control only. Bounds a push toward "
+                         "an asymptote, where P grows without bound as the indented point "
+                         "nears the substrate and each step costs more"),
     "chain.nodes": (int, 41, "number of nodes N, odd (a node at the centre), >= 5"),
     "chain.stretch": (float, 1e4, "stretching stiffness EA L^2/B of the inter-node springs, > 0"),
     "chain.dt": (float, 0.0, "time step in L^2 sqrt(rho/B); 0: half the explicit stability limit"),
@@ -102,6 +106,7 @@ class Scene:
     follow: str = "bifurcating"
     dead_end: str = "stop"
     hand_back: bool = True
+    max_force: float | None = None
     shots: str = "closed"
     chain: dict = field(default_factory=dict)
     name: str = ""
@@ -362,6 +367,14 @@ def load_scene(src) -> Scene:
     if "solver.hand_back" in f and out["dead_end"] != "chain":
         raise ValueError("solver.hand_back applies to solver.dead_end = 'chain' only")
     out["hand_back"] = hb
+    if "solver.max_force" in f:
+        cap = _number("solver.max_force", f["solver.max_force"])
+        if not cap > 0:
+            raise ValueError(f"solver.max_force must be > 0, got {cap!r}")
+        if control != "displacement":
+            raise ValueError("solver.max_force applies to load.control = 'displacement' only: "
+                             "under force control the path's waypoints bound P")
+        out["max_force"] = cap
     sym = offset == 0.0 and out["left"] == out["right"]
     if out["model"] == "half" and not sym:
         raise ValueError("solver.model = 'half' needs a symmetric scene (load.offset = 0 and "

@@ -1,5 +1,6 @@
 """CLI and scene files: outputs, JSON keys, bad input (exit 2, one line, nothing written)."""
 import json
+import math
 import pathlib
 import subprocess
 import sys
@@ -97,6 +98,9 @@ def test_full_arch_snap_lines_name_both_ends_and_an_unfixed_route(tmp_path):
     ("[arch]\nphi_deg = 90\n[ends]\nsupport = 'pinned'\n[load]\npath = [0.1, 0.2]\n", "load.path[0]"),
     ("[arch]\nphi_deg = 90\n[ends]\nsupport = 'pinned'\n[solver]\ntol = 1e-20\n", "solver.tol"),
     ("[arch]\nphi_deg = 90\n[ends]\nsupport = 'pinned'\n[solver]\nmethod = 'euler'\n", "solver.method"),
+    ("[arch]\nphi_deg = 90\n[ends]\nsupport = 'pinned'\n[solver]\nmax_force = 0\n", "solver.max_force"),
+    ("[arch]\nphi_deg = 90\n[ends]\nsupport = 'pinned'\n[load]\ncontrol = 'force'\n"
+     "path = [0, 5]\n[solver]\nmax_force = 3\n", "solver.max_force"),
     ("[arch\nphi_deg = 90\n", "not valid TOML"),
 ])
 def test_bad_scenes_exit_2_and_write_nothing(tmp_path, body, key):
@@ -141,3 +145,54 @@ def test_examples_run_coarse(path):
     assert r.summary()["max_residual"] <= 1e-5
     if raw["solver"].get("dead_end") == "chain":
         assert r.solver["exact_status"] < 0 and r.points.rows[-1]["settled"]
+
+
+def test_max_force_stops_where_P_reaches_it(tmp_path):
+    """solver.max_force = 20 on the main job (the snap is at P = 26.3): the run stops
+    with status 4 on the pinned branch, at P = 20 located to the tolerance; a second
+    run pushed to that dy (no cap) finds P = 20 there. The CLI writes the run whole
+    and exits 0 (a stop asked for is a success)."""
+    from elastica_bvp import run
+    tol = 1e-8
+    sc = {"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+          "load": {"path": [0, 0.6]}, "solver": {"tol": tol, "max_force": 20.0}}
+    r = run(sc)
+    assert r.status == 4 and r.success and "max_force" in r.message
+    last, ev = r.points.rows[-1], r.events[-1]
+    assert ev["kind"] == "max_force" and ev["P"] == last["P"]
+    assert abs(last["P"] - 20.0) <= 100 * tol * 20.0 and last["residual"] <= tol
+    assert not [e for e in r.events if e["kind"] == "snap"]
+    assert r.solver["max_force"] == 20.0
+    again = run(dict(sc, load={"path": [0, last["dy"]]}, solver={"tol": tol}))
+    assert again.status == 0
+    assert again.points.rows[-1]["P"] == pytest.approx(20.0, abs=100 * tol * 20.0)
+    scene = tmp_path / "s.toml"
+    scene.write_text('[arch]\nphi_deg = 110\n[ends]\nsupport = "friction"\nmu = 0.4\n'
+                     '[load]\npath = [0.0, 0.6]\n[solver]\ntol = 1e-6\nmax_force = 20\n')
+    p = cli("run", str(scene), "--out", str(tmp_path / "out"), "--no-figures")
+    assert p.returncode == 0, p.stderr
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["status"] == 4
+
+
+def test_max_force_bounds_a_push_toward_the_substrate():
+    """The deep push that crawls without a cap (147.6 deg, free indenter, e/R = 0.445,
+    to 0.95 of the indented point's height: the near end lies down and P grows
+    without bound, each step costlier). With max_force = 150 it stops there, every
+    point within tol. The chain (a second model) stops at its cap too, once it
+    moves with the loading."""
+    from elastica_bvp import run
+    phi, off, tol = 147.6, 0.445, 1e-6
+    h = (math.cos(off) - math.cos(math.radians(phi))) / math.radians(phi)
+    r = run({"arch": {"phi_deg": phi}, "ends": {"support": "pinned"},
+             "load": {"path": [0, 0.95 * h], "offset": off, "indenter": "free"},
+             "solver": {"tol": tol, "max_force": 150.0}})
+    assert r.status == 4
+    assert r.points.rows[-1]["P"] == pytest.approx(150.0, abs=100 * tol * 150.0)
+    assert max(r.points["residual"]) <= tol
+    assert "lying" in set(r.points["state_left"]) | set(r.points["state_right"])
+    c = run({"arch": {"phi_deg": 110}, "ends": {"support": "pinned"},
+             "load": {"path": [0, 0.3]}, "solver": {"model": "chain", "max_force": 15.0},
+             "chain": {"nodes": 15}})
+    assert c.status == 4 and c.events[-1]["kind"] == "max_force"
+    assert 15.0 <= c.points.rows[-1]["P"] < 15.5
+    assert max(c.points["P"][:-1]) < 15.0

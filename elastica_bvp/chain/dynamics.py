@@ -433,6 +433,13 @@ class ChainRun:
                         return self._end(0, "The chain landed from its jump and handed "
                                             "the path back to the exact elastica.", t0)
                     continue
+                cap = self.scene.max_force
+                if cap is not None and sign > 0 and o["P"] >= cap and o["ke"] < ke_resume:
+                    # only a chain moving with the loading: a snap's transient is no force
+                    self.record(z, v, dy, o)
+                    self._event("max_force", o, max_force=cap)
+                    return self._end(4, "Stopped where P reached solver.max_force, as asked.",
+                                     t0)
                 if sign * (dy - next_sample) >= 0 and sign * (target - dy) > 0.5 * spacing:
                     self.record(z, v, dy, o)
                     next_sample += sign * spacing
