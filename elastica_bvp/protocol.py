@@ -34,6 +34,7 @@ in friction_rules.py; contact transitions in contact_rules.py.
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -102,7 +103,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
 
     def _record(self, prob, u, branch="stable", info=None, t=None):
         """One row of the points table; ``t``, the path's unit tangent at u (scaled),
-        gives the row ``_dir``: (d dy, d P) along the path, for the figure's curve."""
+        gives the row ``_dir``: (d dy, d P) along the path, for the figure's curve, and
+        ``stiffness``, dP/d dy along the path (+-inf where the path is vertical)."""
         obs = prob.observe(u)
         row = {"dy": obs["dy"], "P": obs["P"], "fx": obs["fx_right"], "fy": obs["fy_right"],
                "dx": obs["dx_right"], "theta_end": obs["theta_end_right"], "Q": obs["Q"],
@@ -131,7 +133,9 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             row.update(info)
         if t is not None:
             v = np.asarray(t) * prob.scale
-            row["_dir"] = (float(prob.gradient(u, "dy") @ v), float(prob.gradient(u, "P") @ v))
+            row["_dir"] = ddy, dP = (float(prob.gradient(u, "dy") @ v),
+                                     float(prob.gradient(u, "P") @ v))
+            row["stiffness"] = dP / ddy if ddy != 0 else math.copysign(math.inf, dP)
         (self.points if branch == "stable" else self.unstable[-1]).append(row)
         return row
 

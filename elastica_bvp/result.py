@@ -4,7 +4,9 @@ Every row carries its own evidence: ``residual`` is the largest scaled
 residual of the three equations re-evaluated by an independent integration
 100x tighter than the solve (for collocation rows: the multiple-shooting
 defect on the mesh); collocation rows add ``mesh_rms`` (solve_bvp's largest
-relative rms residual on the mesh) and ``nodes``. Chain rows
+relative rms residual on the mesh) and ``nodes``. ``stiffness`` is dP/d dy along
+the path, from the continuation's tangent (+-inf where the path is vertical in
+dy; absent at the start and on chain rows). Chain rows
 (``model = "chain"``) carry the out-of-balance force relative to the force
 scale as ``residual``, the kinetic energy ``ke``, and ``settled`` at waypoints.
 """
@@ -24,7 +26,7 @@ import numpy as np
 COLUMNS = ("dy", "P", "fx", "fy", "dx", "fx_over_fy", "state", "theta_end", "Q", "x_p",
            "fx_left", "fy_left", "dx_left", "state_left",
            "fx_right", "fy_right", "dx_right", "state_right",
-           "model", "residual", "method", "newton_iters", "mesh_rms", "nodes", "landing",
+           "stiffness", "model", "residual", "method", "newton_iters", "mesh_rms", "nodes", "landing",
            "ke", "settled", "s_contact", "s_contact_left", "s_contact_right", "N_tips")
 
 
