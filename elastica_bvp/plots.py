@@ -54,7 +54,7 @@ def force_curve(result, start: int = 0, stop: int | None = None):
     points is a cubic Hermite curve through them, with the path's own tangents at
     both (each row's ``_dir``, from the continuation), so that the curve between
     steps is the elastica's to O(h^4) rather than a chord. An interval is drawn as
-    its chord where a row has no tangent (the start, chain rows), where
+    its chord where a row has no tangent (chain rows), where
     the model changes across it (a stick/slip or contact transition: a true kink),
     or where a tangent turns more than HERMITE_MAX_TURN from the chord."""
     rows = result.points.rows[start:stop]

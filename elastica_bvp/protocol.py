@@ -132,12 +132,24 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         if info:
             row.update(info)
         if t is not None:
-            v = np.asarray(t) * prob.scale
-            row["_dir"] = ddy, dP = (float(prob.gradient(u, "dy") @ v),
-                                     float(prob.gradient(u, "P") @ v))
-            row["stiffness"] = dP / ddy if ddy != 0 else math.copysign(math.inf, dP)
+            self._slope(row, prob, u, t)
         (self.points if branch == "stable" else self.unstable[-1]).append(row)
         return row
+
+    @staticmethod
+    def _slope(row, prob, u, t):
+        v = np.asarray(t) * prob.scale
+        row["_dir"] = ddy, dP = (float(prob.gradient(u, "dy") @ v),
+                                 float(prob.gradient(u, "P") @ v))
+        row["stiffness"] = dP / ddy if ddy != 0 else math.copysign(math.inf, dP)
+
+    def _slope_at_start(self, prob, u, t):
+        """A row recorded before its path's tangent was known (the start, the first
+        point of a new branch) takes the slope of the path that leaves it."""
+        row = self.points[-1] if self.points else None
+        if (row is not None and "stiffness" not in row and np.shape(row["_u"]) == np.shape(u)
+                and np.array_equal(row["_u"], u)):
+            self._slope(row, prob, u, t)
 
     def _event(self, kind, prob, u, end=None, **extra):
         obs = prob.observe(u)
@@ -285,6 +297,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 Event("waypoint", lambda v, tt: d * (target - v[-1]), -1),
                 Event("limit_point", lambda v, tt: self._rate(prob, v, tt, other), 0),
             ] + self._end_events(prob) + self._force_cap(prob))
+            self._slope_at_start(prob, u, eng.point.tangent)
             while True:
                 if self.steps >= MAX_STEPS:
                     self.status = -3

@@ -6,7 +6,8 @@ residual of the three equations re-evaluated by an independent integration
 defect on the mesh); collocation rows add ``mesh_rms`` (solve_bvp's largest
 relative rms residual on the mesh) and ``nodes``. ``stiffness`` is dP/d dy along
 the path, from the continuation's tangent (+-inf where the path is vertical in
-dy; absent at the start and on chain rows). Chain rows
+dy; absent on chain rows); at the start, the slope of the path that leaves it (the
+linear theory's K). Chain rows
 (``model = "chain"``) carry the out-of-balance force relative to the force
 scale as ``residual``, the kinetic energy ``ke``, and ``settled`` at waypoints.
 """

@@ -247,26 +247,28 @@ def test_newton_converges_in_the_residual_not_only_in_the_step(tol):
     assert abs(t @ (u - np.array([1.0 + 1e-3, 1.0]))) <= 0.1 * tol     # on its hyperplane
 
 
-@pytest.mark.parametrize("phi_deg,mu,K", [
-    (110, 0.4, lambda phi: linear.K_pin(phi)),          # pinned: K_pin
-    (60, 0.1, lambda phi: linear.K_plus(phi, 0.1)),     # unfolding: K_+(mu)
-])
-def test_the_stiffness_column_is_dP_ddy_along_the_path(phi_deg, mu, K):
+@pytest.mark.parametrize("phi_deg,mu,K,top", [
+    (110, 0.4, lambda phi: linear.K_pin(phi), 0.1),           # pinning: K_pin
+    (60, 0.1, lambda phi: linear.K_plus(phi, 0.1), 0.1),      # unfolding: K_+(mu)
+    (160, 0.1, lambda phi: linear.K_minus(phi, 0.1), 0.012),  # folding: K_-(mu), before
+])                                                            # its sidesway at 0.0134
+@pytest.mark.parametrize("shots", ["closed", "integrate"])
+def test_the_stiffness_column_is_dP_ddy_along_the_path(phi_deg, mu, K, top, shots):
     """Each row's ``stiffness`` (from the continuation's tangent) against central
     differences of P from runs pushed to dy +- h (their error: h^2 P'''/6 and
-    tol/h, below 1e-4 relative here), and, extrapolated to dy = 0 from the first
-    two rows, against the linear theory's slope (the extrapolation is good to
-    O(dy^2): 1 %)."""
+    tol/h, below 1e-4 relative here). At the stress-free arch it is the slope of
+    the path that leaves it, which is the linear theory's K of the phase (sympy's
+    compliance matrix), to the shots' accuracy: 100 tol."""
     tol, h = 1e-8, 1e-4
-    sc = scene(phi_deg, "friction", [0, 0.15], tol=tol, method="auto", mu=mu)
+    sc = scene(phi_deg, "friction", [0, top], tol=tol, method="auto", mu=mu)
+    sc["solver"]["shots"] = shots
     r = run(sc)
     assert r.status == 0
-    rows = [q for q in r.points.rows if q.get("stiffness") is not None]
-    assert len(rows) >= len(r.points.rows) - 2       # the start has no tangent yet
-    for q in rows[2::4]:
-        P = [run(dict(sc, load={"path": [0, q["dy"] + e]})).points.rows[-1]["P"]
-             for e in (-h, h)]
-        assert q["stiffness"] == pytest.approx((P[1] - P[0]) / (2 * h), rel=1e-4)
-    (d1, k1), (d2, k2) = [(q["dy"], q["stiffness"]) for q in rows[:2]]
-    at_zero = k1 - d1 * (k2 - k1) / (d2 - d1)
-    assert at_zero == pytest.approx(float(K(math.radians(phi_deg))), rel=0.01)
+    assert all(q.get("stiffness") is not None for q in r.points.rows)
+    assert r.points.rows[0]["stiffness"] == pytest.approx(float(K(math.radians(phi_deg))),
+                                                          rel=100 * tol)
+    if shots == "closed":          # the differences once per scene: 2 runs per row
+        for q in r.points.rows[1::2]:
+            P = [run(dict(sc, load={"path": [0, q["dy"] + e]})).points.rows[-1]["P"]
+                 for e in (-h, h)]
+            assert q["stiffness"] == pytest.approx((P[1] - P[0]) / (2 * h), rel=1e-4)
