@@ -1,6 +1,8 @@
 """Figures of a run: force-displacement with events, and shapes. Matplotlib, no screen."""
 from __future__ import annotations
 
+import math
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -52,7 +54,7 @@ HERMITE_MAX_TURN = 1.0  # rad between a tangent and its chord: beyond, draw the 
 def force_curve(result, start: int = 0, stop: int | None = None):
     """(dy, P) to draw for the rows start:stop: each interval between two computed
     points is a cubic Hermite curve through them, with the path's own tangents at
-    both (each row's ``_dir``, from the continuation), so that the curve between
+    both (each row's ``stiffness``, from the continuation), so that the curve between
     steps is the elastica's to O(h^4) rather than a chord. An interval is drawn as
     its chord where a row has no tangent (chain rows), where
     the model changes across it (a stick/slip or contact transition: a true kink),
@@ -71,16 +73,15 @@ def force_curve(result, start: int = 0, stop: int | None = None):
         p0, p1 = np.array([dy[i], P[i]]) / span, np.array([dy[i + 1], P[i + 1]]) / span
         chord = p1 - p0
         length = float(np.linalg.norm(chord))
-        d = [rows[k].get("_dir") for k in (i, i + 1)]
+        d = [rows[k].get("stiffness") for k in (i, i + 1)]
         same = states is not None and states[i][0] is states[i + 1][0]
         tangents = []
         if same and length > 0 and all(v is not None for v in d):
-            for v in d:
-                v = np.asarray(v, dtype=float) / span
-                n = float(np.linalg.norm(v))
-                if n == 0 or not np.all(np.isfinite(v)):
+            for slope in d:   # the direction (1, dP/d dy), or (0, 1) where vertical
+                if math.isnan(slope):
                     break
-                v = v / n * (1.0 if v @ chord >= 0 else -1.0)   # a tangent has no sense
+                v = np.array([1.0, slope] if math.isfinite(slope) else [0.0, 1.0]) / span
+                v = v / np.linalg.norm(v) * (1.0 if v @ chord >= 0 else -1.0)  # no sense
                 if np.arccos(min(1.0, float(v @ chord) / length)) > HERMITE_MAX_TURN:
                     break
                 tangents.append(v)

@@ -103,8 +103,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
 
     def _record(self, prob, u, branch="stable", info=None, t=None):
         """One row of the points table; ``t``, the path's unit tangent at u (scaled),
-        gives the row ``_dir``: (d dy, d P) along the path, for the figure's curve, and
-        ``stiffness``, dP/d dy along the path (+-inf where the path is vertical)."""
+        gives the row its ``stiffness``, dP/d dy along the path (+-inf where the path
+        is vertical): also the direction the figure's curve takes there."""
         obs = prob.observe(u)
         row = {"dy": obs["dy"], "P": obs["P"], "fx": obs["fx_right"], "fy": obs["fy_right"],
                "dx": obs["dx_right"], "theta_end": obs["theta_end_right"], "Q": obs["Q"],
@@ -139,16 +139,14 @@ class Driver(FrictionRules, ContactRules, BranchRules):
     @staticmethod
     def _slope(row, prob, u, t):
         v = np.asarray(t) * prob.scale
-        row["_dir"] = ddy, dP = (float(prob.gradient(u, "dy") @ v),
-                                 float(prob.gradient(u, "P") @ v))
+        ddy, dP = float(prob.gradient(u, "dy") @ v), float(prob.gradient(u, "P") @ v)
         row["stiffness"] = dP / ddy if ddy != 0 else math.copysign(math.inf, dP)
 
     def _slope_at_start(self, prob, u, t):
         """A row recorded before its path's tangent was known (the start, the first
         point of a new branch) takes the slope of the path that leaves it."""
         row = self.points[-1] if self.points else None
-        if (row is not None and "stiffness" not in row and np.shape(row["_u"]) == np.shape(u)
-                and np.array_equal(row["_u"], u)):
+        if row is not None and "stiffness" not in row and np.array_equal(row["_u"], u):
             self._slope(row, prob, u, t)
 
     def _event(self, kind, prob, u, end=None, **extra):
