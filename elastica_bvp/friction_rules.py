@@ -62,6 +62,7 @@ class FrictionRules:
         hint = np.zeros(len(u))
         hint[-1] = d
         self._fallback = None
+        entry = (prob, len(self.events))
         seen = {}         # mode set -> (events recorded, last end) when first met
         for _ in range(4 * len(prob.ends) + 2):
             key = tuple(sorted(prob.modes.items()))
@@ -71,7 +72,13 @@ class FrictionRules:
                 return self._joint_or(self._unstable(prob, u, hint, last), u, d)
             seen[key] = (len(self.events), last)
             self._current = prob
-            t = tangent(prob, u, (hint / prob.scale) if t is None else t)
+            try:
+                t = tangent(prob, u, (hint / prob.scale) if t is None else t)
+            except np.linalg.LinAlgError:
+                joint = self._joint_after_singular(entry, prob, u, d)
+                if joint is None:
+                    raise
+                return joint
             changed = False
             obs = prob.observe(u)
             for end in prob.ends:
@@ -111,6 +118,27 @@ class FrictionRules:
                 return self._joint_or((prob, t, False), u, d)
             return prob, t, bool(t[-1] * d > 0)
         return prob, (tangent(prob, u, hint / prob.scale) if t is None else t), True
+
+    def _joint_after_singular(self, entry, prob, u, d):
+        """The joint choice from the modes the settle started with, where its
+        one-end-at-a-time choice has led to a mode set with no regular path (a
+        singular tangent); None if the settle changed nothing or no set obeys
+        friction.
+
+        The case it is for: a free indenter off-centre at the stress-free start,
+        both friction ends on their cones' edges. The ends share one horizontal
+        force (Q = 0), so the end with the smaller load, the far one, reaches its
+        limit first and the near one stays inside its cone. Taken one at a time
+        in the order of the ends, the near end may be set slipping first; the far
+        one follows, and both slipping has no regular path (status -4). The
+        joint rule finds the admissible set: the far end slips, the near end
+        sticks."""
+        p0, n0 = entry
+        if p0.modes == prob.modes:
+            return None
+        del self.events[n0:]
+        self._current = p0
+        return self._joint_modes(p0, u, d)
 
     def _joint_or(self, greedy, u, d):
         """The joint choice at u, else the one-end-at-a-time rules' ``greedy``.

@@ -160,6 +160,51 @@ def test_off_centre_snap_splits_in_two_beyond_a_threshold(offset, snaps_expected
         assert snaps[1]["dy_snap"] > snaps[0]["dy_snap"]
 
 
+def test_off_centre_free_indenter_unfolds_with_the_far_end_slipping_alone():
+    """Phi = 80 deg, mu = 0.4 (the unfolding phase), a free indenter slightly off
+    centre. Q = 0, so both ends carry the same horizontal force; the far end, the
+    less loaded one, is the one at its friction limit, and the near end sticks
+    inside its cone. (Both slipping has no regular path: status -4, what the
+    one-end-at-a-time rule gave at the start when the near end came first in
+    the order of the ends, for a load left of centre.)
+
+    Independent checks: the mirror image (offset -e) is the same run with left
+    and right exchanged; and the state is the centred unfolding one up to a rigid
+    sideways translation (nothing holds the arch horizontally but the near end),
+    so as e -> 0 its start stiffness tends to the linear theory's K_+(mu) and the
+    far end slides twice the centred dx, both to within O(e)."""
+    phi, mu = 80.0, 0.4
+    assert linear.phase(math.radians(phi), mu) == "unfolding"
+    ends = {"support": "friction", "mu": mu}
+    path = [0.0, 0.2]
+    centred = run(sc(phi, ends, path, indenter="free"))
+    k_plus = float(linear.K_plus(math.radians(phi), mu))
+    dev = {}
+    for e in (0.02, 0.01):
+        right = run(sc(phi, ends, path, indenter="free", offset=e))
+        left = run(sc(phi, ends, path, indenter="free", offset=-e))
+        for r, near, far in ((right, "right", "left"), (left, "left", "right")):
+            assert r.status == 0, r.message
+            slips = [(ev["end"], ev["direction"]) for ev in r.events
+                     if ev["kind"] == "stick_to_slip"]
+            assert slips == [(far, "slip_out")]
+            assert np.all(np.abs(r.points[f"dx_{near}"]) <= 10 * TOL)
+            fx, fy_near = np.abs(r.points[f"fx_{near}"]), r.points[f"fy_{near}"]
+            assert np.all(fx[1:] < mu * fy_near[1:])            # the near end inside its cone
+            assert np.all(np.diff(r.points[f"dx_{far}"]) > -10 * TOL)  # the far one slides out
+            assert r.summary()["max_residual"] <= TOL
+        np.testing.assert_allclose(left.points["P"], right.points["P"], rtol=100 * TOL, atol=1e-12)
+        np.testing.assert_allclose(left.points["dx_right"], right.points["dx_left"],
+                                   rtol=100 * TOL, atol=1e-12)
+        dev[e] = (abs(right.points["stiffness"][0] / k_plus - 1.0),
+                  abs(right.points["dx_left"][-1] / (2 * centred.points["dx"][-1]) - 1.0),
+                  abs(right.points["P"][-1] / centred.points["P"][-1] - 1.0))
+    for k in (0, 2):        # O(e): halving e about halves the deviation, and it is small
+        assert dev[0.01][k] < 0.02
+        assert 1.5 < dev[0.02][k] / dev[0.01][k] < 2.5, dev
+    assert dev[0.01][1] < dev[0.02][1] < 1e-3, dev     # the slide: smaller, converging
+
+
 def test_where_no_mode_set_obeys_friction_the_snap_says_its_path_is_the_fallback():
     """e/R = 0.128: the near end reaches |Fx/Fy| = mu while the far end slips.
     Enumerated here from the model's own tangents: none of the four mode pairs,
