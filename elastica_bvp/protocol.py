@@ -492,6 +492,16 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                         p1, t = self._others_stick(prob, v, t, end, slip_sign(kind))
                         acted |= p1 is not prob
                         prob = p1
+                    if self._no_horizontal_hold(prob):
+                        # both ends at their limits, so under equal loads: the only way
+                        # on is a rigid sideways slide at fixed load, which lands nowhere
+                        self.status = -2
+                        self.message = (f"{TERMINATION_MESSAGES[-2]} The jump from control "
+                                        f"{lam_star:.6g} brings the {end} end to its friction "
+                                        f"limit too (dy = {prob.observe(v)['dy']:.6g}): the "
+                                        "path on is a rigid sideways slide at fixed load."
+                                        + self._no_horizontal_hold(prob))
+                        return prob, v, acted
                     u, switched = v, True
                     break
                 if kind == "slip_to_stick":

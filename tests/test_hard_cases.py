@@ -284,13 +284,39 @@ def test_very_large_forces_stay_within_tol():
 
 
 def test_free_indenter_with_both_ends_slipping_is_a_rigid_mode():
-    """Off-centre, free indenter, ends that slip from the start (mu below the
-    unfolding limit of a 70 deg arch): nothing holds the arch horizontally, and
-    two slipping ends under unequal loads cannot balance. The run says so."""
+    """Off-centre, free indenter (Q = 0): both ends share one horizontal force, so
+    both can be at their friction limits only under equal loads, and then nothing
+    holds the arch horizontally.
+
+    * At the stress-free start of a 70.5 deg arch (mu = 0.76, below its unfolding
+      limit) only the far end, the less loaded one, slips; the near end stays in
+      its cone. (The one-end-at-a-time rule once set both slipping here: -4.)
+    * Phi = 94.3, mu = 0.724, e/R = -0.184: the near (left) end slips first, at
+      dy ~ 0.25, and the snap it starts brings the far end to its limit too. The
+      path on is a rigid sideways slide at fixed load, with no landing: the run
+      stops there (-2) and says why, where it used to slide the arch 32 L sideways
+      over 331 rows before giving up. Checked from statics, not from the driver:
+      at the stop both ends are on their cones under equal loads."""
     r = run({"arch": {"phi_deg": 70.5}, "ends": {"support": "friction", "mu": 0.76},
              "load": {"path": [0.0, 0.2], "offset": -0.063, "indenter": "free"}})
-    assert r.status == -4 and "holds nothing horizontally" in r.message
-    assert [e["kind"] for e in r.events] == ["stick_to_slip", "stick_to_slip"]
+    assert r.status == 0, r.message
+    assert [(e["kind"], e["end"]) for e in r.events] == [("stick_to_slip", "right")]
+    assert np.all(np.abs(r.points["fx_left"][1:]) < 0.76 * r.points["fy_left"][1:])
+
+    mu = 0.724
+    r = run({"arch": {"phi_deg": 94.3}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": [0.0, 0.4], "offset": -0.184, "indenter": "free"}})
+    assert r.status == -2 and "rigid sideways slide" in r.message
+    assert "holds nothing horizontally" in r.message
+    assert [(e["kind"], e["end"], e.get("during")) for e in r.events] == [
+        ("stick_to_slip", "left", None), ("stick_to_slip", "right", "snap")]
+    jump = r.unstable[-1].rows
+    assert len(jump) < 50
+    stop = jump[-1]
+    f = max(stop["fy_left"], stop["fy_right"])
+    assert stop["fy_left"] == pytest.approx(stop["fy_right"], abs=100 * 1e-8 * f)
+    for end in ("left", "right"):
+        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=100 * 1e-8 * f)
 
 
 def test_contact_cycle_at_a_dead_end_stops_with_its_reason():
