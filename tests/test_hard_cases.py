@@ -468,11 +468,18 @@ def jump_rows_obey_friction(r, mu, tol):
 @settings(max_examples=8, deadline=None)
 @given(phi_deg=st.floats(100, 118), dmu=st.floats(0.005, 0.06), offset=st.floats(0.03, 0.2))
 @example(phi_deg=112.0, dmu=0.025390625, offset=0.14453125)   # its jump finds no landing
+@example(phi_deg=117.0, dmu=0.011106596555147886, offset=0.091796875)   # no route on
 def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offset):
     """Off-centre arches in the pinning phase (mu just above the linear theory's
     unfolding boundary, so they snap before dy = 0.55), held indenter: every
     snap's path_obeys_friction agrees with its jump rows read alone, and every
-    landing is an admissible static state (stuck ends inside their cones)."""
+    landing is an admissible static state (stuck ends inside their cones).
+
+    A first jump may also have no landing (-2): its search leads back to the
+    unloaded arch, where an end would lift; or an end at its friction limit on
+    the way can neither slip (it would move backwards) nor stick (it would leave
+    its cone). The second is checked from the jump's last row: that end is on
+    its cone's edge there."""
     tol = 1e-6
     mu = float(linear.mu_unfold_pin(math.radians(phi_deg))) + dmu
     r = honest(run({"arch": {"phi_deg": phi_deg}, "ends": {"support": "friction", "mu": mu},
@@ -481,7 +488,13 @@ def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offs
     snaps = [e for e in r.events if e["kind"] == "snap"]
     # the pinned phase, pushed past its snap; or its first jump's search leads
     # back to the unloaded arch, where an end would lift (no landing: -2)
-    assert snaps or (r.status == -2 and "before any landing" in r.message)
+    no_route = r.status == -2 and "statics gives the jump no route on" in r.message
+    assert snaps or (r.status == -2 and "before any landing" in r.message) or no_route
+    if no_route and not snaps:
+        end = "left" if "the left end would" in r.message else "right"
+        last = r.unstable[-1].rows[-1]
+        assert abs(last[f"fx_{end}"]) == pytest.approx(mu * last[f"fy_{end}"],
+                                                       abs=100 * tol * last["P"])
     if r.status == 0:
         assert len(snaps) == len(r.unstable)
     for k, snap in enumerate(snaps):
