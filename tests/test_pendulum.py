@@ -97,6 +97,31 @@ def test_jacobian_matches_the_variational_equations():
     assert refused <= 12
 
 
+@pytest.mark.parametrize("theta,fx,fy", [(0.9391928908971807, 22.49159431923117, -8.347192381178171),
+                                          (0.6010913590655579, 60.544753370580494, -14.305219051985476),
+                                          (0.5104674828534651, 85.21129582990245, -17.124218981274215)])
+def test_large_force_derivatives_with_smaller_steps(theta, fx, fy, monkeypatch):
+    """Shots of a 166 deg arch's long segment (length 1.105, |f| = 24 .. 87, from a
+    deep push): at the default step the two difference quotients disagree (the map
+    varies on a scale finer than FD_STEP: its derivatives reach 300 .. 7e4), and the
+    shot was refused. With smaller steps it is returned, and its value and
+    derivatives agree with DOP853's variational equations, the value to VALUE_TOL
+    and the derivatives to 10 JAC_TOL of the largest."""
+    phi, length = 2.899529520235609, 1.105233862183031
+    Y1 = ode._end_state(phi, [theta], "theta", phi)
+    with monkeypatch.context() as m:
+        m.setattr(pendulum, "FD_TRIES", 1)
+        assert pendulum.shot(Y1[:2], 0, fx, fy, length) is None
+    got = pendulum.shot(Y1[:2], 0, fx, fy, length)
+    assert got is not None
+    ref = solve_ivp(ode._rhs_var, (length, 0.0), Y1, method="DOP853", rtol=REF_RTOL,
+                    atol=REF_RTOL, args=(fx, fy)).y[:, -1]
+    D = ref[4:].reshape(4, 3)
+    assert np.abs(D).max() > 250     # large derivatives: the map amplifies its inputs
+    assert np.max(np.abs(got[0] - ref[:4]) / (1 + np.abs(ref[:4]))) <= VALUE_TOL
+    assert np.max(np.abs(got[1] - D)) <= 10 * pendulum.JAC_TOL * (1 + np.abs(D).max())
+
+
 def test_separatrix_is_refused_and_integrated():
     """On the homoclinic orbit (w^2 = F) the closed form refuses; ode.shoot
     then integrates, and says so."""
@@ -148,3 +173,26 @@ def test_straight_unloaded_rod_is_refused_quietly():
         shot = ode.shoot(1.0, [0.0, 0.0, 0.0], 1e-10, free="kappa", theta_end=0.3)
     assert shot.method == "integrate"
     assert np.allclose(shot.y0, [0.3, 0.0, -math.cos(0.3), math.sin(0.3)], atol=1e-12)
+
+
+def test_a_deep_push_at_large_forces_agrees_with_integrated_shots():
+    """A 166 deg hinged arch pushed off-centre by a free indenter to P ~ 90: the
+    hinge is pressed and the rod beside it lies down. The closed form now does
+    every shot (with smaller difference steps where the map amplifies its
+    inputs); the same run shot by DOP853 gives the same events and the same end
+    state to tol."""
+    tol = 1e-6
+    scene = {"arch": {"phi_deg": 166.1308}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.56], "indenter": "free", "offset": -0.30513},
+             "solver": {"tol": tol}}
+    a = run(scene)
+    b = run({**scene, "solver": {**scene["solver"], "shots": "integrate"}})
+    assert a.status == b.status == 0
+    assert a.solver["shot_counts"]["integrate"] == 0 < a.solver["shot_counts"]["closed"]
+    assert max(a.points["P"]) > 80
+    assert [e["kind"] for e in a.events] == [e["kind"] for e in b.events]
+    for ea, eb in zip(a.events, b.events):
+        assert ea["dy"] == pytest.approx(eb["dy"], abs=10 * tol)
+    assert a.points["P"][-1] == pytest.approx(b.points["P"][-1], rel=10 * tol)
+    assert a.points["x_p"][-1] == pytest.approx(b.points["x_p"][-1], abs=10 * tol)
+    assert max(a.points["residual"]) <= tol

@@ -137,6 +137,7 @@ JAC_TOL = 1e-9
 _STENCIL = np.array([-3.0, -2.0, -1.0, 1.0, 2.0, 3.0])
 _W6 = np.array([-1.0, 9.0, -45.0, 45.0, -9.0, 1.0]) / 60.0
 _W4 = np.array([0.0, 1.0, -8.0, 8.0, -1.0, 0.0]) / 12.0
+FD_SHRINK, FD_TRIES = 0.125, 5    # retries with smaller steps (see ``shot``)
 _LANES = 1 + 3 * len(_STENCIL)
 # lane i > 0 steps unknown (i - 1) // 6 by _STENCIL[(i - 1) % 6]
 _OFFSETS = np.zeros((_LANES, 3))
@@ -152,21 +153,42 @@ def shot(y_end, free_index: int, fx: float, fy: float, length: float):
     holds them (the state at s = 0 relative to the end, and its derivative in
     (q0, f_x, f_y), shape (4, 3)), or None when the closed form cannot vouch
     for them (a lane on the separatrix, or derivatives not within JAC_TOL).
+
+    Where the two difference quotients disagree, the steps shrink (FD_SHRINK,
+    up to FD_TRIES times) before the shot is refused. At large forces the map
+    varies on a scale ~1/amplification of its inputs, finer than FD_STEP: a
+    166 deg arch's long segment at |f| = 46 gives 4e-3 between the quotients at
+    the default step, and the integrator took 85 % of such a run's time.
+    Smaller steps bring the quotients together, while rounding, ~1e-16 |y0| / h,
+    stays below JAC_TOL relative to the large derivatives there.
     """
     sf = max(1.0, (fx * fx + fy * fy) ** 0.25)
     h = np.array([FD_STEP, FD_STEP * sf, FD_STEP * sf])
-    lanes = np.array([y_end[free_index], fx, fy]) + _OFFSETS * h
-    if free_index == 0:
-        th, ka = lanes[:, 0], float(y_end[1])
-    else:
-        th, ka = float(y_end[0]), lanes[:, 0]
-    T, K, X, Z, ok = flow(th, ka, lanes[:, 1], lanes[:, 2], -length)
-    if not ok.all():
-        return None
-    Y = np.vstack([T, K, X, Z])                    # (4, lanes)
-    blocks = Y[:, 1:].reshape(4, 3, len(_STENCIL))
-    d6 = blocks @ _W6 / h
-    d4 = blocks @ _W4 / h
-    if np.max(np.abs(d6 - d4)) > JAC_TOL * (1.0 + np.max(np.abs(d6))):
-        return None
-    return Y[:, 0].copy(), d6
+    centre = np.array([y_end[free_index], fx, fy])
+    jac = np.empty((4, 3))
+    todo = np.ones(3, dtype=bool)       # the columns whose quotients still disagree
+    y0 = None
+    for _ in range(FD_TRIES):
+        lanes = centre + _OFFSETS * h
+        if free_index == 0:
+            th, ka = lanes[:, 0], float(y_end[1])
+        else:
+            th, ka = float(y_end[0]), lanes[:, 0]
+        T, K, X, Z, ok = flow(th, ka, lanes[:, 1], lanes[:, 2], -length)
+        if not ok.all():
+            return None
+        Y = np.vstack([T, K, X, Z])                    # (4, lanes)
+        y0 = Y[:, 0].copy() if y0 is None else y0
+        blocks = Y[:, 1:].reshape(4, 3, len(_STENCIL))
+        d6 = blocks @ _W6 / h
+        d4 = blocks @ _W4 / h
+        # each column to JAC_TOL relative to the largest derivative, as one test
+        # of the whole Jacobian would hold it; a column that agrees keeps its step
+        size = 1.0 + np.max(np.abs(np.where(todo, d6, jac)))
+        good = todo & (np.max(np.abs(d6 - d4), axis=0) <= JAC_TOL * size)
+        jac[:, good] = d6[:, good]
+        todo &= ~good
+        if not todo.any():
+            return y0, jac
+        h = np.where(todo, h * FD_SHRINK, h)
+    return None
