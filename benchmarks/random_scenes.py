@@ -151,7 +151,7 @@ def main():
     bad = [o for o in out if o["verdict"] == "unexplained"]
     print("| status | count | meaning |")
     print("| --- | --- | --- |")
-    from elastica_bvp.protocol import TERMINATION_MESSAGES
+    from elastica_bvp.status import TERMINATION_MESSAGES
     for s, n in sorted(by_status.items(), key=lambda kv: str(kv[0])):
         meaning = {"rejected": "refused by validation", "timeout": "over the time limit"}.get(
             s, TERMINATION_MESSAGES.get(s, "exception"))

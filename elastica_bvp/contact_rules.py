@@ -33,9 +33,8 @@ from .elastica.ends_touching import HalfArchEndsTouching
 from .friction_rules import RATE_EPS
 from .elastica.tip_on_tail import FullArchTipOnTail
 from .numerics.continuation import Event, tangent
+from .status import DEAD_END
 
-DEAD_END = ("No quasi-static continuation: the contact transitions go round in a cycle "
-            "at one point.")
 # At the stop the tips meet at an angle (theta_tip ~ 200 deg on Fig. 2b(ii), not
 # the 270 deg at which a contact could slide smoothly onto the tails), so they
 # would have to slip past each other.

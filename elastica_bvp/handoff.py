@@ -38,7 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 
-# the statuses that only dynamics can resolve (protocol.TERMINATION_MESSAGES)
+# the statuses that only dynamics can resolve (status.TERMINATION_MESSAGES)
 DYNAMICS_ONLY = (-2, -4, -5)
 SHAPE_SAMPLES = 2001        # per arm: the shape's linear interpolation is then ~1e-8 off
 

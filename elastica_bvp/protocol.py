@@ -40,11 +40,12 @@ import time
 import numpy as np
 
 from .branch_rules import BranchRules
-from .contact_rules import DEAD_END, ContactRules
+from .contact_rules import ContactRules
 from .friction_rules import FrictionRules
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
 from .numerics.continuation import Continuation, ContinuationError, Event, tangent
+from .status import TERMINATION_MESSAGES
 
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
 DS_START, DS_MAX = 0.02, 0.15
@@ -52,20 +53,7 @@ DS_MIN = 1e-10
 MAX_STEPS = 20000       # per run: beyond, the path is not going anywhere
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
 
-# status codes, scipy style
-TERMINATION_MESSAGES = {
-    0: "The loading path was followed to its last waypoint.",
-    1: "The run ended at lift-off: the contact force returned to zero.",
-    2: "The run stopped at a contact (self or substrate) that the model does not "
-       "follow; the path up to it is exact.",
-    -1: "The continuation stalled: the step size fell below ds_min.",
-    -2: "A snap found no landing on the continued branch.",
-    -3: "The maximum number of steps was reached.",
-    -4: "The tangent is not defined: the bordered Jacobian is singular.",
-    -5: DEAD_END,
-    3: "Stopped after the first snap, as asked.",
-    4: "Stopped where P reached solver.max_force, as asked.",
-}
+# status codes, scipy style: status.py (re-exported here, where they were first)
 
 
 class Driver(FrictionRules, ContactRules, BranchRules):

@@ -60,7 +60,7 @@ class Result:
 
     ``status``: 0 path completed, 1 ended at lift-off, 2 stopped at a contact, 3 and
     4 stopped as asked (the first snap, solver.max_force), < 0 failed (see
-    ``protocol.TERMINATION_MESSAGES``). ``success`` is ``status >= 0``.
+    ``status.TERMINATION_MESSAGES``). ``success`` is ``status >= 0``.
     """
 
     scene: object

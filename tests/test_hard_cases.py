@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from scipy.integrate import simpson
 
 from elastica_bvp import linear, run
-from elastica_bvp.protocol import TERMINATION_MESSAGES
+from elastica_bvp.status import TERMINATION_MESSAGES
 
 NUMERIC = ("dy", "P", "fx", "fy", "dx", "residual", "fx_left", "fx_right", "fy_left",
            "fy_right", "dx_left", "dx_right", "Q", "x_p")

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..status import TERMINATION_MESSAGES
 from .model import Chain
 
 KE_CHECK = 20          # steps between kinetic-energy checks (cheap enough, fine enough)
@@ -438,8 +439,7 @@ class ChainRun:
                     # only a chain moving with the loading: a snap's transient is no force
                     self.record(z, v, dy, o)
                     self._event("max_force", o, max_force=cap)
-                    return self._end(4, "Stopped where P reached solver.max_force, as asked.",
-                                     t0)
+                    return self._end(4, TERMINATION_MESSAGES[4], t0)
                 if sign * (dy - next_sample) >= 0 and sign * (target - dy) > 0.5 * spacing:
                     self.record(z, v, dy, o)
                     next_sample += sign * spacing
@@ -451,8 +451,7 @@ class ChainRun:
                                   if self.rows[-1][f"state_{e}"] == "lifted"]
                         self._event("lift_off", o, end=lifted[0] if len(lifted) == 1
                                     else "both")
-                        return self._end(1, "The run ended at lift-off: the contact force "
-                                            "returned to zero.", t0)
+                        return self._end(1, TERMINATION_MESSAGES[1], t0)
                     if self.progress:
                         self.progress(dy, len(self.rows))
                 if sign * o["P"] > sign * peak["P"]:
@@ -467,7 +466,7 @@ class ChainRun:
                     return self._end(-1, f"The chain did not settle to {self.opts.settle:g} "
                                          f"at waypoint dy = {target:g} within {MAX_SETTLE:g} "
                                          "time units.", t0)
-        return self._end(0, "The loading path was followed to its last waypoint.", t0)
+        return self._end(0, TERMINATION_MESSAGES[0], t0)
 
     def _speed(self, remaining, t, stop):
         """Loading speed: up from rest over RAMP, at ``rate``, then, if the loading
