@@ -45,15 +45,13 @@ from .friction_rules import FrictionRules
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
 from .numerics.continuation import Continuation, ContinuationError, Event, tangent
-from .status import TERMINATION_MESSAGES
+from .status import TERMINATION_MESSAGES   # status codes, scipy style
 
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
 DS_START, DS_MAX = 0.02, 0.15
 DS_MIN = 1e-10
 MAX_STEPS = 20000       # per run: beyond, the path is not going anywhere
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
-
-# status codes, scipy style: status.py (re-exported here, where they were first)
 
 
 class Driver(FrictionRules, ContactRules, BranchRules):
@@ -480,7 +478,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                         p1, t = self._others_stick(prob, v, t, end, slip_sign(kind))
                         acted |= p1 is not prob
                         prob = p1
-                    if self._no_horizontal_hold(prob):
+                    rigid = self._no_horizontal_hold(prob)
+                    if rigid:
                         # both ends at their limits, so under equal loads: the only way
                         # on is a rigid sideways slide at fixed load, which lands nowhere
                         self.status = -2
@@ -488,7 +487,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                                         f"{lam_star:.6g} brings the {end} end to its friction "
                                         f"limit too (dy = {prob.observe(v)['dy']:.6g}): the "
                                         "path on is a rigid sideways slide at fixed load."
-                                        + self._no_horizontal_hold(prob))
+                                        + rigid)
                         return prob, v, acted
                     u, switched = v, True
                     break
