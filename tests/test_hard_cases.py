@@ -617,3 +617,41 @@ def _residual_by_radau(m, u):
         obs, g = m._evaluate(np.asarray(u, dtype=float), 1e-13, "verify")
     G = np.array([row[0] for row in m._equations(obs, g)])
     return float(np.max(np.abs(G / m.residual_scale)))
+
+
+@settings(max_examples=10, deadline=None)
+@given(phi_deg=st.floats(40, 175), support=st.sampled_from(["friction", "pinned", "clamped"]),
+       mu=st.floats(0.05, 0.9), frac=st.floats(0.01, 0.3), top=st.floats(0.1, 0.8),
+       indenter=st.sampled_from(["held", "free"]))
+@example(phi_deg=80.0, support="friction", mu=0.4, frac=0.0036, top=0.3, indenter="free")
+def test_an_off_centre_run_and_its_mirror_image_agree(phi_deg, support, mu, frac, top, indenter):
+    """The arch loaded at e and at -e is one arch seen from either side: the same
+    status, the same events with left and right exchanged, the same P, and each
+    end's slide the other's. Nothing in the physics tells left from right, so
+    any difference is the code's (the example: a free indenter left of centre
+    stopped at dy = 0 with -4, the one-end-at-a-time friction rule taking the ends
+    in their order; right of centre it ran)."""
+    tol = 1e-8
+    phi = math.radians(phi_deg)
+    offset = frac * phi
+    h = (math.cos(offset) - math.cos(phi)) / phi
+    ends = {"support": support, **({"mu": mu} if support == "friction" else {})}
+
+    def scene(e):
+        return {"arch": {"phi_deg": phi_deg}, "ends": ends, "solver": {"tol": tol},
+                "load": {"path": [0.0, top * h], "offset": e, "indenter": indenter}}
+
+    a, b = run(scene(offset)), run(scene(-offset))
+    assert a.status == b.status, (a.message, b.message)
+    flip = {"left": "right", "right": "left"}
+
+    def events(r, swap):
+        return sorted((round(ev.get("dy", 0.0), 6), ev["kind"],
+                       str(flip.get(ev.get("end"), ev.get("end")) if swap else ev.get("end")))
+                      for ev in r.events)
+
+    assert events(a, False) == events(b, True)
+    assert len(a.points) == len(b.points)
+    np.testing.assert_allclose(a.points["P"], b.points["P"], rtol=100 * tol, atol=100 * tol)
+    np.testing.assert_allclose(a.points["dx_left"], b.points["dx_right"], atol=100 * tol)
+    np.testing.assert_allclose(a.points["dx_right"], b.points["dx_left"], atol=100 * tol)
