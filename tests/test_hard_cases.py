@@ -621,7 +621,7 @@ def _residual_by_radau(m, u):
 
 @settings(max_examples=10, deadline=None)
 @given(phi_deg=st.floats(40, 175), support=st.sampled_from(["friction", "pinned", "clamped"]),
-       mu=st.floats(0.05, 0.9), frac=st.floats(0.01, 0.3), top=st.floats(0.1, 0.8),
+       mu=st.floats(0.05, 0.9), frac=st.floats(0.01, 0.3), top=st.floats(0.1, 0.7),
        indenter=st.sampled_from(["held", "free"]))
 @example(phi_deg=80.0, support="friction", mu=0.4, frac=0.0036, top=0.3, indenter="free")
 def test_an_off_centre_run_and_its_mirror_image_agree(phi_deg, support, mu, frac, top, indenter):
@@ -630,7 +630,9 @@ def test_an_off_centre_run_and_its_mirror_image_agree(phi_deg, support, mu, frac
     end's slide the other's. Nothing in the physics tells left from right, so
     any difference is the code's (the example: a free indenter left of centre
     stopped at dy = 0 with -4, the one-end-at-a-time friction rule taking the ends
-    in their order; right of centre it ran)."""
+    in their order; right of centre it ran). Pushed to at most 0.7 of the indented
+    point's height, away from the asymptote where P grows without bound and each
+    step costs more (a few seconds a pair at most, by a scan of the corners)."""
     tol = 1e-8
     phi = math.radians(phi_deg)
     offset = frac * phi
