@@ -193,20 +193,6 @@ def test_K_pin_bounds_K_plus_and_K_plus_grows_with_mu(phi, frac):
     assert float(linear.K_plus(phi, 0.5 * mu)) <= Kp * (1 + 1e-12)
 
 
-@settings(max_examples=3, deadline=None)
-@given(phi_deg=st.floats(70, 120), offset=st.floats(0.02, 0.1))
-def test_mirror_symmetry(phi_deg, offset):
-    """The mirrored scene (offset -> -offset) gives the mirrored answer."""
-    ends = {"support": "pinned"}
-    a = honest(run(scene(phi_deg, ends, [0, 0.1], load={"offset": offset})), 1e-8)
-    b = honest(run(scene(phi_deg, ends, [0, 0.1], load={"offset": -offset})), 1e-8)
-    tol = 1e-7
-    assert a.points["P"][-1] == pytest.approx(b.points["P"][-1], rel=tol)
-    assert a.points["fy_left"][-1] == pytest.approx(b.points["fy_right"][-1], rel=tol)
-    assert a.points["fx_right"][-1] == pytest.approx(b.points["fx_left"][-1], rel=tol)
-    assert a.points["Q"][-1] == pytest.approx(-b.points["Q"][-1], rel=tol, abs=tol)
-
-
 @pytest.mark.parametrize("phi_deg,mu", [(110, None), (110, 0.2), (80, 0.2)])
 def test_work_balance(phi_deg, mu):
     """int P d(dy) = change of bending energy + friction dissipation 2 mu int fy d(dx)."""
@@ -624,15 +610,23 @@ def _residual_by_radau(m, u):
        mu=st.floats(0.05, 0.9), frac=st.floats(0.01, 0.3), top=st.floats(0.1, 0.7),
        indenter=st.sampled_from(["held", "free"]))
 @example(phi_deg=80.0, support="friction", mu=0.4, frac=0.0036, top=0.3, indenter="free")
-def test_an_off_centre_run_and_its_mirror_image_agree(phi_deg, support, mu, frac, top, indenter):
+@example(phi_deg=165.0, support="friction", mu=0.125, frac=0.25, top=0.5, indenter="held")
+def test_mirror_symmetry(phi_deg, support, mu, frac, top, indenter):
     """The arch loaded at e and at -e is one arch seen from either side: the same
-    status, the same events with left and right exchanged, the same P, and each
-    end's slide the other's. Nothing in the physics tells left from right, so
-    any difference is the code's (the example: a free indenter left of centre
-    stopped at dy = 0 with -4, the one-end-at-a-time friction rule taking the ends
-    in their order; right of centre it ran). Pushed to at most 0.7 of the indented
-    point's height, away from the asymptote where P grows without bound and each
-    step costs more (a few seconds a pair at most, by a scan of the corners)."""
+    status, the same rows with left and right exchanged (P, each end's forces,
+    slide and state; Q reversed), and the same events apart from the stick/slip
+    ones, whose net effect
+    the rows' states carry. Nothing in the physics tells left from right, so any
+    difference is the code's. The first example: a free indenter left of centre
+    stopped at dy = 0 with -4, the one-end-at-a-time friction rule taking the
+    ends in their order; right of centre it ran. (The second: at a start with
+    both ends on their cones' edges that rule may try a mode and take it back,
+    and its log of tries depends on the order of the ends; the modes it settles
+    on do not.)
+
+    Pushed to at most 0.7 of the indented point's height, away from the
+    asymptote where P grows without bound and each step costs more (a few
+    seconds a pair at most, by a scan of the corners)."""
     tol = 1e-8
     phi = math.radians(phi_deg)
     offset = frac * phi
@@ -643,17 +637,23 @@ def test_an_off_centre_run_and_its_mirror_image_agree(phi_deg, support, mu, frac
         return {"arch": {"phi_deg": phi_deg}, "ends": ends, "solver": {"tol": tol},
                 "load": {"path": [0.0, top * h], "offset": e, "indenter": indenter}}
 
-    a, b = run(scene(offset)), run(scene(-offset))
+    a, b = honest(run(scene(offset)), tol), honest(run(scene(-offset)), tol)
     assert a.status == b.status, (a.message, b.message)
     flip = {"left": "right", "right": "left"}
 
     def events(r, swap):
-        return sorted((round(ev.get("dy", 0.0), 6), ev["kind"],
+        return sorted((round(ev.get("dy", 0.0), 6) + 0.0, ev["kind"],
                        str(flip.get(ev.get("end"), ev.get("end")) if swap else ev.get("end")))
-                      for ev in r.events)
+                      for ev in r.events if ev["kind"] not in ("stick_to_slip", "slip_to_stick"))
 
     assert events(a, False) == events(b, True)
     assert len(a.points) == len(b.points)
     np.testing.assert_allclose(a.points["P"], b.points["P"], rtol=100 * tol, atol=100 * tol)
-    np.testing.assert_allclose(a.points["dx_left"], b.points["dx_right"], atol=100 * tol)
-    np.testing.assert_allclose(a.points["dx_right"], b.points["dx_left"], atol=100 * tol)
+    np.testing.assert_allclose(a.points["Q"], -b.points["Q"], rtol=100 * tol, atol=100 * tol)
+    for end in ("left", "right"):
+        for c in ("fx", "fy"):
+            np.testing.assert_allclose(a.points[f"{c}_{end}"], b.points[f"{c}_{flip[end]}"],
+                                       rtol=100 * tol, atol=100 * tol)
+        np.testing.assert_allclose(a.points[f"dx_{end}"], b.points[f"dx_{flip[end]}"],
+                                   atol=100 * tol)
+        assert list(a.points[f"state_{end}"][1:]) == list(b.points[f"state_{flip[end]}"][1:])
