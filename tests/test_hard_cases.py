@@ -615,9 +615,8 @@ def test_mirror_symmetry(phi_deg, support, mu, frac, top, indenter):
     """The arch loaded at e and at -e is one arch seen from either side: the same
     status, the same rows with left and right exchanged (P, each end's forces,
     slide and state; Q reversed), and the same events apart from the stick/slip
-    ones, whose net effect
-    the rows' states carry. Nothing in the physics tells left from right, so any
-    difference is the code's. The first example: a free indenter left of centre
+    ones, whose net effect the rows' states carry. Nothing in the physics tells
+    left from right, so any difference is the code's. The first example: a free indenter left of centre
     stopped at dy = 0 with -4, the one-end-at-a-time friction rule taking the
     ends in their order; right of centre it ran. (The second: at a start with
     both ends on their cones' edges that rule may try a mode and take it back,
