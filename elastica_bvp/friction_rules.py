@@ -3,8 +3,8 @@
 A mixin of ``protocol.Driver``. At a point the loading continues from, each
 friction end is stuck (inside its cone, or on its edge and moving into it) or
 slips (on the edge, moving the way its friction resists). ``_settle`` chooses
-the modes one end at a time, which is cheap and right for one end at its
-limit. Two ends on their edges at once (a full arch) can defeat it: the rules
+the modes one end at a time, the end whose margin falls fastest first, which
+is cheap and right for one end at its limit. Two ends on their edges at once (a full arch) can defeat it: the rules
 go round in a cycle, or the lead end's motion turns the tangent against the
 loading while the other end was tested along the loading. There the modes
 are chosen jointly (``_joint_modes``): every combination of the edge ends'
@@ -62,7 +62,6 @@ class FrictionRules:
         hint = np.zeros(len(u))
         hint[-1] = d
         self._fallback = None
-        entry = (prob, len(self.events))
         seen = {}         # mode set -> (events recorded, last end) when first met
         for _ in range(4 * len(prob.ends) + 2):
             key = tuple(sorted(prob.modes.items()))
@@ -72,28 +71,27 @@ class FrictionRules:
                 return self._joint_or(self._unstable(prob, u, hint, last), u, d)
             seen[key] = (len(self.events), last)
             self._current = prob
-            try:
-                t = tangent(prob, u, (hint / prob.scale) if t is None else t)
-            except np.linalg.LinAlgError:
-                joint = self._joint_after_singular(entry, prob, u, d)
-                if joint is None:
-                    raise
-                return joint
+            t = tangent(prob, u, (hint / prob.scale) if t is None else t)
             changed = False
             obs = prob.observe(u)
+            # Of the stuck ends on their cones' edges that the motion would carry
+            # out, the one whose margin falls fastest slips first, whatever the
+            # order of the ends: the mirror image of a scene then takes the same
+            # route. (At a free indenter's start the far end's margin falls faster
+            # than the near one's; the near end taken first led to -4.)
+            leaving = []
             for end in prob.ends:
                 sup = prob.supports[end]
                 if not (sup.has_friction and prob.modes[end] == "stuck"):
                     continue
                 rate = self._margin_rate(prob, t, end)
-                for slip in self._on_edge(prob, obs, end):
-                    if rate[slip] < 0:
-                        prob = prob.with_modes({end: slip})
-                        self._event("stick_to_slip", prob, u, end=end, direction=slip)
-                        last, changed = end, True
-                        break
-                if changed:
-                    break
+                leaving += [(rate[slip], end, slip) for slip in self._on_edge(prob, obs, end)
+                            if rate[slip] < 0]
+            if leaving:
+                _, end, slip = min(leaving, key=lambda c: c[0])
+                prob = prob.with_modes({end: slip})
+                self._event("stick_to_slip", prob, u, end=end, direction=slip)
+                last, changed = end, True
             if changed:
                 t = None
                 continue
@@ -118,27 +116,6 @@ class FrictionRules:
                 return self._joint_or((prob, t, False), u, d)
             return prob, t, bool(t[-1] * d > 0)
         return prob, (tangent(prob, u, hint / prob.scale) if t is None else t), True
-
-    def _joint_after_singular(self, entry, prob, u, d):
-        """The joint choice from the modes the settle started with, where its
-        one-end-at-a-time choice has led to a mode set with no regular path (a
-        singular tangent); None if the settle changed nothing or no set obeys
-        friction.
-
-        The case it is for: a free indenter off-centre at the stress-free start,
-        both friction ends on their cones' edges. The ends share one horizontal
-        force (Q = 0), so the end with the smaller load, the far one, reaches its
-        limit first and the near one stays inside its cone. Taken one at a time
-        in the order of the ends, the near end may be set slipping first; the far
-        one follows, and both slipping has no regular path (status -4). The
-        joint rule finds the admissible set: the far end slips, the near end
-        sticks."""
-        p0, n0 = entry
-        if p0.modes == prob.modes:
-            return None
-        del self.events[n0:]
-        self._current = p0
-        return self._joint_modes(p0, u, d)
 
     def _joint_or(self, greedy, u, d):
         """The joint choice at u, else the one-end-at-a-time rules' ``greedy``.

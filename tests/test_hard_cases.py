@@ -613,15 +613,14 @@ def _residual_by_radau(m, u):
 @example(phi_deg=165.0, support="friction", mu=0.125, frac=0.25, top=0.5, indenter="held")
 def test_mirror_symmetry(phi_deg, support, mu, frac, top, indenter):
     """The arch loaded at e and at -e is one arch seen from either side: the same
-    status, the same rows with left and right exchanged (P, each end's forces,
-    slide and state; Q reversed), and the same events apart from the stick/slip
-    ones, whose net effect the rows' states carry. Nothing in the physics tells
-    left from right, so any difference is the code's. The first example: a free indenter left of centre
-    stopped at dy = 0 with -4, the one-end-at-a-time friction rule taking the
-    ends in their order; right of centre it ran. (The second: at a start with
-    both ends on their cones' edges that rule may try a mode and take it back,
-    and its log of tries depends on the order of the ends; the modes it settles
-    on do not.)
+    status, the same events with left and right exchanged, and the same rows (P,
+    each end's forces, slide and state; Q reversed). Nothing in the physics tells
+    left from right, so any difference is the code's. Both examples are starts
+    with both friction ends on their cones' edges, where the one-end-at-a-time
+    rule used to take the ends in their order. The first, a free indenter: left
+    of centre it stopped at dy = 0 with -4, right of centre it ran. The second,
+    a held one: on one side it set an end slipping and took it back, on the
+    other not. It now takes first the end whose margin falls fastest.
 
     Pushed to at most 0.7 of the indented point's height, away from the
     asymptote where P grows without bound and each step costs more (a few
@@ -643,7 +642,7 @@ def test_mirror_symmetry(phi_deg, support, mu, frac, top, indenter):
     def events(r, swap):
         return sorted((round(ev.get("dy", 0.0), 6) + 0.0, ev["kind"],
                        str(flip.get(ev.get("end"), ev.get("end")) if swap else ev.get("end")))
-                      for ev in r.events if ev["kind"] not in ("stick_to_slip", "slip_to_stick"))
+                      for ev in r.events)
 
     assert events(a, False) == events(b, True)
     assert len(a.points) == len(b.points)
