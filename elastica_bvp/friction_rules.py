@@ -4,8 +4,8 @@ A mixin of ``protocol.Driver``. At a point the loading continues from, each
 friction end is stuck (inside its cone, or on its edge and moving into it) or
 slips (on the edge, moving the way its friction resists). ``_settle`` chooses
 the modes one end at a time, the end whose margin falls fastest first, which
-is cheap and right for one end at its limit. Two ends on their edges at once (a full arch) can defeat it: the rules
-go round in a cycle, or the lead end's motion turns the tangent against the
+is cheap and right for one end at its limit. Two ends on their edges at once
+(a full arch) can defeat it: the rules go round in a cycle, or the lead end's motion turns the tangent against the
 loading while the other end was tested along the loading. There the modes
 are chosen jointly (``_joint_modes``): every combination of the edge ends'
 modes is tried, and one whose motion obeys the friction law at every end is
@@ -72,7 +72,6 @@ class FrictionRules:
             seen[key] = (len(self.events), last)
             self._current = prob
             t = tangent(prob, u, (hint / prob.scale) if t is None else t)
-            changed = False
             obs = prob.observe(u)
             # Of the stuck ends on their cones' edges that the motion would carry
             # out, the one whose margin falls fastest slips first, whatever the
@@ -91,9 +90,7 @@ class FrictionRules:
                 _, end, slip = min(leaving, key=lambda c: c[0])
                 prob = prob.with_modes({end: slip})
                 self._event("stick_to_slip", prob, u, end=end, direction=slip)
-                last, changed = end, True
-            if changed:
-                t = None
+                last, t = end, None
                 continue
             slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
             if not slipping:
@@ -101,6 +98,7 @@ class FrictionRules:
             lead = last if last in slipping else slipping[0]
             if slip_sign(prob.modes[lead]) * self._rate(prob, u, t, f"dx_{lead}") < 0:
                 t = -t
+            changed = False
             for end in slipping:
                 if end != lead and slip_sign(prob.modes[end]) * self._rate(prob, u, t, f"dx_{end}") < 0:
                     prob = prob.with_modes({end: "stuck"}, {end: obs[f"dx_{end}"]})

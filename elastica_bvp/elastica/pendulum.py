@@ -165,7 +165,7 @@ def shot(y_end, free_index: int, fx: float, fy: float, length: float):
     sf = max(1.0, (fx * fx + fy * fy) ** 0.25)
     h = np.array([FD_STEP, FD_STEP * sf, FD_STEP * sf])
     centre = np.array([y_end[free_index], fx, fy])
-    jac = np.empty((4, 3))
+    jac = np.zeros((4, 3))             # the accepted columns
     todo = np.ones(3, dtype=bool)       # the columns whose quotients still disagree
     y0 = None
     for _ in range(FD_TRIES):
