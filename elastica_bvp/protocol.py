@@ -97,7 +97,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                "x_p": obs["x_p"], "model": "half" if prob.symmetric else "full",
                # shooting points are re-checked at the end of the run, in one batch
                "residual": None if verifies_in_batch(prob) else prob.verified_residual(u),
-               "method": prob.method,
+               "method": ("multiple shooting" if getattr(prob, "pieces", 1) > 1
+                          else prob.method),
                "_u": np.array(u, dtype=float), "_model": prob}
         if self._last_model is not None and self._last_model is not prob:
             # a retired model keeps its rows (for the shapes), not its evaluation cache
@@ -312,6 +313,12 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     # the path moved on: earlier contact transitions are no cycle
                     # (a cycle repeats one at a point without a step between)
                     self._transitions = ()
+                    if getattr(prob, "wants_more_pieces", None) and prob.wants_more_pieces(u):
+                        # large forces: each end's rod shot in more, shorter pieces
+                        prob, u = prob.with_pieces(u, 2 * prob.pieces)
+                        self._event("method_switch", prob, u, to="multiple shooting",
+                                    pieces=prob.pieces)
+                        break
                     continue
                 kind, _, end = ev.partition(":")
                 if kind == "waypoint":

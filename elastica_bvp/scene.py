@@ -67,7 +67,7 @@ SCHEMA = {
                          "chain to the end)"),
     "solver.max_force": (float, None, "stop once P L^2/B reaches this (status 4, event "
                          "max_force), > 0; displacement control only. Bounds a push toward "
-                         "an asymptote, where P grows without bound as the indented point "
+                         "an asymptote, where P grows steeply as the indented point "
                          "nears the substrate and each step costs more"),
     "chain.nodes": (int, 41, "number of nodes N, odd (a node at the centre), >= 5"),
     "chain.stretch": (float, 1e4, "stretching stiffness EA L^2/B of the inter-node springs, > 0"),

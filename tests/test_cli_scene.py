@@ -175,9 +175,9 @@ def test_max_force_stops_where_P_reaches_it(tmp_path):
 
 
 def test_max_force_bounds_a_push_toward_the_substrate():
-    """The deep push that crawls without a cap (147.6 deg, free indenter, e/R = 0.445,
-    to 0.95 of the indented point's height: the near end lies down and P grows
-    without bound, each step costlier). With max_force = 150 it stops there, every
+    """The deep push that crawled without a cap on single shooting (147.6 deg, free
+    indenter, e/R = 0.445, to 0.95 of the indented point's height: the near end lies
+    down and P grows steeply, to ~2400). With max_force = 150 it stops there, every
     point within tol. The chain (a second model) stops at its cap too, once it
     moves with the loading."""
     from elastica_bvp import run

@@ -623,7 +623,7 @@ def test_mirror_symmetry(phi_deg, support, mu, frac, top, indenter):
     other not. It now takes first the end whose margin falls fastest.
 
     Pushed to at most 0.7 of the indented point's height, away from the
-    asymptote where P grows without bound and each step costs more (a few
+    asymptote where P grows steeply and each step costs more (a few
     seconds a pair at most, by a scan of the corners)."""
     tol = 1e-8
     phi = math.radians(phi_deg)

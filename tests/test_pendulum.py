@@ -175,23 +175,31 @@ def test_straight_unloaded_rod_is_refused_quietly():
     assert np.allclose(shot.y0, [0.3, 0.0, -math.cos(0.3), math.sin(0.3)], atol=1e-12)
 
 
-def test_a_deep_push_at_large_forces_agrees_with_integrated_shots():
+def test_a_deep_push_at_large_forces_agrees_with_integrated_shots(monkeypatch):
     """A 166 deg hinged arch pushed off-centre by a free indenter to P ~ 90: the
-    hinge is pressed and the rod beside it lies down. The closed form now does
-    every shot (with smaller difference steps where the map amplifies its
-    inputs); the same run shot by DOP853 gives the same events and the same end
-    state to tol."""
+    hinge is pressed and the rod beside it lies down. On single shooting (the full
+    arch's switch to pieces disabled) the closed form does every shot, with smaller
+    difference steps where the map amplifies its inputs. The same push shot by
+    DOP853, on the default multiple shooting past P ~ 70, gives the same events
+    and the same end state to tol."""
+    from elastica_bvp.elastica import full_arch
     tol = 1e-6
     scene = {"arch": {"phi_deg": 166.1308}, "ends": {"support": "pinned"},
              "load": {"path": [0.0, 0.56], "indenter": "free", "offset": -0.30513},
              "solver": {"tol": tol}}
-    a = run(scene)
     b = run({**scene, "solver": {**scene["solver"], "shots": "integrate"}})
+    monkeypatch.setattr(full_arch, "PIECE_AMPLIFICATION", math.inf)
+    a = run(scene)
     assert a.status == b.status == 0
     assert a.solver["shot_counts"]["integrate"] == 0 < a.solver["shot_counts"]["closed"]
     assert max(a.points["P"]) > 80
-    assert [e["kind"] for e in a.events] == [e["kind"] for e in b.events]
-    for ea, eb in zip(a.events, b.events):
+    assert "multiple shooting" in b.solver["methods_used"]
+
+    def kinds(r):
+        return [e for e in r.events if e["kind"] != "method_switch"]
+
+    assert [e["kind"] for e in kinds(a)] == [e["kind"] for e in kinds(b)]
+    for ea, eb in zip(kinds(a), kinds(b)):
         assert ea["dy"] == pytest.approx(eb["dy"], abs=10 * tol)
     assert a.points["P"][-1] == pytest.approx(b.points["P"][-1], rel=10 * tol)
     assert a.points["x_p"][-1] == pytest.approx(b.points["x_p"][-1], abs=10 * tol)

@@ -20,6 +20,13 @@ Seven equations:
 
 Q = fx_L - fx_R is the indenter's horizontal force on the rod (positive to +x).
 
+Multiple shooting (``pieces`` > 1): at large forces each end's loaded rod is cut
+into ``pieces`` equal pieces, shot one by one from the end. The state (theta,
+kappa) at each cut joins the unknowns, before lam: the right end's cuts from
+its end inward, then the left end's; and each cut adds two matching equations,
+theta and kappa of the piece arriving there minus the cut's. Positions add up
+piece by piece. ``with_pieces`` moves a state between cuttings.
+
 An end in ``rolling_ends`` rolls on the substrate as on the half arch
 (half_arch.py): its q is then the loaded segment's length, from the load point
 to the contact, where theta = pi in the end's frame, and its dx is that of the
@@ -34,11 +41,18 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap,
+from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap, recast,
                    rolled_substrate_gap, smallest, substrate_gap)
 from .self_gap import Arm, arm_gap
 
 ENDS = ("left", "right")
+# Multiple shooting: where a piece of rod amplifies a change of its start state more
+# than this, the pieces double (up to MAX_PIECES per end). At large forces a shot's
+# sensitivity grows as exp(sqrt|f| length): Newton's basin shrinks with it, and the
+# closed form's difference quotients lose their digits (pendulum.py) around 1e6.
+# Halving the pieces' length takes the square root of the amplification.
+PIECE_AMPLIFICATION = 1e3
+MAX_PIECES = 32
 
 
 class FullArch(ArchModel):
@@ -47,6 +61,7 @@ class FullArch(ArchModel):
     rolling_ends = frozenset()
     pressed_ends = frozenset()
     lying_ends = frozenset()          # a subset of pressed_ends
+    pieces = 1                        # shots per end: > 1 is multiple shooting
 
     def __init__(self, phi, supports: dict, control, tol, s_e=0.0, indenter="held",
                  modes=None, dx_stick=None):
@@ -62,14 +77,18 @@ class FullArch(ArchModel):
 
     def _rescale(self):
         f, fh, a, ang = self.f, self.fh, self.a, self.ang
-        self.scale = np.array([ang, fh, f, ang, fh, f, a, self.lam_scale])
+        mids = [ang, 1.0] * (2 * (self.pieces - 1))     # (theta, kappa) at each cut
+        self.scale = np.array([ang, fh, f, ang, fh, f, a] + mids + [self.lam_scale])
         self.residual_scale = np.array([
             ang, 1.0, a, self.lam_scale, self.horizontal_scale("right"),
-            self.horizontal_scale("left"), a if self.indenter == "held" else fh])
+            self.horizontal_scale("left"), a if self.indenter == "held" else fh] + mids)
 
     def undeformed(self):
+        # the stress-free arc at a cut a distance d from its end: theta = phi (1 - d)
+        cuts = [v for end in ("right", "left") for j in range(1, self.pieces)
+                for v in (self.phi * (1.0 - self.seg[end].length * j / self.pieces), self.phi)]
         return np.array([self.seg["right"].end_param0(), 0.0, 0.0,
-                         self.seg["left"].end_param0(), 0.0, 0.0, self.x_p0, 0.0])
+                         self.seg["left"].end_param0(), 0.0, 0.0, self.x_p0, *cuts, 0.0])
 
     @classmethod
     def from_half(cls, half, u_half):
@@ -79,6 +98,8 @@ class FullArch(ArchModel):
                    half.indenter, modes={e: half.modes["right"] for e in ENDS},
                    dx_stick={e: half.dx_stick["right"] for e in ENDS})
         full.shots, full.shot_counts = half.shots, half.shot_counts
+        full.pieces = 1                 # the half arch's one shot per end
+        full._rescale()
         if getattr(half, "rolling", False):
             full.rolling_ends = frozenset(ENDS)
         if getattr(half, "pressed", False):
@@ -106,16 +127,22 @@ class FullArch(ArchModel):
     def _symmetric_part_free(self, K):
         """The combination of the kernel rows K with no antisymmetric part (unit)."""
         Ku = K * self.scale
-        A = np.hstack([Ku[:, 0:3] - Ku[:, 3:6], Ku[:, 6:7]])
+        r, l = self._cut_slices()
+        A = np.hstack([Ku[:, 0:3] - Ku[:, 3:6], Ku[:, 6:7], Ku[:, r] - Ku[:, l]])
         v = np.linalg.svd(A)[0][:, -1] @ K
         return v / np.linalg.norm(v)
 
-    @staticmethod
-    def _antisymmetric(w):
-        """The antisymmetric part of a scaled vector w: the ends' difference and the
-        load point's abscissa (both ends share their scales)."""
+    def _cut_slices(self):
+        """Where u holds the right and the left end's cuts (empty for one piece)."""
+        c = 2 * (self.pieces - 1)
+        return slice(7, 7 + c), slice(7 + c, 7 + 2 * c)
+
+    def _antisymmetric(self, w):
+        """The antisymmetric part of a scaled vector w: the ends' (and their cuts')
+        differences and the load point's abscissa (both ends share their scales)."""
         w = np.asarray(w, dtype=float)
-        return np.append(w[0:3] - w[3:6], w[6])
+        r, l = self._cut_slices()
+        return np.concatenate([w[0:3] - w[3:6], [w[6]], w[r] - w[l]])
 
     def is_mirror_symmetric(self, u, eps: float) -> bool:
         """Whether u is a symmetric state of a symmetric scene, to eps (scaled)."""
@@ -125,11 +152,10 @@ class FullArch(ArchModel):
             return False
         return bool(np.max(np.abs(self._antisymmetric(np.asarray(u) / self.scale))) <= eps)
 
-    @classmethod
-    def antisymmetric_part(cls, t) -> float:
+    def antisymmetric_part(self, t) -> float:
         """Size of the antisymmetric part of a scaled direction t: 0 along a
         symmetric branch, O(1) along a sidesway mode."""
-        return float(np.linalg.norm(cls._antisymmetric(t)) / np.linalg.norm(t))
+        return float(np.linalg.norm(self._antisymmetric(t)) / np.linalg.norm(t))
 
     def symmetric_mode(self, u):
         """At a sidesway branch point: the symmetric branch's direction (scaled, unit)."""
@@ -148,7 +174,8 @@ class FullArch(ArchModel):
         K = self._kernel2(u)
         if self.symmetric_scene:
             Ku = K * self.scale                   # unscaled, to compare the two ends
-            S = np.hstack([Ku[:, 0:3] + Ku[:, 3:6], Ku[:, 7:8]])   # symmetric parts
+            r, l = self._cut_slices()                              # symmetric parts
+            S = np.hstack([Ku[:, 0:3] + Ku[:, 3:6], Ku[:, r] + Ku[:, l], Ku[:, -1:]])
             U, sv, _ = np.linalg.svd(S)          # a @ S = 0: the combination with no
             v = U[:, -1] @ K                      # symmetric part
             sym = "antisymmetric" if sv[-1] < 1e-6 * sv[0] else "symmetric"
@@ -240,12 +267,101 @@ class FullArch(ArchModel):
             return seg, u[k:k + 3]
         return Segment(self.phi, float(u[k]), seg.support), np.array([np.pi, u[k + 1], u[k + 2]])
 
-    def _shot(self, end, u, rtol, method):
+    # -- multiple shooting -------------------------------------------------------------
+    def _cut(self, end, j) -> int:
+        """Index in u of theta at the end's j-th cut (j = 1 .. pieces - 1, from the end);
+        kappa follows it."""
+        return 7 + 2 * (self.pieces - 1) * (0 if end == "right" else 1) + 2 * (j - 1)
+
+    def _rod_pieces(self, end, u):
+        """The end's loaded rod as ``pieces`` equal pieces, from the end to the load
+        point: [(segment, q)]. The first starts from the end as the whole segment
+        would; each other one from the state (theta, kappa) at its cut, which the
+        unknowns hold, under the same force."""
+        seg, q = self._segment_for(end, u)
+        n = self.pieces
+        if n == 1:
+            return [(seg, np.asarray(q, dtype=float))]
+        ln = seg.length / n
+        out = [(Segment(self.phi, ln, seg.support, seg.free, seg.theta_end),
+                np.asarray(q, dtype=float))]
+        for j in range(1, n):
+            i = self._cut(end, j)
+            out.append((Segment(self.phi, ln, seg.support, "kappa", float(u[i])),
+                        np.array([u[i + 1], q[1], q[2]], dtype=float)))
+        return out
+
+    def _end_shot(self, end, u, rtol, method):
+        """The end's loaded rod shot piece by piece: the state at the load point
+        relative to the end (or contact), its derivative in all of u (4, n), the
+        matching conditions at the cuts [(value, gradient)], and the largest
+        amplification of a piece (max |d y / d start|).
+
+        A piece from a cut has theta and kappa there as its start. Its shot gives
+        the kappa column; the theta column follows from the elastica's invariance
+        under a rotation (theta -> theta + a with the force turned by -a, so the
+        shape turns by a): d/dtheta0 = (1, 0, z, -x) + (-f_y d/df_x + f_x d/df_y).
+        Where the loaded length is the end's unknown (a rolling or lying end), each
+        piece is 1/pieces of it and its end state moves along the flow: -rhs/pieces.
+        """
         k = 0 if end == "right" else 3
-        if self._anchored(end):
-            return self._shoot_rolled(end, float(u[k]), u[k + 1], u[k + 2], rtol, method,
-                                      lying=end in self.lying_ends)
-        return self._shoot(self.seg[end], u[k:k + 3], rtol, method)
+        pieces = self._rod_pieces(end, u)
+        n, N = len(pieces), len(u)
+        anchored = self._anchored(end)
+        pos, dpos = np.zeros(2), np.zeros((2, N))
+        matches, amp = [], 0.0
+        for j, (seg, q) in enumerate(pieces):
+            shot = self._shoot(seg, q, rtol, method)
+            y, d = shot.y0, shot.dy0
+            amp = max(amp, float(np.max(np.abs(d[:, 0]))))
+            G = np.zeros((4, N))
+            G[:, k + 1], G[:, k + 2] = d[:, 1], d[:, 2]
+            if j == 0:
+                G[:, k] = -ode.rhs(0.0, y, q[1], q[2]) / n if anchored else d[:, 0]
+            else:
+                i = self._cut(end, j)
+                G[:, i] = np.array([1.0, 0.0, y[3], -y[2]]) - q[2] * d[:, 1] + q[1] * d[:, 2]
+                G[:, i + 1] = d[:, 0]
+                if anchored:
+                    G[:, k] = -ode.rhs(0.0, y, q[1], q[2]) / n
+            if j < n - 1:
+                i = self._cut(end, j + 1)
+                for row in (0, 1):
+                    g = G[row].copy()
+                    g[i + row] -= 1.0
+                    matches.append((y[row] - u[i + row], g))
+            pos, dpos = pos + y[2:4], dpos + G[2:4]
+        return (np.concatenate([y[:2], pos]), np.vstack([G[:2], dpos]), matches,
+                amp if method != "verify" else np.nan)
+
+    def wants_more_pieces(self, u) -> bool:
+        """Whether a piece at u amplifies more than PIECE_AMPLIFICATION, with pieces to
+        spare: the protocol then doubles them (``with_pieces``)."""
+        return (self.pieces * 2 <= MAX_PIECES
+                and self.observe(u).get("amplification", 0.0) > PIECE_AMPLIFICATION)
+
+    def with_pieces(self, u, n: int):
+        """The same state under n pieces per end (multiple shooting): the model and
+        its unknowns. The cuts' states come from shooting each new piece's start
+        from the nearest old cut before it, so no shot is longer than an old piece."""
+        new = recast(self, type(self), pieces=int(n))
+        old = {end: self._rod_pieces(end, u) for end in ENDS}
+        mids = []
+        for end in ("right", "left"):         # the order of the unknowns
+            total = old[end][0][0].length * self.pieces
+            for j in range(1, n):
+                at = total * j / n                         # from the end
+                m = min(int(at / (total / self.pieces) + 1e-12), self.pieces - 1)
+                seg, q = old[end][m]
+                rest = at - m * seg.length
+                if rest <= 1e-14 * total:
+                    th, ka = (seg.theta_end, q[0]) if seg.free == "kappa" else (q[0], self.phi)
+                else:
+                    piece = Segment(self.phi, rest, seg.support, seg.free, seg.theta_end)
+                    th, ka = piece.shoot(q, self.rtol, self.shots).y0[:2]
+                mids += [th, ka]
+        v = np.concatenate([np.asarray(u[:7], dtype=float), mids, [float(u[-1])]])
+        return new, v
 
     def _rolled_off(self, end, u):
         """The anchor's shift from the contact: the rolled-off (or lying) length."""
@@ -255,16 +371,16 @@ class FullArch(ArchModel):
         return float(u[k]) - self.seg[end].length
 
     def _evaluate(self, u, rtol, method=None):
-        R = self._shot("right", u, rtol, method)
-        L = self._shot("left", u, rtol, method)
+        R, dR, match_R, amp_R = self._end_shot("right", u, rtol, method)
+        L, dL, match_L, amp_L = self._end_shot("left", u, rtol, method)
         x_p = u[6]
-        obs = {"theta_R0": R.y0[0], "theta_L0": L.y0[0], "kappa_R0": R.y0[1],
-               "kappa_L0": L.y0[1], "z_R": R.y0[3], "z_L": L.y0[3],
+        obs = {"theta_R0": R[0], "theta_L0": L[0], "kappa_R0": R[1],
+               "kappa_L0": L[1], "z_R": R[3], "z_L": L[3],
                "fx_right": u[1], "fy_right": u[2], "fx_left": u[4], "fy_left": u[5],
-               "dx_right": x_p - R.y0[2] - self.x0 + self._rolled_off("right", u),
-               "dx_left": -(x_p + L.y0[2]) - self.x0 + self._rolled_off("left", u),
-               "dy": self.z_p0 - R.y0[3], "P": u[2] + u[5], "lam": u[7], "x_p": x_p,
-               "Q": u[4] - u[1]}
+               "dx_right": x_p - R[2] - self.x0 + self._rolled_off("right", u),
+               "dx_left": -(x_p + L[2]) - self.x0 + self._rolled_off("left", u),
+               "dy": self.z_p0 - R[3], "P": u[2] + u[5], "lam": u[-1], "x_p": x_p,
+               "Q": u[4] - u[1], "amplification": max(amp_R, amp_L)}
         for end, k in (("right", 0), ("left", 3)):
             free_theta = self.seg[end].free == "theta"
             obs[f"theta_end_{end}"] = u[k] if free_theta else self.seg[end].theta_end
@@ -274,21 +390,16 @@ class FullArch(ArchModel):
                 obs[f"s_contact_{end}"] = u[k]
             if end in self.lying_ends:
                 obs[f"kappa_end_{end}"] = 0.0
-        e = np.eye(8)
-
-        def right(row):
-            return np.concatenate([R.dy0[row], np.zeros(5)])
-
-        def left(row):
-            return np.concatenate([np.zeros(3), L.dy0[row], np.zeros(2)])
-
-        g = {"theta_R0": right(0), "theta_L0": left(0), "kappa_R0": right(1),
-             "kappa_L0": left(1), "z_R": right(3), "z_L": left(3),
+        e = np.eye(len(u))
+        g = {"theta_R0": dR[0], "theta_L0": dL[0], "kappa_R0": dR[1],
+             "kappa_L0": dL[1], "z_R": dR[3], "z_L": dL[3],
              "fx_right": e[1], "fy_right": e[2], "fx_left": e[4], "fy_left": e[5],
-             "dx_right": e[6] - right(2) + (e[0] if self._anchored("right") else 0.0),
-             "dx_left": -e[6] - left(2) + (e[3] if self._anchored("left") else 0.0),
-             "dy": -right(3),
-             "P": e[2] + e[5], "lam": e[7], "x_p": e[6], "Q": e[4] - e[1]}
+             "dx_right": e[6] - dR[2] + (e[0] if self._anchored("right") else 0.0),
+             "dx_left": -e[6] - dL[2] + (e[3] if self._anchored("left") else 0.0),
+             "dy": -dR[3],
+             "P": e[2] + e[5], "lam": e[-1], "x_p": e[6], "Q": e[4] - e[1]}
+        for i, (value, grad) in enumerate(match_R + match_L):   # the cuts' matching
+            obs[f"cut_{i}"], g[f"cut_{i}"] = value, grad
         return obs, g
 
     def _equations(self, obs, g):
@@ -300,23 +411,43 @@ class FullArch(ArchModel):
                 (obs["kappa_R0"] - obs["kappa_L0"], g["kappa_R0"] - g["kappa_L0"]),
                 (obs["z_R"] - obs["z_L"], g["z_R"] - g["z_L"]),
                 self.control_equation(obs, g),
-                self.end_condition("right", obs, g), self.end_condition("left", obs, g), ind]
+                self.end_condition("right", obs, g), self.end_condition("left", obs, g), ind
+                ] + [(obs[f"cut_{i}"], g[f"cut_{i}"]) for i in range(4 * (self.pieces - 1))]
 
     # -- shapes and contact -------------------------------------------------------------
+    def _loaded_shape(self, end, u, rtol, n):
+        """s, theta, kappa, x, z of the end's loaded rod, s from the load point, x and
+        z from the end (or contact): its pieces' shapes joined at the cuts."""
+        pieces = self._rod_pieces(end, u)
+        if len(pieces) == 1:
+            seg, q = pieces[0]
+            return seg.shape(q, rtol, n, self.shots)
+        m = max(11, n // len(pieces) + 1)
+        parts, off = [], np.zeros(2)
+        for j, (seg, q) in enumerate(pieces):     # from the end to the load point
+            s, th, ka, x, z = seg.shape(q, rtol, m, self.shots)
+            s0 = (len(pieces) - 1 - j) * seg.length          # the piece's load-side s
+            parts.append((s + s0, th, ka, x + off[0], z + off[1]))
+            off = off + (x[0], z[0])
+        # from the load point out; each cut once (the nearer piece's last sample goes)
+        parts = parts[::-1]
+        out = [np.concatenate([p[c][:None if i == len(parts) - 1 else -1]
+                               for i, p in enumerate(parts)]) for c in range(5)]
+        return tuple(out)
+
     def _segments(self, u, n, rtol=None):
         """(s, theta, x, y) of each segment in substrate coordinates, from the load point."""
         obs = self.observe(u)
         rtol = rtol or max(self.rtol, 1e-10)
         out = {}
         for end, sign in (("right", 1.0), ("left", -1.0)):
-            seg, q = self._segment_for(end, u)
-            s, th, ka, x, z = seg.shape(q, rtol, n, self.shots)
+            s, th, ka, x, z = self._loaded_shape(end, u, rtol, n)
             # the end's (or contact's) abscissa in the end's frame
             x_end = self.x0 + obs[f"dx_{end}"] - self._rolled_off(end, u)
             if self._anchored(end):     # the force-free tail curls up, or the rod lies flat
                 tail = ode.lying_tail if end in self.lying_ends else ode.rolled_tail
-                sig, tht, xt, zt = tail(self.phi, self.seg[end].length - seg.length, n)
-                s, th = np.concatenate([s, seg.length + sig]), np.concatenate([th, tht])
+                sig, tht, xt, zt = tail(self.phi, self.seg[end].length - s[-1], n)
+                s, th = np.concatenate([s, s[-1] + sig]), np.concatenate([th, tht])
                 x, z = np.concatenate([x, xt]), np.concatenate([z, zt])
             out[end] = (s, th, sign * (x_end + x), z)
         return out
@@ -326,11 +457,12 @@ class FullArch(ArchModel):
         from .half_arch import _simpson
         e = 0.0
         for end in ("right", "left"):
-            seg, q = self._segment_for(end, u)      # a rolling end's tail is stress-free
-            s, th, ka, x, z = seg.shape(q, max(self.rtol, 1e-12), n, self.shots)
-            e += 0.5 * _simpson((ka - self.phi) ** 2, s)
+            # piece by piece (Simpson's rule on each); a rolling end's tail is stress-free
+            for seg, q in self._rod_pieces(end, u):
+                s, th, ka, x, z = seg.shape(q, max(self.rtol, 1e-12), n, self.shots)
+                e += 0.5 * _simpson((ka - self.phi) ** 2, s)
             if end in self.lying_ends:           # the flat rod: kappa = 0
-                e += 0.5 * self.phi ** 2 * (self.seg[end].length - seg.length)
+                e += 0.5 * self.phi ** 2 * (self.seg[end].length - seg.length * self.pieces)
         return float(e)
 
     def shape(self, u, n: int = 101):

@@ -64,6 +64,9 @@ class FullArchTipOnTail(FullArch):
     def symmetric_scene(self) -> bool:
         return False     # a tip on a tail is never the mirror image of itself
 
+    def wants_more_pieces(self, u) -> bool:
+        return False     # each of its four pieces of rod is shot whole
+
     def _rescale(self):
         f, fh, a, ang = self.f, self.fh, self.a, self.ang
         self.scale = np.array([ang, fh, f, ang, fh, f, a, ang, fh, ang, a, self.lam_scale])
@@ -81,6 +84,9 @@ class FullArchTipOnTail(FullArch):
         side the tip came from is the side it rests on."""
         if set(full.rolling_ends) != set(ENDS) or isinstance(full, cls):
             return None
+        if full.pieces > 1:         # this model shoots each piece of rod whole
+            _, u_before = full.with_pieces(u_before, 1)
+            full, u = full.with_pieces(u, 1)
         s_from = {"right": where["s"][1] - full.s_e, "left": full.s_e - where["s"][0]}
         for toucher, other in (("right", "left"), ("left", "right")):
             ln_t, ln_o = full.seg[toucher].length, full.seg[other].length
