@@ -313,11 +313,14 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     # the path moved on: earlier contact transitions are no cycle
                     # (a cycle repeats one at a point without a step between)
                     self._transitions = ()
-                    if getattr(prob, "wants_more_pieces", None) and prob.wants_more_pieces(u):
-                        # large forces: each end's rod shot in more, shorter pieces
-                        prob, u = prob.with_pieces(u, 2 * prob.pieces)
-                        self._event("method_switch", prob, u, to="multiple shooting",
-                                    pieces=prob.pieces)
+                    retuned = getattr(prob, "for_large_forces", None) and prob.for_large_forces(u)
+                    if retuned:
+                        # large forces: each end's rod shot in more, shorter pieces,
+                        # and the forces' working scales following them
+                        prob, u, switched = retuned
+                        if switched:
+                            self._event("method_switch", prob, u, to="multiple shooting",
+                                        pieces=prob.pieces)
                         break
                     continue
                 kind, _, end = ev.partition(":")

@@ -152,3 +152,29 @@ def test_the_uncapped_deep_push_reaches_its_force_maximum():
     peak = [e for e in r.events if e["kind"] == "limit_point"]
     assert peak and peak[-1]["P"] >= max(r.points["P"]) - 1e-6 * peak[-1]["P"]
     assert max(e.get("pieces", 0) for e in r.events) >= 4
+
+
+def test_virtual_work_in_pieces():
+    """The deep push is conservative (hinges, a frictionless indenter and substrate):
+    E(dy2) - E(dy0) = int P ddy. Near dy = 0.6 (P ~ 500, four pieces per end, the
+    near end's rod lying down) the integral by Simpson's rule over waypoints 1e-3
+    apart (its error ~ h^4 P^(4) / 90, ~1e-7 here) and the bending energy of the
+    pieces' shapes agree to 1e-6 at tol 1e-6 (P/P ~ 1e-8). A wrong cut
+    (a piece's start, a shape joined wrongly, a working scale that let Newton stop
+    short) would show at first order."""
+    scene = deep_push(None)
+    del scene["solver"]["max_force"]
+    dys = (0.598, 0.599, 0.600)
+    scene["load"]["path"] = [0.0, *dys]
+    r = run(scene)
+    assert r.status == 0, r.message
+    E, P = [], []
+    for w in dys:
+        (i,) = [k for k, row in enumerate(r.points.rows) if abs(row["dy"] - w) < 1e-9]
+        m, u = r._states[i]
+        assert m.pieces >= 4 and m.lying_ends
+        E.append(m.energy(u, 4001))
+        P.append(r.points.rows[i]["P"])
+    assert P[0] > 400
+    h = dys[1] - dys[0]
+    assert E[2] - E[0] == pytest.approx(h / 3 * (P[0] + 4 * P[1] + P[2]), rel=1e-6)

@@ -53,6 +53,11 @@ ENDS = ("left", "right")
 # Halving the pieces' length takes the square root of the amplification.
 PIECE_AMPLIFICATION = 1e3
 MAX_PIECES = 32
+# Once the rod is in pieces, the forces' working scales follow |f| (a quarter of the
+# largest, renewed each time that doubles): steps fixed in scaled arclength would
+# otherwise gain ~1 in P each on a push toward P ~ 1e3. Newton's test of the residual
+# keeps its own scales, so the accuracy asked for is the same.
+FORCE_SCALE_FRACTION = 0.25
 
 
 class FullArch(ArchModel):
@@ -62,6 +67,7 @@ class FullArch(ArchModel):
     pressed_ends = frozenset()
     lying_ends = frozenset()          # a subset of pressed_ends
     pieces = 1                        # shots per end: > 1 is multiple shooting
+    force_scale = 0.0                 # the forces' working scale, if above f and fh
 
     def __init__(self, phi, supports: dict, control, tol, s_e=0.0, indenter="held",
                  modes=None, dx_stick=None):
@@ -78,7 +84,8 @@ class FullArch(ArchModel):
     def _rescale(self):
         f, fh, a, ang = self.f, self.fh, self.a, self.ang
         mids = [ang, 1.0] * (2 * (self.pieces - 1))     # (theta, kappa) at each cut
-        self.scale = np.array([ang, fh, f, ang, fh, f, a] + mids + [self.lam_scale])
+        fw, fhw = max(f, self.force_scale), max(fh, self.force_scale)   # working scales
+        self.scale = np.array([ang, fhw, fw, ang, fhw, fw, a] + mids + [self.lam_scale])
         self.residual_scale = np.array([
             ang, 1.0, a, self.lam_scale, self.horizontal_scale("right"),
             self.horizontal_scale("left"), a if self.indenter == "held" else fh] + mids)
@@ -334,11 +341,24 @@ class FullArch(ArchModel):
         return (np.concatenate([y[:2], pos]), np.vstack([G[:2], dpos]), matches,
                 amp if method != "verify" else np.nan)
 
-    def wants_more_pieces(self, u) -> bool:
-        """Whether a piece at u amplifies more than PIECE_AMPLIFICATION, with pieces to
-        spare: the protocol then doubles them (``with_pieces``)."""
-        return (self.pieces * 2 <= MAX_PIECES
+    def for_large_forces(self, u):
+        """The model to go on with at u where the forces have grown, or None: twice
+        the pieces where a piece amplifies more than PIECE_AMPLIFICATION (up to
+        MAX_PIECES), and, once the rod is in pieces, the forces' working scales
+        renewed where |f| has outgrown them (FORCE_SCALE_FRACTION). Returns (model,
+        u, whether the pieces changed)."""
+        more = (self.pieces * 2 <= MAX_PIECES
                 and self.observe(u).get("amplification", 0.0) > PIECE_AMPLIFICATION)
+        pieces = 2 * self.pieces if more else self.pieces
+        big = FORCE_SCALE_FRACTION * float(np.max(np.abs(np.asarray(u)[[1, 2, 4, 5]])))
+        rescale = pieces > 1 and big > 2 * max(self.f, self.force_scale)
+        if not (more or rescale):
+            return None
+        new, v = self.with_pieces(u, pieces) if more else (recast(self, type(self)), u)
+        if rescale:
+            new.force_scale = big
+            new._rescale()
+        return new, np.array(v, dtype=float), more
 
     def with_pieces(self, u, n: int):
         """The same state under n pieces per end (multiple shooting): the model and

@@ -64,8 +64,8 @@ class FullArchTipOnTail(FullArch):
     def symmetric_scene(self) -> bool:
         return False     # a tip on a tail is never the mirror image of itself
 
-    def wants_more_pieces(self, u) -> bool:
-        return False     # each of its four pieces of rod is shot whole
+    def for_large_forces(self, u):
+        return None      # each of its four pieces of rod is shot whole
 
     def _rescale(self):
         f, fh, a, ang = self.f, self.fh, self.a, self.ang
