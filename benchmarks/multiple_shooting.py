@@ -70,13 +70,12 @@ def main():
     (HERE / "multiple_shooting.md").write_text(
         "# Multiple shooting on the deep push\n\n" + (__doc__.split("\n\n")[1]) + "\n\n"
         + "\n".join(lines) + "\n" + note + f"\n\nMachine: {machine}.\n")
-    last = [ln for ln in lines if ln.startswith(f"| {args.caps[-1]:g} |")]
+    single, multiple = got[True], got[False]          # of the largest cap
     with open(HERE / "RESULTS.md", "a") as f:
         f.write(f"| multiple shooting, deep push to P = {args.caps[-1]:g} | 1 process | "
-                f"{last[0].split('|')[4].strip()} single; {last[1].split('|')[4].strip()} "
-                f"multiple | {last[1].split('|')[5].strip()} rows (multiple) | "
-                f"dy at the caps agree to {worst:.1e} | {machine} |\n")
-
+                f"{single['wall']:.1f} s single; {multiple['wall']:.1f} s multiple | "
+                f"{single['rows']} / {multiple['rows']} rows | dy at the caps agree to "
+                f"{worst:.1e} | {machine} |\n")
 
 if __name__ == "__main__":
     main()
