@@ -144,7 +144,11 @@ def cmd_run(args) -> int:
                 print(f"  handback declined at dy = {e['dy']:.8g}: {e['reason']} [chain]")
             else:
                 end = f" ({e['end']})" if e.get("end") and e["end"] != "both" else ""
-                print(f"  {e['kind']}{end} at dy = {e['dy']:.8g}, P = {e['P']:.8g}{tag}")
+                to = ""
+                if e["kind"] == "method_switch":       # to what, and in how many pieces
+                    to = f" to {e['to']}" + (f" ({e['pieces']} pieces per end)"
+                                             if "pieces" in e else "")
+                print(f"  {e['kind']}{end}{to} at dy = {e['dy']:.8g}, P = {e['P']:.8g}{tag}")
         print(f"  wrote {out}/: points.csv events.json summary.json"
               + ("" if args.no_figures else " force.png shapes.png"))
     return 0 if result.success else 1

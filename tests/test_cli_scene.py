@@ -174,6 +174,19 @@ def test_max_force_stops_where_P_reaches_it(tmp_path):
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["status"] == 4
 
 
+def test_the_switch_to_multiple_shooting_is_printed_with_its_pieces(tmp_path):
+    """The deep push example passes an amplification of 1e3 at P ~ 69: the CLI says
+    what the full arch switched to and into how many pieces, and summary.json lists
+    the method."""
+    p = cli("run", "examples/deep_push_max_force.toml", "--out", str(tmp_path / "o"),
+            "--no-figures")
+    assert p.returncode == 0, p.stderr
+    lines = [ln for ln in p.stdout.splitlines() if "method_switch" in ln]
+    assert len(lines) == 1 and "to multiple shooting (2 pieces per end) at dy = " in lines[0]
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["solver"]["methods_used"] == ["multiple shooting", "shooting"]
+
+
 def test_max_force_bounds_a_push_toward_the_substrate():
     """The deep push that crawled without a cap on single shooting (147.6 deg, free
     indenter, e/R = 0.445, to 0.95 of the indented point's height: the near end lies
