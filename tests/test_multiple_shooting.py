@@ -138,6 +138,58 @@ def test_multiple_shooting_follows_the_same_push_as_single_shooting(monkeypatch)
         assert np.interp(row["dy"], dy_m, P_m) == pytest.approx(row["P"], rel=1e-3)
 
 
+def test_the_mirror_push_in_pieces_is_the_mirror_image():
+    """The deep push at e and at -e, to P = 300 (four pieces per end from P ~ 220):
+    the right end's cuts and the left end's sit in different places in u, and
+    the pieces double where the larger amplification says. Mirrored, the same
+    switches come at the same dy, the ends' events are exchanged, and P, Q and the
+    ends' forces are the mirror images, to 100 tol."""
+    tol = 1e-6
+    a = run(deep_push(300.0))
+    mirrored = deep_push(300.0)
+    mirrored["load"]["offset"] = -mirrored["load"]["offset"]
+    b = run(mirrored)
+    flip = {"left": "right", "right": "left"}
+
+    def events(r, swap):
+        return [(e["kind"], round(e["dy"], 6), flip.get(e.get("end")) if swap else e.get("end"),
+                 e.get("pieces")) for e in r.events]
+
+    assert events(a, False) == events(b, True)
+    assert len(a.points) == len(b.points)
+    np.testing.assert_allclose(a.points["P"], b.points["P"], rtol=100 * tol, atol=100 * tol)
+    np.testing.assert_allclose(a.points["Q"], -b.points["Q"], atol=100 * tol)
+    for k in ("fx", "fy", "dx"):
+        np.testing.assert_allclose(a.points[f"{k}_left"], b.points[f"{k}_right"],
+                                   rtol=100 * tol, atol=100 * tol)
+
+
+def test_a_push_that_stalled_on_single_shooting_completes_in_pieces():
+    """Found by the deep-hinge sweep (seed 4; its numbers rounded here): 132 deg,
+    hinged, free indenter, e/R = 0.645, tol 1e-8. On single shooting it stalled at
+    P ~ 374 (-1: the corrector did not converge at any step). In pieces it
+    completes to P ~ 920, every point to tol, and the work of P over the last 2e-3
+    of dy (Simpson, three waypoints) is the change of the pieces' bending energy to
+    1e-7."""
+    tol = 1e-8
+    dys = (0.5734, 0.5744, 0.5754)
+    r = run({"arch": {"phi_deg": 132.2276}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, *dys], "indenter": "free", "offset": 0.64534},
+             "solver": {"tol": tol}})
+    assert r.status == 0, r.message
+    assert max(r.points["residual"]) <= tol
+    assert [e["pieces"] for e in r.events if e["kind"] == "method_switch"] == [2, 4]
+    E, P = [], []
+    for w in dys:
+        (i,) = [k for k, row in enumerate(r.points.rows) if abs(row["dy"] - w) < 1e-9]
+        m, u = r._states[i]
+        E.append(m.energy(u, 4001))
+        P.append(r.points.rows[i]["P"])
+    assert P[-1] > 900
+    h = dys[1] - dys[0]
+    assert E[2] - E[0] == pytest.approx(h / 3 * (P[0] + 4 * P[1] + P[2]), rel=1e-7)
+
+
 @pytest.mark.slow
 def test_the_uncapped_deep_push_reaches_its_force_maximum():
     """Uncapped, the deep push (to 0.95 of the point's height) crawled for most of
