@@ -319,8 +319,9 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                         # and the forces' working scales following them
                         prob, u, switched = retuned
                         if switched:
-                            self._event("method_switch", prob, u, to="multiple shooting",
-                                        pieces=prob.pieces)
+                            self._event("method_switch", prob, u, pieces=prob.pieces,
+                                        to="multiple shooting" if prob.pieces > 1
+                                        else "shooting")
                         break
                     continue
                 kind, _, end = ev.partition(":")

@@ -116,14 +116,14 @@ def test_undeformed_cuts_are_the_stress_free_arc():
 
 
 def test_multiple_shooting_follows_the_same_push_as_single_shooting(monkeypatch):
-    """The deep push to P = 300: past an amplification of 1e3 the full arch
+    """The deep push to P = 250: past an amplification of 1e3 the full arch
     doubles its pieces (twice here, at P ~ 70 and ~ 220), and it meets the cap at
     the same dy as single shooting (the switch disabled), to tol. Both locate the
     cap to tol in arclength; every point of both holds to tol on the re-check."""
     tol = 1e-6
-    multi = run(deep_push(300.0))
+    multi = run(deep_push(250.0))
     monkeypatch.setattr(full_arch, "PIECE_AMPLIFICATION", math.inf)
-    single = run(deep_push(300.0))
+    single = run(deep_push(250.0))
     for r in (multi, single):
         assert r.status == 4, r.message
         assert max(r.points["residual"]) <= tol
@@ -136,6 +136,36 @@ def test_multiple_shooting_follows_the_same_push_as_single_shooting(monkeypatch)
     dy_m, P_m = np.array(multi.points["dy"]), np.array(multi.points["P"])
     for row in single.points.rows[100::40]:
         assert np.interp(row["dy"], dy_m, P_m) == pytest.approx(row["P"], rel=1e-3)
+
+
+def test_released_the_pieces_and_scales_come_back_and_the_path_is_reversible():
+    """The deep push to dy = 0.58 (P ~ 290) and back to rest. Hinges, a frictionless
+    indenter and substrate: the path is reversible. Up, the rod goes into 2 and then
+    4 pieces; down, back to 2 and to one shot, with the natural force scales again
+    for the small loads, where the lying rod and the pressed hinge are released. Each
+    release comes at the dy and P of its onset (to 10 tol), in reverse order, and the
+    arch is at rest at dy = 0."""
+    tol = 1e-6
+    scene = deep_push(None)
+    del scene["solver"]["max_force"]
+    scene["load"]["path"] = [0.0, 0.58, 0.0]
+    r = run(scene)
+    assert r.status == 0, r.message
+    assert max(r.points["residual"]) <= tol
+    switches = [(e["pieces"], e["to"]) for e in r.events if e["kind"] == "method_switch"]
+    assert switches == [(2, "multiple shooting"), (4, "multiple shooting"),
+                        (2, "multiple shooting"), (1, "shooting")]
+    m, _ = r._states[-1]
+    assert m.pieces == 1 and m.force_scale == 0.0
+    on = [e for e in r.events if e["kind"] in ("end_pressed", "lying_contact")]
+    off = [e for e in r.events if e["kind"] in ("lying_released", "end_released")]
+    assert [e["kind"] for e in off] == ["lying_released", "end_released"]
+    for a, b in zip(on, off[::-1]):
+        assert b["end"] == a["end"]
+        assert b["dy"] == pytest.approx(a["dy"], abs=10 * tol)
+        assert b["P"] == pytest.approx(a["P"], abs=10 * tol * (1 + a["P"]))
+    last = r.points.rows[-1]
+    assert abs(last["dy"]) <= 10 * tol and abs(last["P"]) <= 10 * tol
 
 
 def test_the_mirror_push_in_pieces_is_the_mirror_image():

@@ -54,9 +54,11 @@ ENDS = ("left", "right")
 PIECE_AMPLIFICATION = 1e3
 MAX_PIECES = 32
 # Once the rod is in pieces, the forces' working scales follow |f| (a quarter of the
-# largest, renewed each time that doubles): steps fixed in scaled arclength would
-# otherwise gain ~1 in P each on a push toward P ~ 1e3. Newton's test of the residual
-# keeps its own scales, so the accuracy asked for is the same.
+# largest, renewed each time that doubles or halves; the natural ones again in one
+# piece): steps fixed in scaled arclength would otherwise gain ~1 in P each on a push
+# toward P ~ 1e3, and on the way back steps sized for P ~ 1e3 would be too coarse for
+# the events of small loads. Newton's test of the residual keeps its own scales, so
+# the accuracy asked for is the same.
 FORCE_SCALE_FRACTION = 0.25
 
 
@@ -342,23 +344,32 @@ class FullArch(ArchModel):
                 amp if method != "verify" else np.nan)
 
     def for_large_forces(self, u):
-        """The model to go on with at u where the forces have grown, or None: twice
-        the pieces where a piece amplifies more than PIECE_AMPLIFICATION (up to
-        MAX_PIECES), and, once the rod is in pieces, the forces' working scales
-        renewed where |f| has outgrown them (FORCE_SCALE_FRACTION). Returns (model,
-        u, whether the pieces changed)."""
-        more = (self.pieces * 2 <= MAX_PIECES
-                and self.observe(u).get("amplification", 0.0) > PIECE_AMPLIFICATION)
-        pieces = 2 * self.pieces if more else self.pieces
+        """The model to go on with at u where the forces have grown or fallen, or
+        None: twice the pieces where a piece amplifies more than PIECE_AMPLIFICATION
+        (up to MAX_PIECES), half where a piece of twice the length would amplify
+        less than a thirtieth of it (about the square: the way back, with a margin);
+        and the forces' working scales renewed where |f| has left them by a factor
+        2 (FORCE_SCALE_FRACTION), back to the natural ones in one piece. Returns
+        (model, u, whether the pieces changed)."""
+        amp = self.observe(u).get("amplification", 0.0)
+        pieces = self.pieces
+        if pieces * 2 <= MAX_PIECES and amp > PIECE_AMPLIFICATION:
+            pieces *= 2
+        elif pieces > 1 and amp * amp < PIECE_AMPLIFICATION / 30:
+            pieces //= 2
         big = FORCE_SCALE_FRACTION * float(np.max(np.abs(np.asarray(u)[[1, 2, 4, 5]])))
-        rescale = pieces > 1 and big > 2 * max(self.f, self.force_scale)
-        if not (more or rescale):
+        target = big if pieces > 1 and big > self.f else 0.0
+        now = max(self.f, self.force_scale)
+        rescale = (target != self.force_scale
+                   and (target == 0.0 or not 0.5 * now <= max(self.f, target) <= 2 * now))
+        if pieces == self.pieces and not rescale:
             return None
-        new, v = self.with_pieces(u, pieces) if more else (recast(self, type(self)), u)
+        new, v = (self.with_pieces(u, pieces) if pieces != self.pieces
+                  else (recast(self, type(self)), u))
         if rescale:
-            new.force_scale = big
+            new.force_scale = target
             new._rescale()
-        return new, np.array(v, dtype=float), more
+        return new, np.array(v, dtype=float), pieces != self.pieces
 
     def with_pieces(self, u, n: int):
         """The same state under n pieces per end (multiple shooting): the model and
