@@ -26,6 +26,21 @@ def deep_push(max_force):
     return scene
 
 
+def _work_and_energy(r, dys):
+    """At three equally spaced waypoints dys of run r: the work of P over them
+    (Simpson's rule), the change of bending energy (Simpson on 4001 samples a
+    piece), P there and the models."""
+    E, P, models = [], [], []
+    for w in dys:
+        (i,) = [k for k, row in enumerate(r.points.rows) if abs(row["dy"] - w) < 1e-9]
+        m, u = r._states[i]
+        E.append(m.energy(u, 4001))
+        P.append(r.points.rows[i]["P"])
+        models.append(m)
+    h = dys[1] - dys[0]
+    return h / 3 * (P[0] + 4 * P[1] + P[2]), E[2] - E[0], P, models
+
+
 @pytest.mark.parametrize("theta0, fx, fy, length", [
     (2.3, 30.0, -12.0, 0.6), (0.4, -5.0, 80.0, 0.3), (3.0, 150.0, 400.0, 0.05)])
 def test_a_cut_s_angle_derivative_from_the_rotation_invariance(theta0, fx, fy, length):
@@ -209,15 +224,9 @@ def test_a_push_that_stalled_on_single_shooting_completes_in_pieces():
     assert r.status == 0, r.message
     assert max(r.points["residual"]) <= tol
     assert [e["pieces"] for e in r.events if e["kind"] == "method_switch"] == [2, 4]
-    E, P = [], []
-    for w in dys:
-        (i,) = [k for k, row in enumerate(r.points.rows) if abs(row["dy"] - w) < 1e-9]
-        m, u = r._states[i]
-        E.append(m.energy(u, 4001))
-        P.append(r.points.rows[i]["P"])
-    assert P[-1] > 900
-    h = dys[1] - dys[0]
-    assert E[2] - E[0] == pytest.approx(h / 3 * (P[0] + 4 * P[1] + P[2]), rel=1e-7)
+    work, dE, P, models = _work_and_energy(r, dys)
+    assert P[-1] > 900 and all(m.pieces >= 4 for m in models)
+    assert dE == pytest.approx(work, rel=1e-7)
 
 
 @pytest.mark.slow
@@ -250,13 +259,6 @@ def test_virtual_work_in_pieces():
     scene["load"]["path"] = [0.0, *dys]
     r = run(scene)
     assert r.status == 0, r.message
-    E, P = [], []
-    for w in dys:
-        (i,) = [k for k, row in enumerate(r.points.rows) if abs(row["dy"] - w) < 1e-9]
-        m, u = r._states[i]
-        assert m.pieces >= 4 and m.lying_ends
-        E.append(m.energy(u, 4001))
-        P.append(r.points.rows[i]["P"])
-    assert P[0] > 400
-    h = dys[1] - dys[0]
-    assert E[2] - E[0] == pytest.approx(h / 3 * (P[0] + 4 * P[1] + P[2]), rel=1e-6)
+    work, dE, P, models = _work_and_energy(r, dys)
+    assert P[0] > 400 and all(m.pieces >= 4 and m.lying_ends for m in models)
+    assert dE == pytest.approx(work, rel=1e-6)

@@ -453,7 +453,7 @@ class FullArch(ArchModel):
         if len(pieces) == 1:
             seg, q = pieces[0]
             return seg.shape(q, rtol, n, self.shots)
-        m = max(11, n // len(pieces) + 1)
+        m = 2 * max(5, n // (2 * len(pieces))) + 1    # odd: an even count of intervals in all
         parts, off = [], np.zeros(2)
         for j, (seg, q) in enumerate(pieces):     # from the end to the load point
             s, th, ka, x, z = seg.shape(q, rtol, m, self.shots)
@@ -488,12 +488,11 @@ class FullArch(ArchModel):
         from .half_arch import _simpson
         e = 0.0
         for end in ("right", "left"):
-            # piece by piece (Simpson's rule on each); a rolling end's tail is stress-free
-            for seg, q in self._rod_pieces(end, u):
-                s, th, ka, x, z = seg.shape(q, max(self.rtol, 1e-12), n, self.shots)
-                e += 0.5 * _simpson((ka - self.phi) ** 2, s)
+            # a rolling end's tail is stress-free
+            s, th, ka, x, z = self._loaded_shape(end, u, max(self.rtol, 1e-12), n)
+            e += 0.5 * _simpson((ka - self.phi) ** 2, s)
             if end in self.lying_ends:           # the flat rod: kappa = 0
-                e += 0.5 * self.phi ** 2 * (self.seg[end].length - seg.length * self.pieces)
+                e += 0.5 * self.phi ** 2 * (self.seg[end].length - s[-1])
         return float(e)
 
     def shape(self, u, n: int = 101):
