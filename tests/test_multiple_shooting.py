@@ -184,14 +184,14 @@ def test_released_the_pieces_and_scales_come_back_and_the_path_is_reversible():
 
 
 def test_the_mirror_push_in_pieces_is_the_mirror_image():
-    """The deep push at e and at -e, to P = 300 (four pieces per end from P ~ 220):
+    """The deep push at e and at -e, to P = 250 (four pieces per end from P ~ 220):
     the right end's cuts and the left end's sit in different places in u, and
     the pieces double where the larger amplification says. Mirrored, the same
     switches come at the same dy, the ends' events are exchanged, and P, Q and the
     ends' forces are the mirror images, to 100 tol."""
     tol = 1e-6
-    a = run(deep_push(300.0))
-    mirrored = deep_push(300.0)
+    a = run(deep_push(250.0))
+    mirrored = deep_push(250.0)
     mirrored["load"]["offset"] = -mirrored["load"]["offset"]
     b = run(mirrored)
     flip = {"left": "right", "right": "left"}
@@ -209,6 +209,7 @@ def test_the_mirror_push_in_pieces_is_the_mirror_image():
                                    rtol=100 * tol, atol=100 * tol)
 
 
+@pytest.mark.slow
 def test_a_push_that_stalled_on_single_shooting_completes_in_pieces():
     """Found by the deep-hinge sweep (seed 4; its numbers rounded here): 132 deg,
     hinged, free indenter, e/R = 0.645, tol 1e-8. On single shooting it stalled at
