@@ -97,8 +97,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                "x_p": obs["x_p"], "model": "half" if prob.symmetric else "full",
                # shooting points are re-checked at the end of the run, in one batch
                "residual": None if verifies_in_batch(prob) else prob.verified_residual(u),
-               "method": ("multiple shooting" if getattr(prob, "pieces", 1) > 1
-                          else prob.method),
+               "method": prob.method_used,
                "_u": np.array(u, dtype=float), "_model": prob}
         if self._last_model is not None and self._last_model is not prob:
             # a retired model keeps its rows (for the shapes), not its evaluation cache
@@ -300,7 +299,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     # solver.method = "auto": collocation takes over where the
                     # shooting corrector stalls (large forces: ill-conditioned IVP)
                     prob = prob.as_collocation(u)
-                    self._event("method_switch", prob, u, to="collocation")
+                    self._event("method_switch", prob, u, to=prob.method_used)
                     break
                 self.steps += 1
                 u = st.point.u
@@ -320,8 +319,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                         prob, u, switched = retuned
                         if switched:
                             self._event("method_switch", prob, u, pieces=prob.pieces,
-                                        to="multiple shooting" if prob.pieces > 1
-                                        else "shooting")
+                                        to=prob.method_used)
                         break
                     continue
                 kind, _, end = ev.partition(":")

@@ -200,6 +200,11 @@ class ArchModel:
     (``undeformed``), ``_evaluate`` and ``_equations``."""
 
     method = "shooting"
+
+    @property
+    def method_used(self) -> str:
+        """The method as a run reports it (rows, method_switch events)."""
+        return self.method
     ends: tuple = ()
     symmetric = False
     # "closed" (pendulum.py, the integrator where it refuses) or "integrate"

@@ -83,6 +83,10 @@ class FullArch(ArchModel):
         self.z_p0 = (np.cos(phi * s_e) - np.cos(phi)) / phi
         self._rescale()
 
+    @property
+    def method_used(self) -> str:
+        return "multiple shooting" if self.pieces > 1 else self.method
+
     def _rescale(self):
         f, fh, a, ang = self.f, self.fh, self.a, self.ang
         mids = [ang, 1.0] * (2 * (self.pieces - 1))     # (theta, kappa) at each cut
@@ -364,11 +368,9 @@ class FullArch(ArchModel):
                    and (target == 0.0 or not 0.5 * now <= max(self.f, target) <= 2 * now))
         if pieces == self.pieces and not rescale:
             return None
-        new, v = (self.with_pieces(u, pieces) if pieces != self.pieces
-                  else (recast(self, type(self)), u))
+        new, v = self.with_pieces(u, pieces) if pieces != self.pieces else (self, u)
         if rescale:
-            new.force_scale = target
-            new._rescale()
+            new = recast(new, type(new), force_scale=target)
         return new, np.array(v, dtype=float), pieces != self.pieces
 
     def with_pieces(self, u, n: int):
@@ -385,8 +387,8 @@ class FullArch(ArchModel):
                 m = min(int(at / (total / self.pieces) + 1e-12), self.pieces - 1)
                 seg, q = old[end][m]
                 rest = at - m * seg.length
-                if rest <= 1e-14 * total:
-                    th, ka = (seg.theta_end, q[0]) if seg.free == "kappa" else (q[0], self.phi)
+                if rest <= 1e-14 * total:      # the old piece's own start
+                    th, ka = ode._end_state(self.phi, [q[0]], seg.free, seg.theta_end)[:2]
                 else:
                     piece = Segment(self.phi, rest, seg.support, seg.free, seg.theta_end)
                     th, ka = piece.shoot(q, self.rtol, self.shots).y0[:2]
