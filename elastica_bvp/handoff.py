@@ -23,15 +23,24 @@ from its jump and come to rest, the exact elastica takes the path on from there
 extrapolated from the last two segments, the end forces, the indented point's
 abscissa), every end stuck where the chain's stands (a spring or frictionless
 end in its own mode), and Newton finds the exact equilibrium at the chain's dy.
-An end outside its friction cone there is set slipping outward or inward, as
-its force points, and solved again. It is taken only where it is admissible
+
+A hinge can come back pressed or lying (contact_rules.py). Where the chain's
+nodes next to a hinge touch the substrate, the rod lies there: the exact loaded
+segment starts from the innermost of them. A hinge whose chain tangent has
+turned to the substrate (theta >= pi) starts pressed, its curvature the chain's.
+An end outside its friction cone is set slipping outward or inward, as its
+force points; a hinge whose exact state contradicts its geometry takes the one
+it asks for (a hinge turned below the substrate is pressed; a pressed one whose
+rod would dip below it lies, one whose moment would pull is a hinge again; a
+lying rod with no length left on the substrate is pressed), and Newton solves
+again, up to MAX_REPAIRS times. It is taken only where it is admissible
 (every unilateral end pressing, every stuck end inside its cone, clear of the
 substrate and of itself) and where it is the chain's state, within the chain's
 discretisation error: P within 2a of P or of the force scale (a = 2/(N - 1); a
 guard against another branch, loose against the chain's own error, ~1 % at
 N = 41). Otherwise the chain goes on, and a ``handback_declined`` event says why.
-A lifted or clamped end, contact away from the ends and force control are not
-handed back.
+A lifted or clamped end, a rolled tail, contact away from the ends and force
+control are not handed back.
 """
 from __future__ import annotations
 
@@ -86,13 +95,84 @@ def continue_on_chain(scene, drv, states, progress=None, on_landing=None):
     return sim, event
 
 
+def _end_segments(z, end):
+    """An end's last two segments, end first, in its own frame (the left one mirrored)."""
+    if end == "right":
+        return z[-1] - z[-2], z[-2] - z[-3]
+    return -np.conj(z[0] - z[1]), -np.conj(z[1] - z[2])
+
+
 def _end_angle(z, end):
-    """An end's tangent angle in its own frame (the left one mirrored), clockwise
-    from +x, extrapolated from the chain's last two segments (O(a^2))."""
-    d = (z[-1] - z[-2], z[-2] - z[-3]) if end == "right" else \
-        (-np.conj(z[0] - z[1]), -np.conj(z[1] - z[2]))
-    t1, t2 = -np.angle(d[0]), -np.angle(d[1])
-    return float(t1 + 0.5 * (t1 - t2))
+    """An end's tangent angle in its own frame, clockwise from +x, extrapolated from
+    the chain's last two segments (O(a^2)). The turn between them is taken as their
+    quotient's angle, and the angle on [-pi/2, 3 pi/2): an end's tangent points down
+    into the substrate (theta in (0, pi)) or, pressed, along it (pi), which would
+    otherwise straddle the branch cut of np.angle."""
+    d1, d2 = _end_segments(z, end)
+    theta = float(-np.angle(d1) - 0.5 * np.angle(d1 / d2))
+    return theta + 2.0 * np.pi if theta < -0.5 * np.pi else theta
+
+
+def _end_curvature(z, end, a):
+    """An end's curvature, from the turn between its last two segments (O(a))."""
+    d1, d2 = _end_segments(z, end)
+    return -float(np.angle(d1 / d2)) / a
+
+
+def _lying_runs(touching, n):
+    """For each end, the innermost node of the run of touching nodes that starts beside
+    it (the rod lying on the substrate next to the end); and the touching nodes in
+    no such run (a contact away from the ends)."""
+    rest, runs = set(touching), {}
+    for end, i, step in (("left", 1, 1), ("right", n - 2, -1)):
+        first = i
+        while i in rest:
+            rest.discard(i)
+            i += step
+        if i != first:
+            runs[end] = i - step
+    return runs, rest
+
+
+def _hinge_geometry(model, u, end):
+    """The hinge's geometry at u ("hinge", "pressed" or "lying") and the one the exact
+    state asks for instead, if it contradicts its own: a hinge turned below the
+    substrate is pressed; a pressed hinge whose rod beside it would dip below the
+    substrate (kappa_end < 0) lies, and one whose reaction moment would pull
+    (kappa_end > phi) is a hinge again; a lying rod with no length left on the
+    substrate is pressed (contact_rules.py, the same transitions as on a run)."""
+    k = 0 if end == "right" else 3
+    if end in model.lying_ends:
+        return "lying", ("pressed" if model.lie_margin(u, end) <= 0.0 else None)
+    if end in model.pressed_ends:
+        return "pressed", ("lying" if u[k] <= 0.0 else
+                           "hinge" if model.press_margin(u, end) <= 0.0 else None)
+    return "hinge", ("pressed" if u[k] >= np.pi else None)
+
+
+def _is_hinge(model, end) -> bool:
+    """A hinge the exact model can press and lay down (pressed or lying already, or not)."""
+    return end in model.pressed_ends or model.can_press(end)
+
+
+def _set_geometry(model, u, end, geometry, q=None):
+    """The model and unknowns with this hinge in ``geometry``, its q set if given."""
+    k = 0 if end == "right" else 3
+    now = _hinge_geometry(model, u, end)[0]
+    if now == "lying":
+        model, u = model.switch_lying(u, end)
+    if geometry == "hinge" and end in model.pressed_ends:
+        model, u = model.switch_pressed(u, end)
+    if geometry in ("pressed", "lying") and end not in model.pressed_ends:
+        model, u = model.switch_pressed(u, end)
+    if geometry == "lying":
+        model, u = model.switch_lying(u, end)
+    if q is not None:
+        u[k] = q
+    return model, u
+
+
+MAX_REPAIRS = 4      # re-solves of the hand-back as ends change mode or geometry
 
 
 def back_to_exact(scene, sim, z, dy, sups):
@@ -110,36 +190,63 @@ def back_to_exact(scene, sim, z, dy, sups):
         if getattr(scene, end)["support"] == "clamped":
             return None, None, "clamped ends are not handed back"
     o = sim.observe(z, np.zeros_like(z), dy)
-    if o["touching"]:
+    lying, away = _lying_runs(o["touching"], sim.chain.n)
+    if away:
         return None, None, "the chain touches the substrate away from its ends"
     if o["dmin"] is not None and o["dmin"] < sim.chain.d0:
         return None, None, "the chain touches itself"
     model = FullArch(scene.phi, sups, scene.control, scene.tol, scene.s_e, scene.indenter)
     model.shots = scene.shots
+    for end in lying:
+        if not model.can_press(end):
+            return None, None, (f"the chain's {end} end lies on the substrate, which the "
+                                f"hand-back builds only beside a hinge")
     x_p = model.x_p0 + (row["x_p"] - sim.z0[sim.c].real if scene.indenter == "free" else 0.0)
     u0 = np.array([_end_angle(z, "right"), row["fx_right"], row["fy_right"],
                    _end_angle(z, "left"), row["fx_left"], row["fy_left"], x_p, dy])
+    a = sim.chain.a
+    for end in sups:
+        if end in lying:
+            # the loaded segment runs from the load point to the innermost node on
+            # the substrate (within a node spacing of where the exact rod leaves it)
+            s_c = -1.0 + lying[end] * a
+            model, u0 = _set_geometry(model, u0, end, "lying",
+                                      s_c - scene.s_e if end == "right" else scene.s_e - s_c)
+        elif model.can_press(end) and u0[0 if end == "right" else 3] >= np.pi:
+            model, u0 = _set_geometry(model, u0, end, "pressed",
+                                      min(max(_end_curvature(z, end, a), 0.0), scene.phi))
     modes = {e: ("spring" if sups[e].kind == "spring" else
                  "free" if sups[e].kind == "frictionless" else "stuck") for e in sups}
     dx = {e: row[f"dx_{e}"] for e in sups}
     pin = np.zeros(len(u0))
     pin[model.lam_index()] = 1.0               # the row pin.(u - u0) = 0 keeps dy
-    for _ in range(3):     # stuck, then each end outside its cone set slipping
+    tried = set()
+    for _ in range(MAX_REPAIRS):
+        # stuck, then each end outside its cone set slipping and each hinge whose
+        # geometry the exact state contradicts set in the one it asks for
         m = model.with_modes(modes, dx)
         out = newton(m, u0, pin, scene.tol)
         if out is None:
             return None, None, "Newton found no exact equilibrium near the chain's state"
         u, iters = out[0], out[1]
         obs = m.observe(u)
-        outside = [e for e in sups if sups[e].has_friction and modes[e] == "stuck"
-                   and abs(obs[f"fx_{e}"]) > sups[e].mu * obs[f"fy_{e}"]]
-        if not outside:
+        slips = {e: ("slip_out" if obs[f"fx_{e}"] < 0 else "slip_in") for e in sups
+                 if sups[e].has_friction and modes[e] == "stuck"
+                 and abs(obs[f"fx_{e}"]) > sups[e].mu * obs[f"fy_{e}"]}
+        shapes = {e: g for e in sups if _is_hinge(m, e)
+                  for g in [_hinge_geometry(m, u, e)[1]] if g}
+        if not slips and not shapes:
             break
-        for e in outside:      # fx < 0 resists an outward slip (supports.condition)
-            modes[e] = "slip_out" if obs[f"fx_{e}"] < 0 else "slip_in"
-        u0 = u
-    else:
-        return None, None, "no stick/slip state of the ends fits the chain's state"
+        key = (tuple(sorted({**modes, **slips}.items())), tuple(sorted(shapes.items())))
+        if key in tried:
+            break
+        tried.add(key)
+        modes.update(slips)       # fx < 0 resists an outward slip (supports.condition)
+        model, u0 = m, np.array(u)
+        for e, g in shapes.items():
+            model, u0 = _set_geometry(model, u0, e, g)
+    if slips or shapes:        # still contradicted after MAX_REPAIRS, or a repair repeated
+        return None, None, "no state of the ends (stick/slip, hinge geometry) fits the chain's"
     for e in sups:
         if sups[e].unilateral and obs[f"fy_{e}"] <= 0.0:
             return None, None, f"the exact {e} end would pull on the substrate"
@@ -150,8 +257,15 @@ def back_to_exact(scene, sim, z, dy, sups):
     if abs(obs["P"] - row["P"]) > bound:
         return None, None, (f"the exact equilibrium found (P = {obs['P']:.4g}) is not the "
                             f"chain's (P = {row['P']:.4g})")
+    geometry = {e: _hinge_geometry(m, u, e)[0] for e in sups if _is_hinge(m, e)}
     event = {"kind": "handback", "dy": float(dy), "P": float(obs["P"]),
              "P_chain": float(row["P"]), "fx": obs["fx_right"], "fy": obs["fy_right"],
              "dx": obs["dx_right"], "modes": dict(modes), "newton_iters": int(iters),
              "residual": float(m.verified_residual(u))}
+    if any(g != "hinge" for g in geometry.values()):
+        event["geometry"] = geometry
+    for e in m.lying_ends:      # where the exact rod leaves the substrate, and the chain's
+        k = 0 if e == "right" else 3
+        event[f"s_contact_{e}"] = float(scene.s_e + u[k] if e == "right" else scene.s_e - u[k])
+        event[f"s_contact_chain_{e}"] = float(-1.0 + lying[e] * a) if e in lying else None
     return m, u, event

@@ -247,3 +247,139 @@ def test_a_declined_hand_back_is_said_and_the_chain_goes_on(monkeypatch):
     k = next(j for j, row in enumerate(r.points.rows) if row["model"] == "chain")
     assert all(row["model"] == "chain" for row in r.points.rows[k:])
     assert "handback" not in [e["kind"] for e in r.events]
+
+
+# a deep hinged arch (examples/pressed_hinges_168_lying.toml): its hinges are pressed
+# from dy = 0.0747, and the rod beside each lies on the substrate from dy = 0.2577
+DEEP = {"arch": {"phi_deg": 168}, "ends": {"support": "pinned"},
+        "load": {"path": [0.0, 0.2, 0.32]}, "solver": {"tol": 1e-8}}
+
+
+@pytest.fixture(scope="module")
+def deep_exact():
+    r = run(DEEP)
+    assert r.status == 0 and [e["kind"] for e in r.events] == ["end_pressed", "lying_contact"]
+    return r
+
+
+def _chain_on(r, dy, nodes=41):
+    """A chain laid on run r's exact state at dy and relaxed, at rest, with its row:
+    (scene, sim, z, the exact row, the ends' supports)."""
+    from elastica_bvp.runner import _support
+    (i,) = [k for k, row in enumerate(r.points.rows) if abs(row["dy"] - dy) < 1e-9]
+    row, (model, u) = r.points.rows[i], r._states[i]
+    scene = load_scene(dict(DEEP, solver={"dead_end": "chain", "tol": 1e-8},
+                            chain={"nodes": nodes}))
+    sim = ChainRun(scene, Options(**scene.chain))
+    x, y = model.shape(u, 4001)
+    z = sim.configuration(x, y, row["dy"], 0.0, _standing(row))
+    z, _, relaxed = sim.relax(z, row["dy"])
+    assert relaxed
+    rest = np.zeros(nodes, dtype=complex)
+    F, N = sim._forces(z, rest)
+    sim._last = (F, N, np.zeros(nodes), sim._dmin)      # as after a time step
+    sim.record(z, rest, row["dy"])
+    return scene, sim, z, row, {e: _support(getattr(scene, e)) for e in ("left", "right")}
+
+
+@pytest.mark.parametrize("dy, geometry", [(0.2, "pressed"), (0.32, "lying")])
+def test_the_hand_back_finds_a_pressed_or_lying_hinge_from_the_chain(deep_exact, dy, geometry):
+    """Lay the chain on the exact state of pressed hinges (dy = 0.2) and of hinges with
+    the rod lying beside them (dy = 0.32), relax it, and hand it back: Newton, started
+    from the chain, must find the exact run's own state at that dy (the chain is
+    only its start, so P to the solver's tol) in the exact run's geometry. The chain's
+    P is O(a) off here (5 % at N = 41: a pressed hinge's moment), and where the exact
+    rod leaves the substrate is within two node spacings of the chain's last node on
+    it: the nodes next to the leaving point may lie either side of it, and the
+    chain's own O(a) error beside a hinge (at N = 41 it is 1.02 a off; at N = 81, a/25)."""
+    from elastica_bvp.handoff import back_to_exact
+    scene, sim, z, row, sups = _chain_on(deep_exact, dy)
+    m, u, ev = back_to_exact(scene, sim, z, dy, sups)
+    assert m is not None, ev
+    assert ev["geometry"] == {"left": geometry, "right": geometry}
+    assert ev["P"] == pytest.approx(row["P"], rel=10 * scene.tol)
+    assert abs(ev["P_chain"] / row["P"] - 1) > 10 * scene.tol     # not the chain's
+    assert ev["residual"] <= scene.tol
+    if geometry == "lying":
+        for end, sign in (("right", 1), ("left", -1)):
+            assert ev[f"s_contact_{end}"] == pytest.approx(sign * row["s_contact"], abs=1e-7)
+            assert abs(ev[f"s_contact_{end}"] - ev[f"s_contact_chain_{end}"]) <= 2 * sim.chain.a
+    else:
+        assert "s_contact_right" not in ev
+
+
+@pytest.mark.parametrize("start", ["hinge", "pressed"])
+def test_the_hand_back_repairs_a_wrong_first_geometry(deep_exact, monkeypatch, start):
+    """Started in the wrong geometry, the hand-back must still find the lying state of
+    dy = 0.32: as a hinge (the chain's end angles taken short of pi, no rod seen on
+    the substrate) Newton turns the hinges below the substrate, and they are pressed;
+    pressed, the rod beside them would dip below it (kappa_end < 0), and it lies."""
+    import elastica_bvp.handoff as handoff
+    scene, sim, z, row, sups = _chain_on(deep_exact, 0.32)
+    monkeypatch.setattr(handoff, "_lying_runs", lambda touching, n: ({}, set()))
+    if start == "hinge":
+        monkeypatch.setattr(handoff, "_end_angle", lambda z, end: np.pi - 0.1)
+    m, u, ev = handoff.back_to_exact(scene, sim, z, 0.32, sups)
+    assert m is not None, ev
+    assert ev["geometry"] == {"left": "lying", "right": "lying"}
+    assert ev["P"] == pytest.approx(row["P"], rel=10 * scene.tol)
+    assert ev["s_contact_right"] == pytest.approx(row["s_contact"], abs=1e-7)
+    assert ev["s_contact_chain_right"] is None       # the chain was not read for it
+
+
+def test_end_angles_near_pi_do_not_straddle_the_branch_cut():
+    """A pressed hinge's end segments point along the substrate (theta = pi): one just
+    above, one just below -pi in np.angle's terms. The extrapolated angle must be pi
+    plus the half turn, not pi - 2 pi."""
+    from elastica_bvp.handoff import _end_angle, _end_curvature
+    a, k = 0.05, 0.4                     # two segments turning by a k, ending at pi + d
+    for d in (-1e-3, 0.0, 1e-3):
+        th = np.array([np.pi + d - a * k, np.pi + d])        # the last two segments
+        seg = a * np.exp(-1j * th)                           # clockwise from +x
+        z = np.concatenate([[0.0], np.cumsum(seg)])
+        assert _end_angle(z, "right") == pytest.approx(np.pi + d + 0.5 * a * k, abs=1e-12)
+        assert _end_curvature(z, "right", a) == pytest.approx(k, rel=1e-9)
+        mirrored = -np.conj(z[::-1])
+        assert _end_angle(mirrored, "left") == pytest.approx(np.pi + d + 0.5 * a * k, abs=1e-12)
+
+
+def test_a_deep_snap_lands_on_lying_hinges_and_the_exact_elastica_takes_it_back():
+    """The deep-hinge sweep's dead end (seed 4): 162.6 deg, hinged, free indenter, pushed
+    past its force maximum (P ~ 220), where the snap finds no landing (-2). The chain
+    snaps and lands with the rod lying on the substrate beside both hinges, which the
+    exact elastica then takes back, lying. Checked independently of the hand-back's
+    own guard: the landing is symmetric (the full arch is not told so), where the
+    exact rod leaves the substrate is within two node spacings of the chain's last
+    node on it, the chain's P within its O(a) error beside a hinge (5 % at N = 41,
+    test_the_hand_back_finds_a_pressed_or_lying_hinge_from_the_chain), every exact
+    row after is within tol on the re-check, and the path is conservative (hinges, a
+    frictionless indenter and substrate): E(0.602) - E(0.600) = int P ddy, by
+    Simpson's rule (error ~1e-9 here), to 1e-6."""
+    dys = (0.600, 0.601, 0.602)
+    sc = {"arch": {"phi_deg": 162.6}, "ends": {"support": "pinned"},
+          "load": {"path": [0.0, *dys], "indenter": "free"}, "solver": {"dead_end": "chain"}}
+    r = run(sc)
+    assert r.status == 0 and r.solver["exact_status"] == -2, r.message
+    kinds = [e["kind"] for e in r.events]
+    i_off, i_back = kinds.index("handoff"), kinds.index("handback")
+    assert "snap" in kinds[i_off:i_back]
+    hb, tol, a = r.events[i_back], r.scene.tol, 2.0 / (r.scene.chain["nodes"] - 1)
+    assert hb["geometry"] == {"left": "lying", "right": "lying"}
+    assert hb["s_contact_left"] == pytest.approx(-hb["s_contact_right"], abs=1e-7)
+    for end in ("left", "right"):
+        assert abs(hb[f"s_contact_{end}"] - hb[f"s_contact_chain_{end}"]) <= 2 * a
+    assert hb["P"] == pytest.approx(hb["P_chain"], rel=0.05)
+    rows = r.points.rows
+    kb = next(j for j in range(1, len(rows))
+              if rows[j]["model"] != "chain" and rows[j - 1]["model"] == "chain")
+    assert all(row["model"] != "chain" for row in rows[kb:])
+    assert max(row["residual"] for row in rows[kb:]) <= tol
+    E, P = [], []
+    for w in dys:
+        (i,) = [k for k in range(kb, len(rows)) if abs(rows[k]["dy"] - w) < 1e-9]
+        m, u = r._states[i]
+        assert m.lying_ends == {"left", "right"}
+        E.append(m.energy(u, 4001))
+        P.append(rows[i]["P"])
+    work = (dys[1] - dys[0]) / 3 * (P[0] + 4 * P[1] + P[2])
+    assert E[2] - E[0] == pytest.approx(work, rel=1e-6)
