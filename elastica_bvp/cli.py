@@ -126,7 +126,7 @@ def cmd_run(args) -> int:
                             f"{_fmt_dx(e['dx_left_after'])}, dx_right "
                             f"{_fmt_dx(e['dx_right_before'])} -> "
                             f"{_fmt_dx(e['dx_right_after'])}; slipping: "
-                            f"{', '.join(e['ends_slipping'])}")
+                            f"{', '.join(e['ends_slipping']) or 'none'}")
                 else:
                     body = f"dx {_fmt_dx(e['dx_before'])} -> {_fmt_dx(e['dx_after'])}"
                 print(head + body + route + tag)
@@ -136,10 +136,14 @@ def cmd_run(args) -> int:
                       + ("in balance" if e["relaxed"] else
                          f"(no balance near: out of balance by {e['balance']:.2e})"))
             elif e["kind"] == "handback":
-                modes = ", ".join(f"{k} {v}" for k, v in e["modes"].items())
+                geometry = e.get("geometry", {})
+                modes = ", ".join(f"{k} {v}" + (f" {geometry[k]}" if geometry.get(k, "hinge")
+                                                != "hinge" else "")
+                                  for k, v in e["modes"].items())
                 print(f"  handback to the exact elastica at dy = {e['dy']:.8g}: P = "
                       f"{e['P']:.8g} exact, {e['P_chain']:.8g} on the chain ({modes}; "
-                      f"residual {e['residual']:.2e})")
+                      f"residual {e['residual']:.2e}; nodes within "
+                      f"{e['shape_distance']:.2g} of the exact shape)")
             elif e["kind"] == "handback_declined":
                 print(f"  handback declined at dy = {e['dy']:.8g}: {e['reason']} [chain]")
             else:

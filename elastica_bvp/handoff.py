@@ -36,9 +36,12 @@ lying rod with no length left on the substrate is pressed), and Newton solves
 again, up to MAX_REPAIRS times. It is taken only where it is admissible
 (every unilateral end pressing, every stuck end inside its cone, clear of the
 substrate and of itself) and where it is the chain's state, within the chain's
-discretisation error: P within 2a of P or of the force scale (a = 2/(N - 1); a
-guard against another branch, loose against the chain's own error, ~1 % at
-N = 41). Otherwise the chain goes on, and a ``handback_declined`` event says why.
+discretisation error: P within 2a of P or of the force scale (a = 2/(N - 1)),
+and every node within SHAPE_MATCH a of the exact shape laid on the chain as at
+the hand-off. These guard against another branch and are loose against the
+chain's own error (~1 % at N = 41, 5 % beside a pressed hinge). P alone would
+not do: a swayed chain and the symmetric state can have P within 7 %.
+Otherwise the chain goes on, and a ``handback_declined`` event says why.
 A lifted or clamped end, a rolled tail, contact away from the ends and force
 control are not handed back.
 """
@@ -173,6 +176,11 @@ def _set_geometry(model, u, end, geometry, q=None):
 
 
 MAX_REPAIRS = 4      # re-solves of the hand-back as ends change mode or geometry
+# How far, in node spacings a, the chain's nodes may be from the exact shape laid on
+# the chain: its indented node may be a/2 off the exact load point and a contact is
+# resolved to a node (the hand-backs of the sweeps are 0.01 a to 0.8 a off; a swayed
+# chain handed to the symmetric state, 3 a to 4.5 a)
+SHAPE_MATCH = 2.0
 
 
 def back_to_exact(scene, sim, z, dy, sups):
@@ -257,11 +265,22 @@ def back_to_exact(scene, sim, z, dy, sups):
     if abs(obs["P"] - row["P"]) > bound:
         return None, None, (f"the exact equilibrium found (P = {obs['P']:.4g}) is not the "
                             f"chain's (P = {row['P']:.4g})")
+    # P alone does not tell branches apart (a symmetric state and the chain's swayed
+    # one, 0.15 to the side, had P within 7 %): the exact shape, laid on the chain as
+    # at the hand-off, must be the chain's node by node
+    x, y = m.shape(u, SHAPE_SAMPLES)
+    laid = sim.configuration(x, y, dy, obs["x_p"] - m.x_p0 if scene.indenter == "free" else 0.0,
+                             _standing(obs))
+    apart = float(np.max(np.abs(laid - z)))
+    if apart > SHAPE_MATCH * sim.chain.a:
+        return None, None, (f"the exact equilibrium found is not the chain's state: a node "
+                            f"{apart:.3g} away from the exact shape (more than "
+                            f"{SHAPE_MATCH:g} a = {SHAPE_MATCH * sim.chain.a:.3g})")
     geometry = {e: _hinge_geometry(m, u, e)[0] for e in sups if _is_hinge(m, e)}
     event = {"kind": "handback", "dy": float(dy), "P": float(obs["P"]),
              "P_chain": float(row["P"]), "fx": obs["fx_right"], "fy": obs["fy_right"],
              "dx": obs["dx_right"], "modes": dict(modes), "newton_iters": int(iters),
-             "residual": float(m.verified_residual(u))}
+             "residual": float(m.verified_residual(u)), "shape_distance": apart}
     if any(g != "hinge" for g in geometry.values()):
         event["geometry"] = geometry
     for e in m.lying_ends:      # where the exact rod leaves the substrate, and the chain's

@@ -10,7 +10,10 @@ import pytest
 from elastica_bvp import linear, load_scene
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
+# examples that only show what they are for run whole: those are tested where they are
+RUN_WHOLE_ELSEWHERE = {"deep_snap_lands_lying": "tests/test_handoff.py"}
+EXAMPLES = sorted(p for p in (ROOT / "examples").glob("*.toml")
+                  if p.stem not in RUN_WHOLE_ELSEWHERE)
 
 
 def cli(*args):

@@ -6,6 +6,7 @@ relaxed state is the state the chain reaches by itself), the exact elastica (the
 chain's force within its discretisation error), and Amontons-Coulomb at every
 settled chain state."""
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -343,22 +344,34 @@ def test_end_angles_near_pi_do_not_straddle_the_branch_cut():
         assert _end_angle(mirrored, "left") == pytest.approx(np.pi + d + 0.5 * a * k, abs=1e-12)
 
 
-def test_a_deep_snap_lands_on_lying_hinges_and_the_exact_elastica_takes_it_back():
-    """The deep-hinge sweep's dead end (seed 4): 162.6 deg, hinged, free indenter, pushed
-    past its force maximum (P ~ 220), where the snap finds no landing (-2). The chain
-    snaps and lands with the rod lying on the substrate beside both hinges, which the
-    exact elastica then takes back, lying. Checked independently of the hand-back's
-    own guard: the landing is symmetric (the full arch is not told so), where the
-    exact rod leaves the substrate is within two node spacings of the chain's last
-    node on it, the chain's P within its O(a) error beside a hinge (5 % at N = 41,
+LYING_EXAMPLE = pathlib.Path(__file__).resolve().parents[1] / "examples" / \
+    "deep_snap_lands_lying.toml"
+LYING_DYS = (0.600, 0.601, 0.602)
+
+
+@pytest.fixture(scope="module")
+def lands_lying():
+    """examples/deep_snap_lands_lying.toml, its path ending on three waypoints."""
+    import tomllib
+    sc = tomllib.loads(LYING_EXAMPLE.read_text())
+    sc["load"]["path"] = [0.0, *LYING_DYS]
+    return run(sc)
+
+
+def test_a_deep_snap_lands_on_lying_hinges_and_the_exact_elastica_takes_it_back(lands_lying):
+    """The deep-hinge sweep's dead end (seed 4; examples/deep_snap_lands_lying.toml):
+    162.6 deg, hinged, free indenter, pushed past its force maximum (P ~ 220), where
+    the snap finds no landing (-2). The chain snaps and lands with the rod lying on
+    the substrate beside both hinges, which the exact elastica then takes back,
+    lying. Checked independently of the hand-back's own guards: the landing is
+    symmetric (the full arch is not told so), where the exact rod leaves the
+    substrate is within two node spacings of the chain's last node on it, the
+    chain's P within its O(a) error beside a hinge (5 % at N = 41,
     test_the_hand_back_finds_a_pressed_or_lying_hinge_from_the_chain), every exact
-    row after is within tol on the re-check, and the path is conservative (hinges, a
-    frictionless indenter and substrate): E(0.602) - E(0.600) = int P ddy, by
+    row after is within tol on the re-check, and the path is conservative (hinges,
+    a frictionless indenter and substrate): E(0.602) - E(0.600) = int P ddy, by
     Simpson's rule (error ~1e-9 here), to 1e-6."""
-    dys = (0.600, 0.601, 0.602)
-    sc = {"arch": {"phi_deg": 162.6}, "ends": {"support": "pinned"},
-          "load": {"path": [0.0, *dys], "indenter": "free"}, "solver": {"dead_end": "chain"}}
-    r = run(sc)
+    r, dys = lands_lying, LYING_DYS
     assert r.status == 0 and r.solver["exact_status"] == -2, r.message
     kinds = [e["kind"] for e in r.events]
     i_off, i_back = kinds.index("handoff"), kinds.index("handback")
@@ -383,3 +396,34 @@ def test_a_deep_snap_lands_on_lying_hinges_and_the_exact_elastica_takes_it_back(
         P.append(rows[i]["P"])
     work = (dys[1] - dys[0]) / 3 * (P[0] + 4 * P[1] + P[2])
     assert E[2] - E[0] == pytest.approx(work, rel=1e-6)
+
+
+def test_the_hand_back_declines_an_exact_state_that_is_not_the_chain_s(deep_exact):
+    """P alone does not tell branches apart. Move the chain's crown 3 a sideways (a
+    smooth shift, nil at the hinges): Newton, started from its ends and forces, finds
+    the symmetric lying state, at the chain's P, but that is not where the chain is,
+    and the hand-back must decline, saying how far apart they are."""
+    from elastica_bvp.handoff import SHAPE_MATCH, back_to_exact
+    scene, sim, z, row, sups = _chain_on(deep_exact, 0.32)
+    s = -1.0 + np.arange(sim.chain.n) * sim.chain.a
+    moved = z + 3 * sim.chain.a * (1.0 - s ** 2)
+    m, u, why = back_to_exact(scene, sim, moved, 0.32, sups)
+    assert m is None and "is not the chain's state" in why
+    apart = float(why.split("a node ")[1].split(" away")[0])
+    assert apart > SHAPE_MATCH * sim.chain.a
+    m, u, ev = back_to_exact(scene, sim, z, 0.32, sups)     # unmoved, it is taken
+    assert m is not None and ev["P"] == pytest.approx(row["P"], rel=10 * scene.tol)
+
+
+def test_the_cli_prints_a_hand_back_s_geometry_and_shape_distance(lands_lying, monkeypatch,
+                                                                tmp_path, capsys):
+    import elastica_bvp.cli as cli
+    import elastica_bvp.runner as runner
+    # the CLI imports run when it runs: print the fixture's result instead of rerunning
+    monkeypatch.setattr(runner, "run", lambda scene, progress=None: lands_lying)
+    assert cli.main(["run", str(LYING_EXAMPLE), "--out", str(tmp_path / "o"), "--quiet",
+                     "--no-figures"]) == 0
+    (line,) = [x for x in capsys.readouterr().out.splitlines() if "handback to the exact" in x]
+    hb = next(e for e in lands_lying.events if e["kind"] == "handback")
+    assert "left stuck lying, right stuck lying" in line
+    assert f"nodes within {hb['shape_distance']:.2g} of the exact shape" in line
