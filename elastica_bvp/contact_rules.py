@@ -76,6 +76,7 @@ class ContactRules:
     ``_settle``, ``_rate``, ``_mode_sets`` and ``_record_changes``."""
 
     _transitions = ()    # recent transitions: (kind, end, scaled point, events after it)
+    _cycle = ()          # the last cycle of transitions found: (kind, end) each
 
     # -- which ends do what ------------------------------------------------------------
     @staticmethod
@@ -229,6 +230,7 @@ class ContactRules:
             if (kind0, end0) == (label, end) and len(w0) == len(w) and \
                     np.linalg.norm(w - w0) <= 1e-6 * (1.0 + np.linalg.norm(w)):
                 del self.events[self._transitions[-1][3]:]     # this repeat's own events
+                self._cycle = [(k0, e0) for k0, e0, _, _ in self._transitions[k:]]
                 cycle = [k0 + (f" ({e0})" if e0 else "")
                          for k0, e0, _, _ in self._transitions[k:]]
                 self.status = -5
@@ -239,6 +241,73 @@ class ContactRules:
                 return True
         self._transitions = list(self._transitions[-7:]) + [(label, end, w, len(self.events))]
         return False
+
+    def _geometry_key(self, prob) -> tuple:
+        """The ends' contact geometries, to tell states of one point apart."""
+        return (type(prob).__name__,) + tuple(self._ends_in(prob, g)
+                                              for g in ("rolling", "pressed", "lying"))
+
+    def _margins(self, prob):
+        """The functions that must stay >= 0 in prob's contact geometry: its ends'
+        release margins and the gaps the scene checks."""
+        out = [ev.fn for ev in self._contact_events(prob)]
+        out += [lambda u, t, k=kind: prob.contact_gaps(u)[k] for kind in self.contacts]
+        return out
+
+    def _entering(self, prob, u, lam_sign):
+        """The unit tangent (scaled) at u of prob's branch, oriented into prob's
+        geometry: a snap's search that meets a contact transition goes on along the
+        new geometry's branch in the direction in which the margins that vanish at
+        the switch grow, whichever way the control then moves (at a fold of the
+        geometries, the unstable branch turns back). Where no margin decides, the
+        control keeps its direction."""
+        e = np.zeros(len(u))
+        e[-1] = lam_sign
+        t = tangent(prob, u, e / prob.scale)
+        h = 1e-6
+        fns = self._margins(prob)
+        def violated(sign):
+            w = u + sign * h * t * prob.scale
+            return sum(fn(w, t) < 0.0 for fn in fns)
+        return -t if violated(-1.0) < violated(1.0) else t
+
+    def _contact_fold(self, prob, u, d):
+        """At a cycle of a hinge's release and press (``_transition_cycle``): whether it
+        is a fold of the path, and if so its snap. (problem, point) or None.
+
+        There the hinge is at theta = pi with no moment: both geometries meet. Pressed,
+        the moment would pull as the loading goes on (kappa_end passes phi); released,
+        the hinge would turn below the substrate (theta_end passes pi). Both are then
+        admissible on the other side, with the loading undone: the pressed branch and
+        the hinged one join there, as the two halves of a fold in the control do,
+        and the hinged branch is the continuation past it. Under displacement
+        control the arch snaps: the landing is searched along the hinged branch, as
+        from a fold (``_snap``)."""
+        kinds = {k for k, _ in self._cycle}
+        ends = {e for _, e in self._cycle}
+        if not self.jumps or kinds != {"end_released", "end_pressed"} or len(ends) != 1:
+            return None
+        (end,) = ends
+        hinged, v = (prob.switch_pressed(u, end) if end in self._ends_in(prob, "pressed")
+                     else (prob, u))
+        e_lam = np.eye(len(v))[-1]
+        t = tangent(hinged, v, e_lam * d / hinged.scale)
+        k = 0 if end == "right" else 3
+        if t[-1] * d > 0:
+            t = -t
+        # a fold only if the hinge turns back above the substrate as the loading is undone
+        if t[k] * hinged.scale[k] >= 0:
+            return None
+        self.status = self.message = None
+        # the cycle's first round (released, pressed again, at this point) was no
+        # transition: the path folds here
+        here = prob.observe(u)["dy"]
+        while (self.events and self.events[-1]["kind"] in kinds
+               and self.events[-1].get("end") == end
+               and abs(self.events[-1]["dy"] - here) <= 1e-6 * prob.a):
+            self.events.pop()
+        self._event("fold", hinged, v, end=end, at="pressed hinge's release")
+        return self._snap(hinged, v, t, d, cause="fold")
 
     def _contact_transition(self, kind, end, prob, u, d):
         """The transition an event calls for: (problem, point, tangent or None,

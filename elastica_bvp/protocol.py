@@ -47,6 +47,12 @@ from .elastica.supports import slip_sign, state_name
 from .numerics.continuation import Continuation, ContinuationError, Event, tangent
 from .status import TERMINATION_MESSAGES   # status codes, scipy style
 
+# the events of an end's own contact that change its geometry (contact_rules.py), and
+# what the transitions record
+GEOMETRY_SWITCHES = ("unpress", "unlie", "unroll", "substrate_contact")
+GEOMETRY_EVENTS = ("end_pressed", "end_released", "lying_contact", "lying_released",
+                   "rolling_contact", "unroll")
+
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
 DS_START, DS_MAX = 0.02, 0.15
 DS_MIN = 1e-10
@@ -343,8 +349,16 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 moved = self._contact_transition(kind, end, prob, u, d)
                 if moved is not None:          # rolling, unrolling, touching, separating
                     prob, u, t_keep, stopped = moved
-                    if stopped or self._transition_cycle(kind, end, prob, u):
+                    if stopped:
                         return prob, u
+                    if self._transition_cycle(kind, end, prob, u):
+                        folded = self._contact_fold(prob, u, d)
+                        if folded is None:
+                            return prob, u
+                        prob, u = folded
+                        t_keep = None
+                        if self.status is not None:
+                            return prob, u
                     break
                 if kind.endswith("_contact"):
                     self._contact_stop(kind, prob, u)
@@ -444,7 +458,18 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         switched_at = set()     # (modes, point) of every mode switch on the way
         rejected = []           # the crossings of the control that were no landing
         while True:
-            key = (tuple(sorted(prob.modes.items())), tuple(np.round(u / prob.scale, 9)))
+            key = (tuple(sorted(prob.modes.items())), self._geometry_key(prob),
+                   tuple(np.round(u / prob.scale, 9)))
+            if key in switched_at and self.events and self.events[-1]["kind"] in (
+                    GEOMETRY_EVENTS):
+                self.status = -2
+                # a state passed before, in the same geometry: the branches the search
+                # followed through the contact transitions close in a loop
+                self.message = (f"{TERMINATION_MESSAGES[-2]} The search from control "
+                                f"{lam_star:.6g} came back, through contact transitions, to "
+                                f"a state it had passed (dy = {prob.observe(u)['dy']:.6g}): "
+                                "the branches it follows close in a loop without a landing.")
+                return prob, u, acted
             if key in switched_at:
                 # the stick/slip rules cycle at one point (an end on its cone's edge,
                 # at rest): the jump has no admissible way on
@@ -462,6 +487,10 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             events = [Event("landing", lambda v, tt: d * (v[-1] - lam_star), 0)]
             events += [e for e in self._end_events(prob)
                        if not e.name.startswith("branch")]
+            if getattr(prob, "indenter", None) == "free" and prob.control == "displacement":
+                # a frictionless point contact cannot pull: beyond P = 0 the arch would
+                # leave the indenter, and no state on is a landing
+                events.append(Event("indenter_lift_off", lambda v, tt: prob.observe(v)["P"], -1))
             eng = self._engine(prob, u, t, events)
             switched = False
             while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
@@ -507,9 +536,30 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     t = tangent(prob, v, st.point.tangent)
                     u, switched = v, True
                     break
+                if kind in GEOMETRY_SWITCHES:
+                    # an end's own contact changes on the way (a hinge pressed or let go,
+                    # the rod beside it lying down or lifting, a tip rolling): the search
+                    # goes on in the new geometry, into it
+                    n_ev = len(self.events)
+                    moved = self._contact_transition(kind, end, prob, v, d)
+                    if moved is not None and not moved[3]:
+                        for e in self.events[n_ev:]:
+                            e["during"] = "snap"
+                        prob, u = moved[0], moved[1]
+                        t = self._entering(prob, u, st.point.tangent[-1])
+                        switched = True
+                        break
                 if kind.endswith("_contact"):
                     self._contact_stop(kind, prob, v, f" The jump from control {lam_star:.6g} "
                                        "reaches this contact before any landing.", during="snap")
+                    return prob, v, acted
+                if kind == "indenter_lift_off":
+                    self._event("indenter_lift_off", prob, v, during="snap")
+                    self.status = -2
+                    self.message = (f"{TERMINATION_MESSAGES[-2]} The jump from control "
+                                    f"{lam_star:.6g} reaches P = 0 (dy = "
+                                    f"{prob.observe(v)['dy']:.6g}) before any landing: the "
+                                    "free indenter would have to pull on the arch.")
                     return prob, v, acted
                 if kind == "lift_off":
                     # beyond, the end would pull on the substrate: no state on is a landing
@@ -583,4 +633,9 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             sgn = slip_sign(mode)
             if sgn and sgn * self._rate(prob, u, t, f"dx_{end}") < 0:
                 return f"{end} end would slip against its friction"
+        # the search follows its contact transitions, so its geometry holds; a guard
+        # against a landing past a transition that was not located
+        for fn in self._margins(prob):
+            if fn(u, t) < -100 * self.tol:
+                return "a contact's margin is negative (a geometry it has left)"
         return ""

@@ -534,33 +534,37 @@ def test_a_released_friction_arch_rests_stress_free_with_its_ends_home(phi_deg, 
 
 
 def test_two_ends_on_their_cones_edges_choose_their_modes_together():
-    """Held indenter, 132 deg, mu = 0.18, e/R = -0.021 (found by the off-centre
-    sweep). The far end's snap lands with the near end on its cone's edge. Tried
-    one end at a time, the stick/slip rules went round (both slip: the far end
-    would move backwards; it sticks: the near end's slip turns the path, and the
-    stuck end leaves its cone), and the jump found no landing (-2). Chosen
-    together (the rate problem), the near end slips and the far end sticks: a
-    second snap, then both ends slip. Both-slipping states do not depend on the
-    path, and P is even in e (the mirror image), so at the last waypoint P is
-    the centred arch's to O(e^2) = 4e-4."""
-    tol = 1e-8
-    base = {"arch": {"phi_deg": 132.426}, "ends": {"support": "friction", "mu": 0.17908},
-            "load": {"path": [0.0, 0.6072], "offset": -0.021, "indenter": "held"},
-            "solver": {"tol": tol}}
-    r = honest(run(base), tol)
+    """Held indenter, 100.8 deg, mu = 0.631, e/R = 0.325 (the off-centre sweep, seed
+    3). The far (left) end slips first and snaps alone. Later the near end reaches
+    its friction limit while the far one slips, on its cone's edge: both ends are
+    at their limits at once, and their modes are chosen together (the rate
+    problem): the far end sticks and the near one slips, which is unstable, and a
+    second snap lands with both ends slipping. Checked independently of the rule:
+    every jump row obeys friction, and at the last waypoint both ends are on
+    their cones' edges. (The scene this test had, 132 deg at e/R = -0.021, now
+    snaps once with both ends slipping, P 42.5 -> 6.7: its search follows the
+    unroll of both rolling ends on the way, where it used to go on past them and
+    found two snaps. The paper's chain at N = 51 snaps once too, both ends
+    slipping, P 41.7 -> 6.6.)"""
+    tol, mu = 1e-8, 0.6309794903809673
+    r = honest(run({"arch": {"phi_deg": 100.80811226712706},
+                    "ends": {"support": "friction", "mu": mu},
+                    "load": {"path": [0.0, 0.5695614461745269], "offset": 0.3252700271322105,
+                             "indenter": "held"}, "solver": {"tol": tol}}), tol)
     assert r.status == 0, r.message
     snaps = [e for e in r.events if e["kind"] == "snap"]
-    assert [s["ends_slipping"] for s in snaps] == [["right"], ["left"]]
+    assert [s["ends_slipping"] for s in snaps] == [["left"], ["left", "right"]]
     assert all(s["force_drop"] > 0 and s["path_obeys_friction"] for s in snaps)
-    assert jump_rows_obey_friction(r, 0.17908, tol) == []
+    assert jump_rows_obey_friction(r, mu, tol) == []
     joint = [e for e in r.events if e.get("reason") == "joint friction rule"]
-    assert [(e["kind"], e["end"]) for e in joint] == [("slip_to_stick", "right")]
+    assert [(e["kind"], e["end"]) for e in joint] == [("slip_to_stick", "left")]
+    (near,) = [e for e in r.events if e["kind"] == "stick_to_slip" and e["end"] == "right"
+               and not e.get("during")]
+    assert joint[0]["dy"] == near["dy"] == snaps[1]["dy_snap"]
     last = r.points.rows[-1]
     assert last["state_left"] == last["state_right"] == "slip_out"
-    centred = run({**base, "load": {"path": base["load"]["path"]}})
-    assert centred.status == 0 and [e["kind"] for e in centred.events][-1] == "snap"
-    assert last["P"] == pytest.approx(centred.points["P"][-1], rel=10 * 0.021 ** 2)
-
+    for end in ("left", "right"):
+        assert abs(last[f"fx_{end}"]) == pytest.approx(mu * last[f"fy_{end}"], abs=10 * tol)
 
 
 @pytest.mark.parametrize("shooting", ["single", "multiple"])

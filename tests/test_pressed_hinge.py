@@ -179,3 +179,105 @@ def test_the_run_reports_pressed_hinges_only_where_they_can_occur():
     assert not any(e.startswith("pressed hinges") for e in fr)
     off = run(dict(PINNED, load={"path": [0.0, 0.01]}, contact={"substrate": False}))
     assert not any(e.startswith("pressed hinges") for e in off.effects["included"])
+
+
+# deep hinged arches under a free indenter, on their sidesway branch, whose pressed
+# hinge's moment returns to zero while the hinge, released, would turn below the
+# substrate at once (the sweeps' former -5: random_scenes --focus pinned --seed 5,
+# and --seed 1): the loading cannot pass, and the arch snaps
+FOLDS = {
+    "177.7": {"arch": {"phi_deg": 177.7364612169155}, "ends": {"support": "pinned"},
+              "load": {"path": [0.0, 0.3058], "indenter": "free"}, "solver": {"tol": 1e-6}},
+    "167.5": {"arch": {"phi_deg": 167.48316861825106}, "ends": {"support": "pinned"},
+              "load": {"path": [0.0, 0.3373], "indenter": "free"}, "solver": {"tol": 1e-6}},
+}
+
+
+def _fold_and_snap(r):
+    kinds = [e["kind"] for e in r.events]
+    i = kinds.index("fold")
+    fold = r.events[i]
+    snap = next(e for e in r.events[i:] if e["kind"] == "snap")
+    return fold, snap
+
+
+@pytest.mark.parametrize("name", FOLDS)
+def test_a_pressed_hinge_s_release_that_the_loading_cannot_pass_is_a_fold(name):
+    """At the point both of the hinge's geometries meet (theta_end = pi, no moment).
+    From the two models' own tangents, independently of the driver's rule: pressed,
+    kappa_end grows past phi with dy (the moment would pull); released, theta_end
+    grows past pi (the hinge would turn below the substrate). So neither goes on
+    with the push, both go back with it: the two branches join as the halves of a
+    fold do, and the arch snaps. The jump, at fixed dy, releases elastic energy
+    (P does no work), and it lands on an admissible state: the hinge above the
+    substrate, every point within tol."""
+    from elastica_bvp.numerics.continuation import tangent
+    r = run(FOLDS[name])
+    assert r.status == 0, r.message
+    fold, snap = _fold_and_snap(r)
+    end, k = fold["end"], 0 if fold["end"] == "right" else 3
+    assert fold["at"] == "pressed hinge's release" and snap["cause"] == "fold"
+    assert snap["dy_snap"] == fold["dy"] and snap["force_drop"] > 0.3 * fold["P"]
+    # the first round of the release and the press at the fold is taken back
+    assert not [e for e in r.events if e["kind"] in ("end_released", "end_pressed")
+                and e.get("end") == end and abs(e["dy"] - fold["dy"]) < 1e-9]
+    at = [(m, u) for (m, u), row in zip(r._states, r.points.rows)
+          if abs(row["dy"] - fold["dy"]) < 1e-12 and end in m.pressed_ends]
+    pressed, u = at[-1]
+    phi = pressed.phi
+    assert u[k] == pytest.approx(phi, abs=1e-5)            # no moment
+    hinged, v = pressed.switch_pressed(u, end)
+    slopes = {}
+    for name_, (m, w) in {"pressed": (pressed, u), "hinged": (hinged, v)}.items():
+        e = np.zeros(len(w))
+        e[-1] = 1.0
+        t = tangent(m, w, e / m.scale) * m.scale
+        slopes[name_] = t[k] / t[-1]
+    assert slopes["pressed"] > 0 and slopes["hinged"] > 0, slopes
+    # the jump releases energy, and lands admissibly
+    (j,) = [j for j, row in enumerate(r.points.rows) if row.get("landing")]
+    landed, w = r._states[j]
+    assert r.points.rows[j]["dy"] == pytest.approx(fold["dy"], abs=1e-9)
+    assert landed.energy(w, 4001) < pressed.energy(u, 4001)
+    obs = landed.observe(w)
+    assert end not in landed.pressed_ends and obs[f"theta_end_{end}"] < np.pi
+    assert all(g > 0 for g in landed.contact_gaps(w).values())
+    assert max(r.points["residual"]) <= r.scene.tol
+
+
+def test_the_snap_from_a_hinge_s_release_lands_where_the_chain_does(monkeypatch):
+    """The chain, which knows nothing of pressed hinges (its substrate pushes on the
+    node next to the hinge), goes the same way: handed the state before the fold
+    (the driver's old -5 there), it snaps later (its hinge holds longer, an O(a)
+    error) and comes to rest on the exact landing's branch: at the end of the path
+    P within 3 % and the indented point within a node spacing."""
+    import elastica_bvp.contact_rules as contact_rules
+    exact = run(FOLDS["177.7"])
+    monkeypatch.setattr(contact_rules.ContactRules, "_contact_fold", lambda *a: None)
+    chained = run(dict(FOLDS["177.7"], solver={"tol": 1e-6, "dead_end": "chain"}))
+    assert chained.solver["exact_status"] == -5 and chained.status == 0
+    assert any(e["kind"] == "snap" and e.get("model") == "chain" for e in chained.events)
+    a = 2.0 / (chained.scene.chain["nodes"] - 1)
+    end_e, end_c = exact.points.rows[-1], chained.points.rows[-1]
+    assert end_c["model"] == "chain" and end_c["dy"] == pytest.approx(end_e["dy"])
+    assert end_c["P"] == pytest.approx(end_e["P"], rel=0.03)
+    assert abs(end_c["x_p"] - end_e["x_p"]) <= a
+
+
+def test_a_snap_s_search_follows_the_contact_transitions_on_its_way():
+    """167.5 deg: from the fold at the hinge's release, the search along the unstable
+    branch passes two changes of the other end's contact, the rod beside it lifting
+    off the substrate and lying down again. It goes on in each new geometry (before,
+    a release went unseen and a new contact stopped the search), and every state it
+    passes keeps to its geometry: the landing it finds is admissible (above), and
+    the loading path completes."""
+    r = run(FOLDS["167.5"])
+    assert r.status == 0, r.message
+    fold, snap = _fold_and_snap(r)
+    i, j = r.events.index(fold), r.events.index(snap)
+    on_way = [(e["kind"], e["end"]) for e in r.events[i + 1:j]]
+    assert on_way == [("lying_released", "right"), ("lying_contact", "right")]
+    assert all(e["during"] == "snap" for e in r.events[i + 1:j])
+    # each transition lies between the fold's dy and below it: the unstable branch
+    # turns back in dy, then comes forward again to land at the fold's dy
+    assert all(e["dy"] < fold["dy"] for e in r.events[i + 1:j])
