@@ -462,13 +462,12 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                    tuple(np.round(u / prob.scale, 9)))
             if key in switched_at and self.events and self.events[-1]["kind"] in (
                     GEOMETRY_EVENTS):
-                self.status = -2
                 # a state passed before, in the same geometry: the branches the search
                 # followed through the contact transitions close in a loop
-                self.message = (f"{TERMINATION_MESSAGES[-2]} The search from control "
-                                f"{lam_star:.6g} came back, through contact transitions, to "
-                                f"a state it had passed (dy = {prob.observe(u)['dy']:.6g}): "
-                                "the branches it follows close in a loop without a landing.")
+                self._no_landing(f"The search from control {lam_star:.6g} came back, through "
+                                 "contact transitions, to a state it had passed (dy = "
+                                 f"{prob.observe(u)['dy']:.6g}): the branches it follows "
+                                 "close in a loop without a landing.")
                 return prob, u, acted
             if key in switched_at:
                 # the stick/slip rules cycle at one point (an end on its cone's edge,
@@ -555,22 +554,18 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                     return prob, v, acted
                 if kind == "indenter_lift_off":
                     self._event("indenter_lift_off", prob, v, during="snap")
-                    self.status = -2
-                    self.message = (f"{TERMINATION_MESSAGES[-2]} The jump from control "
-                                    f"{lam_star:.6g} reaches P = 0 (dy = "
-                                    f"{prob.observe(v)['dy']:.6g}) before any landing: the "
-                                    "free indenter would have to pull on the arch.")
+                    self._no_landing(f"The jump from control {lam_star:.6g} reaches P = 0 "
+                                     f"(dy = {prob.observe(v)['dy']:.6g}) before any landing: "
+                                     "the free indenter would have to pull on the arch.")
                     return prob, v, acted
                 if kind == "lift_off":
                     # beyond, the end would pull on the substrate: no state on is a landing
                     self._event("lift_off", prob, v, end=end, during="snap")
                     label = self._end_label(prob, end)
                     where = "both ends" if label == "both" else f"the {label} end"
-                    self.status = -2
-                    self.message = (f"{TERMINATION_MESSAGES[-2]} The jump from control "
-                                    f"{lam_star:.6g} reaches fy = 0 at {where} "
-                                    f"(dy = {prob.observe(v)['dy']:.6g}) before any landing: "
-                                    "the path on would pull on the substrate.")
+                    self._no_landing(f"The jump from control {lam_star:.6g} reaches fy = 0 "
+                                     f"at {where} (dy = {prob.observe(v)['dy']:.6g}) before "
+                                     "any landing: the path on would pull on the substrate.")
                     return prob, v, acted
             if switched:
                 continue
@@ -581,6 +576,11 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                                else "")
                             + self._no_horizontal_hold(prob))
             return prob, u, acted
+
+    def _no_landing(self, why):
+        """Stop the run: a snap found no landing (-2), and why."""
+        self.status = -2
+        self.message = f"{TERMINATION_MESSAGES[-2]} {why}"
 
     def _snap_or_fallback(self, prob, u, t, d):
         """A snap from an unstable slip along the route ``_settle`` chose; if it finds
