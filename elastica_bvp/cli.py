@@ -74,6 +74,7 @@ def _fmt_dx(v) -> str:
 
 def cmd_run(args) -> int:
     from .result import check_out_dir, to_json, write_outputs
+    from .elastica.supports import state_name
     from .runner import run
     from .scene import load_scene
     try:
@@ -136,9 +137,11 @@ def cmd_run(args) -> int:
                       + ("in balance" if e["relaxed"] else
                          f"(no balance near: out of balance by {e['balance']:.2e})"))
             elif e["kind"] == "handback":
+                # each end as the points table names its state, with a hinge's geometry
                 geometry = e.get("geometry", {})
-                modes = ", ".join(f"{k} {v}" + (f" {geometry[k]}" if geometry.get(k, "hinge")
-                                                != "hinge" else "")
+                modes = ", ".join(f"{k} {state_name(v, getattr(scene, k)['support'])}"
+                                  + (f" {geometry[k]}" if geometry.get(k, "hinge") != "hinge"
+                                     else "")
                                   for k, v in e["modes"].items())
                 print(f"  handback to the exact elastica at dy = {e['dy']:.8g}: P = "
                       f"{e['P']:.8g} exact, {e['P_chain']:.8g} on the chain ({modes}; "

@@ -425,5 +425,5 @@ def test_the_cli_prints_a_hand_back_s_geometry_and_shape_distance(lands_lying, m
                      "--no-figures"]) == 0
     (line,) = [x for x in capsys.readouterr().out.splitlines() if "handback to the exact" in x]
     hb = next(e for e in lands_lying.events if e["kind"] == "handback")
-    assert "left stuck lying, right stuck lying" in line
+    assert "left pinned lying, right pinned lying" in line
     assert f"nodes within {hb['shape_distance']:.2g} of the exact shape" in line
