@@ -9,18 +9,15 @@ to RESULTS.md. About 15 minutes.
 
     python benchmarks/chain_equal_error.py
 """
-import os
-import pathlib
-import platform
 import time
 
 import numpy as np
 
+from results_log import MACHINE, append_row
 from work_precision import WAYPOINTS, at_waypoints, chain_scene, scene
 
 from elastica_bvp import run
 
-HERE = pathlib.Path(__file__).resolve().parent
 ENDS = {"support": "pinned"}
 
 
@@ -49,16 +46,15 @@ def main():
         e = float(np.nanmax(np.abs(at_waypoints(r, WAYPOINTS) / Pref - 1)))
         rows.append((f"chain N={n}, EA=1e5", e, t, f"x{t / t_ex:.0f}"))
         print(f"N={n}: error {e:.2e} in {t:.0f} s", flush=True)
-    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    machine = MACHINE
     print("| model | max rel. error in P | wall [s] | time / exact |")
     print("| --- | --- | --- | --- |")
     for m, e, t, ratio in rows:
         print(f"| {m} | {e:.1e} | {t:.2f} | {ratio} |")
     print(f"\nMachine: {machine}")
-    with open(HERE / "RESULTS.md", "a") as fh:
-        for m, e, t, ratio in rows[2:]:
-            fh.write(f"| equal error, 110 deg hinge-hinge: {m} | 1 process | {t:.0f} s | "
-                     f"error {e:.1e} | exact at 1e-3: {t_ex:.2f} s, {ratio} | {machine} |\n")
+    for m, e, t, ratio in rows[2:]:
+        append_row(f"equal error, 110 deg hinge-hinge: {m}", "1 process", f"{t:.0f} s",
+                   f"error {e:.1e}", f"exact at 1e-3: {t_ex:.2f} s, {ratio}")
 
 
 if __name__ == "__main__":

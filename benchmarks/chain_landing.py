@@ -11,10 +11,10 @@ after it, and the ends' landing position dx_after, beside the exact values.
     python benchmarks/chain_landing.py [--nodes 33]
 """
 import argparse
-import os
 import pathlib
-import platform
 import time
+
+from results_log import MACHINE
 
 from elastica_bvp import run
 
@@ -54,7 +54,7 @@ def main():
     for m, g, ds, dl, pb, pa, dxa, w in rows:
         f = (lambda v: "no snap" if v is None else f"{v:.4f}")
         lines.append(f"| {m} | {g} | {f(ds)} | {f(dl)} | {f(pb)} | {f(pa)} | {f(dxa)} | {w:.1f} |")
-    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    machine = MACHINE
     text = "\n".join(lines) + f"\n\nMachine: {machine}\n"
     print(text)
     (HERE / "chain_landing.md").write_text("# Chain snap landing vs damping (110 deg, mu = 0.4)\n\n"

@@ -12,11 +12,11 @@ Writes benchmarks/multiple_shooting.md and a row to RESULTS.md.
 """
 import argparse
 import math
-import os
 import pathlib
-import platform
 import time
 import tomllib
+
+from results_log import MACHINE, append_row
 
 from elastica_bvp import run
 from elastica_bvp.elastica import full_arch
@@ -66,16 +66,15 @@ def main():
     note = (f"\nLargest difference in dy at the cap between the two: {worst:.1e} "
             f"(tol {tol:g}).")
     print(note)
-    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    machine = MACHINE
     (HERE / "multiple_shooting.md").write_text(
         "# Multiple shooting on the deep push\n\n" + (__doc__.split("\n\n")[1]) + "\n\n"
         + "\n".join(lines) + "\n" + note + f"\n\nMachine: {machine}.\n")
     single, multiple = got[True], got[False]          # of the largest cap
-    with open(HERE / "RESULTS.md", "a") as f:
-        f.write(f"| multiple shooting, deep push to P = {args.caps[-1]:g} | 1 process | "
-                f"{single['wall']:.1f} s single; {multiple['wall']:.1f} s multiple | "
-                f"{single['rows']} / {multiple['rows']} rows | dy at the caps agree to "
-                f"{worst:.1e} | {machine} |\n")
+    append_row(f"multiple shooting, deep push to P = {args.caps[-1]:g}", "1 process",
+               f"{single['wall']:.1f} s single; {multiple['wall']:.1f} s multiple",
+               f"{single['rows']} / {multiple['rows']} rows",
+               f"dy at the caps agree to {worst:.1e}")
 
 if __name__ == "__main__":
     main()

@@ -8,10 +8,11 @@ appends it to benchmarks/RESULTS.md with the machine it ran on.
 import argparse
 import os
 import pathlib
-import platform
 import shutil
 import tempfile
 import time
+
+from results_log import append_row
 
 from elastica_bvp.sweep import load_sweep, run_sweep
 
@@ -32,16 +33,12 @@ def main():
         wall = time.perf_counter() - t0
     finally:
         shutil.rmtree(out, ignore_errors=True)
-    machine = f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, " \
-              f"Python {platform.python_version()}"
-    row = (f"| phase diagram {s['points']} points | {args.workers} processes | {wall:.1f} s | "
-           f"{s['points'] / wall:.0f} points/s | agree with linear theory: "
-           f"{s['agree_with_linear_theory']}/{s['done']} | {machine} |")
+    row = append_row(f"phase diagram {s['points']} points", f"{args.workers} processes",
+                     f"{wall:.1f} s", f"{s['points'] / wall:.0f} points/s",
+                     f"agree with linear theory: {s['agree_with_linear_theory']}/{s['done']}")
     print("| benchmark | workers | wall | rate | check | machine |")
     print("| --- | --- | --- | --- | --- | --- |")
     print(row)
-    with open(HERE / "RESULTS.md", "a") as fh:
-        fh.write(row + "\n")
 
 
 if __name__ == "__main__":

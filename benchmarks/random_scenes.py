@@ -24,15 +24,13 @@ import argparse
 import collections
 import math
 import os
-import pathlib
-import platform
 import time
 import traceback
 import multiprocessing
 
 import numpy as np
+from results_log import append_row
 
-HERE = pathlib.Path(__file__).resolve().parent
 NUMERIC = ("dy", "P", "fx", "fy", "dx", "residual")
 
 
@@ -169,11 +167,9 @@ def main():
           f"{slowest.get('seconds', 0.0):.1f} s")
     for o in bad:
         print("UNEXPLAINED:", o["why"], o["scene"])
-    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
-    with open(HERE / "RESULTS.md", "a") as fh:
-        fh.write(f"| {label} {args.n} (seed {args.seed}) | {args.workers} processes | "
-                 f"{wall:.0f} s | {args.n / wall:.2f} scenes/s | unexplained failures: "
-                 f"{len(bad)}; statuses {dict(by_status)} | {machine} |\n")
+    append_row(f"{label} {args.n} (seed {args.seed})", f"{args.workers} processes",
+               f"{wall:.0f} s", f"{args.n / wall:.2f} scenes/s",
+               f"unexplained failures: {len(bad)}; statuses {dict(by_status)}")
 
 
 if __name__ == "__main__":

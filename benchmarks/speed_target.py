@@ -17,10 +17,10 @@ benchmarks/speed_target.md and a row to RESULTS.md.
 
     python benchmarks/speed_target.py
 """
-import os
 import pathlib
-import platform
 import time
+
+from results_log import MACHINE, append_row
 
 from elastica_bvp import run
 from elastica_bvp.elastica import ode
@@ -84,14 +84,13 @@ def main():
             t4, _ = best(with_shots(sc, shots, 1e-4), 3)
             t10, _ = best(with_shots(sc, shots, 1e-10), 3)
             say(f"| {name} | {shots} | {t4:.3f} | {t10:.3f} | x{t10 / t4:.2f} |")
-    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    machine = MACHINE
     say(f"\nMachine: {machine}")
     (HERE / "speed_target.md").write_text("\n".join(LINES) + "\n")
-    with open(HERE / "RESULTS.md", "a") as fh:
-        fh.write(f"| speed target: 110 deg, mu = 0.4 push to dy = 0.6 at tol 1e-8 (target 0.3 s) "
-                 f"| 1 process | {rows[0][1]:.2f} s solve_ivp; {rows[1][1]:.2f} s lean DOP853; "
-                 f"{rows[2][1]:.2f} s closed-form shots | {rows[2][2]} steps, {rows[2][3]} points "
-                 f"| same dy_snap to 10 digits | {machine} |\n")
+    append_row("speed target: 110 deg, mu = 0.4 push to dy = 0.6 at tol 1e-8 (target 0.3 s)",
+               "1 process", f"{rows[0][1]:.2f} s solve_ivp; {rows[1][1]:.2f} s lean DOP853; "
+               f"{rows[2][1]:.2f} s closed-form shots",
+               f"{rows[2][2]} steps, {rows[2][3]} points", "same dy_snap to 10 digits")
 
 
 if __name__ == "__main__":

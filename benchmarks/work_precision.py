@@ -18,13 +18,13 @@ lines compare the two at equal error in P (1e-3): exact vs chain time.
 """
 import argparse
 import math
-import os
 import pathlib
-import platform
 import time
 import tracemalloc
 
 import numpy as np
+
+from results_log import MACHINE
 
 from elastica_bvp import run
 
@@ -140,7 +140,7 @@ def main():
             curves.setdefault(key, []).append((wall, err))
             print(f"{name:22s} chain       {label:14s} err_P {err:.2e}  t {wall:.2f}s "
                   f"({r.solver['steps']} steps, status {r.status})", flush=True)
-    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    machine = MACHINE
     lines = ["| scene | method | tol / chain | max rel. error in P | error in dy_snap | wall [s] | "
              "peak mem [MiB] | points | max nodes | reference check |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
