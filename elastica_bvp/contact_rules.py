@@ -16,7 +16,11 @@ turns into what (COCO's "one segment per mode"):
 * pressed -> hinge (``end_released``): that moment returns to zero;
 * pressed -> lying (``lying_contact``): the rod beside the pressed hinge comes
   down onto the substrate and lies on it;
-* lying -> pressed (``lying_released``): the flat part shrinks back to the hinge.
+* lying -> pressed (``lying_released``): the flat part shrinks back to the hinge;
+* on the substrate -> lifted (``lift_off``, followed): an end's f_y returns to 0
+  under a held indenter, and the arch goes on on one foot (``_lift``);
+* lifted -> on the substrate (``touch_down``): the lifted tip comes down again,
+  and stands (stuck) where it lands.
 
 A transition that repeats one made at the same point is a dead end (no
 geometry's path leads on); the run stops with status -5 (``_transition_cycle``).
@@ -111,7 +115,36 @@ class ContactRules:
         if isinstance(prob, HalfArchEndsTouching):
             # the tips stop pushing on each other
             ev.append(Event("separate:right", lambda u, t: u[4], -1))
+        up = getattr(prob, "lifted_end", None)
+        if up is not None:
+            # the lifted tip comes down to the substrate again
+            ev.append(Event(f"touch_down:{up}", lambda u, t, e=up: prob.observe(u)[f"lift_{e}"],
+                            -1))
         return ev
+
+    def _lift(self, prob, u, end, lam_sign):
+        """At an end's lift-off (f_y = 0): (problem, point, tangent) on one foot, the
+        tangent oriented so that the tip rises (``_entering``), with the event
+        recorded; or (None, why not, None) where the model does not go on."""
+        if getattr(prob, "lifted_end", None) is not None:
+            return None, (" Its other end is lifted already: the arch hangs from the held "
+                          "indenter, stress-free, and would swing about it."), None
+        if not getattr(prob, "can_lift", lambda e: False)(end):
+            if getattr(prob, "indenter", None) == "free":
+                return None, (" On its other foot the arch would tip over the free "
+                              "indenter, which holds nothing sideways: no quasi-static "
+                              "path goes on."), None
+            return None, "", None
+        if prob.observe(u)["P"] <= 100 * self.tol * prob.f:
+            # no load (the start of a push, or its end): a foot slipping or free carries
+            # no force off its cone's line, and on one foot at zero force the arch can
+            # turn about the pin as a rigid body, which fixes nothing
+            return None, (" No load is on the arch: on one foot it would turn about the "
+                          "held indenter as a rigid body, stress-free."), None
+        lifted, v = prob.switch_lifted(u, end)
+        t = self._entering(lifted, v, lam_sign)
+        self._event("lift_off", lifted, v, end=end, followed=True)
+        return lifted, v, t
 
     def _tip_lands(self, prob, u):
         """The end whose tip itself meets the substrate (theta_end = pi), if it can
@@ -332,6 +365,10 @@ class ContactRules:
             switch, event = releases[kind]
             prob, u = getattr(prob, switch)(u, end)
             self._event(event, prob, u, end=end)
+            return prob, u, None, False
+        if kind == "touch_down":
+            prob, u = prob.switch_lifted(u, end)
+            self._event("touch_down", prob, u, end=end)
             return prob, u, None, False
         if kind == "unroll":
             if isinstance(prob, HalfArchEndsTouching):

@@ -21,7 +21,7 @@ _EVENT_STYLE = {"stick_to_slip": ("o", "tab:orange"), "slip_to_stick": ("s", "ta
                 "handback_declined": ("d", "0.55"), "end_pressed": ("p", "tab:olive"),
                 "end_released": ("p", "tab:cyan"), "lying_contact": ("H", "tab:olive"),
                 "lying_released": ("H", "tab:cyan"), "max_force": ("_", "k"),
-                "indenter_lift_off": ("v", "tab:purple")}
+                "indenter_lift_off": ("v", "tab:purple"), "touch_down": ("^", "tab:gray")}
 
 
 def _linear_slope(scene):

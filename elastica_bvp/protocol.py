@@ -49,9 +49,9 @@ from .status import TERMINATION_MESSAGES   # status codes, scipy style
 
 # the events of an end's own contact that change its geometry (contact_rules.py), and
 # what the transitions record
-GEOMETRY_SWITCHES = ("unpress", "unlie", "unroll", "substrate_contact")
+GEOMETRY_SWITCHES = ("unpress", "unlie", "unroll", "substrate_contact", "touch_down")
 GEOMETRY_EVENTS = ("end_pressed", "end_released", "lying_contact", "lying_released",
-                   "rolling_contact", "unroll")
+                   "rolling_contact", "unroll", "lift_off", "touch_down")
 
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
 DS_START, DS_MAX = 0.02, 0.15
@@ -168,7 +168,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             if sgn:
                 ev.append(Event(f"slip_to_stick:{end}", lambda u, t, e=end, sgn=sgn:
                                 sgn * self._rate(prob, u, t, f"dx_{e}"), -1))
-            if sup.unilateral:
+            if sup.unilateral and mode != "lifted":
                 ev.append(Event(f"lift_off:{end}", lambda u, t, e=end: obs(u)[f"fy_{e}"], -1))
         ev += self._contact_events(prob)
         for kind in self.contacts:
@@ -366,8 +366,26 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 if kind == "lift_off":
                     if self._at_waypoint(prob, u, target):
                         return prob, u      # the contact force vanishes at the waypoint itself
+                    lifted, v, t_up = self._lift(prob, u, end, d)
+                    if lifted is not None:          # on one foot (held indenter)
+                        if self._transition_cycle(kind, end, lifted, v):
+                            return lifted, v
+                        prob, u = lifted, v
+                        if t_up[-1] * d < 0:
+                            # the tip rises only with the loading undone: on two feet the
+                            # end would pull, on one it would sink; the branches join as
+                            # a fold's two halves do, and the arch jumps
+                            self._event("fold", prob, u, end=end, at="lift-off")
+                            if not self.jumps:
+                                t_keep = t_up
+                                break
+                            prob, u = self._snap(prob, u, t_up, d, cause="fold")
+                            if self.status is not None:
+                                return prob, u
+                        break
                     self._event("lift_off", prob, u, end=end)
                     self.status = 1
+                    self.message = TERMINATION_MESSAGES[1] + v
                     return prob, u
                 if kind == "max_force":
                     self._event("max_force", prob, u, max_force=self.max_force)
@@ -559,13 +577,22 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                                      "the free indenter would have to pull on the arch.")
                     return prob, v, acted
                 if kind == "lift_off":
+                    n_ev = len(self.events)
+                    lifted, w, t_up = self._lift(prob, v, end, st.point.tangent[-1])
+                    if lifted is not None:      # on one foot (held indenter): search on
+                        for e in self.events[n_ev:]:
+                            e["during"] = "snap"
+                        prob, u, t = lifted, w, t_up
+                        switched = True
+                        break
                     # beyond, the end would pull on the substrate: no state on is a landing
                     self._event("lift_off", prob, v, end=end, during="snap")
                     label = self._end_label(prob, end)
                     where = "both ends" if label == "both" else f"the {label} end"
                     self._no_landing(f"The jump from control {lam_star:.6g} reaches fy = 0 "
                                      f"at {where} (dy = {prob.observe(v)['dy']:.6g}) before "
-                                     "any landing: the path on would pull on the substrate.")
+                                     "any landing: the path on would pull on the substrate."
+                                     + w)
                     return prob, v, acted
             if switched:
                 continue
@@ -625,7 +652,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         obs = prob.observe(u)
         for end in prob.ends:
             sup, mode = prob.supports[end], prob.modes[end]
-            if sup.unilateral and obs[f"fy_{end}"] < 0:
+            if sup.unilateral and mode != "lifted" and obs[f"fy_{end}"] < 0:
                 return f"{end} end would pull on the substrate (fy < 0)"
             if sup.has_friction and mode == "stuck" and \
                     abs(obs[f"fx_{end}"]) > sup.mu * obs[f"fy_{end}"] + 100 * self.tol * prob.f:

@@ -63,7 +63,11 @@ def build_model(scene):
         else:
             excluded.append(f"friction events at the {where}: {sup.kind}")
         if sup.unilateral:
-            included.append(f"unilateral contact at the {where}: lift-off at f_y = 0")
+            one_foot = (not half and scene.indenter == "held"
+                        and sup.kind in ("friction", "frictionless"))
+            included.append(f"unilateral contact at the {where}: lift-off at f_y = 0"
+                            + ("; then on one foot, the lifted rod stress-free, until it "
+                               "touches down" if one_foot else ""))
         else:
             excluded.append(f"lift-off at the {where}: a {sup.kind} end holds both ways")
     if scene.protocol == "quasistatic":

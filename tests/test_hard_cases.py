@@ -76,6 +76,12 @@ def test_phi_c_exactly():
     pc = math.degrees(linear.phi_c())
     for mu in (0.0, 0.1):
         r = honest(run(scene(pc, {"support": "friction", "mu": mu}, [0, 0.3])), 1e-8)
+        if r.status == -2:
+            # frictionless, the arch sways and an end lifts off: on one foot its tip
+            # rises only with the indenter going back up, a fold whose jump lands nowhere
+            # on the continued branch (test_lift_off)
+            assert ("fold", "lift-off") in [(e["kind"], e.get("at")) for e in r.events]
+            continue
         assert r.status in (0, 1, 2)
 
 

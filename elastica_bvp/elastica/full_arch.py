@@ -35,6 +35,14 @@ anchor, the contact's abscissa plus the rolled-off length. An end in
 theta = pi in its frame, its q is the end's curvature; one in ``lying_ends`` has
 the rod beside the hinge lying flat on the substrate, and its q is the loaded
 segment's length to where it leaves the substrate (kappa = 0 there).
+
+An end in mode ``lifted`` has left the substrate (``lift_off``; held indenter
+only, see ``can_lift``). It carries no force, so its rod is the stress-free
+arc, turned with the load point's tangent; its q is still the tip's angle. The
+substrate equation z_R = z_L gives way to f_y = 0 there, and the support's
+condition to f_x = 0; dy is measured from the other end, the one on the
+substrate, and ``lift_<end>`` is the lifted tip's height, which returns to 0
+where it touches down.
 """
 from __future__ import annotations
 
@@ -93,7 +101,7 @@ class FullArch(ArchModel):
         fw, fhw = max(f, self.force_scale), max(fh, self.force_scale)   # working scales
         self.scale = np.array([ang, fhw, fw, ang, fhw, fw, a] + mids + [self.lam_scale])
         self.residual_scale = np.array([
-            ang, 1.0, a, self.lam_scale, self.horizontal_scale("right"),
+            ang, 1.0, fw if self.lifted_end else a, self.lam_scale, self.horizontal_scale("right"),
             self.horizontal_scale("left"), a if self.indenter == "held" else fh] + mids)
 
     def undeformed(self):
@@ -200,6 +208,33 @@ class FullArch(ArchModel):
             sym = "none"
         return v / np.linalg.norm(v), sym
 
+    # -- a lifted end -------------------------------------------------------------------
+    @property
+    def lifted_end(self):
+        """The end off the substrate, or None."""
+        return next((e for e in ENDS if self.modes.get(e) == "lifted"), None)
+
+    def can_lift(self, end) -> bool:
+        """Whether the end can leave the substrate and the path go on, on one foot.
+
+        Only under a held indenter: it holds the load point in x, so the arch on
+        one foot keeps its balance. A free indenter pushes down only, and an arch
+        on one foot would tip over it: no quasi-static path goes on there. Only a
+        unilateral end whose tip stands on the substrate (no rolling contact, no
+        spring to hold it), while the other end is down."""
+        return (self.indenter == "held" and self.lifted_end is None
+                and self.supports[end].kind in ("friction", "frictionless")
+                and end not in self.rolling_ends and self.seg[end].free == "theta")
+
+    def switch_lifted(self, u, end):
+        """The same state with this end lifted, or set down again where its tip is
+        (stuck there, or free if frictionless)."""
+        if self.modes[end] != "lifted":
+            return self.with_modes({end: "lifted"}), np.array(u, dtype=float)
+        mode = self.supports[end].initial_mode()
+        return (self.with_modes({end: mode}, {end: self.observe(u)[f"dx_{end}"]}),
+                np.array(u, dtype=float))
+
     # -- rolling ends ------------------------------------------------------------------
     @property
     def rolling(self) -> bool:
@@ -208,6 +243,7 @@ class FullArch(ArchModel):
     def can_roll(self, end) -> bool:
         """As on the half arch: moment-free unilateral ends, shot (not collocated)."""
         return (self.supports[end].kind in ("friction", "frictionless")
+                and self.modes[end] != "lifted"
                 and self.seg[end].free == "theta" and self.method == "shooting")
 
     # -- pressed hinges (half_arch.py) ------------------------------------------------
@@ -413,6 +449,7 @@ class FullArch(ArchModel):
                "dx_right": x_p - R[2] - self.x0 + self._rolled_off("right", u),
                "dx_left": -(x_p + L[2]) - self.x0 + self._rolled_off("left", u),
                "dy": self.z_p0 - R[3], "P": u[2] + u[5], "lam": u[-1], "x_p": x_p,
+               "lift_right": 0.0, "lift_left": 0.0,
                "Q": u[4] - u[1], "amplification": max(amp_R, amp_L)}
         for end, k in (("right", 0), ("left", 3)):
             free_theta = self.seg[end].free == "theta"
@@ -431,6 +468,12 @@ class FullArch(ArchModel):
              "dx_left": -e[6] - dL[2] + (e[3] if self._anchored("left") else 0.0),
              "dy": -dR[3],
              "P": e[2] + e[5], "lam": e[-1], "x_p": e[6], "Q": e[4] - e[1]}
+        up = self.lifted_end
+        if up is not None:      # the load point's height is the standing end's measure
+            (zu, gu), (zd, gd) = (((R[3], dR[3]), (L[3], dL[3])) if up == "right"
+                                  else ((L[3], dL[3]), (R[3], dR[3])))
+            obs["dy"], g["dy"] = self.z_p0 - zd, -gd
+            obs[f"lift_{up}"], g[f"lift_{up}"] = zd - zu, gd - gu
         for i, (value, grad) in enumerate(match_R + match_L):   # the cuts' matching
             obs[f"cut_{i}"], g[f"cut_{i}"] = value, grad
         return obs, g
@@ -440,9 +483,13 @@ class FullArch(ArchModel):
             ind = (obs["x_p"] - self.x_p0, g["x_p"])
         else:
             ind = (-obs["Q"], -g["Q"])
+        up = self.lifted_end
+        # both ends on the substrate; or the lifted one carries no vertical force
+        ground = ((obs["z_R"] - obs["z_L"], g["z_R"] - g["z_L"]) if up is None
+                  else (obs[f"fy_{up}"], g[f"fy_{up}"]))
         return [(obs["theta_R0"] + obs["theta_L0"], g["theta_R0"] + g["theta_L0"]),
                 (obs["kappa_R0"] - obs["kappa_L0"], g["kappa_R0"] - g["kappa_L0"]),
-                (obs["z_R"] - obs["z_L"], g["z_R"] - g["z_L"]),
+                ground,
                 self.control_equation(obs, g),
                 self.end_condition("right", obs, g), self.end_condition("left", obs, g), ind
                 ] + [(obs[f"cut_{i}"], g[f"cut_{i}"]) for i in range(4 * (self.pieces - 1))]
@@ -482,7 +529,7 @@ class FullArch(ArchModel):
                 sig, tht, xt, zt = tail(self.phi, self.seg[end].length - s[-1], n)
                 s, th = np.concatenate([s, s[-1] + sig]), np.concatenate([th, tht])
                 x, z = np.concatenate([x, xt]), np.concatenate([z, zt])
-            out[end] = (s, th, sign * (x_end + x), z)
+            out[end] = (s, th, sign * (x_end + x), z + obs[f"lift_{end}"])
         return out
 
     def energy(self, u, n: int = 401) -> float:
@@ -524,6 +571,9 @@ class FullArch(ArchModel):
                 keep = np.ones(len(s), dtype=bool)
                 gz = rolled_substrate_gap(s, z, self.seg[end].length,
                                           float(u[0 if end == "right" else 3]))
+            elif self.modes[end] == "lifted":  # its tip's height is the touch-down's
+                keep = s < self.seg[end].length             # margin (lift_<end>)
+                gz = substrate_gap(s, z, self.seg[end].length, th[-1])[keep]
             else:
                 keep = np.ones(len(s), dtype=bool)
                 gz = substrate_gap(s, z, self.seg[end].length, th[-1])

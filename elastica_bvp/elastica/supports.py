@@ -11,6 +11,7 @@ mode            condition                    used by
 ``slip_in``     ``f_x - mu f_y = 0``         friction ends sliding inward
 ``spring``      ``f_x + k dx = 0``           spring ends (paper Eq. 19)
 ``free``        ``f_x = 0``                  frictionless ends
+``lifted``      ``f_x = 0``, ``f_y = 0``     an end off the substrate (full_arch.py)
 ==============  ===========================  ==================================
 
 Amontons-Coulomb, quasi-static (these rules define the answers):
@@ -63,7 +64,7 @@ class Support:
             return obs["fx"] - self.mu * obs["fy"], grad["fx"] - self.mu * grad["fy"]
         if mode == "spring":
             return obs["fx"] + self.k * obs["dx"], grad["fx"] + self.k * grad["dx"]
-        if mode == "free":
+        if mode in ("free", "lifted"):
             return obs["fx"], grad["fx"]
         raise ValueError(f"unknown mode {mode!r}")
 

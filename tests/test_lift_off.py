@@ -1,0 +1,184 @@
+"""An end that lifts off under a held indenter: the arch on one foot (full_arch.py).
+
+A held indenter pins the load point, so an arch whose far end's contact force
+returns to zero can stand on its other foot: the lifted rod carries no force and
+keeps its natural shape, turned with the load point's tangent. The checks are
+independent of the shooting equations that found the states:
+
+* statics: the lifted rod is a circular arc of curvature phi (no force, no
+  moment); the loaded rod has no moment at the foot and none at the load point,
+  so the foot's force lies along the chord from the foot to the load point;
+* virtual work along the one-foot branch, with the energy from the shapes;
+* the fold: on two feet the end would pull on the substrate as the push goes on,
+  and on one its tip rises only with the push undone;
+* the discrete chain, which knows no such rule: it lifts the same end and its
+  force falls away (the jump).
+"""
+
+import numpy as np
+import pytest
+
+from elastica_bvp import run
+from elastica_bvp.numerics.continuation import Continuation, tangent
+
+from test_folding import _virtual_work_gap
+
+TOL = 1e-8
+# deep, off-centre (the load nearer the right end), low friction, held: the far
+# (left) end's contact force returns to zero at dy ~ 0.041, P ~ 1.6
+LIFT = {"arch": {"phi_deg": 150.0}, "ends": {"support": "friction", "mu": 0.15},
+        "load": {"path": [0.0, 0.1], "offset": 0.4, "indenter": "held"},
+        "solver": {"tol": TOL}}
+
+
+@pytest.fixture(scope="module")
+def lifted():
+    return run(LIFT)
+
+
+def _rate(p, v, t, name):
+    return float(p.gradient(v, name) @ (t * p.scale))
+
+
+def _one_foot_branch(r, end="left", steps=6):
+    """The states of the one-foot branch from the lift-off, the tip rising: found
+    here by a continuation of their own, oriented by the tip's height."""
+    prob, u = r._states[-1]                     # the lift-off point, on two feet
+    up, v = prob.switch_lifted(u, end)
+    e = np.zeros(len(v))
+    e[-1] = 1.0
+    t = tangent(up, v, e / up.scale)
+    if _rate(up, v, t, f"lift_{end}") < 0:
+        t = -t
+    eng = Continuation(up, v, t * up.scale, tol=TOL, ds=0.02, ds_min=1e-10, ds_max=0.05)
+    out = []
+    for _ in range(steps):
+        out.append(eng.step().point.u)
+    return up, out
+
+
+def test_the_lift_off_is_a_fold_and_the_arch_jumps(lifted):
+    r = lifted
+    kinds = [(e["kind"], e.get("end"), e.get("at")) for e in r.events]
+    assert ("lift_off", "left", None) in kinds and ("fold", "left", "lift-off") in kinds
+    lift = next(e for e in r.events if e["kind"] == "lift_off")
+    assert lift["followed"] and lift["fy"] == pytest.approx(0.0, abs=100 * TOL * lift["P"])
+    assert max(r.points["residual"]) <= TOL
+    # the models' own tangents at the lift-off point: on two feet, going on, the left
+    # end would pull (its f_y falls below 0); on one foot its tip rises only as dy falls
+    prob, u = r._states[-1]
+    e = np.zeros(len(u))
+    e[-1] = 1.0
+    t2 = tangent(prob, u, e / prob.scale)
+    assert t2[-1] > 0 and _rate(prob, u, t2, "fy_left") < 0
+    up, v = prob.switch_lifted(u, "left")
+    t1 = tangent(up, v, e / up.scale)
+    assert _rate(up, v, t1, "lift_left") * t1[-1] < 0
+    # the jump's search went along the one-foot branch, whose force falls to zero
+    # before any landing: the arch would hang from the indenter and swing about it
+    assert r.status == -2 and "hangs from the held indenter" in r.message
+    search = r.unstable[-1].rows
+    assert all(row["state_left"] == "lifted" for row in search)
+    assert search[-1]["P"] == pytest.approx(0.0, abs=100 * TOL * lift["P"])
+
+
+def test_on_one_foot_the_arch_is_in_balance(lifted):
+    up, states = _one_foot_branch(lifted)
+    phi = up.phi
+    heights = []
+    for v in states:
+        o = up.observe(v)
+        assert up.verified_residual(v) <= TOL
+        assert o["fx_left"] == 0.0 or abs(o["fx_left"]) <= TOL * up.fh
+        seg = up._segments(v, 401, 1e-12)
+        # the lifted rod (from the load point to the tip): a circle of radius 1/phi,
+        # from the circumradius of sampled triples
+        _, _, x, y = seg["left"]
+        p = np.stack([x, y], axis=1)[::20]
+        a, b, c = p[:-2], p[1:-1], p[2:]
+        ab, bc, ca = (np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1),
+                      np.linalg.norm(a - c, axis=1))
+        cross = np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
+        np.testing.assert_allclose(2 * cross / (ab * bc * ca), phi, rtol=1e-6)
+        # its tip is above the substrate, by the height the model reports
+        assert y[-1] == pytest.approx(o["lift_left"], abs=1e-9) and y[-1] > 0
+        assert np.min(y) > -1e-12
+        heights.append(y[-1])
+        # the loaded rod: the foot's force along the chord to the load point
+        _, _, xr, yr = seg["right"]
+        chord = np.array([xr[0] - xr[-1], yr[0] - yr[-1]])      # foot -> load point
+        # on the rod at the foot; f_x is outward, which is +x at the right end
+        f = np.array([o["fx_right"], o["fy_right"]])
+        assert abs(chord[0] * f[1] - chord[1] * f[0]) <= 1e-7 * np.linalg.norm(chord) * \
+            np.linalg.norm(f)
+        assert _virtual_work_gap(up, v) < 1e-6
+    assert np.all(np.diff(heights) > 0)       # the tip rises along the branch
+
+
+def test_the_chain_lifts_the_same_end_and_its_force_falls_away():
+    """The chain (N = 41) takes over at the dead end: the same (left) end is off
+    the substrate on its first rows, and its force falls to below a half of the
+    exact lift-off force within 0.06 of dy (the jump, at the chain's loading
+    speed)."""
+    r = run(dict(LIFT, load=dict(LIFT["load"], path=[0.0, 0.12]),
+                 solver={"tol": 1e-6, "dead_end": "chain"}))
+    assert r.status == 0 and r.solver["exact_status"] == -2
+    off = next(e for e in r.events if e["kind"] == "handoff")
+    rows = [row for row in r.points.rows if row["model"] == "chain"]
+    assert rows[0]["dy"] == pytest.approx(off["dy"], abs=1e-9)
+    early = [row for row in rows if row["dy"] <= off["dy"] + 0.06]
+    assert any(row["state_left"] == "lifted" for row in early)
+    assert all(row["state_right"] != "lifted" for row in early)
+    assert min(row["P"] for row in early) < 0.5 * off["P"]
+
+
+def test_under_a_free_indenter_the_lift_off_ends_the_run():
+    """Free indenter (no horizontal hold): at the lift-off the lifting end carries no
+    force and the indenter none sideways, so the foot's force is vertical, and the
+    moments balance only with the load point straight above the foot. It is (to
+    rounding, from the two-foot shapes): the lift-off comes where the load point
+    passes over the foot. On one foot the arch is then an inverted pendulum under a
+    push that cannot hold it sideways; it tips, and the run ends there."""
+    r = run(dict(LIFT, load=dict(LIFT["load"], indenter="free", offset=0.385),
+                 arch={"phi_deg": 145.9}, ends={"support": "friction", "mu": 0.5}))
+    assert r.status == 1 and "tip over the free indenter" in r.message
+    prob, u = r._states[-1]
+    o = prob.observe(u)
+    end = r.events[-1]["end"]
+    foot = "right" if end == "left" else "left"
+    assert o[f"fy_{end}"] == pytest.approx(0.0, abs=100 * TOL * o["P"])
+    seg = prob._segments(u, 101)
+    x_foot, x_load = seg[foot][2][-1], seg[foot][2][0]
+    assert x_load == pytest.approx(o["x_p"], abs=1e-12)
+    assert abs(x_load - x_foot) <= 1e-6 * prob.a
+
+
+def test_the_lifted_tip_touches_down_where_it_lifted():
+    """Frictionless ends, held indenter, 140 deg: the arch sways, and the right end
+    lifts off at dy ~ 0.046 (a fold, as above). Started on its one-foot branch
+    below the lift-off and pushed on (that branch is the fold's unstable half;
+    without friction modes the driver walks it, which is all the test needs), the
+    tip comes down again (``touch_down``) and stands there. The touch-down, located
+    where the tip's height vanishes on one foot, is the lift-off point, located
+    where the end's force vanished on two feet: the two geometries meet there. On
+    two feet the end lifts again at once, and the arch jumps, as in the run."""
+    from elastica_bvp.protocol import Driver
+    r = run({"arch": {"phi_deg": 140.0}, "ends": {"support": "frictionless"},
+             "load": {"path": [0.0, 0.1]}, "solver": {"tol": TOL}})
+    lift = next(e for e in r.events if e["kind"] == "lift_off")
+    assert lift["end"] == "right" and ("fold", "lift-off") in [(e["kind"], e.get("at"))
+                                                               for e in r.events]
+    up, states = _one_foot_branch(r, "right", steps=3)
+    v = states[2]
+    dy1 = up.observe(v)["dy"]
+    assert dy1 < lift["dy"] - 1e-3
+    drv = Driver(up, [dy1, lift["dy"] + 0.005], TOL).run(start=(up, v))
+    kinds = [(e["kind"], e.get("end")) for e in drv.events]
+    assert kinds[:3] == [("touch_down", "right"), ("lift_off", "right"), ("fold", "right")]
+    down = drv.events[0]
+    assert down["dy"] == pytest.approx(lift["dy"], abs=10 * TOL)
+    assert down["P"] == pytest.approx(lift["P"], rel=10 * TOL)
+    assert down["dx"] == pytest.approx(lift["dx"], abs=10 * TOL)
+    rows = [row for row in drv.points if row["dy"] < down["dy"] - 1e-9]
+    assert rows and all(row["state_right"] == "lifted" for row in rows)
+    assert max(row["residual"] for row in drv.points) <= TOL
