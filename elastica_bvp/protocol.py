@@ -117,6 +117,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
             for geometry in ("pressed", "lying"):     # a hinge held on the substrate
                 if src in self._ends_in(prob, geometry):
                     row[f"state_{end}"] = geometry
+            if prob.modes[src] == "lifted":             # one foot: the tip's height
+                row[f"lift_{end}"] = obs[f"lift_{end}"]
         row["state"] = row["state_right"]
         for key in ("s_contact", "s_contact_left", "s_contact_right", "N_tips", "N_contact"):
             if key in obs:          # only where the geometry has them (rolling, touching)
@@ -472,6 +474,7 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         before = prob.observe(u)
         lam_star = before["lam"] if lam_star is None else lam_star
         self.unstable.append([])
+        self._record(prob, u, branch="unstable")    # the branch from where the snap starts
         length = 0.0
         switched_at = set()     # (modes, point) of every mode switch on the way
         rejected = []           # the crossings of the control that were no landing

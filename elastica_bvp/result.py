@@ -7,7 +7,8 @@ defect on the mesh); collocation rows add ``mesh_rms`` (solve_bvp's largest
 relative rms residual on the mesh) and ``nodes``. ``stiffness`` is dP/d dy along
 the path, from the continuation's tangent (+-inf where the path is vertical in
 dy; absent on chain rows); at the start, the slope of the path that leaves it (the
-linear theory's K). Chain rows
+linear theory's K). ``lift_<end>``, on the rows where that end is off the
+substrate (a held indenter's one-foot states), is its tip's height. Chain rows
 (``model = "chain"``) carry the out-of-balance force relative to the force
 scale as ``residual``, the kinetic energy ``ke``, and ``settled`` at waypoints.
 """
@@ -28,7 +29,8 @@ COLUMNS = ("dy", "P", "fx", "fy", "dx", "fx_over_fy", "state", "theta_end", "Q",
            "fx_left", "fy_left", "dx_left", "state_left",
            "fx_right", "fy_right", "dx_right", "state_right",
            "stiffness", "model", "residual", "method", "newton_iters", "mesh_rms", "nodes", "landing",
-           "ke", "settled", "s_contact", "s_contact_left", "s_contact_right", "N_tips")
+           "ke", "settled", "s_contact", "s_contact_left", "s_contact_right", "N_tips",
+           "lift_left", "lift_right")
 
 
 class Points:

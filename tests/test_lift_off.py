@@ -79,6 +79,10 @@ def test_the_lift_off_is_a_fold_and_the_arch_jumps(lifted):
     assert r.status == -2 and "hangs from the held indenter" in r.message
     search = r.unstable[-1].rows
     assert all(row["state_left"] == "lifted" for row in search)
+    # the tip's height, in the rows, rises from the substrate along the search
+    lifts = [row["lift_left"] for row in search]
+    assert lifts[0] == pytest.approx(0.0, abs=TOL)         # the search starts at the lift-off
+    assert all(b > a for a, b in zip(lifts, lifts[1:]))
     assert search[-1]["P"] == pytest.approx(0.0, abs=100 * TOL * lift["P"])
 
 
