@@ -134,7 +134,8 @@ class ContactRules:
                 return None, (" On its other foot the arch would tip over the free "
                               "indenter, which holds nothing sideways: no quasi-static "
                               "path goes on."), None
-            return None, "", None
+            return None, (" The model does not follow a spring end, or one in rolling "
+                          "contact, off the substrate."), None
         if prob.observe(u)["P"] <= 100 * self.tol * prob.f:
             # no load (the start of a push, or its end): a foot slipping or free carries
             # no force off its cone's line, and on one foot at zero force the arch can
