@@ -155,7 +155,13 @@ def cmd_run(args) -> int:
                 if e["kind"] == "method_switch":       # to what, and in how many pieces
                     to = f" to {e['to']}" + (f" ({e['pieces']} pieces per end)"
                                              if "pieces" in e else "")
-                print(f"  {e['kind']}{end}{to} at dy = {e['dy']:.8g}, P = {e['P']:.8g}{tag}")
+                # where a fold is (a contact's), and the events met on a snap's search,
+                # which lie off the path (its unstable branch)
+                note = "".join(f" ({x})" for x in (
+                    f"at the {e['at']}" if e.get("at") else "",
+                    "on the snap's search" if e.get("during") == "snap" else "") if x)
+                print(f"  {e['kind']}{end}{to} at dy = {e['dy']:.8g}, P = {e['P']:.8g}"
+                      f"{note}{tag}")
         print(f"  wrote {out}/: points.csv events.json summary.json"
               + ("" if args.no_figures else " force.png shapes.png"))
     return 0 if result.success else 1

@@ -212,3 +212,20 @@ def test_max_force_bounds_a_push_toward_the_substrate():
     assert c.status == 4 and c.events[-1]["kind"] == "max_force"
     assert 15.0 <= c.points.rows[-1]["P"] < 15.5
     assert max(c.points["P"][:-1]) < 15.0
+
+
+def test_a_fold_at_a_lift_off_and_its_search_s_events_are_marked(tmp_path):
+    """Held indenter, 150 deg, e/R = 0.4, mu = 0.15 (test_lift_off): the far end lifts
+    off, a fold, and the snap's search on one foot ends where the other end's force
+    is gone too (-2). The CLI marks where the fold is and which events lie on the
+    search, off the path; the run's exit status says it did not complete."""
+    scene = tmp_path / "s.toml"
+    scene.write_text('[arch]\nphi_deg = 150\n[ends]\nsupport = "friction"\nmu = 0.15\n'
+                     '[load]\npath = [0.0, 0.1]\noffset = 0.4\nindenter = "held"\n')
+    p = cli("run", str(scene), "--out", str(tmp_path / "out"), "--no-figures")
+    assert p.returncode == 1 and "(status -2)" in p.stdout, p.stderr
+    lines = [ln.strip() for ln in p.stdout.splitlines()]
+    fold = [ln for ln in lines if ln.startswith("fold (left)")]
+    assert len(fold) == 1 and fold[0].endswith("(at the lift-off)")
+    lifts = [ln for ln in lines if ln.startswith("lift_off")]
+    assert [ln.endswith("(on the snap's search)") for ln in lifts] == [False, True]
