@@ -218,7 +218,7 @@ def test_a_fold_at_a_lift_off_and_its_search_s_events_are_marked(tmp_path):
     """Held indenter, 150 deg, e/R = 0.4, mu = 0.15 (test_lift_off): the far end lifts
     off, a fold, and the snap's search on one foot ends where the other end's force
     is gone too (-2). The CLI marks where the fold is and which events lie on the
-    search, off the path; the run's exit status says it did not complete."""
+    search, off the path; the exit status is 1, as for every negative status."""
     scene = tmp_path / "s.toml"
     scene.write_text('[arch]\nphi_deg = 150\n[ends]\nsupport = "friction"\nmu = 0.15\n'
                      '[load]\npath = [0.0, 0.1]\noffset = 0.4\nindenter = "held"\n')
