@@ -14,6 +14,7 @@ independent of the shooting equations that found the states:
 * the discrete chain, which knows no such rule: it lifts the same end and its
   force falls away (the jump).
 """
+import pathlib
 
 import numpy as np
 import pytest
@@ -119,15 +120,26 @@ def test_on_one_foot_the_arch_is_in_balance(lifted):
     assert np.all(np.diff(heights) > 0)       # the tip rises along the branch
 
 
+EXAMPLE = pathlib.Path(__file__).resolve().parents[1] / "examples" / "held_lift_off_fold.toml"
+
+
 def test_the_chain_lifts_the_same_end_and_its_force_falls_away():
-    """The chain (N = 41) takes over at the dead end: the same (left) end is off
-    the substrate on its first rows, and its force falls to below a half of the
-    exact lift-off force within 0.06 of dy (the jump, at the chain's loading
-    speed)."""
-    r = run(dict(LIFT, load=dict(LIFT["load"], path=[0.0, 0.12]),
-                 solver={"tol": 1e-6, "dead_end": "chain"}))
+    """examples/held_lift_off_fold.toml: this scene with solver.dead_end = "chain".
+    The chain (N = 41) takes over at the dead end. Its far (left) end lifts too,
+    later (dy ~ 0.053: at the hand-off its contact force is still 0.8 % of P,
+    the chain's error), and its force then falls to below a half of the exact
+    lift-off force within 0.06 of dy, while the near end stays down: the jump, in
+    slow motion at the chain's loading speed."""
+    import tomllib
+    sc = tomllib.loads(EXAMPLE.read_text())
+    assert {k: sc[k] for k in ("arch", "ends")} == {k: LIFT[k] for k in ("arch", "ends")}
+    assert {k: sc["load"][k] for k in ("offset", "indenter")} == \
+        {k: LIFT["load"][k] for k in ("offset", "indenter")}
+    r = run(sc)
     assert r.status == 0 and r.solver["exact_status"] == -2
     off = next(e for e in r.events if e["kind"] == "handoff")
+    lift = next(e for e in r.events if e["kind"] == "lift_off")
+    assert off["dy"] == pytest.approx(lift["dy"], abs=1e-12)
     rows = [row for row in r.points.rows if row["model"] == "chain"]
     assert rows[0]["dy"] == pytest.approx(off["dy"], abs=1e-9)
     early = [row for row in rows if row["dy"] <= off["dy"] + 0.06]
