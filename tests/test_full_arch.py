@@ -135,6 +135,32 @@ def test_the_near_end_slips_first_only_at_the_chains_loading_rate():
     assert -row["fx_right"] / row["fy_right"] == pytest.approx(at_01, abs=0.005)
 
 
+def test_the_chain_with_a_held_indenter_has_the_far_end_first_and_one_snap():
+    """The paper's own method on the paper's scene (Phi = 110, mu = 0.4, e/R = 0.077):
+    the discrete chain (N = 51) with the load node displaced, its x held, at the
+    default loading speed. Like the exact elastica, and unlike the paper's Fig. 5d,
+    the far (left) end reaches mu first, and there is one snap, in which both ends
+    slip. The chain's friction limit and snap onset are within 0.01 of dy of the
+    exact ones (its error at N = 51, and the loading going on during the jump)."""
+    base = {"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+            "load": {"path": [0, 0.4], "offset": 0.077, "indenter": "held"}}
+    exact = run(dict(base, solver={"tol": TOL}))
+    chain = run(dict(base, solver={"model": "chain"}, chain={"nodes": 51}))
+    assert exact.status == 0 and chain.status == 0, (exact.message, chain.message)
+    for r in (exact, chain):
+        first = [e for e in r.events if e["kind"] == "stick_to_slip" and e["dy"] > 0.01][0]
+        snaps = [e for e in r.events if e["kind"] == "snap"]
+        assert first["end"] == "left"
+        assert len(snaps) == 1 and sorted(snaps[0]["ends_slipping"]) == ["left", "right"]
+        assert snaps[0]["force_drop"] > 0.5 * snaps[0]["P_before"]
+    e_first, c_first = ([e for e in r.events if e["kind"] == "stick_to_slip" and e["dy"] > 0.01][0]
+                        for r in (exact, chain))
+    assert c_first["dy"] == pytest.approx(e_first["dy"], abs=0.01)
+    e_snap, c_snap = ([e for e in r.events if e["kind"] == "snap"][0] for r in (exact, chain))
+    assert c_snap["dy_snap"] == pytest.approx(e_snap["dy_snap"], abs=0.01)
+    assert c_snap["P_before"] == pytest.approx(e_snap["P_before"], rel=0.03)
+
+
 @pytest.mark.parametrize("offset,snaps_expected", [(0.11, 1), (0.128, 2)])
 def test_off_centre_snap_splits_in_two_beyond_a_threshold(offset, snaps_expected):
     """Phi = 110, mu = 0.4. At e/R = 0.11 the far end's unstable slip drags the
