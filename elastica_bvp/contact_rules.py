@@ -129,6 +129,14 @@ class ContactRules:
         if getattr(prob, "lifted_end", None) is not None:
             return None, (" Its other end is lifted already: the arch hangs from the held "
                           "indenter, stress-free, and would swing about it."), None
+        if prob.observe(u)["P"] <= 100 * self.tol * prob.f:
+            # no load (the start of a push, or its end, or both ends of a symmetric
+            # arch at once): a foot slipping or free carries no force off its cone's
+            # line, and at zero force the arch can turn about the indenter as a rigid
+            # body, which fixes nothing
+            return None, (" There is no load on the arch (P = 0): nothing holds it on "
+                          "the substrate, and it could turn about the indenter as a rigid "
+                          "body, stress-free."), None
         if not getattr(prob, "can_lift", lambda e: False)(end):
             if getattr(prob, "indenter", None) == "free":
                 return None, (" On its other foot the arch would tip over the free "
@@ -136,12 +144,6 @@ class ContactRules:
                               "path goes on."), None
             return None, (" The model does not follow a spring end, or one in rolling "
                           "contact, off the substrate."), None
-        if prob.observe(u)["P"] <= 100 * self.tol * prob.f:
-            # no load (the start of a push, or its end): a foot slipping or free carries
-            # no force off its cone's line, and on one foot at zero force the arch can
-            # turn about the pin as a rigid body, which fixes nothing
-            return None, (" No load is on the arch: on one foot it would turn about the "
-                          "held indenter as a rigid body, stress-free."), None
         lifted, v = prob.switch_lifted(u, end)
         t = self._entering(lifted, v, lam_sign)
         self._event("lift_off", lifted, v, end=end, followed=True)
