@@ -63,10 +63,13 @@ def build_model(scene):
         else:
             excluded.append(f"friction events at the {where}: {sup.kind}")
         if sup.unilateral:
-            one_foot = (not half and scene.indenter == "held"
-                        and sup.kind in ("friction", "frictionless"))
+            # one foot (FullArch.can_lift): the full arch only, which a symmetric run
+            # reaches at a sidesway branch point unless it stays symmetric
+            one_foot = (scene.indenter == "held" and sup.kind in ("friction", "frictionless")
+                        and not (half and scene.follow == "symmetric"))
             included.append(f"unilateral contact at the {where}: lift-off at f_y = 0"
-                            + ("; then on one foot, the lifted rod stress-free, until it "
+                            + (("; past a sidesway, one end at a time" if half else "")
+                               + "; then on one foot, the lifted rod stress-free, until it "
                                "touches down" if one_foot else ""))
         else:
             excluded.append(f"lift-off at the {where}: a {sup.kind} end holds both ways")

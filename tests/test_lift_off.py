@@ -78,6 +78,8 @@ def test_the_lift_off_is_a_fold_and_the_arch_jumps(lifted):
     # the jump's search went along the one-foot branch, whose force falls to zero
     # before any landing: the arch would hang from the indenter and swing about it
     assert r.status == -2 and "hangs from the held indenter" in r.message
+    # the run says it included the rule (runner.py's effects)
+    assert sum("then on one foot" in x for x in r.effects["included"]) == 2
     search = r.unstable[-1].rows
     assert all(row["state_left"] == "lifted" for row in search)
     # the tip's height, in the rows, rises from the substrate along the search
@@ -158,6 +160,7 @@ def test_under_a_free_indenter_the_lift_off_ends_the_run():
     r = run(dict(LIFT, load=dict(LIFT["load"], indenter="free", offset=0.385),
                  arch={"phi_deg": 145.9}, ends={"support": "friction", "mu": 0.5}))
     assert r.status == 1 and "tip over the free indenter" in r.message
+    assert not any("on one foot" in x for x in r.effects["included"])
     prob, u = r._states[-1]
     o = prob.observe(u)
     end = r.events[-1]["end"]
