@@ -165,20 +165,29 @@ def shapes_figure(result, count: int = 6):
     dy = result.points["dy"]
     targets = np.linspace(0.0, float(np.nanmax(dy)), count)
     cmap = plt.get_cmap("viridis")
+    # after a dead end handed to the chain (solver.dead_end), some shapes are the chain's
+    handed = result.scene.model != "chain" and any(
+        row.get("model") == "chain" for row in result.points.rows)
     for i, (x, y) in enumerate(result.shapes(targets)):
         j = int(np.argmin(np.abs(dy - targets[i])))
         row = result.points.rows[j]
         c = cmap(i / max(count - 1, 1))
         states = row["state"] if row["state_left"] == row["state_right"] else \
             f"{row['state_left']}/{row['state_right']}"
-        ax.plot(x, y, color=c, lw=1.6, label=rf"$\Delta_y/L$ = {max(dy[j], 0.0):.3g} ({states})")
+        if handed and row.get("model") == "chain":
+            states += ", chain"
+        # a start at dy = 1e-16 (rounding) is the stress-free arch: say 0
+        at = dy[j] if abs(dy[j]) > 1e-12 else 0.0
+        ax.plot(x, y, color=c, lw=1.6, label=rf"$\Delta_y/L$ = {at:.3g} ({states})")
         ax.plot([row["x_p"]], [result.scene.height - dy[j]], "v", color=c, ms=5)
     ax.axhline(0.0, color="k", lw=2)
     ax.set_aspect("equal")
     ax.set_xlabel("x / L")
     ax.set_ylabel("y / L")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
-    ax.set_title(f"shapes ({_model_label(result)}); ▼ the indented point", fontsize=10)
+    model = (f"exact elastica; discrete chain, N = {result.scene.chain['nodes']}, after the "
+             "dead end" if handed else _model_label(result))
+    ax.set_title(f"shapes ({model}); ▼ the indented point", fontsize=10)
     return fig
 
 

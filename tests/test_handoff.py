@@ -134,6 +134,15 @@ def test_the_shapes_and_figures_of_a_handed_run(handed, tmp_path):
     assert len(x0) > 51          # an exact state, sampled
     out = write_outputs(handed, tmp_path / "out")
     assert (out / "force.png").stat().st_size > 0
+    # the shapes figure says which shapes are the chain's: those at rows of the chain
+    from elastica_bvp.plots import shapes_figure
+    ax = shapes_figure(handed).axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    dy_h = next(e["dy"] for e in handed.events if e["kind"] == "handoff")
+    at = [float(t.split("= ")[1].split(" ")[0]) for t in labels]
+    assert at[0] == 0.0 and labels[0].startswith(r"$\Delta_y/L$ = 0 (")
+    assert [t.endswith(", chain)") for t in labels] == [a > dy_h for a in at]
+    assert "discrete chain" in ax.get_title() and "exact elastica" in ax.get_title()
 
 
 def test_a_hand_off_without_balance_says_so(monkeypatch):
