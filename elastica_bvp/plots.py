@@ -160,22 +160,55 @@ def force_figure(result):
     return fig
 
 
+def _legs(result):
+    """Each row's leg of the loading path: k for the leg that runs to waypoint k. A leg
+    ends at the first row on its waypoint (the protocol lands on waypoints exactly;
+    a snap-back in dy within a leg does not end it)."""
+    path = list(result.scene.path)
+    ctrl = result.points["P" if result.scene.control == "force" else "dy"]
+    legs, k = [], 1
+    for c in ctrl:
+        legs.append(k)
+        if k < len(path) - 1 and abs(c - path[k]) <= 1e-9 * max(1.0, abs(path[k])):
+            k += 1
+    return legs
+
+
+def shape_rows(result, count: int = 6):
+    """The rows whose shapes the figure draws: ``count`` of them, evenly spaced along
+    the path's travel in dy (so that a push and its release each get their share,
+    in the order they were run), each the row nearest its place. A path that comes
+    back to where it started leaves out its last shape, the first one again."""
+    dy = result.points["dy"]
+    travel = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(dy)))])
+    path = result.scene.path
+    closed = len(path) > 2 and abs(path[-1] - path[0]) <= 1e-12 * max(1.0, abs(path[1]))
+    places = np.linspace(0.0, travel[-1], count + 1)[:-1] if closed else \
+        np.linspace(0.0, travel[-1], count)
+    return [int(np.argmin(np.abs(travel - t))) for t in places]
+
+
 def shapes_figure(result, count: int = 6):
     fig, ax = plt.subplots(figsize=(8.4, 3.8), constrained_layout=True)
     dy = result.points["dy"]
-    targets = np.linspace(0.0, float(np.nanmax(dy)), count)
     cmap = plt.get_cmap("viridis")
     # after a dead end handed to the chain (solver.dead_end), some shapes are the chain's
     handed = result.scene.model != "chain" and any(
         row.get("model") == "chain" for row in result.points.rows)
-    for i, (x, y) in enumerate(result.shapes(targets)):
-        j = int(np.argmin(np.abs(dy - targets[i])))
+    path, legs = list(result.scene.path), _legs(result)
+    reverses = any((b - a) * (c - b) < 0 for a, b, c in zip(path, path[1:], path[2:]))
+    rows = shape_rows(result, count)
+    for i, j in enumerate(rows):
+        x, y = result.shape_of_row(j)
         row = result.points.rows[j]
-        c = cmap(i / max(count - 1, 1))
+        c = cmap(i / max(len(rows) - 1, 1))
         states = row["state"] if row["state_left"] == row["state_right"] else \
             f"{row['state_left']}/{row['state_right']}"
         if handed and row.get("model") == "chain":
             states += ", chain"
+        if reverses:
+            k = legs[j]
+            states += ", push" if path[k] > path[k - 1] else ", release"
         # a start at dy = 1e-16 (rounding) is the stress-free arch: say 0
         at = dy[j] if abs(dy[j]) > 1e-12 else 0.0
         ax.plot(x, y, color=c, lw=1.6, label=rf"$\Delta_y/L$ = {at:.3g} ({states})")

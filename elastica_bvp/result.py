@@ -92,10 +92,15 @@ class Result:
         if dy is None:
             idx = range(len(dys))
         elif np.ndim(dy) == 0:
-            return self._shape_fn(self._states[int(np.argmin(np.abs(dys - dy)))], n)
+            return self.shape_of_row(int(np.argmin(np.abs(dys - dy))), n)
         else:
             idx = [int(np.argmin(np.abs(dys - d))) for d in dy]
-        return [self._shape_fn(self._states[i], n) for i in idx]
+        return [self.shape_of_row(i, n) for i in idx]
+
+    def shape_of_row(self, i: int, n: int = 101):
+        """(x, y) of the full arch at stored point i (row i of ``points``); a chain
+        state gives its nodes."""
+        return self._shape_fn(self._states[i], n)
 
     def energies(self):
         """Bending energy of the arch at every stored point (units B/L)."""

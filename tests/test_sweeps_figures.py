@@ -214,3 +214,28 @@ def test_the_drawn_curve_passes_through_every_point_and_keeps_kinks():
     assert kinks                                   # the re-stick at reversal, the slip in
     assert all(between[i] == 0 for i in kinks)
     assert sum(b > 0 for b in between) > len(rows) // 2    # most intervals are curves
+
+
+def test_the_shapes_of_a_push_and_release_are_drawn_in_path_order():
+    """On a push to 0.2 and back (110 deg, mu = 0.2) the shapes figure samples the
+    path's travel in dy, not dy alone: the rows come in the order they were run,
+    each within a step of its even place along the travel (push: dy = place;
+    release: dy = 0.4 - place), the last shape (the first one again) left out; each
+    label says push or release by the waypoint its row runs to."""
+    from elastica_bvp.plots import shape_rows, shapes_figure
+    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.2},
+             "load": {"path": [0, 0.2, 0]}, "solver": {"tol": 1e-6}})
+    assert r.status == 0
+    dy = r.points["dy"]
+    rows = shape_rows(r, 6)
+    assert rows == sorted(rows) and rows[0] == 0 and len(set(rows)) == 6
+    step = np.abs(np.diff(dy)).max()
+    turn = int(np.argmax(dy))
+    assert dy[turn] == pytest.approx(0.2, abs=1e-12)
+    for k, j in enumerate(rows):
+        place = 0.4 * k / 6           # the fourth, 0.2, is the turn itself: on the push
+        assert dy[j] == pytest.approx(min(place, 0.4 - place), abs=step)
+        assert (j <= turn) == (k <= 3)
+    labels = [t.get_text() for t in shapes_figure(r).axes[0].get_legend().get_texts()]
+    assert [t.endswith(", push)") for t in labels] == [j <= turn for j in rows]
+    assert [t.endswith(", release)") for t in labels] == [j > turn for j in rows]
