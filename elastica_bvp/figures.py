@@ -89,7 +89,7 @@ def fig2b(p, tol, out_dir):
              ("(iii) pinning", 150.0, "tab:red")]
     fig, ax = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
     ins = ax.inset_axes([0.12, 0.52, 0.38, 0.42])
-    runs = {}
+    runs, top = {}, 0.0
     for name, phi_deg, c in cases:
         h = (1 - math.cos(math.radians(phi_deg))) / math.radians(phi_deg)
         r = run(_scene(phi_deg, [0, float(p.get("dy_max_frac", 0.85)) * h], tol,
@@ -98,13 +98,17 @@ def fig2b(p, tol, out_dir):
         _curve(ax, r, color=c, lw=1.8, label=f"{name}, Φ = {phi_deg:g}°"
                + ("" if r.status == 0 else f" (stops: {r.events[-1]['kind']})"))
         phi = math.radians(phi_deg)
-        small = r.points["dy"] < 0.05
-        ins.plot(r.points["dy"][small], r.points["P"][small] / phi**2, color=c, lw=1.5)
+        # the drawn curve (plots.force_curve) up to its first point past the inset's
+        # edge, which clips it there: the computed points alone stop short of it
+        x, y = force_curve(r)
+        k = int(np.searchsorted(x, 0.05)) + 1
+        ins.plot(x[:k], y[:k] / phi**2, color=c, lw=1.5)
         K = {"unfolding": linear.K_plus(phi, mu), "folding": linear.K_minus(phi, mu),
              "pinning": linear.K_pin(phi)}[linear.phase(phi, mu)]
         ins.plot([0, 0.05], [0, float(K) * 0.05 / phi**2], "--", color=c, lw=1)
+        top = max(top, float(K) * 0.05 / phi**2, float(np.interp(0.05, x, y)) / phi**2)
     ins.set_xlim(0, 0.05)
-    ins.set_ylim(bottom=0)
+    ins.set_ylim(0, 1.05 * top)
     ins.set_xlabel(r"$\Delta_y/L$", fontsize=7)
     ins.set_ylabel(r"$PL^2/B\Phi^2$", fontsize=7)
     ins.tick_params(labelsize=6)
@@ -112,7 +116,8 @@ def fig2b(p, tol, out_dir):
     ax.set_xlabel(r"$\Delta_y/L$")
     ax.set_ylabel(r"$PL^2/B$")
     ax.set_title(f"Fig. 2b: force-displacement at μ = {mu:g} (exact elastica)", fontsize=10)
-    ax.legend(fontsize=7, loc="lower right")
+    # between the unfolding curve below and the pinned one above
+    ax.legend(fontsize=7, loc="center right", bbox_to_anchor=(1.0, 0.33))
     ax.set_xlim(left=0)
     ax.set_ylim(bottom=0)
     fig._runs = runs
