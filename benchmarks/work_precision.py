@@ -1,8 +1,12 @@
 """Work-precision: what accuracy costs in time, for shooting and collocation (issue 6).
 
 For each scene and tolerance, the error in P at fixed dy (waypoints, so every run
-has points exactly there) and in the snap location, against a reference at
-tol 1e-12 (shooting) that is itself checked against collocation at tol 1e-10.
+has points exactly there) and in the snap locations, against a reference at
+tol 1e-12 (shooting) that is itself checked against collocation at tol 1e-10 (on
+the full arch, which collocation does not cover: against shooting with DOP853
+shots, integrated rather than in closed form). Two full-arch scenes show what
+the full arch costs: the symmetric snap scene on it (its half-arch twin is the
+cheaper way to the same answer), and an off-centre one with two snaps.
 Also wall time and peak Python memory (tracemalloc). Writes a markdown table to
 stdout and benchmarks/work_precision.md (and a compact one, the README's, to
 work_precision_compact.md), and a log-log plot (error vs time) to
@@ -30,17 +34,40 @@ from elastica_bvp import run
 
 HERE = pathlib.Path(__file__).resolve().parent
 WAYPOINTS = [0.0, 0.1, 0.2, 0.3, 0.45, 0.6]
+# the off-centre scene's load sits exactly on a chain node at N = 31 (one node off
+# centre) and N = 61 (two): e/R = Phi a, a = 2/(N - 1) = 1/15
+OFFSET = math.radians(110) / 15
+# no waypoint within 0.05 of its snaps (dy = 0.2016, 0.2207): P at a waypoint just
+# before a snap measures when a run snaps (the chain's dynamics snap early), not its
+# error in P; the snap column has that
+OFFCENTRE_WAYPOINTS = [0.0, 0.1, 0.15, 0.3, 0.45, 0.6]
+# (ends, Phi, waypoints, scene keys beyond the symmetric half arch's); the last two
+# are on the full arch, where collocation is not available: their reference is
+# checked by shooting with DOP853 shots instead
 SCENES = {
-    "110deg mu=0.2": ({"support": "friction", "mu": 0.2}, 110, WAYPOINTS),
-    "110deg mu=0.4 (snap)": ({"support": "friction", "mu": 0.4}, 110, WAYPOINTS),
-    "110deg hinge-hinge": ({"support": "pinned"}, 110, WAYPOINTS),
-    "170deg hinge-hinge": ({"support": "pinned"}, 170, [0.0, 0.02, 0.04]),
+    "110deg mu=0.2": ({"support": "friction", "mu": 0.2}, 110, WAYPOINTS, {}),
+    "110deg mu=0.4 (snap)": ({"support": "friction", "mu": 0.4}, 110, WAYPOINTS, {}),
+    "110deg hinge-hinge": ({"support": "pinned"}, 110, WAYPOINTS, {}),
+    "170deg hinge-hinge": ({"support": "pinned"}, 170, [0.0, 0.02, 0.04], {}),
+    "110deg mu=0.4 (snap), full arch": ({"support": "friction", "mu": 0.4}, 110, WAYPOINTS,
+                                        {"solver": {"model": "full"}}),
+    "110deg mu=0.4 e/R=0.128 (two snaps)": ({"support": "friction", "mu": 0.4}, 110,
+                                            OFFCENTRE_WAYPOINTS,
+                                            {"load": {"offset": OFFSET}, "solver": {}}),
 }
 
 
-def scene(ends, phi, path, tol, method, shots="closed"):
-    return {"arch": {"phi_deg": phi}, "ends": ends, "load": {"path": path},
-            "solver": {"tol": tol, "method": method, "follow": "symmetric", "shots": shots}}
+def on_full_arch(extra):
+    return extra.get("solver", {}).get("model") == "full" or "offset" in extra.get("load", {})
+
+
+def scene(ends, phi, path, tol, method, shots="closed", extra=None):
+    extra = extra or {}
+    solver = {"tol": tol, "method": method, "shots": shots,
+              **({} if on_full_arch(extra) else {"follow": "symmetric"}),
+              **extra.get("solver", {})}
+    return {"arch": {"phi_deg": phi}, "ends": ends,
+            "load": {"path": path, **extra.get("load", {})}, "solver": solver}
 
 
 # (label, solver.method, solver.shots): closed-form shots are the default; the
@@ -49,11 +76,12 @@ METHODS = [("shooting", "shooting", "closed"), ("shooting, DOP853 shots", "shoot
            ("collocation", "collocation", "closed")]
 
 
-def chain_scene(ends, phi, path, nodes, stretch=1e4, dt_factor=1.0, rate=0.02):
+def chain_scene(ends, phi, path, nodes, stretch=1e4, dt_factor=1.0, rate=0.02, extra=None):
     from elastica_bvp.chain.model import Chain
     dt = 0.0 if dt_factor == 1.0 else dt_factor * Chain(math.radians(phi), nodes,
                                                         stretch).stable_dt()
-    return {"arch": {"phi_deg": phi}, "ends": ends, "load": {"path": path},
+    return {"arch": {"phi_deg": phi}, "ends": ends,
+            "load": {"path": path, **(extra or {}).get("load", {})},
             "solver": {"model": "chain"},
             "chain": {"nodes": nodes, "stretch": stretch, "dt": dt, "rate": rate,
                       "samples": 10}}
@@ -66,6 +94,11 @@ CHAIN = [("N=17", 17, 1e4, 1.0, 0.02), ("N=33", 33, 1e4, 1.0, 0.02),
 CHAIN_EXTRA = {"110deg hinge-hinge": [("N=33, dt/2", 33, 1e4, 0.5, 0.02),
                                       ("N=65, EA=1e5", 65, 1e5, 1.0, 0.02),
                                       ("N=65, EA=1e5, rate/4", 65, 1e5, 1.0, 0.005)]}
+# scenes whose chain runs differ from CHAIN: the symmetric scene on the full arch has
+# the chain runs of its half-arch twin; the off-centre load needs N with a node there
+CHAIN_FOR = {"110deg mu=0.4 (snap), full arch": [],
+             "110deg mu=0.4 e/R=0.128 (two snaps)": [("N=31", 31, 1e4, 1.0, 0.02),
+                                                     ("N=61", 61, 1e4, 1.0, 0.02)]}
 
 
 def measure(sc, memory=True):
@@ -94,9 +127,21 @@ def at_waypoints(r, path, tol=1e-8):
     return np.array(out)
 
 
-def snap_dy(r):
+def snap_error(r, ref):
+    """The largest error in dy_snap over the reference's snaps, in order; None
+    without snaps; inf where the run has another number of snaps (a missed or an
+    extra snap is no small error)."""
     s = [e["dy_snap"] for e in r.events if e["kind"] == "snap"]
-    return s[0] if s else None
+    s0 = [e["dy_snap"] for e in ref.events if e["kind"] == "snap"]
+    if not s0 and not s:
+        return None
+    if len(s) != len(s0):
+        return math.inf
+    return max(abs(a - b) for a, b in zip(s, s0))
+
+
+def fmt_snap(serr):
+    return "" if serr is None else "snap count differs" if math.isinf(serr) else f"{serr:.1e}"
 
 
 def main():
@@ -110,30 +155,32 @@ def main():
         return
     tols = [1e-4, 1e-6, 1e-8] if args.quick else [10.0 ** -k for k in range(3, 11)]
     rows, curves = [], {}
-    for name, (ends, phi, path) in SCENES.items():
-        ref, _, _ = measure(scene(ends, phi, path, 1e-12, "shooting"), memory=False)
-        chk, _, _ = measure(scene(ends, phi, path, 1e-10, "collocation"), memory=False)
+    for name, (ends, phi, path, extra) in SCENES.items():
+        full = on_full_arch(extra)
+        ref, _, _ = measure(scene(ends, phi, path, 1e-12, "shooting", extra=extra), memory=False)
+        chk, _, _ = measure(scene(ends, phi, path, 1e-10, "shooting" if full else "collocation",
+                                  "integrate" if full else "closed", extra), memory=False)
         Pref = at_waypoints(ref, path)
         agree = float(np.nanmax(np.abs(at_waypoints(chk, path) / Pref - 1)))
         for method, solver_method, shots in METHODS:
+            if full and solver_method == "collocation":
+                continue                  # the half arch's only (scene.py says so)
             for tol in tols:
-                r, wall, peak = measure(scene(ends, phi, path, tol, solver_method, shots))
+                r, wall, peak = measure(scene(ends, phi, path, tol, solver_method, shots, extra))
                 err = float(np.nanmax(np.abs(at_waypoints(r, path, tol) / Pref - 1)))
-                s, s0 = snap_dy(r), snap_dy(ref)
-                serr = abs(s - s0) if (s is not None and s0 is not None) else None
+                serr = snap_error(r, ref)
                 nodes = int(np.nanmax(r.points["nodes"])) if method == "collocation" else ""
                 rows.append((name, method, f"{tol:.0e}", err, serr, wall, peak / 2**20,
                              len(r.points), nodes, agree))
                 curves.setdefault((name, method), []).append((wall, err))
                 print(f"{name:22s} {method:22s} tol {tol:.0e}  err_P {err:.2e}  "
                       f"t {wall:.2f}s", flush=True)
-        variants = CHAIN[:2] if args.quick else CHAIN + CHAIN_EXTRA.get(name, [])
-        for label, nodes, stretch, dtf, rate in variants:
-            r, wall, _ = measure(chain_scene(ends, phi, path, nodes, stretch, dtf, rate),
+        variants = CHAIN_FOR.get(name, CHAIN + CHAIN_EXTRA.get(name, []))
+        for label, nodes, stretch, dtf, rate in variants[:2] if args.quick else variants:
+            r, wall, _ = measure(chain_scene(ends, phi, path, nodes, stretch, dtf, rate, extra),
                                  memory=False)
             err = float(np.nanmax(np.abs(at_waypoints(r, path) / Pref - 1)))
-            s, s0 = snap_dy(r), snap_dy(ref)
-            serr = abs(s - s0) if (s is not None and s0 is not None) else None
+            serr = snap_error(r, ref)
             rows.append((name, "chain", label, err, serr, wall, float("nan"), len(r.points),
                          "", agree))
             key = (name, "chain" if "," not in label else "chain," + label.split(",", 1)[1])
@@ -146,7 +193,7 @@ def main():
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for (n, m, tol, err, serr, wall, mem, pts, nodes, agree) in rows:
         lines.append(f"| {n} | {m} | {tol} | {err:.1e} | "
-                     f"{'' if serr is None else f'{serr:.1e}'} | {wall:.2f} | "
+                     f"{fmt_snap(serr)} | {wall:.2f} | "
                      f"{'' if math.isnan(mem) else f'{mem:.1f}'} | {pts} | {nodes} | {agree:.1e} |")
     growth = []
     for (n, m), c in curves.items():
@@ -185,7 +232,7 @@ def main():
     for (n, m, tol, err, serr, wall, *_r) in rows:
         if m == "chain" or tol in ("1e-04", "1e-06", "1e-08", "1e-10"):
             compact.append(f"| {n} | {m} | {tol} | {err:.1e} | "
-                           f"{'' if serr is None else f'{serr:.1e}'} | {wall:.2f} |")
+                           f"{fmt_snap(serr)} | {wall:.2f} |")
     (HERE / "work_precision_compact.md").write_text("\n".join(compact) + "\n")
     text = "\n".join(lines) + "\n\nCost per extra digit (fit of log time vs digits):\n\n" + \
         "\n".join(growth) + "\n\nExact solver vs the chain at equal error:\n\n" + \
