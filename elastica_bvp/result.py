@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-COLUMNS = ("dy", "P", "fx", "fy", "dx", "fx_over_fy", "state", "theta_end", "Q", "x_p",
+COLUMNS = ("branch", "dy", "P", "fx", "fy", "dx", "fx_over_fy", "state", "theta_end", "Q", "x_p",
            "fx_left", "fy_left", "dx_left", "state_left",
            "fx_right", "fy_right", "dx_right", "state_right",
            "stiffness", "model", "residual", "method", "newton_iters", "mesh_rms", "nodes", "landing",
@@ -128,6 +128,10 @@ class Result:
             "success": self.success,
             "message": self.message,
         }
+        unstable = [r["residual"] for br in self.unstable for r in br.rows]
+        if unstable:    # the snaps' searches (unstable.csv), with their own evidence
+            out.update(unstable_branches=len(self.unstable), unstable_points=len(unstable),
+                       unstable_max_residual=float(max(unstable)))
         if handed:
             settled = [r["residual"] for r in chain if r.get("settled")]
             out.update(chain_points=len(chain), chain_settled_out_of_balance=max(
@@ -154,8 +158,18 @@ def to_json(obj) -> str:
     return json.dumps(_jsonable(obj), indent=2)
 
 
-def write_csv(points: Points, path):
-    cols = points.columns
+def unstable_points(result: Result) -> Points:
+    """Every unstable branch of a run in one table, ``branch`` its index (0, 1, ...
+    in the order they were followed). A snap's branch runs from its snap point
+    (dy_snap, P_before) to its landing (P_after); a search that found no landing
+    ends where it stopped."""
+    return Points([{"branch": k, **row} for k, br in enumerate(result.unstable)
+                   for row in br.rows])
+
+
+def write_csv(points: Points, path, columns=None):
+    """``columns`` (default: those the rows have) names the columns of an empty table."""
+    cols = points.columns if points.rows else list(columns or [])
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(cols)
@@ -184,7 +198,8 @@ def check_out_dir(out_dir) -> pathlib.Path:
 
 
 def write_outputs(result: Result, out_dir, figures=True):
-    """Write points.csv, events.json, summary.json and the figures to out_dir.
+    """Write points.csv, unstable.csv (the snaps' unstable branches), events.json,
+    summary.json and the figures to out_dir.
 
     Files are written into a temporary sibling folder that is renamed into place
     only when everything is written: out_dir is complete or untouched.
@@ -197,6 +212,8 @@ def write_outputs(result: Result, out_dir, figures=True):
         raise ValueError(f"--out {out}: cannot create it: {exc.strerror or exc}") from None
     try:
         write_csv(result.points, tmp / "points.csv")
+        write_csv(unstable_points(result), tmp / "unstable.csv",
+                  ["branch"] + result.points.columns)
         (tmp / "events.json").write_text(to_json(result.events) + "\n")
         (tmp / "summary.json").write_text(to_json(result.summary()) + "\n")
         if figures:

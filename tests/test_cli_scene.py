@@ -1,4 +1,5 @@
 """CLI and scene files: outputs, JSON keys, bad input (exit 2, one line, nothing written)."""
+import csv
 import json
 import math
 import pathlib
@@ -68,9 +69,37 @@ def test_run_writes_complete_outputs(tmp_path):
         assert col in header
     printed = json.loads(p.stdout)
     assert [e["kind"] for e in printed["events"]] == ["stick_to_slip", "snap"]
+    # the snap's unstable branch is on disk: the slipping branch of equilibria that
+    # turns back in dy from the snap point and returns to the snap's dy at its
+    # landing (displacement control), every row an equilibrium to tol
+    (snap,) = [e for e in printed["events"] if e["kind"] == "snap"]
+    with open(out / "unstable.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == summ["unstable_points"] > 2 and summ["unstable_branches"] == 1
+    assert {r["branch"] for r in rows} == {"0"}
+    assert float(rows[0]["P"]) == pytest.approx(snap["P_before"], rel=1e-12)
+    assert float(rows[-1]["P"]) == pytest.approx(snap["P_after"], rel=1e-12)
+    for r in (rows[0], rows[-1]):
+        assert float(r["dy"]) == pytest.approx(snap["dy_snap"], abs=1e-6)
+    assert all(float(r["dy"]) < snap["dy_snap"] for r in rows[1:-1])
+    assert {r["state"] for r in rows} == {"slip_out"}
+    assert max(float(r["residual"]) for r in rows) == summ["unstable_max_residual"] <= 1e-6
     # rerun into the same folder replaces it whole
     assert cli("run", str(scene), "--out", str(out), "--no-figures").returncode == 0
     assert not (out / "force.png").exists()
+
+
+def test_a_run_without_a_snap_writes_an_empty_unstable_table(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text('[arch]\nphi_deg = 90\n[ends]\nsupport = "friction"\nmu = 0.2\n'
+                     '[load]\npath = [0.0, 0.1]\n')
+    out = tmp_path / "out"
+    assert cli("run", str(scene), "--out", str(out), "--no-figures").returncode == 0
+    lines = (out / "unstable.csv").read_text().splitlines()
+    assert len(lines) == 1
+    assert lines[0].split(",") == ["branch"] + (out / "points.csv").read_text(
+        ).splitlines()[0].split(",")
+    assert "unstable_points" not in json.loads((out / "summary.json").read_text())
 
 
 def test_full_arch_snap_lines_name_both_ends_and_an_unfixed_route(tmp_path):
