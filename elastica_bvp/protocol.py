@@ -474,7 +474,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
         before = prob.observe(u)
         lam_star = before["lam"] if lam_star is None else lam_star
         self.unstable.append([])
-        self._record(prob, u, branch="unstable")    # the branch from where the snap starts
+        # the branch from where the snap starts, and the slope it leaves with
+        self._record(prob, u, branch="unstable", t=t)
         length = 0.0
         switched_at = set()     # (modes, point) of every mode switch on the way
         rejected = []           # the crossings of the control that were no landing
@@ -518,7 +519,8 @@ class Driver(FrictionRules, ContactRules, BranchRules):
                 self.steps += 1
                 length += st.arclength
                 v = st.point.u
-                self._record(prob, v, branch="unstable")
+                self._record(prob, v, branch="unstable", t=st.point.tangent,
+                             info={"newton_iters": st.point.newton_iters, **st.point.info})
                 kind, _, end = (st.event or "").partition(":")
                 if kind == "landing" and st.point.tangent[-1] * d > 0:
                     why = self._inadmissible(prob, v, st.point.tangent)

@@ -7,7 +7,8 @@ defect on the mesh); collocation rows add ``mesh_rms`` (solve_bvp's largest
 relative rms residual on the mesh) and ``nodes``. ``stiffness`` is dP/d dy along
 the path, from the continuation's tangent (+-inf where the path is vertical in
 dy; absent on chain rows); at the start, the slope of the path that leaves it (the
-linear theory's K). ``lift_<end>``, on the rows where that end is off the
+linear theory's K); on a snap's unstable branch (``Result.unstable``), that
+branch's. ``lift_<end>``, on the rows where that end is off the
 substrate (a held indenter's one-foot states), is its tip's height. Chain rows
 (``model = "chain"``) carry the out-of-balance force relative to the force
 scale as ``residual``, the kinetic energy ``ke``, and ``settled`` at waypoints.

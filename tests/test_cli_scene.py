@@ -83,6 +83,14 @@ def test_run_writes_complete_outputs(tmp_path):
         assert float(r["dy"]) == pytest.approx(snap["dy_snap"], abs=1e-6)
     assert all(float(r["dy"]) < snap["dy_snap"] for r in rows[1:-1])
     assert {r["state"] for r in rows} == {"slip_out"}
+    # each row's stiffness is the branch's own slope: between two rows of one sign
+    # the chord has it too (the fold turns it through infinity), and over the first,
+    # short step the trapezoid rule gives the change in P
+    dy, P, k = ([float(r[c]) for r in rows] for c in ("dy", "P", "stiffness"))
+    for i in range(len(rows) - 1):
+        if k[i] * k[i + 1] > 0:
+            assert (P[i + 1] - P[i]) / (dy[i + 1] - dy[i]) * k[i] > 0
+    assert 0.5 * (k[0] + k[1]) * (dy[1] - dy[0]) == pytest.approx(P[1] - P[0], rel=1e-3)
     assert max(float(r["residual"]) for r in rows) == summ["unstable_max_residual"] <= 1e-6
     # rerun into the same folder replaces it whole
     assert cli("run", str(scene), "--out", str(out), "--no-figures").returncode == 0
