@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from .chain.model import Chain
 from .elastica.full_arch import FullArch
+from .elastica.full_arch_collocation import FullArchCollocation
 from .elastica.half_arch import HalfArch, HalfArchCollocation
 from .elastica.supports import Support
 from .handoff import DYNAMICS_ONLY, back_to_exact, continue_on_chain
@@ -41,7 +42,8 @@ def build_model(scene):
             model.max_amplification = scene.tol / model.rtol
         name = "half_arch (symmetric scene: centred load, identical ends)"
     else:
-        model = FullArch(scene.phi, sups, scene.control, scene.tol, scene.s_e, scene.indenter)
+        cls = FullArchCollocation if scene.method == "collocation" else FullArch
+        model = cls(scene.phi, sups, scene.control, scene.tol, scene.s_e, scene.indenter)
         why = ("off-centre load" if scene.offset else
                "different ends" if scene.left != scene.right else "asked for")
         name = f"full_arch ({why})"
@@ -65,8 +67,10 @@ def build_model(scene):
         if sup.unilateral:
             # one foot (FullArch.can_lift): the full arch only, which a symmetric run
             # reaches at a sidesway branch point unless it stays symmetric
+            # (not on the full arch's collocation, whose conditions have both feet down)
             one_foot = (scene.indenter == "held" and sup.kind in ("friction", "frictionless")
-                        and not (half and scene.follow == "symmetric"))
+                        and not (half and scene.follow == "symmetric")
+                        and not (not half and scene.method == "collocation"))
             included.append(f"unilateral contact at the {where}: lift-off at f_y = 0"
                             + (("; past a sidesway, one end at a time" if half else "")
                                + "; then on one foot, the lifted rod stress-free, until it "
@@ -126,6 +130,14 @@ def build_model(scene):
             included.append("a tip meeting the other end's rolled tail (full arch): whether "
                             "the contact can hold or release there, friction and contact "
                             "together")
+    elif scene.substrate and rolls:
+        excluded.append("rolling contact: not under solver.method = 'collocation' (its "
+                        "boundary-value problem has the tip's conditions); the run stops there")
+    if (not half and scene.method == "collocation" and scene.indenter == "held"
+            and any(sups[e].unilateral for e in sups)):
+        excluded.append("one foot after a lift-off: not under solver.method = 'collocation' on "
+                        "the full arch (its conditions have both feet down); the run ends at "
+                        "the lift-off")
     excluded.append("other contacts stop the run, located and named: away from the ends, "
                     "the arms meeting on the full arch, or touching tips that would slide "
                     "past each other")

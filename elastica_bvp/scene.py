@@ -388,7 +388,4 @@ def load_scene(src) -> Scene:
                          "arch no horizontal restraint (a rigid translation): hold the "
                          "indenter, or give an end friction, a spring or a pin")
     out["chain"] = _chain(f, out)
-    if out["method"] == "collocation" and (out["model"] == "full" or not sym):
-        raise ValueError("solver.method = 'collocation' is available on the half arch only; "
-                         "use 'shooting' or 'auto' for this scene")
     return Scene(**out)

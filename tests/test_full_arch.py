@@ -135,6 +135,64 @@ def test_the_near_end_slips_first_only_at_the_chains_loading_rate():
     assert -row["fx_right"] / row["fy_right"] == pytest.approx(at_01, abs=0.005)
 
 
+FREE_077 = {"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+            "load": {"path": [0, 0.45], "offset": 0.077, "indenter": "free"}}
+
+
+def test_quasi_statically_a_free_indenter_has_the_near_end_slip_first_then_one_snap():
+    """The paper's scene under a free indenter, followed on: past the sway (the
+    test above) the load point slides over the other half (x_p < -0.3), the far
+    (left) end rolls onto its rod and takes most of the load, and the right end,
+    nearer the load point along the arch but by then the one carrying least, is
+    the first to reach mu, at dy ~ 0.389. Its slip softens the arch (P falls),
+    until the left end's contact cycles between its tip and its rod with no
+    quasi-static way on (-5). The chain (N = 51, solver.dead_end) takes the jump
+    from there: one snap, with a force drop of more than half, and the path back
+    on the exact elastica, where the left end slips later without a snap. The
+    friction checks are made on the rows: the left end stays inside its cone
+    (|fx/fy| <= 0.389, at the first touch) until after the snap."""
+    mu = 0.4
+    r = run(dict(FREE_077, solver={"tol": TOL, "dead_end": "chain"}, chain={"nodes": 51}))
+    assert r.status == 0, r.message
+    exact = [row for row in r.points.rows if row["model"] != "chain"]
+    slips = [e for e in r.events if e["kind"] == "stick_to_slip"]
+    first = slips[0]
+    assert first["end"] == "right" and 0.38 < first["dy"] < 0.40
+    roll = [e for e in r.events if e["kind"] == "rolling_contact"][0]
+    assert roll["end"] == "left" and roll["dy"] < first["dy"]
+    before = [row for row in exact if row["dy"] <= first["dy"]]
+    assert max(-row["fx_left"] / row["fy_left"] for row in before[1:]) < mu - 0.01
+    assert -before[-1]["fx_right"] / before[-1]["fy_right"] == pytest.approx(mu, abs=10 * TOL)
+    assert before[-1]["x_p"] < -0.3 and before[-1]["fy_right"] < 0.3 * before[-1]["fy_left"]
+    (off,) = [e for e in r.events if e["kind"] == "handoff"]
+    assert off["exact_status"] == -5 and off["P"] < 0.9 * first["P"]     # the slip softens
+    (snap,) = [e for e in r.events if e["kind"] == "snap"]
+    assert snap["model"] == "chain" and snap["force_drop"] > 0.5 * snap["P_before"]
+    assert snap["dy_snap"] == pytest.approx(off["dy"], abs=0.02)
+    (back,) = [e for e in r.events if e["kind"] == "handback"]
+    later = [e for e in slips if e["dy"] > back["dy"] and e.get("model") != "chain"]
+    assert later and later[0]["end"] == "left"
+    assert all(row["residual"] <= TOL for row in r.points.rows if row["model"] != "chain")
+
+
+@pytest.mark.slow
+def test_the_slow_chain_under_a_free_indenter_slips_the_right_end_where_the_exact_does():
+    """The paper's method alone, from the start, four times slower than its
+    default loading (0.005, where the early right-end slip of the sway is gone):
+    the right end reaches mu at dy within 0.02 of the exact model's 0.389, and
+    then the arch snaps once with both ends slipping (~90 s). (The chain's left
+    end node, on its rolled rod, creeps by 6e-4 from dy ~ 0.27 at |fx/fy| ~ 0.05,
+    far inside its cone: the chain calls that slipping; nothing here rests on it.)"""
+    r = run(dict(FREE_077, solver={"model": "chain"}, chain={"nodes": 51, "rate": 0.005}))
+    assert r.status == 0, r.message
+    snaps = [e for e in r.events if e["kind"] == "snap"]
+    assert len(snaps) == 1 and sorted(snaps[0]["ends_slipping"]) == ["left", "right"]
+    right = [e for e in r.events if e["kind"] == "stick_to_slip" and e["end"] == "right"
+             and e["dy"] > 0.01]
+    assert right and right[0]["dy"] == pytest.approx(0.389, abs=0.02)
+    assert right[0]["dy"] < snaps[0]["dy_snap"]
+
+
 def test_the_chain_with_a_held_indenter_has_the_far_end_first_and_one_snap():
     """The paper's own method on the paper's scene (Phi = 110, mu = 0.4, e/R = 0.077):
     the discrete chain (N = 51) with the load node displaced, its x held, at the
@@ -381,6 +439,48 @@ def test_clamped_clamped_arch_half_full_and_collocation_agree():
     assert abs(half.points.rows[-1]["theta_end"] - math.radians(110)) < 1e-12
 
 
+def test_full_arch_collocation_agrees_with_shooting_through_two_snaps():
+    """The second method on the full arch: solve_bvp on both rods at once against
+    closed-form shooting, on the off-centre scene with two snaps (e/R = Phi/15).
+    P at every waypoint and every snap (where, from what, to what) agree to
+    10 tol; each collocation row is a collocation row, its own re-check (the
+    multiple-shooting defect over its mesh) within tol."""
+    ends = {"support": "friction", "mu": 0.4}
+    path = [0, 0.1, 0.15, 0.3, 0.45]
+    off = math.radians(110) / 15
+    sh = run(sc(110, ends, path, offset=off, method="shooting"))
+    co = run(sc(110, ends, path, offset=off, method="collocation"))
+    for r in (sh, co):
+        assert r.status == 0, r.message
+        assert r.model.startswith("full_arch")
+    assert set(co.points["method"]) == {"collocation"} and max(co.points["residual"]) <= TOL
+    for w in path[1:]:
+        assert at(co, w) == pytest.approx(at(sh, w), rel=10 * TOL)
+    s_sh, s_co = ([e for e in r.events if e["kind"] == "snap"] for r in (sh, co))
+    assert len(s_sh) == len(s_co) == 2
+    for a, b in zip(s_sh, s_co):
+        assert b["dy_snap"] == pytest.approx(a["dy_snap"], abs=10 * TOL)
+        for k in ("P_before", "P_after"):
+            assert b[k] == pytest.approx(a[k], rel=10 * TOL)
+        assert b["ends_slipping"] == a["ends_slipping"]
+    assert any("one foot after a lift-off: not under" in e for e in co.effects["excluded"])
+
+
+def test_full_arch_collocation_stops_where_an_end_would_roll():
+    """Under a free indenter the paper's off-centre arch sways until its far end's
+    tangent reaches the substrate (dy = 0.240). Shooting rolls it; collocation,
+    whose conditions hold the tip, stops there, at the same point, and says so
+    in its effects."""
+    base = sc(110, {"support": "friction", "mu": 0.4}, [0, 0.3], offset=0.077, indenter="free")
+    sh = run(dict(base, solver={"tol": TOL, "method": "shooting"}))
+    co = run(dict(base, solver={"tol": TOL, "method": "collocation"}))
+    (roll,) = [e for e in sh.events if e["kind"] == "rolling_contact"]
+    assert co.status == 2 and co.events[-1]["kind"] == "substrate_contact"
+    assert co.events[-1]["dy"] == pytest.approx(roll["dy"], abs=10 * TOL)
+    assert any(e.startswith("rolling contact: not under") for e in co.effects["excluded"])
+    assert not any(e.startswith("rolling contact") for e in co.effects["included"])
+
+
 def test_clamped_hinged_deep_arch_limit_point_and_snap_back():
     """DaDeppo & Schmidt's 215-degree clamped-hinged circular arch under a crown
     dead load: limit load P R^2/EI = 8.97 (R = L/Phi), followed through it and
@@ -397,6 +497,25 @@ def test_clamped_hinged_deep_arch_limit_point_and_snap_back():
     assert folds[0]["dy"] > folds[1]["dy"] and folds[0]["dy"] > lp["dy"]
     assert not [e for e in r.events if e["kind"] == "snap"]  # followed, not jumped
     assert np.any(np.diff(r.points["dy"]) < 0)
+
+
+def test_clamped_hinged_deep_arch_by_collocation():
+    """The same benchmark by the second method, solve_bvp on the full arch: the
+    published limit load, and shooting's limit point and folds to 10 tol."""
+    phi_deg = 107.5
+    kw = dict(indenter="free", protocol="arclength", contact={"substrate": False})
+    ends = {"left": {"support": "clamped"}, "right": {"support": "pinned"}}
+    sh = run(sc(phi_deg, ends, [0, 0.66], method="shooting", **kw))
+    co = run(sc(phi_deg, ends, [0, 0.66], method="collocation", **kw))
+    assert co.status == 0, co.message
+    assert set(co.points["method"]) == {"collocation"} and max(co.points["residual"]) <= TOL
+    lp = [e for e in co.events if e["kind"] == "limit_point"][0]
+    assert lp["P"] / math.radians(phi_deg) ** 2 == pytest.approx(8.97, abs=0.01)
+    marks = [(e["kind"], e["dy"], e["P"]) for e in sh.events]
+    assert [m[0] for m in marks] == [e["kind"] for e in co.events]
+    for (_, dy, P), e in zip(marks, co.events):
+        assert e["dy"] == pytest.approx(dy, abs=10 * TOL)
+        assert e["P"] == pytest.approx(P, abs=10 * TOL * max(1.0, abs(P)))
 
 
 def test_unloading_a_sidesway_branch_rejoins_the_symmetric_branch():

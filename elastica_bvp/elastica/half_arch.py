@@ -368,6 +368,10 @@ class HalfArchCollocation(HalfArch):
         return new
 
     def correct(self, u_pred, t, tol):
+        # the corrector (its mesh and recent solutions) is shared by every copy of
+        # the model; a copy made to probe other modes sets its own conditions on it,
+        # so each correction puts this model's back first
+        self.corrector.bvp = self._bvp
         return self.corrector.correct(u_pred, t, self.scale)
 
     def verified_residual(self, u) -> float:

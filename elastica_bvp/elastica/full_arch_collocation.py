@@ -1,0 +1,177 @@
+"""The full arch corrected by collocation (scipy's solve_bvp): the second method on
+off-centre and unlike-ended scenes, as ``HalfArchCollocation`` is on the half arch.
+
+Both rods are one boundary-value problem on tau in [0, 1]: the right rod's state
+(theta, kappa, x, z) at s = (1 - s_e) tau from the load point, then the left
+rod's at s = (1 + s_e) tau, each in its own frame (full_arch.py: the left one
+mirrored), x and z measured from its end, under its own end force. Parameters
+p = (f_x R, f_y R, f_x L, f_y L, x_p, lam). Thirteen conditions, and the
+corrector's arclength row, make the 8 + 6 that solve_bvp needs:
+
+    at each end (tau = 1): x = 0, z = 0, and kappa = phi (moment-free) or
+        theta = its fixed angle (clamped)                            6
+    at the load point (tau = 0): theta_R + theta_L = 0, kappa_R = kappa_L,
+        z_R = z_L (both ends on the substrate)                       3
+    control, the two ends' support conditions, the indenter's        4
+
+These are FullArch's equations, written on the end values instead of on shots.
+The unknowns u are the shooting model's, so tangents, events, shapes and
+contact gaps come from the shooting map at the converged point, as on the half
+arch: they steer and locate, the corrector alone fixes each point, and each
+point's residual is the collocation's own multiple-shooting defect.
+
+What it leaves out, and says so (runner.py): an end that rolls, a pressed or
+lying hinge and an end that lifts off change the problem's conditions; the run
+stops there (rolling and pressed geometry need ``method == "shooting"``).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import ode
+from .full_arch import FullArch
+
+NZ = 22            # z = (ya (8), yb (8), p (6)): where the conditions' gradients live
+IP = 16            # p's first index in z
+
+
+class FullArchCollocation(FullArch):
+    method = "collocation"
+
+    def __init__(self, *args, corrector=None, **kw):
+        super().__init__(*args, **kw)
+        from ..numerics.collocation import Corrector
+        self._build_bvp()
+        if corrector is None:
+            # both rods' stress-free arcs, from the load point out, on one mesh fine
+            # enough for collocation at tol
+            n = int(min(400, max(21, 4.0 / self.tol ** 0.25)))
+            tau = np.linspace(0.0, 1.0, n)
+            corrector = Corrector(self._bvp, tau, self._rest_state(tau), self.tol)
+        corrector.bvp = self._bvp
+        self.corrector = corrector
+
+    def _rest_state(self, tau):
+        """(8, m) state of the stress-free arch: theta = phi s_abs, s_abs the arc
+        coordinate from the centre, mirrored for the left rod; x, z from the end."""
+        phi, out = self.phi, []
+        for end, sign in (("right", 1.0), ("left", -1.0)):
+            ln = self.seg[end].length
+            s_abs = sign * self.s_e + ln * tau          # outward from the centre, in its frame
+            th = phi * s_abs
+            x = (np.sin(th) - np.sin(phi)) / phi
+            z = (np.cos(th) - np.cos(phi)) / phi
+            out += [th, np.full_like(tau, phi), x, z]
+        return np.vstack(out)
+
+    def _build_bvp(self):
+        from ..numerics.collocation import BVP
+        self._iq = {e: 0 if self.seg[e].free == "theta" else 1 for e in ("right", "left")}
+        self._bvp = BVP(self._fun, self._fun_jac, self._bc, self._bc_jac, self._select,
+                        self._select_jac, lambda u: np.asarray(u, dtype=float)[[1, 2, 4, 5, 6, 7]])
+
+    def with_modes(self, modes=None, dx_stick=None):
+        new = super().with_modes(modes, dx_stick)
+        new._build_bvp()
+        new.corrector.bvp = new._bvp
+        return new
+
+    def correct(self, u_pred, t, tol):
+        # the corrector (its mesh and recent solutions) is shared by every copy of
+        # the model; a copy made to probe other modes sets its own conditions on it,
+        # so each correction puts this model's back first
+        self.corrector.bvp = self._bvp
+        return self.corrector.correct(u_pred, t, self.scale)
+
+    # what the BVP does not hold: the one-foot, rolling and pressed geometries, and
+    # multiple shooting (collocation's mesh follows large forces by itself)
+    def can_lift(self, end) -> bool:
+        return False
+
+    def for_large_forces(self, u):
+        return None
+
+    def verified_residual(self, u) -> float:
+        """Multiple-shooting defect of the collocation solution at u and its
+        boundary conditions (``collocation.defect``), as on the half arch."""
+        from ..numerics.collocation import defect
+        u = np.asarray(u, dtype=float)
+        sol = self.corrector.solution_at(u)
+        if sol is None:
+            return super().verified_residual(u)
+        bc = self._bc(sol.y[:, 0], sol.y[:, -1], sol.p)
+        return max(defect(self._fun, sol, sol.p, rtol=max(self.rtol * 1e-2, 3e-14)),
+                   float(np.max(np.abs(bc))))
+
+    # -- the BVP ---------------------------------------------------------------
+    def _fun(self, tau, y, p):
+        lr, ll = self.seg["right"].length, self.seg["left"].length
+        return np.vstack([lr * ode.rhs(tau, y[:4], p[0], p[1]),
+                          ll * ode.rhs(tau, y[4:], p[2], p[3])])
+
+    def _fun_jac(self, tau, y, p):
+        m = y.shape[1]
+        dfdy, dfdp = np.zeros((8, 8, m)), np.zeros((8, 6, m))
+        for k, (end, i) in enumerate((("right", 0), ("left", 4))):
+            ln, fx, fy = self.seg[end].length, p[2 * k], p[2 * k + 1]
+            c, sn = np.cos(y[i]), np.sin(y[i])
+            dfdy[i, i + 1] = ln
+            dfdy[i + 1, i] = ln * (fx * c - fy * sn)
+            dfdy[i + 2, i] = -ln * sn
+            dfdy[i + 3, i] = -ln * c
+            dfdp[i + 1, 2 * k] = ln * sn
+            dfdp[i + 1, 2 * k + 1] = ln * c
+        return dfdy, dfdp
+
+    def _obs_z(self, ya, yb, p):
+        """The observables the conditions need, and their gradients in z."""
+        e = np.eye(NZ)
+        obs = {"fx_right": p[0], "fy_right": p[1], "fx_left": p[2], "fy_left": p[3],
+               "x_p": p[4], "lam": p[5], "P": p[1] + p[3], "Q": p[2] - p[0],
+               "dx_right": p[4] - ya[2] - self.x0, "dx_left": -(p[4] + ya[6]) - self.x0,
+               "dy": self.z_p0 - ya[3]}
+        g = {"fx_right": e[IP], "fy_right": e[IP + 1], "fx_left": e[IP + 2],
+             "fy_left": e[IP + 3], "x_p": e[IP + 4], "lam": e[IP + 5],
+             "P": e[IP + 1] + e[IP + 3], "Q": e[IP + 2] - e[IP],
+             "dx_right": e[IP + 4] - e[2], "dx_left": -e[IP + 4] - e[6], "dy": -e[3]}
+        return obs, g
+
+    def _conditions(self, ya, yb, p):
+        """The thirteen conditions as (value, gradient in z) pairs."""
+        obs, g = self._obs_z(ya, yb, p)
+        e = np.eye(NZ)
+        rows = []
+        for end, i in (("right", 0), ("left", 4)):
+            j = 8 + i                                   # the end's values in z
+            if self._iq[end] == 0:                      # moment-free: kappa = phi
+                rows.append((yb[i + 1] - self.phi, e[j + 1]))
+            else:                                       # clamped: its angle
+                rows.append((yb[i] - self.seg[end].theta_end, e[j]))
+            rows += [(yb[i + 2], e[j + 2]), (yb[i + 3], e[j + 3])]
+        rows += [(ya[0] + ya[4], e[0] + e[4]), (ya[1] - ya[5], e[1] - e[5]),
+                 (ya[3] - ya[7], e[3] - e[7]),
+                 self.control_equation(obs, g),
+                 self.end_condition("right", obs, g), self.end_condition("left", obs, g),
+                 (obs["x_p"] - self.x_p0, g["x_p"]) if self.indenter == "held"
+                 else (-obs["Q"], -g["Q"])]
+        return rows
+
+    def _bc(self, ya, yb, p):
+        return np.array([r[0] for r in self._conditions(ya, yb, p)], dtype=float)
+
+    def _bc_jac(self, ya, yb, p):
+        J = np.array([r[1] for r in self._conditions(ya, yb, p)], dtype=float)
+        return J[:, :8], J[:, 8:16], J[:, 16:]
+
+    def _select(self, ya, yb, p):
+        """The shooting model's unknowns u from the BVP's end values."""
+        return np.array([yb[self._iq["right"]], p[0], p[1], yb[4 + self._iq["left"]],
+                         p[2], p[3], p[4], p[5]])
+
+    def _select_jac(self):
+        Ja, Jb, Jp = np.zeros((8, 8)), np.zeros((8, 8)), np.zeros((8, 6))
+        Jb[0, self._iq["right"]] = 1.0
+        Jb[3, 4 + self._iq["left"]] = 1.0
+        for row, col in zip((1, 2, 4, 5, 6, 7), range(6)):
+            Jp[row, col] = 1.0
+        return Ja, Jb, Jp
