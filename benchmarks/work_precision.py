@@ -2,11 +2,10 @@
 
 For each scene and tolerance, the error in P at fixed dy (waypoints, so every run
 has points exactly there) and in the snap locations, against a reference at
-tol 1e-12 (shooting) that is itself checked against collocation at tol 1e-10 (on
-the full arch, which collocation does not cover: against shooting with DOP853
-shots, integrated rather than in closed form). Two full-arch scenes show what
-the full arch costs: the symmetric snap scene on it (its half-arch twin is the
-cheaper way to the same answer), and an off-centre one with two snaps.
+tol 1e-12 (shooting) that is itself checked against collocation at tol 1e-10.
+Two full-arch scenes show what the full arch costs: the symmetric snap scene on
+it (its half-arch twin is the cheaper way to the same answer), and an off-centre
+one with two snaps.
 Also wall time and peak Python memory (tracemalloc). Writes a markdown table to
 stdout and benchmarks/work_precision.md (and a compact one, the README's, to
 work_precision_compact.md), and a log-log plot (error vs time) to
@@ -42,8 +41,7 @@ OFFSET = math.radians(110) / 15
 # error in P; the snap column has that
 OFFCENTRE_WAYPOINTS = [0.0, 0.1, 0.15, 0.3, 0.45, 0.6]
 # (ends, Phi, waypoints, scene keys beyond the symmetric half arch's); the last two
-# are on the full arch, where collocation is not available: their reference is
-# checked by shooting with DOP853 shots instead
+# are on the full arch
 SCENES = {
     "110deg mu=0.2": ({"support": "friction", "mu": 0.2}, 110, WAYPOINTS, {}),
     "110deg mu=0.4 (snap)": ({"support": "friction", "mu": 0.4}, 110, WAYPOINTS, {}),
@@ -156,15 +154,12 @@ def main():
     tols = [1e-4, 1e-6, 1e-8] if args.quick else [10.0 ** -k for k in range(3, 11)]
     rows, curves = [], {}
     for name, (ends, phi, path, extra) in SCENES.items():
-        full = on_full_arch(extra)
         ref, _, _ = measure(scene(ends, phi, path, 1e-12, "shooting", extra=extra), memory=False)
-        chk, _, _ = measure(scene(ends, phi, path, 1e-10, "shooting" if full else "collocation",
-                                  "integrate" if full else "closed", extra), memory=False)
+        chk, _, _ = measure(scene(ends, phi, path, 1e-10, "collocation", extra=extra),
+                            memory=False)
         Pref = at_waypoints(ref, path)
         agree = float(np.nanmax(np.abs(at_waypoints(chk, path) / Pref - 1)))
         for method, solver_method, shots in METHODS:
-            if full and solver_method == "collocation":
-                continue                  # the half arch's only (scene.py says so)
             for tol in tols:
                 r, wall, peak = measure(scene(ends, phi, path, tol, solver_method, shots, extra))
                 err = float(np.nanmax(np.abs(at_waypoints(r, path, tol) / Pref - 1)))
