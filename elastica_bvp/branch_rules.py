@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .elastica.full_arch import FullArch
+from .elastica.full_arch_collocation import FullArchCollocation
 from .numerics.continuation import newton, tangent
 
 BRANCH_OFFSET = 1e-3    # scaled distance along the new direction, off the branch point
@@ -81,6 +82,8 @@ class BranchRules:
             if self.follow == "symmetric":
                 return prob, u, None
             full, uf = FullArch.from_half(prob, u)
+            if prob.method == "collocation":        # the method asked for, on the full arch too
+                full = FullArchCollocation.from_shooting(full, uf)
             self.models_used.append("FullArch")
             w = FullArch.antisymmetric_tangent(v) / full.scale
         else:

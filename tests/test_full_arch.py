@@ -466,6 +466,27 @@ def test_full_arch_collocation_agrees_with_shooting_through_two_snaps():
     assert any("one foot after a lift-off: not under" in e for e in co.effects["excluded"])
 
 
+def test_a_collocation_run_that_sways_goes_on_by_collocation_on_the_full_arch():
+    """The hinged arch under a free indenter, solver.method = "collocation": the
+    half arch finds the sidesway point and hands over to the full arch, which is
+    corrected by collocation too (seeded with the shooting shapes at the branch
+    point), every row of the run a collocation row. It agrees with shooting at
+    the branch point and far along the swayed branch, to 10 tol."""
+    base = sc(110, {"support": "pinned"}, [0, 0.1, 0.2], indenter="free")
+    sh = run(dict(base, solver={"tol": TOL, "method": "shooting"}))
+    co = run(dict(base, solver={"tol": TOL, "method": "collocation"}))
+    assert co.status == 0, co.message
+    assert "full_arch from the branch point on" in co.model
+    assert set(co.points["method"]) == {"collocation"} and max(co.points["residual"]) <= TOL
+    (b_sh,), (b_co,) = ([e for e in r.events if e["kind"] == "branch_point"] for r in (sh, co))
+    assert b_co["dy"] == pytest.approx(b_sh["dy"], abs=10 * TOL)
+    assert b_co["P"] == pytest.approx(b_sh["P"], rel=10 * TOL)
+    for w in (0.1, 0.2):
+        assert at(co, w) == pytest.approx(at(sh, w), rel=10 * TOL)
+        assert at(co, w, "x_p") == pytest.approx(at(sh, w, "x_p"), abs=10 * TOL)
+    assert abs(at(co, 0.2, "x_p")) > 0.1                 # swayed
+
+
 def test_full_arch_collocation_stops_where_an_end_would_roll():
     """Under a free indenter the paper's off-centre arch sways until its far end's
     tangent reaches the substrate (dy = 0.240). Shooting rolls it; collocation,

@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
+from .arch import recast
 from .full_arch import FullArch
 
 NZ = 22            # z = (ya (8), yb (8), p (6)): where the conditions' gradients live
@@ -50,6 +51,23 @@ class FullArchCollocation(FullArch):
             corrector = Corrector(self._bvp, tau, self._rest_state(tau), self.tol)
         corrector.bvp = self._bvp
         self.corrector = corrector
+
+    @classmethod
+    def from_shooting(cls, model, u):
+        """The shooting model's full arch at u, corrected by collocation from there
+        on (a half-arch collocation run that sways onto the full arch at a branch
+        point): its mesh and first guess the two rods' shapes at u."""
+        from ..numerics.collocation import Corrector
+        new = recast(model, cls)
+        new._build_bvp()
+        n = int(min(400, max(21, 4.0 / new.tol ** 0.25)))
+        tau = np.linspace(0.0, 1.0, n)
+        rows = []
+        for end in ("right", "left"):
+            s, th, ka, x, z = model._loaded_shape(end, u, max(model.rtol, 1e-12), n)
+            rows += [np.interp(tau, s / model.seg[end].length, c) for c in (th, ka, x, z)]
+        new.corrector = Corrector(new._bvp, tau, np.vstack(rows), new.tol)
+        return new
 
     def _rest_state(self, tau):
         """(8, m) state of the stress-free arch: theta = phi s_abs, s_abs the arc
