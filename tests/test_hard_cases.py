@@ -253,6 +253,32 @@ def test_large_forces_collocation_takes_over():
     assert np.nanmax(coll.points["mesh_rms"]) <= 1e-8
 
 
+@pytest.mark.parametrize("tol", [1e-6, pytest.param(1e-8, marks=pytest.mark.slow)])
+def test_off_centre_hanging_arch_multiple_shooting_and_collocation_agree(tol):
+    """The hanging clamped arch pushed off-centre (e/R = 0.2, the full arch) to
+    P = 150 under force control: shooting in pieces (multiple shooting from
+    P ~ 92) and collocation on both rods at once agree on dy at P = 100 and 150
+    to 10 tol, and every point of both is within tol on its re-check. At tol
+    1e-6 the clamped end's integrated shot used to be 1.7e-6 off in kappa there:
+    its amplification was measured in the end's unknown only, 81-fold, where a
+    change of the clamp's angle is amplified 650-fold (arch.shot_amplification)."""
+    def hanging(method):
+        return run(scene(60, {"support": "clamped"}, [0, 100, 150],
+                         load={"control": "force", "offset": 0.2},
+                         contact={"substrate": False, "self": False},
+                         solver={"method": method, "tol": tol}))
+    auto, coll = hanging("auto"), hanging("collocation")
+    assert auto.status == coll.status == 0, (auto.message, coll.message)
+    assert "multiple shooting" in set(auto.points["method"])
+    assert set(coll.points["method"]) == {"collocation"}
+    for r in (auto, coll):
+        assert np.max(r.points["residual"]) <= tol, r.message
+    for w in (100.0, 150.0):
+        (a,) = [row["dy"] for row in auto.points.rows if abs(row["P"] - w) < 1e-9 * w]
+        (c,) = [row["dy"] for row in coll.points.rows if abs(row["P"] - w) < 1e-9 * w]
+        assert c == pytest.approx(a, abs=10 * tol)
+
+
 def test_collocation_recheck_detects_a_wrong_solution():
     """The multiple-shooting check is not a restatement of solve_bvp's own residual:
     a collocation solution perturbed by 1e-6 in kappa reads ~1e-6 or more."""

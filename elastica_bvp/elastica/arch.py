@@ -106,6 +106,24 @@ def lying_substrate_gap(s, z, s_c, fy):
         return np.where(off, z / np.where(off, (s_c - s) ** 3, 1.0), fy / 6.0)
 
 
+def shot_amplification(seg, q, shot) -> float:
+    """How much a shot amplifies a change of the state it starts from, which is how
+    much it amplifies its integrator's error: the largest entry of its derivative
+    in the end's unknown (dy0[:, 0]) and, where the end's angle is given instead
+    (free = "kappa": a clamped end, a cut of multiple shooting, a pressed hinge),
+    in that angle too. The shot has no column for it; the elastica's invariance
+    under rotation gives it from the force columns (full_arch._end_shot). It can
+    be the larger by far: 650 against 81 on a clamped arch's piece at |f| ~ 170,
+    where the integrated shot at rtol 1e-8 was 1.7e-6 off in kappa."""
+    d = shot.dy0
+    amp = float(np.max(np.abs(d[:, 0])))
+    if seg.free == "kappa":
+        y = shot.y0
+        rot = np.array([1.0, 0.0, y[3], -y[2]]) - q[2] * d[:, 1] + q[1] * d[:, 2]
+        amp = max(amp, float(np.max(np.abs(rot))))
+    return amp
+
+
 def verifies_in_batch(m) -> bool:
     """Whether m's re-check is the shooting one, which verify_many batches. Other
     re-checks (collocation's defect) depend on the corrector's state at the point
@@ -255,14 +273,16 @@ class ArchModel:
         if (shot.method == "integrate" and self.max_amplification is None
                 and self.method == "shooting"):
             # An integrated shot's error grows with the segment, as an end perturbation
-            # does (dy0[:, 0]: ~exp(sqrt(f) length) at large forces). Where that would
-            # lift it above tol, shoot again tighter: the corrector's rtol = tol/100
-            # is then not enough (a 170 deg pinned arch at P ~ 130: 1e-8 off).
+            # does (shot_amplification: ~exp(sqrt(f) length) at large forces). Where
+            # that would lift it above tol, shoot again tighter: the corrector's rtol =
+            # tol/100 is then not enough (a 170 deg pinned arch at P ~ 130: 1e-8 off).
             # (The half arch under solver.method = "auto" hands such points to
             # collocation instead: max_amplification.)
-            amp = float(np.max(np.abs(shot.dy0[:, 0])))
+            amp = shot_amplification(seg, q, shot)
             if amp * rtol > self.tol and rtol > MIN_RTOL:
-                r2 = max(self.tol / amp, MIN_RTOL)
+                # aimed at the error the shot must come within below (0.1 tol): aimed
+                # at tol itself, a clamped arch's piece came to 2e-7 at tol 1e-6
+                r2 = max(0.1 * self.tol / amp, MIN_RTOL)
                 tight = seg.shoot(q, r2, "integrate")
                 self.shot_counts["integrate"] += 1
                 # the two shots' difference is the first one's error; DOP853's error
@@ -285,7 +305,7 @@ class ArchModel:
         return (seg.length, seg.free, seg.theta_end, float(q[0]), float(q[1]), float(q[2]))
 
     def _note_amplification(self, seg, q, shot):
-        amp = float(np.max(np.abs(shot.dy0[:, 0])))
+        amp = shot_amplification(seg, q, shot)
         if amp * self.verify_rtol > 1e-2 * self.tol:
             rec = self._amplified
             rec[self._shot_key(seg, q)] = amp
