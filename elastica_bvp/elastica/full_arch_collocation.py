@@ -30,15 +30,14 @@ import numpy as np
 
 from . import ode
 from .arch import recast
+from .collocated import Collocated, first_mesh
 from .full_arch import FullArch
 
 NZ = 22            # z = (ya (8), yb (8), p (6)): where the conditions' gradients live
 IP = 16            # p's first index in z
 
 
-class FullArchCollocation(FullArch):
-    method = "collocation"
-
+class FullArchCollocation(Collocated, FullArch):
     def __init__(self, *args, corrector=None, **kw):
         super().__init__(*args, **kw)
         from ..numerics.collocation import Corrector
@@ -46,10 +45,8 @@ class FullArchCollocation(FullArch):
         if corrector is None:
             # both rods' stress-free arcs, from the load point out, on one mesh fine
             # enough for collocation at tol
-            n = int(min(400, max(21, 4.0 / self.tol ** 0.25)))
-            tau = np.linspace(0.0, 1.0, n)
+            tau = first_mesh(self.tol)
             corrector = Corrector(self._bvp, tau, self._rest_state(tau), self.tol)
-        corrector.bvp = self._bvp
         self.corrector = corrector
 
     @classmethod
@@ -60,11 +57,10 @@ class FullArchCollocation(FullArch):
         from ..numerics.collocation import Corrector
         new = recast(model, cls)
         new._build_bvp()
-        n = int(min(400, max(21, 4.0 / new.tol ** 0.25)))
-        tau = np.linspace(0.0, 1.0, n)
+        tau = first_mesh(new.tol)
         rows = []
         for end in ("right", "left"):
-            s, th, ka, x, z = model._loaded_shape(end, u, max(model.rtol, 1e-12), n)
+            s, th, ka, x, z = model._loaded_shape(end, u, max(model.rtol, 1e-12), len(tau))
             rows += [np.interp(tau, s / model.seg[end].length, c) for c in (th, ka, x, z)]
         new.corrector = Corrector(new._bvp, tau, np.vstack(rows), new.tol)
         return new
@@ -88,19 +84,6 @@ class FullArchCollocation(FullArch):
         self._bvp = BVP(self._fun, self._fun_jac, self._bc, self._bc_jac, self._select,
                         self._select_jac, lambda u: np.asarray(u, dtype=float)[[1, 2, 4, 5, 6, 7]])
 
-    def with_modes(self, modes=None, dx_stick=None):
-        new = super().with_modes(modes, dx_stick)
-        new._build_bvp()
-        new.corrector.bvp = new._bvp
-        return new
-
-    def correct(self, u_pred, t, tol):
-        # the corrector (its mesh and recent solutions) is shared by every copy of
-        # the model; a copy made to probe other modes sets its own conditions on it,
-        # so each correction puts this model's back first
-        self.corrector.bvp = self._bvp
-        return self.corrector.correct(u_pred, t, self.scale)
-
     # what the BVP does not hold: the one-foot, rolling and pressed geometries, and
     # multiple shooting (collocation's mesh follows large forces by itself)
     def can_lift(self, end) -> bool:
@@ -108,18 +91,6 @@ class FullArchCollocation(FullArch):
 
     def for_large_forces(self, u):
         return None
-
-    def verified_residual(self, u) -> float:
-        """Multiple-shooting defect of the collocation solution at u and its
-        boundary conditions (``collocation.defect``), as on the half arch."""
-        from ..numerics.collocation import defect
-        u = np.asarray(u, dtype=float)
-        sol = self.corrector.solution_at(u)
-        if sol is None:
-            return super().verified_residual(u)
-        bc = self._bc(sol.y[:, 0], sol.y[:, -1], sol.p)
-        return max(defect(self._fun, sol, sol.p, rtol=max(self.rtol * 1e-2, 3e-14)),
-                   float(np.max(np.abs(bc))))
 
     # -- the BVP ---------------------------------------------------------------
     def _fun(self, tau, y, p):

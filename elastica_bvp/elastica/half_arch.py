@@ -58,6 +58,7 @@ import numpy as np
 from . import ode
 from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap,
                    rolled_substrate_gap, smallest, substrate_gap)
+from .collocated import Collocated, first_mesh
 from .supports import slip_sign
 
 
@@ -331,7 +332,7 @@ class HalfArch(ArchModel):
         return new
 
 
-class HalfArchCollocation(HalfArch):
+class HalfArchCollocation(Collocated, HalfArch):
     """The same half arch, corrected by collocation (scipy's solve_bvp).
 
     State (theta, kappa, x, z) on s in [0, 1] with x, z measured from the end,
@@ -340,53 +341,25 @@ class HalfArchCollocation(HalfArch):
     steer the predictor only, the corrector alone fixes each point.
     """
 
-    method = "collocation"
-
     def __init__(self, *args, corrector=None, **kw):
         super().__init__(*args, **kw)
-        from ..numerics.collocation import BVP, Corrector
+        from ..numerics.collocation import Corrector
         self._iq = 0 if self.seg.free == "theta" else 1   # which end value is unknown
-        self._bvp = BVP(self._fun, self._fun_jac, self._bc, self._bc_jac,
-                        lambda ya, yb, p: np.array([yb[self._iq], p[0], p[1], p[2]]),
-                        self._select_jac, lambda u: np.asarray(u[1:4], dtype=float))
+        self._build_bvp()
         if corrector is None:
             # the stress-free arc on a mesh fine enough for collocation at tol
-            n = int(min(400, max(21, 4.0 / self.tol ** 0.25)))
-            s = np.linspace(0.0, 1.0, n)
+            s = first_mesh(self.tol)
             y0 = np.vstack([self.phi * s, np.full_like(s, self.phi),
                             (np.sin(self.phi * s) - np.sin(self.phi)) / self.phi,
                             (np.cos(self.phi * s) - np.cos(self.phi)) / self.phi])
             corrector = Corrector(self._bvp, s, y0, self.tol)
-        corrector.bvp = self._bvp
         self.corrector = corrector
 
-    def with_modes(self, modes=None, dx_stick=None):
-        new = super().with_modes(modes, dx_stick)
-        new._bvp = self._bvp.__class__(new._fun, new._fun_jac, new._bc, new._bc_jac,
-                                       self._bvp.select, new._select_jac, self._bvp.p_from_u)
-        new.corrector.bvp = new._bvp
-        return new
-
-    def correct(self, u_pred, t, tol):
-        # the corrector (its mesh and recent solutions) is shared by every copy of
-        # the model; a copy made to probe other modes sets its own conditions on it,
-        # so each correction puts this model's back first
-        self.corrector.bvp = self._bvp
-        return self.corrector.correct(u_pred, t, self.scale)
-
-    def verified_residual(self, u) -> float:
-        """Multiple-shooting defect of the collocation solution at u, and its
-        boundary conditions: independent of the collocation, and well conditioned
-        at the large forces where collocation is chosen (single shooting's
-        re-check is not). See ``collocation.defect``."""
-        from ..numerics.collocation import defect
-        u = np.asarray(u, dtype=float)
-        sol = self.corrector.solution_at(u)
-        if sol is None:
-            return super().verified_residual(u)
-        bc = self._bc(sol.y[:, 0], sol.y[:, -1], sol.p)
-        return max(defect(self._fun, sol, sol.p, rtol=max(self.rtol * 1e-2, 3e-14)),
-                   float(np.max(np.abs(bc))))
+    def _build_bvp(self):
+        from ..numerics.collocation import BVP
+        self._bvp = BVP(self._fun, self._fun_jac, self._bc, self._bc_jac,
+                        lambda ya, yb, p: np.array([yb[self._iq], p[0], p[1], p[2]]),
+                        self._select_jac, lambda u: np.asarray(u[1:4], dtype=float))
 
     # -- the BVP ---------------------------------------------------------------
     @staticmethod
