@@ -11,7 +11,7 @@ stdout and benchmarks/work_precision.md (and a compact one, the README's, to
 work_precision_compact.md), and a log-log plot (error vs time) to
 benchmarks/work_precision.png.
 
-    python benchmarks/work_precision.py [--quick] [--plot-only]
+    python benchmarks/work_precision.py [--quick] [--plot-only] [--only SCENE ...]
 
 The paper's discrete chain (``solver.model = "chain"``) runs the same scenes at
 several N (and, on the hinge-hinge scene, stiffer stretching and a halved time
@@ -147,13 +147,18 @@ def main():
     ap.add_argument("--quick", action="store_true", help="tol 1e-4, 1e-6, 1e-8 only")
     ap.add_argument("--plot-only", action="store_true",
                     help="re-draw the plot from benchmarks/work_precision.md, without running")
+    ap.add_argument("--only", nargs="+", metavar="SCENE", choices=list(SCENES),
+                    help="run these scenes only (names as in the table); the tables keep "
+                         "the other scenes' rows as written")
     args = ap.parse_args()
     if args.plot_only:
-        plot(curves_from_table())
+        plot(curves_from_rows(rows_from_table()))
         return
     tols = [1e-4, 1e-6, 1e-8] if args.quick else [10.0 ** -k for k in range(3, 11)]
-    rows, curves = [], {}
+    rows = []
     for name, (ends, phi, path, extra) in SCENES.items():
+        if args.only and name not in args.only:
+            continue
         ref, _, _ = measure(scene(ends, phi, path, 1e-12, "shooting", extra=extra), memory=False)
         chk, _, _ = measure(scene(ends, phi, path, 1e-10, "collocation", extra=extra),
                             memory=False)
@@ -167,7 +172,6 @@ def main():
                 nodes = int(np.nanmax(r.points["nodes"])) if method == "collocation" else ""
                 rows.append((name, method, f"{tol:.0e}", err, serr, wall, peak / 2**20,
                              len(r.points), nodes, agree))
-                curves.setdefault((name, method), []).append((wall, err))
                 print(f"{name:22s} {method:22s} tol {tol:.0e}  err_P {err:.2e}  "
                       f"t {wall:.2f}s", flush=True)
         variants = CHAIN_FOR.get(name, CHAIN + CHAIN_EXTRA.get(name, []))
@@ -178,10 +182,12 @@ def main():
             serr = snap_error(r, ref)
             rows.append((name, "chain", label, err, serr, wall, float("nan"), len(r.points),
                          "", agree))
-            key = (name, "chain" if "," not in label else "chain," + label.split(",", 1)[1])
-            curves.setdefault(key, []).append((wall, err))
             print(f"{name:22s} chain       {label:14s} err_P {err:.2e}  t {wall:.2f}s "
                   f"({r.solver['steps']} steps, status {r.status})", flush=True)
+    if args.only:       # the other scenes' rows as written, every scene in SCENES' order
+        kept = [r for r in rows_from_table() if r[0] not in args.only]
+        rows = [r for n in SCENES for r in (rows if n in args.only else kept) if r[0] == n]
+    curves = curves_from_rows(rows)
     machine = MACHINE
     lines = ["| scene | method | tol / chain | max rel. error in P | error in dy_snap | wall [s] | "
              "peak mem [MiB] | points | max nodes | reference check |",
@@ -237,17 +243,31 @@ def main():
     plot(curves)
 
 
-def curves_from_table(path=HERE / "work_precision.md"):
-    """The (wall, error) curves of a written table, to re-plot without re-running."""
-    curves = {}
+def rows_from_table(path=HERE / "work_precision.md"):
+    """The rows of a written table, as main() makes them (to re-plot, or to keep
+    the scenes that --only does not run)."""
+    rows = []
     for line in path.read_text().splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if len(cells) != 10 or cells[0] in ("scene", "---"):
             continue
-        name, method, label, err, wall = cells[0], cells[1], cells[2], cells[3], cells[5]
+        n, m, tol, err, serr, wall, mem, pts, nodes, agree = cells
+        serr = (None if not serr else math.inf if serr == "snap count differs"
+                else float(serr))
+        rows.append((n, m, tol, float(err), serr, float(wall),
+                     float(mem) if mem else float("nan"), int(pts),
+                     int(nodes) if nodes else "", float(agree)))
+    return rows
+
+
+def curves_from_rows(rows):
+    """The (wall, error) curves to plot: one per scene and method, one per chain
+    variant beyond the plain N series."""
+    curves = {}
+    for (name, method, label, err, _s, wall, *_r) in rows:
         key = (name, method if method != "chain" or "," not in label
                else "chain," + label.split(",", 1)[1])
-        curves.setdefault(key, []).append((float(wall), float(err)))
+        curves.setdefault(key, []).append((wall, err))
     return curves
 
 
