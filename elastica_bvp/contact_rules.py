@@ -142,6 +142,10 @@ class ContactRules:
                 return None, (" On its other foot the arch would tip over the free "
                               "indenter, which holds nothing sideways: no quasi-static "
                               "path goes on."), None
+            if getattr(prob, "method", None) == "collocation":
+                return None, (" Collocation does not follow an end off the substrate "
+                              "(its conditions hold both feet down): solver.method = "
+                              "'shooting' or 'auto' does."), None
             return None, (" The model does not follow a spring end, or one in rolling "
                           "contact, off the substrate."), None
         lifted, v = prob.switch_lifted(u, end)

@@ -67,10 +67,11 @@ def build_model(scene):
         if sup.unilateral:
             # one foot (FullArch.can_lift): the full arch only, which a symmetric run
             # reaches at a sidesway branch point unless it stays symmetric
-            # (not on the full arch's collocation, whose conditions have both feet down)
+            # (not under collocation: the full arch's has both feet down, and a
+            # half-arch run that sways goes on by it)
             one_foot = (scene.indenter == "held" and sup.kind in ("friction", "frictionless")
                         and not (half and scene.follow == "symmetric")
-                        and not (not half and scene.method == "collocation"))
+                        and scene.method != "collocation")
             included.append(f"unilateral contact at the {where}: lift-off at f_y = 0"
                             + (("; past a sidesway, one end at a time" if half else "")
                                + "; then on one foot, the lifted rod stress-free, until it "
@@ -133,7 +134,8 @@ def build_model(scene):
     elif scene.substrate and rolls:
         excluded.append("rolling contact: not under solver.method = 'collocation' (its "
                         "boundary-value problem has the tip's conditions); the run stops there")
-    if (not half and scene.method == "collocation" and scene.indenter == "held"
+    if (scene.method == "collocation" and scene.indenter == "held"
+            and not (half and scene.follow == "symmetric")
             and any(sups[e].unilateral for e in sups)):
         excluded.append("one foot after a lift-off: not under solver.method = 'collocation' on "
                         "the full arch (its conditions have both feet down); the run ends at "

@@ -172,6 +172,23 @@ def test_under_a_free_indenter_the_lift_off_ends_the_run():
     assert abs(x_load - x_foot) <= 1e-6 * prob.a
 
 
+def test_under_collocation_the_lift_off_ends_the_run_where_shooting_finds_it():
+    """Collocation holds both feet down (full_arch_collocation.py): on the same
+    scene it finds the lift-off at the shooting run's point, to 10 tol, and the
+    run ends there (status 1), saying why and that shooting goes on."""
+    sh = run(LIFT)
+    co = run(dict(LIFT, solver={"tol": TOL, "method": "collocation"}))
+    assert co.status == 1 and "Collocation does not follow an end off" in co.message
+    up_sh = next(e for e in sh.events if e["kind"] == "lift_off")
+    up_co = co.events[-1]
+    assert up_co["kind"] == "lift_off" and up_co["end"] == up_sh["end"] == "left"
+    assert up_co["dy"] == pytest.approx(up_sh["dy"], abs=10 * TOL)
+    assert up_co["P"] == pytest.approx(up_sh["P"], rel=10 * TOL)
+    assert not any("on one foot" in x for x in co.effects["included"])
+    assert any(x.startswith("one foot after a lift-off: not under") for x in co.effects["excluded"])
+    assert set(co.points["method"]) == {"collocation"} and max(co.points["residual"]) <= TOL
+
+
 def test_the_lifted_tip_touches_down_where_it_lifted():
     """Frictionless ends, held indenter, 140 deg: the arch sways, and the right end
     lifts off at dy ~ 0.046 (a fold, as above). Started on its one-foot branch
