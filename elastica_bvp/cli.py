@@ -162,8 +162,8 @@ def cmd_run(args) -> int:
                     "on the snap's search" if e.get("during") == "snap" else "") if x)
                 print(f"  {e['kind']}{end}{to} at dy = {e['dy']:.8g}, P = {e['P']:.8g}"
                       f"{note}{tag}")
-        print(f"  wrote {out}/: points.csv events.json summary.json"
-              + ("" if args.no_figures else " force.png shapes.png"))
+        # what is there, read back: the list cannot drift from the writer
+        print(f"  wrote {out}/: " + " ".join(sorted(p.name for p in out.iterdir())))
     return 0 if result.success else 1
 
 
