@@ -43,7 +43,9 @@ chain's own error (~1 % at N = 41, 5 % beside a pressed hinge). P alone would
 not do: a swayed chain and the symmetric state can have P within 7 %.
 Otherwise the chain goes on, and a ``handback_declined`` event says why.
 A lifted or clamped end, a rolled tail, contact away from the ends and force
-control are not handed back.
+control are not handed back. Under ``solver.method = "collocation"`` the path
+goes on by collocation from the state found (by shooting, here), unless a
+hinge is pressed or lying there, which only shooting follows.
 """
 from __future__ import annotations
 
@@ -287,4 +289,8 @@ def back_to_exact(scene, sim, z, dy, sups):
         k = 0 if e == "right" else 3
         event[f"s_contact_{e}"] = float(scene.s_e + u[k] if e == "right" else scene.s_e - u[k])
         event[f"s_contact_chain_{e}"] = float(-1.0 + lying[e] * a) if e in lying else None
+    if scene.method == "collocation" and not m.pressed_ends and not m.rolling_ends:
+        # the path on by the method asked for, seeded with the state found here
+        from .elastica.full_arch_collocation import FullArchCollocation
+        m = FullArchCollocation.from_shooting(m, u)
     return m, u, event

@@ -244,6 +244,30 @@ def test_after_its_jump_the_chain_hands_the_path_back_to_the_exact_elastica(back
     assert any("the hand-back" in e for e in r.effects["included"])
 
 
+def test_under_collocation_the_hand_back_goes_on_by_collocation():
+    """The dead-end example under solver.method = "collocation": the exact rows
+    before the hand-off and after the hand-back are all collocation rows, within
+    tol on their own re-check, and within tol on the shooting model's independent
+    re-check of the same states (DOP853 on the shooting equations)."""
+    from elastica_bvp.elastica.full_arch import FullArch
+    import tomllib
+    path = pathlib.Path(__file__).parent.parent / "examples" / "dead_end_to_chain.toml"
+    sc = tomllib.loads(path.read_text())
+    sc["solver"]["method"] = "collocation"
+    r = run(sc)
+    assert r.status == 0, r.message
+    kinds = [e["kind"] for e in r.events]
+    assert kinds.index("handoff") < kinds.index("handback")
+    exact = [i for i, row in enumerate(r.points.rows) if row["model"] != "chain"]
+    k = max(i for i, row in enumerate(r.points.rows) if row["model"] == "chain")
+    assert any(i > k for i in exact)
+    tol = r.scene.tol
+    for i in exact:
+        assert r.points.rows[i]["method"] == "collocation"
+        assert r.points.rows[i]["residual"] <= tol
+        assert FullArch.verified_residual(*r._states[i]) <= tol
+
+
 def test_a_declined_hand_back_is_said_and_the_chain_goes_on(monkeypatch):
     """Where the exact equilibrium cannot be taken (here: refused by a stand-in),
     the run records why among the chain's events and the chain follows the rest."""
