@@ -56,6 +56,7 @@ def build_model(scene):
                     "shots: DOP853 with variational equations (solver.shots = 'integrate')")
     excluded = []
     ends = ("left", "right") if not half else ("both",)
+    feet_held_down = False    # an end that could lift, where collocation cannot follow it
     for label in ends:
         sup = sups["right" if label == "both" else label]
         where = "both ends" if label == "both" else f"{label} end"
@@ -66,12 +67,13 @@ def build_model(scene):
             excluded.append(f"friction events at the {where}: {sup.kind}")
         if sup.unilateral:
             # one foot (FullArch.can_lift): the full arch only, which a symmetric run
-            # reaches at a sidesway branch point unless it stays symmetric
-            # (not under collocation: the full arch's has both feet down, and a
-            # half-arch run that sways goes on by it)
-            one_foot = (scene.indenter == "held" and sup.kind in ("friction", "frictionless")
-                        and not (half and scene.follow == "symmetric")
-                        and scene.method != "collocation")
+            # reaches at a sidesway branch point unless it stays symmetric; not under
+            # collocation (the full arch's has both feet down, and a half-arch run
+            # that sways goes on by it)
+            could_lift = (scene.indenter == "held" and sup.kind in ("friction", "frictionless")
+                          and not (half and scene.follow == "symmetric"))
+            one_foot = could_lift and scene.method != "collocation"
+            feet_held_down |= could_lift and not one_foot
             included.append(f"unilateral contact at the {where}: lift-off at f_y = 0"
                             + (("; past a sidesway, one end at a time" if half else "")
                                + "; then on one foot, the lifted rod stress-free, until it "
@@ -134,9 +136,7 @@ def build_model(scene):
     elif scene.substrate and rolls:
         excluded.append("rolling contact: not under solver.method = 'collocation' (its "
                         "boundary-value problem has the tip's conditions); the run stops there")
-    if (scene.method == "collocation" and scene.indenter == "held"
-            and not (half and scene.follow == "symmetric")
-            and any(sups[e].unilateral for e in sups)):
+    if feet_held_down:
         excluded.append("one foot after a lift-off: not under solver.method = 'collocation' on "
                         "the full arch (its conditions have both feet down); the run ends at "
                         "the lift-off")
