@@ -289,7 +289,7 @@ def back_to_exact(scene, sim, z, dy, sups):
         k = 0 if e == "right" else 3
         event[f"s_contact_{e}"] = float(scene.s_e + u[k] if e == "right" else scene.s_e - u[k])
         event[f"s_contact_chain_{e}"] = float(-1.0 + lying[e] * a) if e in lying else None
-    if scene.method == "collocation" and not m.pressed_ends and not m.rolling_ends:
+    if scene.method == "collocation":
         # the path on by the method asked for, seeded with the state found here
         from .elastica.full_arch_collocation import FullArchCollocation
         m = FullArchCollocation.from_shooting(m, u)

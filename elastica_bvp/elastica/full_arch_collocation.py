@@ -53,8 +53,14 @@ class FullArchCollocation(Collocated, FullArch):
     def from_shooting(cls, model, u):
         """The shooting model's full arch at u, corrected by collocation from there
         on (a half-arch collocation run that sways onto the full arch at a branch
-        point): its mesh and first guess the two rods' shapes at u."""
+        point, a hand-back from the chain): its mesh and first guess the two rods'
+        shapes at u. A model in a geometry the BVP does not hold (a rolling end, a
+        pressed or lying hinge, a lifted end, rods in pieces) is returned as it is:
+        only shooting follows it."""
         from ..numerics.collocation import Corrector
+        if (model.rolling_ends or model.pressed_ends or model.lifted_end is not None
+                or model.pieces != 1):
+            return model
         new = recast(model, cls)
         new._build_bvp()
         tau = first_mesh(new.tol)
