@@ -159,6 +159,8 @@ def cmd_run(args) -> int:
                 # which lie off the path (its unstable branch)
                 note = "".join(f" ({x})" for x in (
                     f"at the {e['at']}" if e.get("at") else "",
+                    "no friction mode set obeys the law past it"
+                    if e.get("obeys_friction") is False else "",
                     "on the snap's search" if e.get("during") == "snap" else "") if x)
                 print(f"  {e['kind']}{end}{to} at dy = {e['dy']:.8g}, P = {e['P']:.8g}"
                       f"{note}{tag}")

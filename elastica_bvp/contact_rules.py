@@ -23,7 +23,9 @@ turns into what (COCO's "one segment per mode"):
   and stands (stuck) where it lands.
 
 A transition that repeats one made at the same point is a dead end (no
-geometry's path leads on); the run stops with status -5 (``_transition_cycle``).
+geometry's path leads on); the run stops with status -5 (``_transition_cycle``),
+unless the two geometries join there as a fold's halves do (a hinge's release
+and press, a contact's unroll and roll; ``_contact_fold``), and the arch snaps.
 
 See half_arch.py and ends_touching.py for the mechanics of each geometry.
 """
@@ -72,6 +74,12 @@ def describe_contact(kind, prob, where) -> str:
         return f"The arch touches itself at s = +-{where['s']:.4g} {at}."
     s_l, s_r = where["s"]
     return f"The arch touches itself: s = {s_l:.4g} meets s = {s_r:.4g} {at}."
+
+
+# The cycles of transitions at one point that can be a fold: the end geometry the
+# cycle leaves and enters, and the fold's place as its event names it.
+FOLD_CYCLES = {frozenset({"end_released", "end_pressed"}): ("pressed", "pressed hinge's release"),
+               frozenset({"unroll", "rolling_contact"}): ("rolling", "contact's unroll")}
 
 
 class ContactRules:
@@ -254,12 +262,12 @@ class ContactRules:
     def _transition_cycle(self, kind, end, prob, u) -> bool:
         """Whether this contact transition repeats one made at the same point.
 
-        At a point where an end's contact rolls back to its tip while the tip's
-        own path would land again at once (and the friction rules allow neither
-        direction), the transitions would go back and forth without end. No
-        mode set continues the path quasi-statically there, and the model does
-        not say where the system jumps: the run stops (status -5), with the
-        cycle's first round of events kept and the repeat taken back.
+        Where neither of two geometries that meet at a point goes on with the
+        loading (an end's contact rolls back to its tip while the tip's own path
+        would land again at once), the transitions would go back and forth
+        without end. The run stops (status -5), with the cycle's first round of
+        events kept and the repeat taken back, unless the cycle is a fold of the
+        path (``_contact_fold``), from which the arch snaps.
         """
         if not end and self.events:
             end = self.events[-1].get("end", "")     # a landing names its end in its event
@@ -312,42 +320,67 @@ class ContactRules:
         return -t if violated(-1.0) < violated(1.0) else t
 
     def _contact_fold(self, prob, u, d):
-        """At a cycle of a hinge's release and press (``_transition_cycle``): whether it
-        is a fold of the path, and if so its snap. (problem, point) or None.
+        """At a cycle of two transitions of one end at one point (``_transition_cycle``):
+        whether it is a fold of the path, and if so its snap. (problem, point) or None.
 
-        There the hinge is at theta = pi with no moment: both geometries meet. Pressed,
-        the moment would pull as the loading goes on (kappa_end passes phi); released,
-        the hinge would turn below the substrate (theta_end passes pi). Both are then
-        admissible on the other side, with the loading undone: the pressed branch and
-        the hinged one join there, as the two halves of a fold in the control do,
-        and the hinged branch is the continuation past it. Under displacement
-        control the arch snaps: the landing is searched along the hinged branch, as
-        from a fold (``_snap``)."""
-        kinds = {k for k, _ in self._cycle}
+        A hinge's release and press (``end_released``, ``end_pressed``): there the
+        hinge is at theta = pi with no moment, and both geometries meet. Pressed,
+        the moment would pull as the loading goes on (kappa_end passes phi);
+        released, the hinge would turn below the substrate (theta_end passes pi).
+
+        A rolled contact's return to its tip (``unroll``, ``rolling_contact``): the
+        contact is at the tip and the tangent there on the substrate, and both
+        geometries meet. Rolling, the contact would pass the tip as the loading goes
+        on (the loaded length outgrows the rod); at its tip, the end would turn
+        below the substrate (theta_end passes pi).
+
+        Both are then admissible on the other side, with the loading undone: the
+        two branches join there, as the two halves of a fold in the control do,
+        and the released (tip) branch is the continuation past it, if along it the
+        end turns back above the substrate. Under displacement control the arch
+        snaps: the landing is searched along that branch, as from a fold
+        (``_snap``)."""
+        kinds = frozenset(k for k, _ in self._cycle)
         ends = {e for _, e in self._cycle}
-        if not self.jumps or kinds != {"end_released", "end_pressed"} or len(ends) != 1:
+        if not self.jumps or kinds not in FOLD_CYCLES or len(ends) != 1:
             return None
         (end,) = ends
-        hinged, v = (prob.switch_pressed(u, end) if end in self._ends_in(prob, "pressed")
-                     else (prob, u))
-        e_lam = np.eye(len(v))[-1]
-        t = tangent(hinged, v, e_lam * d / hinged.scale)
+        geometry, at = FOLD_CYCLES[kinds]
+        released, v = (getattr(prob, f"switch_{geometry}")(u, end)
+                       if end in self._ends_in(prob, geometry) else (prob, u))
         k = 0 if end == "right" else 3
-        if t[-1] * d > 0:
-            t = -t
-        # a fold only if the hinge turns back above the substrate as the loading is undone
-        if t[k] * hinged.scale[k] >= 0:
-            return None
+        scale_k = released.scale[k]
+
+        def lifts(t):
+            # the end turns back above the substrate (theta_end falls below pi)
+            return t[k] * scale_k < 0
+
+        # the released branch with the loading undone, the end lifting, in the
+        # friction modes that obey the law along it, the fewest changed; else in
+        # the modes as they are (no mode set does: the jump's route then cannot
+        # obey friction, as the fold and the snap report)
+        back = [(len(changes), n, p, t, changes)
+                for n, (p, t, changes) in enumerate(self._mode_sets(released, v, d))
+                if t[-1] * d < 0 and lifts(t)]
+        if back:
+            *_, released, t, changes = min(back, key=lambda b: b[:2])
+        else:
+            e_lam = np.eye(len(v))[-1]
+            t, changes = tangent(released, v, e_lam * d / released.scale), {}
+            t = -t if t[-1] * d > 0 else t
+            if not lifts(t):
+                return None     # no fold: the end would go on below the substrate
         self.status = self.message = None
-        # the cycle's first round (released, pressed again, at this point) was no
+        # the cycle's first round (released and entered again, at this point) was no
         # transition: the path folds here
         here = prob.observe(u)["dy"]
         while (self.events and self.events[-1]["kind"] in kinds
                and self.events[-1].get("end") == end
                and abs(self.events[-1]["dy"] - here) <= 1e-6 * prob.a):
             self.events.pop()
-        self._event("fold", hinged, v, end=end, at="pressed hinge's release")
-        return self._snap(hinged, v, t, d, cause="fold")
+        self._event("fold", released, v, end=end, at=at, obeys_friction=bool(back))
+        self._record_changes(released, v, changes, "fold")
+        return self._snap(released, v, t, d, cause="fold")
 
     def _contact_transition(self, kind, end, prob, u, d):
         """The transition an event calls for: (problem, point, tangent or None,

@@ -61,7 +61,7 @@ def _standing(row, arms=None, near=0.0):
     """For each end that stands on the substrate, its (dx, fy); None for a lifted end
     or one whose tail has rolled (its tip is in the air). A rolled end whose contact
     lies within ``near`` of its tip (``arms``: each arm's length) stands: at a
-    contact cycle's dead end the contact has rolled back to the tip, and a tip left
+    fold at the contact's unroll the contact has rolled back to the tip, and a tip left
     where the laid-on chain puts it (~1e-3 above the substrate) carries no load,
     so that the chain's balance is not found."""
     out = {}

@@ -145,9 +145,9 @@ def test_quasi_statically_a_free_indenter_has_the_near_end_slip_first_then_one_s
     (left) end rolls onto its rod and takes most of the load, and the right end,
     nearer the load point along the arch but by then the one carrying least, is
     the first to reach mu, at dy ~ 0.389. Its slip softens the arch (P falls),
-    until the left end's contact cycles between its tip and its rod with no
-    quasi-static way on (-5). The chain (N = 51, solver.dead_end) takes the jump
-    from there: one snap, with a force drop of more than half, and the path back
+    until the left end's contact rolls back to its tip where the tip would land
+    again at once: a fold (test_hard_cases), whose snap's search finds no landing
+    (-2). The chain (N = 51, solver.dead_end) takes the jump from there: one snap, with a force drop of more than half, and the path back
     on the exact elastica, where the left end slips later without a snap. The
     friction checks are made on the rows: the left end stays inside its cone
     (|fx/fy| <= 0.389, at the first touch) until after the snap."""
@@ -164,8 +164,11 @@ def test_quasi_statically_a_free_indenter_has_the_near_end_slip_first_then_one_s
     assert max(-row["fx_left"] / row["fy_left"] for row in before[1:]) < mu - 0.01
     assert -before[-1]["fx_right"] / before[-1]["fy_right"] == pytest.approx(mu, abs=10 * TOL)
     assert before[-1]["x_p"] < -0.3 and before[-1]["fy_right"] < 0.3 * before[-1]["fy_left"]
+    (fold,) = [e for e in r.events if e["kind"] == "fold"]
+    assert fold["end"] == "left" and fold["at"] == "contact's unroll"
     (off,) = [e for e in r.events if e["kind"] == "handoff"]
-    assert off["exact_status"] == -5 and off["P"] < 0.9 * first["P"]     # the slip softens
+    assert off["exact_status"] == -2 and off["dy"] == fold["dy"]
+    assert off["P"] < 0.9 * first["P"]     # the slip softens
     (snap,) = [e for e in r.events if e["kind"] == "snap"]
     assert snap["model"] == "chain" and snap["force_drop"] > 0.5 * snap["P_before"]
     assert snap["dy_snap"] == pytest.approx(off["dy"], abs=0.02)
@@ -191,6 +194,66 @@ def test_the_slow_chain_under_a_free_indenter_slips_the_right_end_where_the_exac
              and e["dy"] > 0.01]
     assert right and right[0]["dy"] == pytest.approx(0.389, abs=0.02)
     assert right[0]["dy"] < snaps[0]["dy_snap"]
+
+
+# the off-centre sweep's scene 150 (seed 3): as FREE_077, with mu = 0.5, where the
+# snap from the fold at the far end's unroll lands
+FOLD_LANDS = {"arch": {"phi_deg": 110.869756937636},
+              "ends": {"support": "friction", "mu": 0.5001025687066085},
+              "load": {"path": [0.0, 0.5], "offset": 0.0765878937349219, "indenter": "free"}}
+
+
+def test_the_snap_from_a_fold_at_an_unroll_releases_energy_and_lands_admissibly():
+    """Free indenter, mu = 0.5: past the near (right) end's slip the far end's
+    rolled contact comes back to its tip where the tip would land again: a fold
+    (test_hard_cases checks one from the models' tangents), with no friction mode
+    set obeying the law on the branch back, as the fold and its snap say. The
+    jump, at fixed dy, releases elastic energy (the free indenter does no work,
+    friction only takes), and it lands on an admissible state: both ends on the
+    substrate inside their cones, the slipping one on its edge, every gap open,
+    every point within tol."""
+    mu = FOLD_LANDS["ends"]["mu"]
+    r = run(dict(FOLD_LANDS, solver={"tol": TOL}))
+    assert r.status == 0, r.message
+    (fold,) = [e for e in r.events if e["kind"] == "fold"]
+    (snap,) = [e for e in r.events if e["kind"] == "snap"]
+    assert fold["end"] == "left" and fold["at"] == "contact's unroll"
+    assert fold["obeys_friction"] is False and snap["path_obeys_friction"] is False
+    assert snap["cause"] == "fold" and snap["dy_snap"] == fold["dy"]
+    assert snap["force_drop"] > 0.5 * snap["P_before"]
+    (j,) = [j for j, row in enumerate(r.points.rows) if row.get("landing")]
+    k = max(i for i, row in enumerate(r.points.rows[:j]) if row["dy"] == fold["dy"])
+    (before, u), (landed, w) = r._states[k], r._states[j]
+    assert "left" in before.rolling_ends and before.unroll_margin(u, "left") < 1e-8
+    assert landed.observe(w)["dy"] == pytest.approx(fold["dy"], abs=1e-9)
+    assert landed.energy(w, 4001) < before.energy(u, 4001)
+    row = r.points.rows[j]
+    for end in ("left", "right"):
+        assert row[f"fy_{end}"] > 0 and abs(row[f"fx_{end}"]) <= mu * row[f"fy_{end}"] + 10 * TOL
+        if row[f"state_{end}"].startswith("slip"):
+            assert abs(row[f"fx_{end}"]) == pytest.approx(mu * row[f"fy_{end}"], abs=10 * TOL)
+    assert not landed.rolling_ends and all(g > 0 for g in landed.contact_gaps(w).values())
+    assert max(r.points["residual"]) <= TOL
+
+
+@pytest.mark.slow
+def test_the_chain_snaps_at_the_fold_of_an_unroll_and_comes_to_the_exact_force():
+    """The paper's method on the same scene, four times slower than its default
+    loading (0.005, so that it lags the quasi-static path little): its right end
+    slips within 0.01 of the exact dy, it snaps once within 0.01 past the exact
+    fold, and at the end of the path its P is the exact one within the chain's
+    error (1 %; N = 51). (~70 s)"""
+    exact = run(dict(FOLD_LANDS, solver={"tol": TOL}))
+    chain = run(dict(FOLD_LANDS, solver={"model": "chain"}, chain={"nodes": 51, "rate": 0.005}))
+    assert chain.status == 0, chain.message
+    (fold,) = [e for e in exact.events if e["kind"] == "fold"]
+    (snap,) = [e for e in chain.events if e["kind"] == "snap"]
+    assert 0.0 <= snap["dy_snap"] - fold["dy"] < 0.01
+    slip = [e for e in chain.events if e["kind"] == "stick_to_slip" and e["end"] == "right"]
+    first = [e for e in exact.events if e["kind"] == "stick_to_slip"][0]
+    assert slip and slip[0]["dy"] == pytest.approx(first["dy"], abs=0.01)
+    assert chain.points["dy"][-1] == pytest.approx(exact.points["dy"][-1])
+    assert chain.points["P"][-1] == pytest.approx(exact.points["P"][-1], rel=0.01)
 
 
 def test_the_chain_with_a_held_indenter_has_the_far_end_first_and_one_snap():

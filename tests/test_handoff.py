@@ -191,8 +191,9 @@ def test_dead_end_options_are_checked(extra, key):
         load_scene(sc)
 
 
-# the -5 contact cycle of the free indenter at mu = 0.4 (test_hard_cases): at dy = 0.3985
-# the far end's rolling contact and its tip lead back to each other; a jump must follow
+# the fold of the free indenter at mu = 0.4 (test_hard_cases): at dy = 0.3985 the far
+# end's rolling contact and its tip lead back to each other, and the snap's search
+# along the tip's branch finds no landing (-2); a jump must follow
 BACK = {"arch": {"phi_deg": PHI}, "ends": {"support": "friction", "mu": 0.4},
         "load": {"path": [0.0, 0.6], "offset": 0.077, "indenter": "free"}}
 
@@ -209,12 +210,12 @@ def test_after_its_jump_the_chain_hands_the_path_back_to_the_exact_elastica(back
     test_chain), against Amontons-Coulomb at every exact row after, and by the
     independent re-check of each exact row."""
     r, tol, mu = back, back.scene.tol, BACK["ends"]["mu"]
-    assert r.status == 0 and r.solver["exact_status"] == -5
+    assert r.status == 0 and r.solver["exact_status"] == -2
     kinds = [e["kind"] for e in r.events]
     i_off, i_back = kinds.index("handoff"), kinds.index("handback")
     assert "snap" in kinds[i_off:i_back]
     hb = r.events[i_back]
-    # at the dead end the far end's contact has rolled back to its tip: the chain's
+    # at the fold the far end's contact has rolled back to its tip: the chain's
     # tip is put on the substrate, so that its balance is found and the chain starts
     # within its error of the exact P
     off = r.events[i_off]

@@ -337,48 +337,76 @@ def test_free_indenter_with_both_ends_slipping_is_a_rigid_mode():
         assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=100 * 1e-8 * f)
 
 
-def test_contact_cycle_at_a_dead_end_stops_with_its_reason():
-    """Off-centre (e/R = 0.077), free indenter, mu = 0.4: the far end rolls while
-    stuck, the near end slips out, and at dy ~ 0.3985 the far end's contact rolls
-    back to its tip just as the tip's own path would land again. This used to
-    cycle between the two geometries without end (and without a step limit that
-    came in time). Checked here independently of the driver's rules: no
+def _rate(p, v, t, name):
+    """The rate of an observable of p at v along the tangent t (scaled)."""
+    return float(p.gradient(v, name) @ (t * p.scale))
+
+
+def test_a_rolled_contact_s_return_to_its_tip_that_the_push_cannot_pass_is_a_fold():
+    """Off-centre (e/R = 0.077), free indenter, mu = 0.4: the far (left) end rolls
+    while stuck, the near end slips out, and at dy ~ 0.3985 the far end's contact
+    rolls back to its tip just as the tip's own path would land again. Checked
+    here from the models' own tangents, independently of the driver's rules: no
     combination of the far end's geometry (tip or rolling) and the near end's mode
     (slipping or stuck) continues the path to larger dy with its own one-sided
-    conditions met, so a stop (-5) is the honest answer."""
+    conditions met; at its tip, with the loading undone, the far end turns back
+    above the substrate in either mode. So the rolled branch and the tip's branch
+    join there as the two halves of a fold do, and the run reports a fold (it
+    used to stop at the cycle of the two transitions, -5). But along the tip's
+    branch back the near end would slide back if it slipped and leave its cone
+    if it stuck: no mode set obeys friction there either, and the fold says so
+    (obeys_friction false). The snap's search along that branch ends in a rigid
+    sideways slide at the far end's limit, with both ends slipping under the free
+    indenter: -2, with its reason (the chain takes it on, test_full_arch)."""
     from elastica_bvp.numerics.continuation import tangent
-    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
-             "load": {"path": [0.0, 0.6], "offset": 0.077, "indenter": "free"}})
-    assert r.status == -5 and "unroll (left) -> rolling_contact" in r.message
-    assert [e["kind"] for e in r.events][-2:] == ["unroll", "rolling_contact"]
-    assert len(r.points["dy"]) < 100
-    prob, u = r._states[-1]
-    obs = prob.observe(u)
     mu = 0.4
+    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": [0.0, 0.6], "offset": 0.077, "indenter": "free"}})
+    assert r.status == -2 and "rigid sideways slide" in r.message, r.message
+    assert [e["kind"] for e in r.events if "during" not in e] == [
+        "rolling_contact", "stick_to_slip", "fold"]
+    fold = r.events[2]
+    assert fold["end"] == "left" and fold["at"] == "contact's unroll"
+    assert fold["obeys_friction"] is False
+    assert len(r.points["dy"]) < 100
+    rolled, u = r._states[-1]
+    assert "left" in rolled.rolling_ends and rolled.observe(u)["dy"] == fold["dy"]
+    assert rolled.unroll_margin(u, "left") == pytest.approx(0.0, abs=1e-8)
+    obs = rolled.observe(u)
     assert math.isclose(-obs["fx_right"], mu * obs["fy_right"], rel_tol=1e-6)  # on its cone
+    tip, v = rolled.switch_rolling(u, "left")
 
-    def rate(p, v, t, name):
-        return float(p.gradient(v, name) @ (t * p.scale))
+    def unit_tangent(p, w, modes_right, sign):
+        if modes_right == "stuck":
+            p = p.with_modes({"right": "stuck"}, {"right": obs["dx_right"]})
+        hint = np.zeros(len(w))
+        hint[-1] = sign
+        t = tangent(p, w, hint / p.scale)
+        assert t[-1] * sign > 0
+        return p, t
 
-    admissible = []
-    for geom in ("as stopped", "switched"):
-        p0 = prob if geom == "as stopped" else prob.switch_rolling(u, "left")[0]
-        v = u if geom == "as stopped" else prob.switch_rolling(u, "left")[1]
+    forward = []
+    for p0, w in ((rolled, u), (tip, v)):
         for right in ("slip_out", "stuck"):
-            p = p0 if right == "slip_out" else p0.with_modes({"right": "stuck"},
-                                                              {"right": obs["dx_right"]})
-            hint = np.zeros(len(v))
-            hint[-1] = 1.0
-            t = tangent(p, v, hint / p.scale)
-            assert t[-1] > 0
+            p, t = unit_tangent(p0, w, right, 1.0)
             # unknown 3 is the left end's theta_end at a tip (it must fall below pi:
             # the tip lifts) and the loaded length when rolling (it must shrink: the
             # rod beyond the contact must not run out), so both need t[3] <= 0
             geometry_ok = t[3] <= 0
-            friction_ok = (rate(p, v, t, "dx_right") >= 0 if right == "slip_out"
-                           else mu * rate(p, v, t, "fy_right") + rate(p, v, t, "fx_right") >= 0)
-            admissible.append(geometry_ok and friction_ok)
-    assert not any(admissible)
+            friction_ok = (_rate(p, w, t, "dx_right") >= 0 if right == "slip_out"
+                           else mu * _rate(p, w, t, "fy_right") + _rate(p, w, t, "fx_right") >= 0)
+            forward.append(geometry_ok and friction_ok)
+    assert not any(forward)
+    # the fold's other half: at its tip, the loading undone, the tip lifts in either
+    # mode of the near end; slipping, it would slide back, stuck, leave its cone
+    p, t = unit_tangent(tip, v, "slip_out", -1.0)
+    assert t[3] < 0 and _rate(p, v, t, "dx_right") < 0
+    p, t = unit_tangent(tip, v, "stuck", -1.0)
+    assert t[3] < 0 and mu * _rate(p, v, t, "fy_right") + _rate(p, v, t, "fx_right") < 0
+    # the snap's search takes the tip's branch back (its first step)
+    jump = r.unstable[-1].rows
+    assert jump[0]["dy"] == fold["dy"] and jump[1]["dy"] < fold["dy"]
+    assert jump[1]["state_left"] == "stuck" and "s_contact_left" not in jump[1]
 
 
 def test_a_joint_route_without_landing_falls_back_to_the_sequential_one():
