@@ -30,7 +30,8 @@ arch, whose one end stands for two):
   event's ``where`` gives the arc lengths and the point (contact_rules.py).
 
 Which modes the ends take at a point, and so whether a snap is due, is decided
-in friction_rules.py; contact transitions in contact_rules.py.
+in friction_rules.py; contact transitions in contact_rules.py; a snap's search
+for its landing in snap_search.py.
 """
 from __future__ import annotations
 
@@ -42,25 +43,18 @@ import numpy as np
 from .branch_rules import BranchRules
 from .contact_rules import ContactRules
 from .friction_rules import FrictionRules
+from .snap_search import SnapSearch
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
-from .numerics.continuation import Continuation, ContinuationError, Event, tangent
-from .status import TERMINATION_MESSAGES   # status codes, scipy style
-
-# the events of an end's own contact that change its geometry (contact_rules.py), and
-# what the transitions record
-GEOMETRY_SWITCHES = ("unpress", "unlie", "unroll", "substrate_contact", "touch_down")
-GEOMETRY_EVENTS = ("end_pressed", "end_released", "lying_contact", "lying_released",
-                   "rolling_contact", "unroll", "lift_off", "touch_down")
+from .numerics.continuation import Continuation, ContinuationError, Event
+from .status import MAX_STEPS, TERMINATION_MESSAGES   # status codes, scipy style
 
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
 DS_START, DS_MAX = 0.02, 0.15
 DS_MIN = 1e-10
-MAX_STEPS = 20000       # per run: beyond, the path is not going anywhere
-MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
 
 
-class Driver(FrictionRules, ContactRules, BranchRules):
+class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
     """Follow an arch model along waypoints; collects points and events."""
 
     stop_message = TERMINATION_MESSAGES[2]
@@ -434,240 +428,3 @@ class Driver(FrictionRules, ContactRules, BranchRules):
     @staticmethod
     def _at_waypoint(prob, u, target) -> bool:
         return abs(u[-1] - target) <= 1e-6 * prob.lam_scale
-
-    # -- snaps -----------------------------------------------------------------------
-    def _snap(self, prob, u, t, d, cause, lam_star=None, route=None):
-        """Jump at fixed control from u to the next admissible equilibrium on the
-        continued branch at the same control.
-
-        Friction is tested along the continued branch as if it were crossed
-        slowly: an end that reaches its friction limit on the way starts to slip,
-        a slipping end whose motion reverses sticks. A crossing of the control is
-        a landing only if it is admissible (see ``_inadmissible``); an
-        inadmissible crossing is recorded as ``landing_rejected`` and passed.
-
-        Where an end starts to slip while another slips already, the other one
-        sticks if it would move backwards (``_others_stick``). That strict route
-        can meet a point where an end can neither slip nor stick; then the jump
-        is searched again without that rule, the route of the sequential rules,
-        whose path need not obey friction everywhere (the snap says so). A search
-        in which the rule never acted is not repeated: it would be the same.
-        """
-        n_events, n_unstable = len(self.events), len(self.unstable)
-        prob1, u1, acted = self._jump(prob, u, t, d, cause, lam_star, route, strict=True)
-        if self.status != -2 or not acted:
-            return prob1, u1
-        self._rewind(n_events, n_unstable)
-        return self._jump(prob, u, t, d, cause, lam_star, route, strict=False)[:2]
-
-    def _rewind(self, n_events, n_unstable):
-        """Take back a jump search that found no landing: its events, its unstable
-        stretch and its stop."""
-        del self.events[n_events:]
-        del self.unstable[n_unstable:]
-        self.status = self.message = None
-
-    def _jump(self, prob, u, t, d, cause, lam_star, route, strict):
-        """One search for the snap's landing (see ``_snap``): (problem, point,
-        whether the strict rule stuck an end on the way)."""
-        acted = False
-        before = prob.observe(u)
-        lam_star = before["lam"] if lam_star is None else lam_star
-        self.unstable.append([])
-        # the branch from where the snap starts, and the slope it leaves with
-        self._record(prob, u, branch="unstable", t=t)
-        length = 0.0
-        switched_at = set()     # (modes, point) of every mode switch on the way
-        rejected = []           # the crossings of the control that were no landing
-        while True:
-            key = (tuple(sorted(prob.modes.items())), self._geometry_key(prob),
-                   tuple(np.round(u / prob.scale, 9)))
-            if key in switched_at and self.events and self.events[-1]["kind"] in (
-                    GEOMETRY_EVENTS):
-                # a state passed before, in the same geometry: the branches the search
-                # followed through the contact transitions close in a loop
-                self._no_landing(f"The search from control {lam_star:.6g} came back, through "
-                                 "contact transitions, to a state it had passed (dy = "
-                                 f"{prob.observe(u)['dy']:.6g}): the branches it follows "
-                                 "close in a loop without a landing.")
-                return prob, u, acted
-            if key in switched_at:
-                # the stick/slip rules cycle at one point (an end on its cone's edge,
-                # at rest): the jump has no admissible way on
-                self.status = -2
-                ends = sorted({e["end"] for e in self.events[-2:] if e.get("during") == "snap"
-                               and e["kind"] in ("stick_to_slip", "slip_to_stick")})
-                who = " and ".join(f"the {e} end" for e in ends) or "an end"
-                self.message = (f"{TERMINATION_MESSAGES[-2]} The stick/slip rules cycle at "
-                                f"dy = {prob.observe(u)['dy']:.6g} during the jump from "
-                                f"control {lam_star:.6g}: at its friction limit, {who} "
-                                "would move backwards if it slipped and leave its cone if "
-                                "it stuck, so statics gives the jump no route on.")
-                return prob, u, acted
-            switched_at.add(key)
-            events = [Event("landing", lambda v, tt: d * (v[-1] - lam_star), 0)]
-            events += [e for e in self._end_events(prob)
-                       if not e.name.startswith("branch")]
-            if getattr(prob, "indenter", None) == "free" and prob.control == "displacement":
-                # a frictionless point contact cannot pull: beyond P = 0 the arch would
-                # leave the indenter, and no state on is a landing
-                events.append(Event("indenter_lift_off", lambda v, tt: prob.observe(v)["P"], -1))
-            eng = self._engine(prob, u, t, events)
-            switched = False
-            while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
-                st = eng.step()
-                self.steps += 1
-                length += st.arclength
-                v = st.point.u
-                self._record(prob, v, branch="unstable", t=st.point.tangent,
-                             info={"newton_iters": st.point.newton_iters, **st.point.info})
-                kind, _, end = (st.event or "").partition(":")
-                if kind == "landing" and st.point.tangent[-1] * d > 0:
-                    why = self._inadmissible(prob, v, st.point.tangent)
-                    if why:
-                        self._event("landing_rejected", prob, v, reason=why)
-                        rejected.append(f"dy = {prob.observe(v)['dy']:.6g}: {why}")
-                        continue
-                    return prob, self._landed(prob, v, st, before, cause, route), acted
-                if kind in ("slip_out", "slip_in"):
-                    prob = prob.with_modes({end: kind})
-                    self._event("stick_to_slip", prob, v, end=end, direction=kind,
-                                during="snap")
-                    t = self._oriented(prob, v, st.point.tangent, end, slip_sign(kind))
-                    if strict:
-                        p1, t = self._others_stick(prob, v, t, end, slip_sign(kind))
-                        acted |= p1 is not prob
-                        prob = p1
-                    rigid = self._no_horizontal_hold(prob)
-                    if rigid:
-                        # both ends at their limits, so under equal loads: the only way
-                        # on is a rigid sideways slide at fixed load, which lands nowhere
-                        self.status = -2
-                        self.message = (f"{TERMINATION_MESSAGES[-2]} The jump from control "
-                                        f"{lam_star:.6g} brings the {end} end to its friction "
-                                        f"limit too (dy = {prob.observe(v)['dy']:.6g}): the "
-                                        "path on is a rigid sideways slide at fixed load."
-                                        + rigid)
-                        return prob, v, acted
-                    u, switched = v, True
-                    break
-                if kind == "slip_to_stick":
-                    prob = prob.with_modes({end: "stuck"}, {end: prob.observe(v)[f"dx_{end}"]})
-                    self._event("slip_to_stick", prob, v, end=end, during="snap",
-                                reason="slip velocity reversed")
-                    t = tangent(prob, v, st.point.tangent)
-                    u, switched = v, True
-                    break
-                if kind in GEOMETRY_SWITCHES:
-                    # an end's own contact changes on the way (a hinge pressed or let go,
-                    # the rod beside it lying down or lifting, a tip rolling): the search
-                    # goes on in the new geometry, into it
-                    n_ev = len(self.events)
-                    moved = self._contact_transition(kind, end, prob, v, d)
-                    if moved is not None and not moved[3]:
-                        for e in self.events[n_ev:]:
-                            e["during"] = "snap"
-                        prob, u = moved[0], moved[1]
-                        t = self._entering(prob, u, st.point.tangent[-1])
-                        switched = True
-                        break
-                if kind.endswith("_contact"):
-                    self._contact_stop(kind, prob, v, f" The jump from control {lam_star:.6g} "
-                                       "reaches this contact before any landing.", during="snap")
-                    return prob, v, acted
-                if kind == "indenter_lift_off":
-                    self._event("indenter_lift_off", prob, v, during="snap")
-                    self._no_landing(f"The jump from control {lam_star:.6g} reaches P = 0 "
-                                     f"(dy = {prob.observe(v)['dy']:.6g}) before any landing: "
-                                     "the free indenter would have to pull on the arch.")
-                    return prob, v, acted
-                if kind == "lift_off":
-                    n_ev = len(self.events)
-                    lifted, w, t_up = self._lift(prob, v, end, st.point.tangent[-1])
-                    if lifted is not None:      # on one foot (held indenter): search on
-                        for e in self.events[n_ev:]:
-                            e["during"] = "snap"
-                        prob, u, t = lifted, w, t_up
-                        switched = True
-                        break
-                    # beyond, the end would pull on the substrate: no state on is a landing
-                    self._event("lift_off", prob, v, end=end, during="snap")
-                    label = self._end_label(prob, end)
-                    where = "both ends" if label == "both" else f"the {label} end"
-                    self._no_landing(f"The jump from control {lam_star:.6g} reaches fy = 0 "
-                                     f"at {where} (dy = {prob.observe(v)['dy']:.6g}) before "
-                                     "any landing: the path on would pull on the substrate."
-                                     + w)
-                    return prob, v, acted
-            if switched:
-                continue
-            self.status = -2
-            self.message = (f"{TERMINATION_MESSAGES[-2]} Searched {length:.3g} of scaled "
-                            f"arclength from control {lam_star:.6g}."
-                            + (f" Crossings rejected: {'; '.join(rejected[:3])}." if rejected
-                               else "")
-                            + self._no_horizontal_hold(prob))
-            return prob, u, acted
-
-    def _no_landing(self, why):
-        """Stop the run: a snap found no landing (-2), and why."""
-        self.status = -2
-        self.message = f"{TERMINATION_MESSAGES[-2]} {why}"
-
-    def _snap_or_fallback(self, prob, u, t, d):
-        """A snap from an unstable slip along the route ``_settle`` chose; if it finds
-        no landing and the one-end-at-a-time rules had another route, along that."""
-        fallback, n_unstable = self._fallback, len(self.unstable)
-        u0 = u
-        prob, u = self._snap(prob, u0, t, d, cause="unstable slip",
-                             route="joint" if fallback else "sequential")
-        if self.status != -2 or fallback is None:
-            return prob, u
-        first = self.message
-        n_events, (prob, t, _) = fallback
-        self._rewind(n_events, n_unstable)
-        prob, u = self._snap(prob, u0, t, d, cause="unstable slip",
-                             route="sequential, the joint route found no landing")
-        if self.status == -2:
-            self.message += f" (The joint friction rule's route: {first})"
-        return prob, u
-
-    def _landed(self, prob, v, st, before, cause, route=None):
-        if self.stop_at_snap:
-            self.status = 3
-        after = prob.observe(v)
-        ev = self._event("snap", prob, v, cause=cause, dy_snap=before["dy"],
-                         P_before=before["P"], P_after=after["P"],
-                         dx_before=before["dx_right"], dx_after=after["dx_right"],
-                         force_drop=before["P"] - after["P"])
-        ev["ends_slipping"] = [self._end_label(prob, e) for e in prob.ends
-                               if slip_sign(prob.modes[e])]
-        ev["path_obeys_friction"] = self._path_obeys_friction(self.unstable[-1], prob)
-        if route:       # how the modes of an unstable slip were chosen (friction_rules.py)
-            ev["route"] = route
-        if not prob.symmetric:
-            ev.update(dx_left_before=before["dx_left"], dx_left_after=after["dx_left"],
-                      dx_right_before=before["dx_right"], dx_right_after=after["dx_right"])
-        self._record(prob, v, info={"landing": True, "newton_iters": st.point.newton_iters,
-                                    **st.point.info}, t=st.point.tangent)
-        return v
-
-    def _inadmissible(self, prob, u, t):
-        """Why the equilibrium at u cannot be a landing, or '' if it can."""
-        obs = prob.observe(u)
-        for end in prob.ends:
-            sup, mode = prob.supports[end], prob.modes[end]
-            if sup.unilateral and mode != "lifted" and obs[f"fy_{end}"] < 0:
-                return f"{end} end would pull on the substrate (fy < 0)"
-            if sup.has_friction and mode == "stuck" and \
-                    abs(obs[f"fx_{end}"]) > sup.mu * obs[f"fy_{end}"] + 100 * self.tol * prob.f:
-                return f"{end} end outside its friction cone"
-            sgn = slip_sign(mode)
-            if sgn and sgn * self._rate(prob, u, t, f"dx_{end}") < 0:
-                return f"{end} end would slip against its friction"
-        # the search follows its contact transitions, so its geometry holds; a guard
-        # against a landing past a transition that was not located
-        for fn in self._margins(prob):
-            if fn(u, t) < -100 * self.tol:
-                return "a contact's margin is negative (a geometry it has left)"
-        return ""

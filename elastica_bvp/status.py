@@ -5,6 +5,8 @@ below it, both end their runs with these words, so the codes mean one thing
 whichever model ran.
 """
 
+MAX_STEPS = 20000       # per run (status -3): beyond, the path is not going anywhere
+
 DEAD_END = ("No quasi-static continuation: the contact transitions go round in a cycle "
             "at one point.")
 
