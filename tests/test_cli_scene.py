@@ -270,15 +270,12 @@ def test_a_fold_at_a_lift_off_and_its_search_s_events_are_marked(tmp_path):
 
 
 def test_a_fold_at_an_unroll_says_where_it_is_and_that_no_mode_obeys_friction(tmp_path):
-    """Free indenter, 110.87 deg, e/R = 0.0766, mu = 0.5 (test_full_arch): the far
-    end's rolled contact comes back to its tip, a fold past which no friction
-    mode set obeys the law. The CLI's fold line says both, and the snap's line that
-    its route is the fallback's."""
-    scene = tmp_path / "s.toml"
-    scene.write_text('[arch]\nphi_deg = 110.869756937636\n[ends]\nsupport = "friction"\n'
-                     'mu = 0.5001025687066085\n[load]\npath = [0.0, 0.45]\n'
-                     'offset = 0.0765878937349219\nindenter = "free"\n')
-    p = cli("run", str(scene), "--out", str(tmp_path / "out"), "--no-figures")
+    """examples/free_indenter_unroll_fold.toml (test_full_arch): the far end's rolled
+    contact comes back to its tip, a fold past which no friction mode set obeys
+    the law. The CLI's fold line says both, and the snap's line that its route is
+    the fallback's."""
+    p = cli("run", "examples/free_indenter_unroll_fold.toml", "--out", str(tmp_path / "out"),
+            "--no-figures")
     assert p.returncode == 0, p.stderr
     lines = [ln.strip() for ln in p.stdout.splitlines()]
     fold = [ln for ln in lines if ln.startswith("fold (left)")]

@@ -196,11 +196,11 @@ def test_the_slow_chain_under_a_free_indenter_slips_the_right_end_where_the_exac
     assert right[0]["dy"] < snaps[0]["dy_snap"]
 
 
-# the off-centre sweep's scene 150 (seed 3): as FREE_077, with mu = 0.5, where the
-# snap from the fold at the far end's unroll lands
-FOLD_LANDS = {"arch": {"phi_deg": 110.869756937636},
-              "ends": {"support": "friction", "mu": 0.5001025687066085},
-              "load": {"path": [0.0, 0.5], "offset": 0.0765878937349219, "indenter": "free"}}
+# as FREE_077, with mu = 0.5, where the snap from the fold at the far end's unroll
+# lands (examples/free_indenter_unroll_fold.toml; the off-centre sweep's seed 3 has
+# one such scene)
+FOLD_LANDS = {"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.5},
+              "load": {"path": [0.0, 0.5], "offset": 0.077, "indenter": "free"}}
 
 
 def test_the_snap_from_a_fold_at_an_unroll_releases_energy_and_lands_admissibly():
