@@ -68,6 +68,36 @@ def test_chain_slips_by_amontons_coulomb_like_the_exact_solver():
     assert p["dx_left"][-1] == pytest.approx(p["dx_right"][-1], rel=1e-6)
 
 
+def test_a_chain_end_rolled_onto_its_rod_sticks_with_its_contact():
+    """160 deg, mu = 1, centred: the exact elastica has the ends roll onto their rods
+    (rolling_contact, dy = 0.129) and stay stuck to dy = 0.25, with |fx/fy| far
+    inside the cone. The chain rolls too (its end nodes hand their contact to
+    the next ones, a substrate_contact, later: an O(a) error at N = 33). Its end
+    nodes then unload, slide at their own friction limit and lift, free to move
+    with the curling tails. The end's state is its contact's, the node pressed
+    hardest: stuck, as Coulomb requires at |fx/fy| < mu / 3. (The chain used to
+    take the end node's motion for the end's and reported both ends slipping
+    inward at dy = 0.18.)"""
+    sc = {"arch": {"phi_deg": 160}, "ends": {"support": "friction", "mu": 1.0},
+          "load": {"path": [0.0, 0.25]}}
+    ex = run(dict(sc, solver={"tol": 1e-8, "follow": "symmetric"}))
+    assert ex.status == 0 and [e["kind"] for e in ex.events] == ["rolling_contact"]
+    assert set(ex.points["state"]) == {"stuck"}
+    r = run(dict(sc, solver={"model": "chain"}, chain={"nodes": 33}))
+    assert r.status == 0, r.message
+    (touch,) = [e for e in r.events if e["kind"] == "substrate_contact"]
+    assert ex.events[0]["dy"] < touch["dy"] < 0.2
+    assert not [e for e in r.events if e["kind"] in ("stick_to_slip", "slip_to_stick")]
+    for row in r.points.rows[5:]:
+        for end in ("left", "right"):
+            assert row[f"state_{end}"] == "stuck"
+            assert abs(row[f"fx_{end}"]) < row[f"fy_{end}"] / 3.0
+    # the end nodes did move after the roll, with the curling tails, by 30 times
+    # the settling creep before it
+    before = [row["dx_left"] for row in r.points.rows if row["dy"] < touch["dy"]]
+    assert r.points.rows[-1]["dx_left"] > 30 * max(abs(x) for x in before)
+
+
 def test_chain_snaps_near_the_exact_snap():
     """mu = 0.4 at 110 deg: pinned, then a dynamic snap with a force drop; the snap's
     dy within the N = 17 discretisation error (a few per cent) of the exact one."""

@@ -183,9 +183,10 @@ def test_the_slow_chain_under_a_free_indenter_slips_the_right_end_where_the_exac
     """The paper's method alone, from the start, four times slower than its
     default loading (0.005, where the early right-end slip of the sway is gone):
     the right end reaches mu at dy within 0.02 of the exact model's 0.389, and
-    then the arch snaps once with both ends slipping (~90 s). (The chain's left
-    end node, on its rolled rod, creeps by 6e-4 from dy ~ 0.27 at |fx/fy| ~ 0.05,
-    far inside its cone: the chain calls that slipping; nothing here rests on it.)"""
+    then the arch snaps once with both ends slipping (~90 s), within 0.03 past
+    the exact fold. Before the snap the left end, rolled onto its rod, stays
+    stuck, as in the exact model (its end node moves with the curling tail; the
+    end's state is its contact's, test_chain)."""
     r = run(dict(FREE_077, solver={"model": "chain"}, chain={"nodes": 51, "rate": 0.005}))
     assert r.status == 0, r.message
     snaps = [e for e in r.events if e["kind"] == "snap"]
@@ -194,6 +195,9 @@ def test_the_slow_chain_under_a_free_indenter_slips_the_right_end_where_the_exac
              and e["dy"] > 0.01]
     assert right and right[0]["dy"] == pytest.approx(0.389, abs=0.02)
     assert right[0]["dy"] < snaps[0]["dy_snap"]
+    assert 0.0 < snaps[0]["dy_snap"] - 0.3985 < 0.03       # the exact fold
+    assert not [e for e in r.events if e["kind"] == "stick_to_slip" and e["end"] == "left"
+                and e["dy"] < snaps[0]["dy_snap"]]
 
 
 # as FREE_077, with mu = 0.5, where the snap from the fold at the far end's unroll

@@ -290,7 +290,7 @@ class ChainRun:
             fx += float(np.real(R)) * out
             fy += float(np.imag(R))
             kind = getattr(self.scene, end)["support"]
-            vout = v[idx].real * out
+            vout = self._contact_velocity(v, N, side, idx) * out
             if kind in ("pinned", "clamped"):
                 state = kind
             elif fy <= 0.0:
@@ -309,6 +309,19 @@ class ChainRun:
         obs["ke"] = float(0.5 * np.sum(self.chain.mass * np.abs(v) ** 2))
         obs["touching"] = [int(i) for i in np.nonzero(N > 0)[0] if i not in (0, n - 1)]
         return obs
+
+    @staticmethod
+    def _contact_velocity(v, N, side, idx) -> float:
+        """The horizontal velocity that says whether an end sticks or slips: that of
+        the side's node pressed hardest on the substrate (the end node, unless none
+        touches). An end rolling onto its rod hands its contact from node to node:
+        the end node, unloading, slides at its own friction limit and then lifts,
+        free to move with the curling tail, and a node rolling down lands moving,
+        lightly pressed, until friction stops it; the end's contact is the node
+        that carries it."""
+        pressed = np.where(side, N, 0.0)
+        i = int(np.argmax(pressed)) if pressed.max() > 0.0 else idx
+        return float(v[i].real)
 
     def record(self, z, v, dy, o=None, **info):
         """A row of the state (z, v, dy); ``o`` its observation, if already made (and
