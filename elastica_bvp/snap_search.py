@@ -131,8 +131,15 @@ class SnapSearch:
                     prob = prob.with_modes({end: kind})
                     self._event("stick_to_slip", prob, v, end=end, direction=kind,
                                 during="snap")
-                    t = self._oriented(prob, v, st.point.tangent, end, slip_sign(kind))
-                    if strict:
+                    try:
+                        t = self._oriented(prob, v, st.point.tangent, end, slip_sign(kind))
+                    except np.linalg.LinAlgError:
+                        # no regular path in these modes: where both ends slip under a
+                        # free indenter that is the rigid slide below, said there
+                        if not self._no_horizontal_hold(prob):
+                            raise
+                        t = None
+                    if strict and t is not None:
                         p1, t = self._others_stick(prob, v, t, end, slip_sign(kind))
                         acted |= p1 is not prob
                         prob = p1

@@ -342,6 +342,29 @@ def _rate(p, v, t, name):
     return float(p.gradient(v, name) @ (t * p.scale))
 
 
+def test_a_rigid_slide_whose_tangent_is_singular_is_said_as_one():
+    """95.4 deg, mu = 0.82, centred, free indenter (the "all" sweep's seed 7): the
+    arch sways, its right end rolls, the left slips, and past the right end's unroll
+    the snap's search brings both ends to their limits, where under the free
+    indenter the two friction forces balance only at equal loads. There the
+    tangent itself can be singular (not only a rigid slide): the run used to stop
+    with -4, "after the last point" of the path, naming neither the search nor the
+    slide. It now says what the slide says (-2): checked on the search's last
+    state, both ends on their cones' edges under equal loads."""
+    mu, tol = 0.8205690579156569, 1e-8
+    r = run({"arch": {"phi_deg": 95.35310381543249}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": [0.0, 0.4593531923709057, 0.12357511274163929],
+                      "indenter": "free"}, "solver": {"tol": tol}})
+    assert r.status == -2 and "rigid sideways slide" in r.message, r.message
+    assert "holds nothing horizontally" in r.message
+    stop = r.unstable[-1].rows[-1]
+    f = max(stop["fy_left"], stop["fy_right"])
+    assert stop["fy_left"] == pytest.approx(stop["fy_right"], abs=100 * tol * f)
+    for end in ("left", "right"):
+        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=100 * tol * f)
+    assert max(r.points["residual"]) <= tol
+
+
 def test_a_rolled_contact_s_return_to_its_tip_that_the_push_cannot_pass_is_a_fold():
     """Off-centre (e/R = 0.077), free indenter, mu = 0.4: the far (left) end rolls
     while stuck, the near end slips out, and at dy ~ 0.3985 the far end's contact
