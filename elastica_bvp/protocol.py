@@ -222,12 +222,17 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
             why = getattr(self._current, "refused", None)
             if why:         # the corrector failed because the shots cannot reach tol
                 self.message += f" Why: {why}."
-        except np.linalg.LinAlgError:
+        except np.linalg.LinAlgError as exc:
             # a singular bordered Jacobian: the tangent is not defined (a rigid mode,
             # or a higher-order singular point the engine does not resolve)
             self.status = -4
             self.message = (f"{TERMINATION_MESSAGES[-4]} After the last point, "
                             f"dy = {self.points[-1]['dy']:.6g}.")
+            search = getattr(exc, "on_search", None)
+            if search is not None:      # snap_search.py: off the path, on a jump's way
+                self.message += (f" It was met on the search for the landing of the snap "
+                                 f"from control {search[0]:.6g}, at dy = {search[1]:.6g} "
+                                 "on its unstable branch.")
             self.message += self._no_horizontal_hold(self._current)
         if self.message is None:
             self.message = TERMINATION_MESSAGES[self.status]

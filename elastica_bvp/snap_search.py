@@ -52,11 +52,19 @@ class SnapSearch:
         in which the rule never acted is not repeated: it would be the same.
         """
         n_events, n_unstable = len(self.events), len(self.unstable)
-        prob1, u1, acted = self._jump(prob, u, t, d, cause, lam_star, route, strict=True)
-        if self.status != -2 or not acted:
-            return prob1, u1
-        self._rewind(n_events, n_unstable)
-        return self._jump(prob, u, t, d, cause, lam_star, route, strict=False)[:2]
+        try:
+            prob1, u1, acted = self._jump(prob, u, t, d, cause, lam_star, route, strict=True)
+            if self.status != -2 or not acted:
+                return prob1, u1
+            self._rewind(n_events, n_unstable)
+            return self._jump(prob, u, t, d, cause, lam_star, route, strict=False)[:2]
+        except np.linalg.LinAlgError as exc:
+            # a singular tangent on the way: the run stops (-4, Driver.run), and its
+            # message says it was on this search, and where, not only the path's end
+            rows = self.unstable[-1] if len(self.unstable) > n_unstable else ()
+            exc.on_search = (prob.observe(u)["lam"] if lam_star is None else lam_star,
+                             rows[-1]["dy"] if rows else prob.observe(u)["dy"])
+            raise
 
     def _rewind(self, n_events, n_unstable):
         """Take back a jump search that found no landing: its events, its unstable

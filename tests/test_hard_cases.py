@@ -365,6 +365,26 @@ def test_a_rigid_slide_whose_tangent_is_singular_is_said_as_one():
     assert max(r.points["residual"]) <= tol
 
 
+def test_a_singular_tangent_on_a_snap_s_search_says_where_it_was_met(monkeypatch):
+    """A singular tangent met on a snap's search, off the path, stops the run (-4)
+    with the search's control and the dy on its unstable branch where it was met,
+    besides the path's last point. Forced here on the main job's snap (110 deg,
+    mu = 0.4), at the search's landing test."""
+    import elastica_bvp.snap_search as snap_search
+
+    def singular(*args):
+        raise np.linalg.LinAlgError("Singular matrix")
+    monkeypatch.setattr(snap_search.SnapSearch, "_inadmissible", singular)
+    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+             "load": {"path": [0.0, 0.4]}})
+    assert r.status == -4
+    jump = r.unstable[-1].rows
+    lam = r.points["dy"][-1]            # the snap's start is the path's last point
+    assert f"snap from control {lam:.6g}, at dy = {jump[-1]['dy']:.6g}" in r.message
+    assert jump[-1]["dy"] == pytest.approx(lam, abs=1e-6)   # at its landing's crossing
+    assert f"After the last point, dy = {lam:.6g}." in r.message
+
+
 def test_a_rolled_contact_s_return_to_its_tip_that_the_push_cannot_pass_is_a_fold():
     """Off-centre (e/R = 0.077), free indenter, mu = 0.4: the far (left) end rolls
     while stuck, the near end slips out, and at dy ~ 0.3985 the far end's contact
