@@ -145,17 +145,11 @@ class ContactRules:
             return None, (" There is no load on the arch (P = 0): nothing holds it on "
                           "the substrate, and it could turn about the indenter as a rigid "
                           "body, stress-free."), None
-        if not getattr(prob, "can_lift", lambda e: False)(end):
-            if getattr(prob, "indenter", None) == "free":
-                return None, (" On its other foot the arch would tip over the free "
-                              "indenter, which holds nothing sideways: no quasi-static "
-                              "path goes on."), None
-            if getattr(prob, "method", None) == "collocation":
-                return None, (" Collocation does not follow an end off the substrate "
-                              "(its conditions hold both feet down): solver.method = "
-                              "'shooting' or 'auto' does."), None
-            return None, (" The model does not follow a spring end, or one in rolling "
-                          "contact, off the substrate."), None
+        # the half arch has no one-foot geometry: its two ends lift together, at P = 0
+        why = getattr(prob, "why_not_lift", lambda e: "The model does not follow an end "
+                      "off the substrate.")(end)
+        if why is not None:
+            return None, " " + why, None
         lifted, v = prob.switch_lifted(u, end)
         t = self._entering(lifted, v, lam_sign)
         self._event("lift_off", lifted, v, end=end, followed=True)

@@ -218,3 +218,26 @@ def test_the_lifted_tip_touches_down_where_it_lifted():
     rows = [row for row in drv.points if row["dy"] < down["dy"] - 1e-9]
     assert rows and all(row["state_right"] == "lifted" for row in rows)
     assert max(row["residual"] for row in drv.points) <= TOL
+
+
+@pytest.mark.parametrize("ends, indenter, method, why", [
+    ({"support": "friction", "mu": 0.5}, "held", "shooting", None),
+    ({"support": "frictionless"}, "held", "shooting", None),
+    ({"support": "friction", "mu": 0.5}, "free", "shooting", "tip over the free indenter"),
+    ({"support": "spring", "k": 10.0}, "held", "shooting", "does not follow a spring end"),
+    ({"support": "friction", "mu": 0.5}, "held", "collocation", "Collocation does not"),
+])
+def test_which_model_follows_an_end_off_the_substrate(ends, indenter, method, why):
+    """The rule behind the lift-off's message (FullArch.why_not_lift): one foot only
+    under a held indenter, for a tip standing free (friction or frictionless), and
+    on shooting; otherwise the run ends there saying which of these stops it."""
+    from elastica_bvp.runner import build_model
+    from elastica_bvp.scene import load_scene
+    scene = load_scene({"arch": {"phi_deg": 150.0}, "ends": ends,
+                        "load": {"path": [0.0, 0.1], "offset": 0.2, "indenter": indenter},
+                        "solver": {"method": method}})
+    model = build_model(scene)[0]
+    for end in ("left", "right"):
+        got = model.why_not_lift(end)
+        assert (got is None) if why is None else (why in got)
+        assert model.can_lift(end) == (why is None)

@@ -226,6 +226,21 @@ class FullArch(ArchModel):
                 and self.supports[end].kind in ("friction", "frictionless")
                 and end not in self.rolling_ends and self.seg[end].free == "theta")
 
+    # why an end that reaches f_y = 0 is not followed off the substrate (see
+    # ``why_not_lift``); the collocation model holds both feet down and says so
+    _NO_LIFT = ("The model does not follow a spring end, or one in rolling contact, "
+                "off the substrate.")
+
+    def why_not_lift(self, end):
+        """None where the end can lift and the path go on (``can_lift``), else why not,
+        as a sentence for the run's message."""
+        if self.can_lift(end):
+            return None
+        if self.indenter == "free":
+            return ("On its other foot the arch would tip over the free indenter, which "
+                    "holds nothing sideways: no quasi-static path goes on.")
+        return self._NO_LIFT
+
     def switch_lifted(self, u, end):
         """The same state with this end lifted, or set down again where its tip is
         (stuck there, or free if frictionless)."""

@@ -95,6 +95,9 @@ class FullArchCollocation(Collocated, FullArch):
     def can_lift(self, end) -> bool:
         return False
 
+    _NO_LIFT = ("Collocation does not follow an end off the substrate (its conditions "
+                "hold both feet down): solver.method = 'shooting' or 'auto' does.")
+
     def for_large_forces(self, u):
         return None
 
