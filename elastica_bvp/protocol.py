@@ -162,8 +162,12 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
                                     sp.friction_margin(self._end_forces(obs(u), e))[sl], -1))
             sgn = slip_sign(mode)
             if sgn:
+                # the end's own dx guards the step against turning and turning back
+                # unseen (two roots of the rate in one step)
                 ev.append(Event(f"slip_to_stick:{end}", lambda u, t, e=end, sgn=sgn:
-                                sgn * self._rate(prob, u, t, f"dx_{e}"), -1))
+                                sgn * self._rate(prob, u, t, f"dx_{e}"), -1,
+                                of=lambda u, e=end, sgn=sgn: sgn * obs(u)[f"dx_{e}"],
+                                noise=10 * self.tol))
             if sup.unilateral and mode != "lifted":
                 ev.append(Event(f"lift_off:{end}", lambda u, t, e=end: obs(u)[f"fy_{e}"], -1))
         ev += self._contact_events(prob)

@@ -272,3 +272,42 @@ def test_the_stiffness_column_is_dP_ddy_along_the_path(phi_deg, mu, K, top, shot
             P = [run(dict(sc, load={"path": [0, q["dy"] + e]})).points.rows[-1]["P"]
                  for e in (-h, h)]
             assert q["stiffness"] == pytest.approx((P[1] - P[0]) / (2 * h), rel=1e-4)
+
+
+@pytest.mark.parametrize("guarded", [True, False])
+def test_a_step_over_two_roots_of_a_rate_event_is_shortened(guarded):
+    """The engine on y = A sin(k lam), with the event "y stops rising" (the rate of
+    y along the path, + to -: how a slipping end's slip_to_stick is detected).
+    Small A keeps the tangent's turn far below the angle guard, so a long step
+    can pass the maximum at lam = pi/(2k) and the minimum after it, and the rate
+    has one sign at both of its ends: the sign test alone misses the event (the
+    unguarded run shows it), which in a snap's search meant jumping to another
+    part of the slip branch. With the event's quantity y given (``of``), y falling
+    over a step at whose two ends it rises shortens the step, and the event is
+    found at the first maximum, to tol."""
+    from elastica_bvp.numerics.continuation import Continuation, Event
+
+    A, k, tol = 1e-3, 20.0, 1e-10
+
+    class Wave:
+        scale = np.ones(2)
+        residual_scale = np.ones(1)
+
+        def residual_jacobian(self, u):
+            y, lam = u
+            return (np.array([y - A * math.sin(k * lam)]),
+                    np.array([[1.0, -A * k * math.cos(k * lam)]]))
+
+    rate = Event("top", lambda u, t: t[0], -1, of=(lambda u: u[0]) if guarded else None)
+    eng = Continuation(Wave(), np.array([0.0, 0.0]), np.array([0.0, 1.0]), tol=tol,
+                       ds=0.3, ds_min=1e-8, ds_max=0.5, events=[rate], detect_folds=False)
+    lam = None
+    for _ in range(50):
+        st = eng.step()
+        if st.event == "top":
+            lam = st.point.u[1]
+            break
+    if guarded:
+        assert lam == pytest.approx(math.pi / (2 * k), abs=10 * tol)
+    else:
+        assert lam is None or lam > 2 * math.pi / k     # the first maximum passed unseen

@@ -556,7 +556,10 @@ def jump_rows_obey_friction(r, mu, tol):
 
 @settings(max_examples=8, deadline=None)
 @given(phi_deg=st.floats(100, 118), dmu=st.floats(0.005, 0.06), offset=st.floats(0.03, 0.2))
-@example(phi_deg=112.0, dmu=0.025390625, offset=0.14453125)   # its jump finds no landing
+# the searches of these two jumps once crossed to another part of their slip
+# branches, and found no landing (test_a_snap_search_does_not_cross_...)
+@example(phi_deg=112.0, dmu=0.025390625, offset=0.14453125)
+@example(phi_deg=105.71277948906408, dmu=0.009908048992976183, offset=0.05935383218845783)
 @example(phi_deg=117.0, dmu=0.011106596555147886, offset=0.091796875)   # no route on
 def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offset):
     """Off-centre arches in the pinning phase (mu just above the linear theory's
@@ -564,21 +567,19 @@ def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offs
     snap's path_obeys_friction agrees with its jump rows read alone, and every
     landing is an admissible static state (stuck ends inside their cones).
 
-    A first jump may also have no landing (-2): its search leads back to the
-    unloaded arch, where an end would lift; or an end at its friction limit on
+    A first jump may also have no landing (-2): an end at its friction limit on
     the way can neither slip (it would move backwards) nor stick (it would leave
-    its cone). The second is checked from the jump's last row: that end is on
-    its cone's edge there."""
+    its cone). That is checked from the jump's last row: that end is on its
+    cone's edge there."""
     tol = 1e-6
     mu = float(linear.mu_unfold_pin(math.radians(phi_deg))) + dmu
     r = honest(run({"arch": {"phi_deg": phi_deg}, "ends": {"support": "friction", "mu": mu},
                     "load": {"path": [0, 0.55], "offset": offset, "indenter": "held"},
                     "solver": {"tol": tol}}), tol)
     snaps = [e for e in r.events if e["kind"] == "snap"]
-    # the pinned phase, pushed past its snap; or its first jump's search leads
-    # back to the unloaded arch, where an end would lift (no landing: -2)
+    # the pinned phase, pushed past its snap, or a jump with no route on
     no_route = r.status == -2 and "statics gives the jump no route on" in r.message
-    assert snaps or (r.status == -2 and "before any landing" in r.message) or no_route
+    assert snaps or no_route, r.message
     if no_route and not snaps:
         end = "left" if "the left end would" in r.message else "right"
         last = r.unstable[-1].rows[-1]
@@ -594,23 +595,52 @@ def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offs
             assert abs(land[f"fx_{e}"]) <= mu * land[f"fy_{e}"] + 100 * tol * land["P"]
 
 
-def test_a_jump_search_that_returns_to_the_unloaded_arch_stops_there():
-    """116 deg, mu = 0.2832, centred (found by the test below): just inside the
-    pinning phase, the ends slip out, stick at dy = 0.0075, and slip again at
-    dy = 0.268, unstably. Followed back, that slip branch only returns to its
-    own stick point, and the jump's search goes on down to the unloaded arch.
-    Past it the ends would pull on the substrate. The run stops there (-2) and
-    says so; it used to wander into pulling states and stall (-1)."""
-    phi, mu = 116.0, 0.283203125
+def test_a_snap_search_does_not_cross_to_another_part_of_its_slip_branch():
+    """116 deg, mu = 0.2832, centred, pushed to half its height and back: just
+    inside the pinning phase, the ends slip out, stick at dy = 0.0075, and slip
+    again at dy = 0.268, unstably. The slip branch (f_x = -mu f_y) is one curve
+    through both stick points, and its part beyond the second passes close to
+    the part between them. A long step of the jump's search once crossed over
+    (dx fell over a step at whose two ends it rose) and followed that part down
+    to the unloaded arch, where it stopped (-2, "reaches fy = 0 at both ends").
+    The engine now shortens such a step (Event.of), and the search follows the
+    branch through its fold in dy to a landing. Checked independently:
+
+    * the jump's rows, read alone: each slipping end's dx only grows;
+    * energy: at fixed dy the indenter does no work and friction only takes,
+      so the landing holds less elastic energy than the state it left;
+    * the paper's method: the chain (N = 33), pushed to dy = 0.3, snaps too and
+      ends within its discretisation error (~2 %, test_chain) of the exact P and
+      dx there;
+    * the release comes back to the stress-free arch."""
+    phi, mu, tol = 116.0, 0.283203125, 1e-8
     h = (1 - math.cos(math.radians(phi))) / math.radians(phi)
     r = honest(run({"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": mu},
-                    "load": {"path": [0.0, 0.5 * h, 0.0]}}), 1e-8)
-    assert r.status == -2
-    assert "reaches fy = 0 at both ends" in r.message
-    assert "would pull on the substrate" in r.message
-    assert r.events[-1]["kind"] == "lift_off" and r.events[-1]["during"] == "snap"
-    last = r.unstable[-1].rows[-1]
-    assert abs(last["dy"]) < 1e-9 and abs(last["fy"]) < 1e-9
+                    "load": {"path": [0.0, 0.5 * h, 0.0]}}), tol)
+    assert r.status == 0, r.message
+    (snap,) = [e for e in r.events if e["kind"] == "snap"]
+    assert snap["dy_snap"] == pytest.approx(0.268, abs=1e-3)
+    assert snap["path_obeys_friction"] and jump_rows_obey_friction(r, mu, tol) == []
+    search = r.unstable[0].rows
+    assert min(row["dy"] for row in search) < 0.06     # through the fold, not across
+    (j,) = [j for j, row in enumerate(r.points.rows) if row.get("landing")]
+    k = max(i for i, row in enumerate(r.points.rows[:j]) if row["dy"] == snap["dy_snap"])
+    (before, u), (landed, w) = r._states[k], r._states[j]
+    assert landed.observe(w)["dy"] == pytest.approx(snap["dy_snap"], abs=1e-9)
+    assert landed.energy(w, 4001) < before.energy(u, 4001)
+    assert r.points.rows[-1]["dy"] == pytest.approx(0.0, abs=1e-12)
+    assert r.points.rows[-1]["P"] == pytest.approx(0.0, abs=100 * tol)
+
+    exact = run({"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": mu},
+                 "load": {"path": [0.0, 0.3]}, "solver": {"tol": tol}}).points.rows[-1]
+    chain = run({"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": mu},
+                 "load": {"path": [0.0, 0.3]}, "solver": {"model": "chain"},
+                 "chain": {"nodes": 33}})
+    assert any(e["kind"] == "snap" for e in chain.events)
+    last = chain.points.rows[-1]
+    assert last["dy"] == pytest.approx(exact["dy"], abs=1e-9)
+    assert last["P"] == pytest.approx(exact["P"], rel=0.03)
+    assert last["dx"] == pytest.approx(exact["dx"], rel=0.03)
 
 
 @settings(max_examples=8, deadline=None)

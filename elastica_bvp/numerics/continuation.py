@@ -43,12 +43,19 @@ class Event:
     ``direction``: +1 triggers only on - to +, -1 only on + to -, 0 on both.
     ``bisect``: locate by bisection, for a function whose sign is exact but whose
     magnitude jumps at the root (regula falsi would crawl there).
+    ``of``: for a rate event, the quantity q(u) whose rate along the path ``fn``
+    is (in sign). The sign test misses a step that holds two roots of ``fn`` (q
+    turns and turns back); q itself shows it, moving over the step against the
+    sign ``fn`` has at both of its ends. Such a step is shortened. ``noise``: a
+    change of q this small is no motion.
     """
 
     name: str
     fn: Callable[[np.ndarray, np.ndarray], float]
     direction: int = 0
     bisect: bool = False
+    of: Callable[[np.ndarray], float] | None = None
+    noise: float = 0.0
 
 
 @dataclass
@@ -207,10 +214,23 @@ class Continuation:
             return False
         return ev.direction == 0 or np.sign(g1 - g0) == ev.direction
 
+    def _turns_back(self, base, new, at_base):
+        """Whether a rate event's quantity moved over the step against the rate's
+        sign at both ends: the rate changed sign twice inside the step."""
+        for ev, (g0, q0) in zip((e for e in self.events if e.of is not None), at_base):
+            g1 = self._eval(ev, new)
+            dq = float(ev.of(new.u)) - q0
+            if np.sign(g0) == np.sign(g1) != 0 and np.sign(dq) == -np.sign(g1) \
+                    and abs(dq) > ev.noise:
+                return True
+        return False
+
     def step(self) -> StepResult:
         """Take one accepted step; stop at the first event inside it, located to tol."""
         base = self.point
         shrunk = False
+        at_base = [(self._eval(e, base), float(e.of(base.u))) for e in self.events
+                   if e.of is not None]
         while True:
             if self.ds < self.ds_min:
                 raise ContinuationError(
@@ -223,6 +243,9 @@ class Continuation:
                 continue
             angle = np.arccos(np.clip(new.tangent @ base.tangent, -1.0, 1.0))
             if angle > self.max_angle and self.ds > self.ds_min * 1.01:
+                self.ds = max(self.ds * SHRINK, self.ds_min)
+                continue
+            if at_base and self.ds > self.ds_min * 1.01 and self._turns_back(base, new, at_base):
                 self.ds = max(self.ds * SHRINK, self.ds_min)
                 continue
             break
