@@ -311,3 +311,36 @@ def test_a_step_over_two_roots_of_a_rate_event_is_shortened(guarded):
         assert lam == pytest.approx(math.pi / (2 * k), abs=10 * tol)
     else:
         assert lam is None or lam > 2 * math.pi / k     # the first maximum passed unseen
+
+
+def test_a_step_over_two_folds_is_shortened():
+    """The engine on the S-curve lam = y^3 - a y (a = 0.6), started left of it at
+    y = -0.5 and stepping 0.96 along y: the step ends just past the second fold,
+    where the control rises again, as it does at the start, and the tangent has
+    turned by 0.11 rad only (below the angle guard), so the fold test's sign
+    alone sees no fold. The control fell over the step, and that shortens it: the
+    first fold is found at y = -sqrt(a/3), lam = 2 a sqrt(a/3) / 3, to tol."""
+    from elastica_bvp.numerics.continuation import Continuation
+
+    a, tol = 0.6, 1e-10
+
+    class S:
+        scale = np.ones(2)
+        residual_scale = np.ones(1)
+
+        def residual_jacobian(self, u):
+            y, lam = u
+            return np.array([lam - y ** 3 + a * y]), np.array([[a - 3 * y ** 2, 1.0]])
+
+    y0 = -0.5
+    u0 = np.array([y0, y0 ** 3 - a * y0])
+    ds = 0.96 * math.hypot(1.0, 3 * y0 ** 2 - a)     # the predictor reaches y = 0.46
+    eng = Continuation(S(), u0, np.array([1.0, 0.0]), tol=tol, ds=ds, ds_min=1e-8, ds_max=ds)
+    st = eng.step()
+    while st.event is None:
+        assert st.point.u[0] < -math.sqrt(a / 3) + 1e-9     # no step past the first fold
+        st = eng.step()
+    assert st.event == "fold"
+    y, lam = st.point.u
+    assert y == pytest.approx(-math.sqrt(a / 3), abs=1e-4)   # tol in arclength: sqrt at a fold
+    assert lam == pytest.approx(2 * a * math.sqrt(a / 3) / 3, abs=10 * tol)

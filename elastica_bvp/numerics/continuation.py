@@ -147,7 +147,9 @@ class Continuation:
         self.ci = control_index
         self.events = list(events)
         if detect_folds:
-            self.events.append(Event("fold", lambda u, t: t[self.ci], 0))
+            # the control itself shows a step over two folds (it turns and turns back)
+            self.events.append(Event("fold", lambda u, t: t[self.ci], 0,
+                                     of=lambda u: u[self.ci], noise=10 * tol * self.s[self.ci]))
         self.n_corrections = 0
         self._short = 0
         u0 = np.asarray(u0, dtype=float)
