@@ -269,6 +269,11 @@ class FrictionRules:
         law at every end: a slipping end moves only the way it slips, a stuck end
         stays in its cone. False where the rate problem had no solution on the
         way (no mode set obeys it) and the path is the fallback's."""
+        return self._friction_offence(rows, prob) is None
+
+    def _friction_offence(self, rows, prob):
+        """The first row of a jump's path that breaks the friction law, as (end,
+        dy, what it does), or None (see ``_path_obeys_friction``)."""
         step = 10 * self.tol
         for a, b in zip(rows, rows[1:]):
             for end in prob.ends:
@@ -279,8 +284,8 @@ class FrictionRules:
                 sgn = slip_sign(mode)
                 if sgn and mode == a[f"state_{end}"] and \
                         sgn * (b[f"dx_{end}"] - a[f"dx_{end}"]) < -step:
-                    return False
+                    return end, a["dy"], "moves against the way it slips"
                 if mode == "stuck" and \
                         abs(b[f"fx_{end}"]) > sup.mu * b[f"fy_{end}"] + 100 * self.tol * prob.f:
-                    return False
-        return True
+                    return end, b["dy"], "leaves its friction cone while stuck"
+        return None

@@ -55,9 +55,10 @@ class SnapSearch:
         try:
             prob1, u1, acted = self._jump(prob, u, t, d, cause, lam_star, route, strict=True)
             if self.status != -2 or not acted:
-                return prob1, u1
+                return self._stop_says_path(prob1, u1)
             self._rewind(n_events, n_unstable)
-            return self._jump(prob, u, t, d, cause, lam_star, route, strict=False)[:2]
+            return self._stop_says_path(*self._jump(prob, u, t, d, cause, lam_star, route,
+                                                    strict=False)[:2])
         except np.linalg.LinAlgError as exc:
             # a singular tangent on the way: the run stops (-4, Driver.run), and its
             # message says it was on this search, and where, not only the path's end
@@ -65,6 +66,22 @@ class SnapSearch:
             exc.on_search = (prob.observe(u)["lam"] if lam_star is None else lam_star,
                              rows[-1]["dy"] if rows else prob.observe(u)["dy"])
             raise
+
+    def _stop_says_path(self, prob, u):
+        """A search that stops the run without a landing (a contact, no landing):
+        where its path broke the friction law on the way, as a landing's snap
+        event says by path_obeys_friction, its message and its last event say so."""
+        if self.status in (None, 3) or not self.unstable:
+            return prob, u
+        offence = self._friction_offence(self.unstable[-1], prob)
+        if offence is not None:
+            end, dy, what = offence
+            self.message += (f" On the search's path the {self._end_label(prob, end)} end "
+                             f"{what} from dy = {dy:.6g}: the path to this stop does not "
+                             "obey friction everywhere, and statics does not fix it.")
+            if self.events and self.events[-1].get("during") == "snap":
+                self.events[-1]["path_obeys_friction"] = False
+        return prob, u
 
     def _rewind(self, n_events, n_unstable):
         """Take back a jump search that found no landing: its events, its unstable

@@ -595,6 +595,25 @@ def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offs
             assert abs(land[f"fx_{e}"]) <= mu * land[f"fy_{e}"] + 100 * tol * land["P"]
 
 
+def test_a_search_that_stops_on_a_path_against_friction_says_so():
+    """149.4 deg, mu = 0.0443, centred, held: past its sidesway the left end slips
+    in, and at dy = 0.0373 the right end reaches its outward limit. Its jump's
+    search ends at a self-contact (status 2) with no landing. On the way the
+    right end, slipping out, moves inward: the path breaks the friction law, as
+    the rows read alone show. A landing's snap says that (path_obeys_friction);
+    this stop now says it too, in its message and on its last event."""
+    mu, tol = 0.04427375428003888, 1e-8
+    r = honest(run({"arch": {"phi_deg": 149.35637803809604},
+                    "ends": {"support": "friction", "mu": mu},
+                    "load": {"path": [0.0, 0.2388967252175256]}, "solver": {"tol": tol}}), tol)
+    assert r.status == 2 and "before any landing" in r.message
+    bad = jump_rows_obey_friction(r, mu, tol)
+    assert bad and bad[0][:3] == (0, "right", "moves against its slip")
+    assert "the right end moves against the way it slips" in r.message
+    assert r.events[-1]["kind"] == "self_contact" and r.events[-1]["during"] == "snap"
+    assert r.events[-1]["path_obeys_friction"] is False
+
+
 def test_a_snap_search_does_not_cross_to_another_part_of_its_slip_branch():
     """116 deg, mu = 0.2832, centred, pushed to half its height and back: just
     inside the pinning phase, the ends slip out, stick at dy = 0.0075, and slip
