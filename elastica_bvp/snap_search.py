@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .elastica.supports import slip_sign
-from .numerics.continuation import Event, tangent
+from .numerics.continuation import Event, Point, StepResult, newton, tangent
 from .status import MAX_STEPS, TERMINATION_MESSAGES
 
 # the events of an end's own contact that change its geometry (contact_rules.py), and
@@ -67,6 +67,90 @@ class SnapSearch:
                              rows[-1]["dy"] if rows else prob.observe(u)["dy"])
             raise
 
+    def _slide(self, prob, u, labels, lam_star, before, cause, route, why):
+        """Where an end at its friction limit can neither slip along a branch (it
+        would move backwards) nor stick (it would leave its cone), let it slide at
+        the fixed dy: the arch held by the end at each dx (``ArchModel.with_slide``),
+        driven the way the end would slip, until its friction holds it again (the
+        landing, an equilibrium on the cone's edge). These states are no equilibria
+        of the free arch: they are the path of a slow slide, friction resisting at
+        its limit while the elastic push exceeds it. None (the run stops as before)
+        unless the cycle is at the jump's own control lam_star (an equilibrium the
+        jump starts from, not a state on its search), one end is in it, under
+        displacement control, on shooting. Where the slide meets anything else
+        first, its rows and events are taken back and the run stops (-2), saying
+        ``why`` the slide was tried and where it ended.
+        """
+        if len(labels) != 1 or prob.control != "displacement" or prob.method != "shooting":
+            return None
+        if abs(prob.observe(u)["lam"] - lam_star) > 100 * self.tol * prob.lam_scale:
+            return None
+        end = "right" if labels[0] == "both" else labels[0]
+        slips = [e.get("direction") for e in self.events if e.get("during") == "snap"
+                 and e["kind"] == "stick_to_slip" and e["end"] == labels[0]]
+        if end not in prob.ends or not slips or slips[-1] not in ("slip_out", "slip_in"):
+            return None
+        slip, obs = slips[-1], prob.observe(u)
+        sup, dy = prob.supports[end], float(lam_star)     # the jump's own control
+        held = prob.with_modes({end: slip}).with_slide(end, dy)
+        v = np.array(u, dtype=float)
+        v[-1] = obs[f"dx_{end}"]
+        events = [Event("cone", lambda w, tt: sup.friction_margin(
+                      self._end_forces(held.observe(w), end))[slip], 1)]
+        # the other ends' events, and its own slip_to_stick: the slide turning back
+        events += [e for e in self._end_events(held) if not e.name.startswith("branch")]
+        e_dx = np.zeros(len(v))
+        e_dx[-1] = slip_sign(slip)
+        n_events, n_rows = len(self.events), len(self.unstable[-1])
+        self._event("slide", held, v, end=end, during="snap", direction=slip)
+        eng = self._engine(held, v, e_dx / held.scale, events)
+        length = 0.0
+        while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
+            st = eng.step()
+            self.steps += 1
+            length += st.arclength
+            w = st.point.u
+            self._record(held, w, branch="unstable", t=st.point.tangent,
+                         info={"newton_iters": st.point.newton_iters, "slide": True})
+            if st.event is None:
+                continue
+            kind = st.event.partition(":")[0]
+            if kind == "cone":
+                land = prob.with_modes({end: "stuck"}, {end: held.observe(w)[f"dx_{end}"]})
+                x = np.array(w, dtype=float)
+                x[-1] = dy
+                hint = np.zeros(len(x))
+                hint[-1] = 1.0
+                # polished at dy itself: the slide held dy to its corrector's tol only
+                polished = newton(land, x, hint, self.tol)
+                if polished is not None:
+                    x = polished[0]
+                t = tangent(land, x, hint / land.scale)
+                bad = self._inadmissible(land, x, t)
+                if bad:
+                    return self._slide_failed(prob, u, n_events, n_rows, (
+                        f"{why} Slid at that dy, the {labels[0]} end comes back to its "
+                        f"cone where no landing can be: {bad}."))
+                pt = Point(x, t, st.point.newton_iters, st.point.residual, st.point.info)
+                return land, self._landed(land, x, StepResult(pt), before, cause,
+                                          route="slide at fixed dy" + (f", {route}" if route
+                                                                       else ""))
+            return self._slide_failed(prob, u, n_events, n_rows, (
+                f"{why} Slid at that dy, the {labels[0]} end driven "
+                f"{slip.replace('_', ' ')} meets '{kind}' at dx = "
+                f"{held.observe(w)[f'dx_{end}']:.6g} before its friction holds it again."))
+        return self._slide_failed(prob, u, n_events, n_rows, (
+            f"{why} Slid at that dy, the {labels[0]} end goes on without its friction "
+            "holding it again."))
+
+    def _slide_failed(self, prob, u, n_events, n_rows, message):
+        """Stop (-2) where a slide found no landing: its rows and events are taken
+        back, so the record ends where the jump had no route on."""
+        del self.events[n_events:]
+        del self.unstable[-1][n_rows:]
+        self._no_landing(message)
+        return prob, u
+
     def _stop_says_path(self, prob, u):
         """A search that stops the run without a landing (a contact, no landing):
         where its path broke the friction law on the way, as a landing's snap
@@ -116,16 +200,19 @@ class SnapSearch:
                 return prob, u, acted
             if key in switched_at:
                 # the stick/slip rules cycle at one point (an end on its cone's edge,
-                # at rest): the jump has no admissible way on
-                self.status = -2
+                # at rest): the jump has no way on along a branch; one end alone may
+                # still slide at the fixed control (_slide)
                 ends = sorted({e["end"] for e in self.events[-2:] if e.get("during") == "snap"
                                and e["kind"] in ("stick_to_slip", "slip_to_stick")})
                 who = " and ".join(f"the {e} end" for e in ends) or "an end"
-                self.message = (f"{TERMINATION_MESSAGES[-2]} The stick/slip rules cycle at "
-                                f"dy = {prob.observe(u)['dy']:.6g} during the jump from "
-                                f"control {lam_star:.6g}: at its friction limit, {who} "
-                                "would move backwards if it slipped and leave its cone if "
-                                "it stuck, so statics gives the jump no route on.")
+                why = (f"The stick/slip rules cycle at dy = {prob.observe(u)['dy']:.6g} "
+                       f"during the jump from control {lam_star:.6g}: at its friction "
+                       f"limit, {who} would move backwards if it slipped and leave its "
+                       "cone if it stuck, so statics gives the jump no route on.")
+                slid = self._slide(prob, u, ends, lam_star, before, cause, route, why)
+                if slid is not None:
+                    return slid[0], slid[1], acted
+                self._no_landing(why)
                 return prob, u, acted
             switched_at.add(key)
             events = [Event("landing", lambda v, tt: d * (v[-1] - lam_star), 0)]

@@ -595,6 +595,50 @@ def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offs
             assert abs(land[f"fx_{e}"]) <= mu * land[f"fy_{e}"] + 100 * tol * land["P"]
 
 
+def test_an_end_that_can_neither_slip_nor_stick_where_a_jump_starts_slides_at_fixed_dy():
+    """104 deg, mu = 0.4321, centred: just below the pinning boundary the ends
+    slip out from the start, and at dy = 0.0465 their dx peaks on the slip branch.
+    Stuck there they would leave their cones; slipping on, they would move
+    backwards; and back along the slip branch dx falls too: no branch leads on.
+    The ends then slide at the fixed dy (``_slide``): the arch held by its ends
+    at each dx, until friction holds them again. Before, the run stopped (-2).
+    Checked independently of the slide's equations:
+
+    * its rows: dy fixed, dx growing, and the end's push beyond its cone
+      (|fx| > mu fy, why it slides) until the landing, on the cone's edge;
+    * energy: at fixed dy the indenter does no work, so the landing holds less
+      elastic energy than the state it left;
+    * the paper's method: the chain (N = 33), pushed on to dy = 0.12, slides out
+      too and ends within its discretisation error (~2 %) of the exact P and dx."""
+    phi, mu, tol = 104.00733594731847, 0.4320622745486017, 1e-8
+    scene = {"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": [0.0, 0.12]}}
+    r = honest(run(dict(scene, solver={"tol": tol})), tol)
+    assert r.status == 0, r.message
+    (snap,) = [e for e in r.events if e["kind"] == "snap"]
+    assert snap["route"].startswith("slide at fixed dy") and snap["path_obeys_friction"]
+    rows = [row for row in r.unstable[0].rows if row.get("slide")]
+    assert len(rows) >= 3
+    for row in rows:
+        assert row["dy"] == pytest.approx(snap["dy_snap"], abs=1e-9)
+    assert all(b["dx"] > a["dx"] for a, b in zip(rows, rows[1:]))
+    for row in rows[1:-1]:
+        assert abs(row["fx"]) > mu * row["fy"]
+    (j,) = [j for j, row in enumerate(r.points.rows) if row.get("landing")]
+    land = r.points.rows[j]
+    assert abs(land["fx"]) == pytest.approx(mu * land["fy"], abs=100 * tol)
+    assert land["dx"] == pytest.approx(rows[-1]["dx"], abs=1e-9)
+    k = max(i for i, row in enumerate(r.points.rows[:j]) if row["dy"] == snap["dy_snap"])
+    (before, u), (landed, w) = r._states[k], r._states[j]
+    assert landed.energy(w, 4001) < before.energy(u, 4001)
+
+    exact = r.points.rows[-1]
+    chain = run(dict(scene, solver={"model": "chain"}, chain={"nodes": 33})).points.rows[-1]
+    assert chain["dy"] == pytest.approx(exact["dy"], abs=1e-9)
+    assert chain["P"] == pytest.approx(exact["P"], rel=0.03)
+    assert chain["dx"] == pytest.approx(exact["dx"], rel=0.03)
+
+
 def test_a_search_that_stops_on_a_path_against_friction_says_so():
     """149.4 deg, mu = 0.0443, centred, held: past its sidesway the left end slips
     in, and at dy = 0.0373 the right end reaches its outward limit. Its jump's

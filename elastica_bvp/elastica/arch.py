@@ -348,7 +348,7 @@ class ArchModel:
 
     def horizontal_scale(self, end):
         mode = self.modes[end]
-        if mode == "stuck":
+        if mode == "stuck" or (self.slide is not None and end == self.slide[0]):
             return self.a
         if mode == "spring":
             return self.fh + self.supports[end].k * self.a
@@ -373,13 +373,31 @@ class ArchModel:
         rows = self._equations(obs, g)
         return np.array([r[0] for r in rows]), np.vstack([r[1] for r in rows])
 
+    # -- a slide at fixed dy ------------------------------------------------------
+    # (end, dy): the end's dx is driven (the continuation's unknown lam) and dy is
+    # held. Its states are the arch held by the end at each dx: the path of an end
+    # that slides, slowly, at fixed indentation (snap_search._slide).
+    slide = None
+
+    def with_slide(self, end, dy):
+        """The same arch with ``end`` driven in dx at fixed dy (displacement control,
+        shooting models). The end's mode stays a label (its slip direction)."""
+        new = self.with_modes()
+        new.slide = (end, float(dy))
+        new._rescale()
+        return new
+
     def end_condition(self, end, obs, g):
+        if self.slide is not None and end == self.slide[0]:
+            return obs[f"dx_{end}"] - obs["lam"], g[f"dx_{end}"] - g["lam"]
         sup = self.supports[end]
         o = {"fx": obs[f"fx_{end}"], "fy": obs[f"fy_{end}"], "dx": obs[f"dx_{end}"]}
         gg = {"fx": g[f"fx_{end}"], "fy": g[f"fy_{end}"], "dx": g[f"dx_{end}"]}
         return sup.condition(self.modes[end], o, gg, self.dx_stick[end])
 
     def control_equation(self, obs, g):
+        if self.slide is not None:
+            return obs["dy"] - self.slide[1], g["dy"]
         c = "dy" if self.control == DISPLACEMENT else "P"
         return obs[c] - obs["lam"], g[c] - g["lam"]
 
