@@ -106,12 +106,9 @@ class SnapSearch:
         eng = self._engine(held, v, e_dx / held.scale, events)
         length = 0.0
         while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
-            st = eng.step()
-            self.steps += 1
+            st = self._search_step(eng, held, slide=True)
             length += st.arclength
             w = st.point.u
-            self._record(held, w, branch="unstable", t=st.point.tangent,
-                         info={"newton_iters": st.point.newton_iters, "slide": True})
             if st.event is None:
                 continue
             kind = st.event.partition(":")[0]
@@ -142,6 +139,14 @@ class SnapSearch:
         return self._slide_failed(prob, u, n_events, n_rows, (
             f"{why} Slid at that dy, the {labels[0]} end goes on without its friction "
             "holding it again."))
+
+    def _search_step(self, eng, prob, **info):
+        """One step of a search, counted and recorded on its unstable stretch."""
+        st = eng.step()
+        self.steps += 1
+        self._record(prob, st.point.u, branch="unstable", t=st.point.tangent,
+                     info={"newton_iters": st.point.newton_iters, **st.point.info, **info})
+        return st
 
     def _slide_failed(self, prob, u, n_events, n_rows, message):
         """Stop (-2) where a slide found no landing: its rows and events are taken
@@ -225,12 +230,9 @@ class SnapSearch:
             eng = self._engine(prob, u, t, events)
             switched = False
             while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
-                st = eng.step()
-                self.steps += 1
+                st = self._search_step(eng, prob)
                 length += st.arclength
                 v = st.point.u
-                self._record(prob, v, branch="unstable", t=st.point.tangent,
-                             info={"newton_iters": st.point.newton_iters, **st.point.info})
                 kind, _, end = (st.event or "").partition(":")
                 if kind == "landing" and st.point.tangent[-1] * d > 0:
                     why = self._inadmissible(prob, v, st.point.tangent)
