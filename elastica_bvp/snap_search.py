@@ -6,8 +6,10 @@ pseudo-arclength until it crosses the control it left with an admissible
 state, the landing. On the way it applies the friction rules (an end may start
 or stop slipping) and the contact transitions (a hinge pressed or let go, a tip
 rolling, an end lifting on one foot), and it says why where it finds no
-landing (status -2). The stretch it followed is kept apart (``unstable``): it is
-never reported as an equilibrium path.
+landing (status -2). Where an end at its limit can neither slip along a branch
+nor stick at the jump's start, it slides at the fixed control instead (``_slide``).
+The stretch it followed is kept apart (``unstable``): it is never reported as an
+equilibrium path.
 """
 from __future__ import annotations
 
@@ -30,7 +32,7 @@ class SnapSearch:
     ``unstable``, ``steps``, ``stop_at_snap``, ``_event``, ``_record``,
     ``_engine``, ``_end_events``, ``_end_label``, ``_no_horizontal_hold``; from the
     friction rules ``_oriented``, ``_others_stick``, ``_path_obeys_friction``,
-    ``_rate`` and ``_fallback``; from the contact rules ``_contact_transition``,
+    ``_friction_offence``, ``_end_forces``, ``_rate`` and ``_fallback``; from the contact rules ``_contact_transition``,
     ``_entering``, ``_lift``, ``_contact_stop``, ``_margins`` and
     ``_geometry_key``."""
 
@@ -81,17 +83,17 @@ class SnapSearch:
         first, its rows and events are taken back and the run stops (-2), saying
         ``why`` the slide was tried and where it ended.
         """
+        obs = prob.observe(u)
         if len(labels) != 1 or prob.control != "displacement" or prob.method != "shooting":
             return None
-        if abs(prob.observe(u)["lam"] - lam_star) > 100 * self.tol * prob.lam_scale:
+        if abs(obs["lam"] - lam_star) > 100 * self.tol * prob.lam_scale:
             return None
         end = "right" if labels[0] == "both" else labels[0]
         slips = [e.get("direction") for e in self.events if e.get("during") == "snap"
                  and e["kind"] == "stick_to_slip" and e["end"] == labels[0]]
         if end not in prob.ends or not slips or slips[-1] not in ("slip_out", "slip_in"):
             return None
-        slip, obs = slips[-1], prob.observe(u)
-        sup, dy = prob.supports[end], float(lam_star)     # the jump's own control
+        slip, sup, dy = slips[-1], prob.supports[end], float(lam_star)   # the jump's control
         held = prob.with_modes({end: slip}).with_slide(end, dy)
         v = np.array(u, dtype=float)
         v[-1] = obs[f"dx_{end}"]

@@ -381,7 +381,8 @@ class ArchModel:
 
     def with_slide(self, end, dy):
         """The same arch with ``end`` driven in dx at fixed dy (displacement control,
-        shooting models). The end's mode stays a label (its slip direction)."""
+        shooting models). The end's mode is then a label only: the caller sets it to
+        the way the end slides."""
         new = self.with_modes()
         new.slide = (end, float(dy))
         new._rescale()
