@@ -35,6 +35,7 @@ for its landing in snap_search.py.
 """
 from __future__ import annotations
 
+from dataclasses import replace
 import math
 import time
 
@@ -46,7 +47,7 @@ from .friction_rules import FrictionRules
 from .snap_search import SnapSearch
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
-from .numerics.continuation import Continuation, ContinuationError, Event
+from .numerics.continuation import Continuation, ContinuationError, Event, bordered_det
 from .status import MAX_STEPS, TERMINATION_MESSAGES   # status codes, scipy style
 
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
@@ -180,14 +181,8 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
         if prob.symmetric and prob.indenter is not None and prob.checks_sidesway:
             ev.append(Event("branch_point", lambda u, t: prob.antisymmetric_det(u), 0))
         elif not prob.symmetric:
-            ev.append(Event("branch_point", lambda u, t: self._bordered_det(prob, u, t), 0))
+            ev.append(Event("branch_point", lambda u, t: bordered_det(prob, u, t), 0))
         return ev
-
-    @staticmethod
-    def _bordered_det(prob, u, t):
-        """Sign of det [J; t] (scaled): constant through folds, flips at branch points."""
-        _, J = prob.residual_jacobian(u)
-        return float(np.linalg.det(np.vstack([J * prob.scale / prob.residual_scale[:, None], t])))
 
     def _force_cap(self, prob):
         """The max_force event, where the scene asks for one (displacement control)."""
@@ -422,7 +417,11 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
                     if self.status is not None:
                         return prob, u
                     if t_new is None:          # stayed on the symmetric branch
-                        eng.point = st.point   # carry on with the same engine
+                        # carry on with the same engine; on the full arch along the
+                        # tangent from before: at the branch point itself two branches
+                        # cross and the null vector of J is not the symmetric branch's
+                        eng.point = st.point if prob.symmetric else \
+                            replace(st.point, tangent=t_before)
                         continue
                     t_keep = t_new
                     if t_new[-1] * d < 0 and self.jumps:   # subcritical: the branch turns back

@@ -18,6 +18,7 @@ from .handoff import DYNAMICS_ONLY, back_to_exact, continue_on_chain
 from .protocol import Driver
 from .result import Points, Result
 from .scene import load_scene
+from .status import ends_named
 
 
 def _support(end: dict) -> Support:
@@ -59,12 +60,12 @@ def build_model(scene):
     feet_held_down = False    # an end that could lift, where collocation cannot follow it
     for label in ends:
         sup = sups["right" if label == "both" else label]
-        where = "both ends" if label == "both" else f"{label} end"
+        where = ends_named(label)
         if sup.has_friction:
-            included.append(f"Amontons-Coulomb friction at the {where} (mu = {sup.mu:g}): "
+            included.append(f"Amontons-Coulomb friction at {where} (mu = {sup.mu:g}): "
                             "stick/slip events")
         else:
-            excluded.append(f"friction events at the {where}: {sup.kind}")
+            excluded.append(f"friction events at {where}: {sup.kind}")
         if sup.unilateral:
             # one foot (FullArch.can_lift): the full arch only, which a symmetric run
             # reaches at a sidesway branch point unless it stays symmetric; not under
@@ -74,12 +75,12 @@ def build_model(scene):
                           and not (half and scene.follow == "symmetric"))
             one_foot = could_lift and scene.method != "collocation"
             feet_held_down |= could_lift and not one_foot
-            included.append(f"unilateral contact at the {where}: lift-off at f_y = 0"
+            included.append(f"unilateral contact at {where}: lift-off at f_y = 0"
                             + (("; past a sidesway, one end at a time" if half else "")
                                + "; then on one foot, the lifted rod stress-free, until it "
                                "touches down" if one_foot else ""))
         else:
-            excluded.append(f"lift-off at the {where}: a {sup.kind} end holds both ways")
+            excluded.append(f"lift-off at {where}: a {sup.kind} end holds both ways")
     if scene.protocol == "quasistatic":
         included.append(f"snap rule under {scene.control} control: jump at fixed control at "
                         "a fold, an unstable slip or a subcritical branch point")

@@ -17,7 +17,7 @@ import numpy as np
 
 from .elastica.supports import slip_sign
 from .numerics.continuation import Event, Point, StepResult, newton, tangent
-from .status import MAX_STEPS, TERMINATION_MESSAGES
+from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named
 
 # the events of an end's own contact that change its geometry (contact_rules.py), and
 # what the transitions record
@@ -72,16 +72,10 @@ class SnapSearch:
     def _slide(self, prob, u, labels, lam_star, before, cause, route, why):
         """Where an end at its friction limit can neither slip along a branch (it
         would move backwards) nor stick (it would leave its cone), let it slide at
-        the fixed dy: the arch held by the end at each dx (``ArchModel.with_slide``),
-        driven the way the end would slip, until its friction holds it again (the
-        landing, an equilibrium on the cone's edge). These states are no equilibria
-        of the free arch: they are the path of a slow slide, friction resisting at
-        its limit while the elastic push exceeds it. None (the run stops as before)
-        unless the cycle is at the jump's own control lam_star (an equilibrium the
-        jump starts from, not a state on its search), one end is in it, under
-        displacement control, on shooting. Where the slide meets anything else
-        first, its rows and events are taken back and the run stops (-2), saying
-        ``why`` the slide was tried and where it ended.
+        the fixed dy (``_slide_from``). None (the run stops as before) unless the
+        cycle is at the jump's own control lam_star (an equilibrium the jump starts
+        from, not a state on its search), one end is in it, under displacement
+        control, on shooting.
         """
         obs = prob.observe(u)
         if len(labels) != 1 or prob.control != "displacement" or prob.method != "shooting":
@@ -93,7 +87,50 @@ class SnapSearch:
                  and e["kind"] == "stick_to_slip" and e["end"] == labels[0]]
         if end not in prob.ends or not slips or slips[-1] not in ("slip_out", "slip_in"):
             return None
-        slip, sup, dy = slips[-1], prob.supports[end], float(lam_star)   # the jump's control
+        return self._slide_from(prob, u, end, slips[-1], lam_star, before, cause, route, why)
+
+    def _slide_instead(self, prob, u, route, n_events, n_unstable, failed):
+        """An unstable slip whose searches along the branches found no landing (-2):
+        the one slipping end slides at the jump's own dy instead (``_slide_from``),
+        from the state the jump starts at. Physically that is the jump itself: the
+        end's slip is unstable because, at fixed dy, moving it on pushes it further
+        out of its cone. Where the slide lands, the failed searches are taken back;
+        where it does not, they stand, and their message says how far the slide went.
+        Under displacement control, on shooting, with one end slipping only.
+        ``failed``: the searches' (problem, point), returned where the slide fails."""
+        slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
+        if len(slipping) != 1 or prob.control != "displacement" or prob.method != "shooting":
+            return failed
+        end = slipping[0]
+        saved = (list(self.events), list(self.unstable), self.message)
+        self._rewind(n_events, n_unstable)
+        before = prob.observe(u)
+        self.unstable.append([])
+        self._record(prob, u, branch="unstable")
+        why = (f"The searches along the branches from control {before['lam']:.6g} found "
+               f"no landing, so {ends_named(self._end_label(prob, end))} slid at that dy "
+               "instead.")
+        slid = self._slide_from(prob, u, end, prob.modes[end], before["lam"], before,
+                                "unstable slip", route, why)
+        if self.status != -2:
+            return slid
+        # no landing by the slide either: the searches' record and message stand
+        self.events[:], self.unstable[:] = saved[0], saved[1]
+        self.message = saved[2] + " " + self.message[len(TERMINATION_MESSAGES[-2]) + 1:]
+        return failed
+
+    def _slide_from(self, prob, u, end, slip, lam_star, before, cause, route, why):
+        """Let ``end`` slide the way ``slip`` says at the fixed dy lam_star: the arch
+        held by the end at each dx (``ArchModel.with_slide``), driven that way,
+        until its friction holds it again (the landing, an equilibrium on the cone's
+        edge). These states are no equilibria of the free arch: they are the path of
+        a slow slide, friction resisting at its limit while the elastic push exceeds
+        it. Where the slide meets anything else first, its rows and events are taken
+        back and the run stops (-2), saying ``why`` the slide was tried and where it
+        ended."""
+        obs = prob.observe(u)
+        named = ends_named(self._end_label(prob, end))
+        sup, dy = prob.supports[end], float(lam_star)   # the jump's control
         held = prob.with_modes({end: slip}).with_slide(end, dy)
         v = np.array(u, dtype=float)
         v[-1] = obs[f"dx_{end}"]
@@ -128,19 +165,18 @@ class SnapSearch:
                 bad = self._inadmissible(land, x, t)
                 if bad:
                     return self._slide_failed(prob, u, n_events, n_rows, (
-                        f"{why} Slid at that dy, the {labels[0]} end comes back to its "
-                        f"cone where no landing can be: {bad}."))
+                        f"{why} Slid at that dy, {named} reached the cone again "
+                        f"where no landing can be: {bad}."))
                 pt = Point(x, t, st.point.newton_iters, st.point.residual, st.point.info)
                 return land, self._landed(land, x, StepResult(pt), before, cause,
                                           route="slide at fixed dy" + (f", {route}" if route
                                                                        else ""))
             return self._slide_failed(prob, u, n_events, n_rows, (
-                f"{why} Slid at that dy, the {labels[0]} end driven "
-                f"{slip.replace('_', ' ')} meets '{kind}' at dx = "
-                f"{held.observe(w)[f'dx_{end}']:.6g} before its friction holds it again."))
+                f"{why} Slid at that dy, {named} driven {slip.replace('_', ' ')} met "
+                f"'{st.event}' at dx = {held.observe(w)[f'dx_{end}']:.6g} before "
+                "friction held it again."))
         return self._slide_failed(prob, u, n_events, n_rows, (
-            f"{why} Slid at that dy, the {labels[0]} end goes on without its friction "
-            "holding it again."))
+            f"{why} Slid at that dy, {named} went on without friction holding it again."))
 
     def _search_step(self, eng, prob, **info):
         """One step of a search, counted and recorded on its unstable stretch."""
@@ -211,7 +247,7 @@ class SnapSearch:
                 # still slide at the fixed control (_slide)
                 ends = sorted({e["end"] for e in self.events[-2:] if e.get("during") == "snap"
                                and e["kind"] in ("stick_to_slip", "slip_to_stick")})
-                who = " and ".join(f"the {e} end" for e in ends) or "an end"
+                who = " and ".join(ends_named(e) for e in ends) or "an end"
                 why = (f"The stick/slip rules cycle at dy = {prob.observe(u)['dy']:.6g} "
                        f"during the jump from control {lam_star:.6g}: at its friction "
                        f"limit, {who} would move backwards if it slipped and leave its "
@@ -338,19 +374,22 @@ class SnapSearch:
     def _snap_or_fallback(self, prob, u, t, d):
         """A snap from an unstable slip along the route ``_settle`` chose; if it finds
         no landing and the one-end-at-a-time rules had another route, along that."""
-        fallback, n_unstable = self._fallback, len(self.unstable)
-        u0 = u
-        prob, u = self._snap(prob, u0, t, d, cause="unstable slip",
-                             route="joint" if fallback else "sequential")
-        if self.status != -2 or fallback is None:
+        fallback, n_unstable, n_start = self._fallback, len(self.unstable), len(self.events)
+        u0, prob0 = u, prob
+        route = "joint" if fallback else "sequential"
+        prob, u = self._snap(prob, u0, t, d, cause="unstable slip", route=route)
+        if self.status != -2:
             return prob, u
+        if fallback is None:
+            return self._slide_instead(prob0, u0, route, n_start, n_unstable, (prob, u))
         first = self.message
         n_events, (prob, t, _) = fallback
         self._rewind(n_events, n_unstable)
-        prob, u = self._snap(prob, u0, t, d, cause="unstable slip",
-                             route="sequential, the joint route found no landing")
+        prob0, route = prob, "sequential, the joint route found no landing"
+        prob, u = self._snap(prob, u0, t, d, cause="unstable slip", route=route)
         if self.status == -2:
             self.message += f" (The joint friction rule's route: {first})"
+            return self._slide_instead(prob0, u0, route, n_events, n_unstable, (prob, u))
         return prob, u
 
     def _landed(self, prob, v, st, before, cause, route=None):

@@ -5,6 +5,12 @@ below it, both end their runs with these words, so the codes mean one thing
 whichever model ran.
 """
 
+def ends_named(label: str) -> str:
+    """An end's label in a sentence: 'both ends' (the half arch's one end stands
+    for both), 'the left end'."""
+    return "both ends" if label == "both" else f"the {label} end"
+
+
 MAX_STEPS = 20000       # per run (status -3): beyond, the path is not going anywhere
 
 DEAD_END = ("No quasi-static continuation: the contact transitions go round in a cycle "

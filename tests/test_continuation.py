@@ -344,3 +344,42 @@ def test_a_step_over_two_folds_is_shortened():
     y, lam = st.point.u
     assert y == pytest.approx(-math.sqrt(a / 3), abs=1e-4)   # tol in arclength: sqrt at a fold
     assert lam == pytest.approx(2 * a * math.sqrt(a / 3) / 3, abs=10 * tol)
+
+
+@pytest.mark.parametrize("guarded", [True, False])
+def test_a_step_across_the_neck_between_two_branches_is_shortened(guarded):
+    """The engine on the level set x^2 - y^2 = c (c = 0.01, the control y): two
+    branches x = +-sqrt(y^2 + c), a neck 2 sqrt(c) wide between them, as the slip
+    branch's components near the pinning boundary are (two pieces of fx = -mu fy
+    near its saddle). Started on x > 0 at y = -1, a long step goes straight on
+    along the asymptote x = -y and lands on the other branch, where the tangent
+    is the same as before: the angle guard cannot see it. The bordered
+    determinant det [J; t] has the other sign there, and that shortens the step
+    (``guard_necks``): the run turns with its branch and keeps x = sqrt(y^2 + c),
+    to the corrector's tol. The unguarded run shows the jump."""
+    from elastica_bvp.numerics.continuation import Continuation
+
+    c, tol = 1e-2, 1e-10
+
+    class Hyperbola:
+        scale = np.ones(2)
+        residual_scale = np.ones(1)
+
+        def residual_jacobian(self, u):
+            x, y = u
+            return np.array([x * x - y * y - c]), np.array([[2 * x, -2 * y]])
+
+    u0 = np.array([math.sqrt(1 + c), -1.0])
+    eng = Continuation(Hyperbola(), u0, np.array([-1.0, 1.0]), tol=tol, ds=2.0,
+                       ds_min=1e-8, ds_max=2.0, guard_necks=guarded)
+    xs = []
+    while eng.point.u[1] < 1.0:
+        st = eng.step()
+        assert st.event is None           # y rises on both branches: no fold
+        xs.append(st.point.u[0])
+        x, y = st.point.u
+        assert abs(x * x - y * y - c) <= 10 * tol
+    if guarded:
+        assert min(xs) > 0.0 and len(xs) > 2
+    else:
+        assert xs[0] < 0.0                  # the first step landed on the other branch

@@ -595,21 +595,26 @@ def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offs
             assert abs(land[f"fx_{e}"]) <= mu * land[f"fy_{e}"] + 100 * tol * land["P"]
 
 
-def test_an_end_that_can_neither_slip_nor_stick_where_a_jump_starts_slides_at_fixed_dy():
-    """104 deg, mu = 0.4321, centred: just below the pinning boundary the ends
-    slip out from the start, and at dy = 0.0465 their dx peaks on the slip branch.
-    Stuck there they would leave their cones; slipping on, they would move
-    backwards; and back along the slip branch dx falls too: no branch leads on.
-    The ends then slide at the fixed dy (``_slide``): the arch held by its ends
-    at each dx, until friction holds them again. Before, the run stopped (-2).
-    Checked independently of the slide's equations:
+def test_an_unstable_slip_whose_branches_lead_nowhere_slides_at_fixed_dy():
+    """104 deg, mu = 0.43206, centred: just inside the pinning phase the ends
+    slip out from the start, stop at dy = 0.030 (their dx peaks), and stay stuck
+    until dy = 0.0659, where they reach their cones' edges and the slip that
+    starts is unstable. The searches along the slip branch (back in dy) meet a
+    stick/slip cycle at dy = 0.0466, where an end could neither slip on nor
+    stick: no branch leads to a landing. The ends then slide at the jump's own
+    dy (``_slide_instead``): the arch held by its ends at each dx, until friction
+    holds them again. Checked independently of the slide's equations:
 
     * its rows: dy fixed, dx growing, and the end's push beyond its cone
       (|fx| > mu fy, why it slides) until the landing, on the cone's edge;
     * energy: at fixed dy the indenter does no work, so the landing holds less
       elastic energy than the state it left;
     * the paper's method: the chain (N = 33), pushed on to dy = 0.12, slides out
-      too and ends within its discretisation error (~2 %) of the exact P and dx."""
+      too and ends within its discretisation error (~2 %) of the exact P and dx.
+
+    (Session 17 found a slide at dy = 0.0465 here: the path had jumped across
+    the neck between two components of the slip branch, which the engine's
+    bordered-determinant guard now stops; test_continuation has the neck.)"""
     phi, mu, tol = 104.00733594731847, 0.4320622745486017, 1e-8
     scene = {"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": mu},
              "load": {"path": [0.0, 0.12]}}
@@ -617,6 +622,7 @@ def test_an_end_that_can_neither_slip_nor_stick_where_a_jump_starts_slides_at_fi
     assert r.status == 0, r.message
     (snap,) = [e for e in r.events if e["kind"] == "snap"]
     assert snap["route"].startswith("slide at fixed dy") and snap["path_obeys_friction"]
+    assert snap["P_before"] > 9.0 and snap["P_after"] < 5.0       # a snap, not a creep
     rows = [row for row in r.unstable[0].rows if row.get("slide")]
     assert len(rows) >= 3
     for row in rows:
@@ -864,3 +870,36 @@ def test_mirror_symmetry(phi_deg, support, mu, frac, top, indenter):
         np.testing.assert_allclose(a.points[f"dx_{end}"], b.points[f"dx_{flip[end]}"],
                                    atol=100 * tol)
         assert list(a.points[f"state_{end}"][1:]) == list(b.points[f"state_{flip[end]}"][1:])
+
+
+@pytest.mark.parametrize("mu", [0.4320622745486017, 0.4321])
+def test_the_path_near_the_pinning_boundary_does_not_depend_on_the_step(mu, monkeypatch):
+    """104 deg, centred, pushed to 0.12: near the pinning boundary two components
+    of the slip branch (fx = -mu fy) pass within ~1e-3 in dx of each other, and
+    the branch's topology changes within 1e-4 in mu. A long step once went
+    straight across that neck, onto the other component: the run then reported
+    the ends slipping out to dy = 0.0465 (or 0.049), where the arch from the
+    origin turns back at 0.030 (0.027) and sticks. The independent reference is
+    the same run with a twentieth of the largest step, which cannot cross the
+    neck: the events, their kinds, ends and dy (to 100 tol), and the landing's P
+    agree. Read alone, the rows before the ends first stick only move them out."""
+    from elastica_bvp import protocol
+
+    phi, tol = 104.00733594731847, 1e-8
+    scene = {"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": [0.0, 0.12]}, "solver": {"tol": tol}}
+    coarse = honest(run(scene), tol)
+    monkeypatch.setattr(protocol, "DS_MAX", protocol.DS_MAX / 20)
+    fine = honest(run(scene), tol)
+    assert coarse.status == fine.status == 0, (coarse.message, fine.message)
+    key = [(e["kind"], e.get("end")) for e in coarse.events]
+    assert key == [(e["kind"], e.get("end")) for e in fine.events]
+    for a, b in zip(coarse.events, fine.events):
+        assert a["dy"] == pytest.approx(b["dy"], abs=100 * tol)
+    stick = next(e for e in coarse.events if e["kind"] == "slip_to_stick")
+    assert 0.02 < stick["dy"] < 0.035
+    out = [row["dx"] for row in coarse.points.rows if row["dy"] <= stick["dy"]]
+    assert all(b >= a for a, b in zip(out, out[1:]))
+    (snap,) = [e for e in coarse.events if e["kind"] == "snap"]
+    (snap_f,) = [e for e in fine.events if e["kind"] == "snap"]
+    assert snap["P_after"] == pytest.approx(snap_f["P_after"], abs=100 * tol * snap_f["P_after"])

@@ -30,6 +30,12 @@ GROW, SHRINK = 1.5, 0.5  # step-size factors after an easy step / a failure
 EASY_ITERS = 3          # a step that converged within this many iterations may grow
 CRAWL_STEPS = 25        # this many steps in a row, each of which had to shrink ...
 CRAWL_FRACTION = 1e-4   # ... or was shorter than this fraction of ds_max, is a stall
+# A step over which det [J; t] changes sign either crossed a branch point or
+# jumped across the neck between two nearby branches (a branch point of a nearby
+# problem: two components of one level set close to its saddle). Only the jump
+# goes away as the step shrinks, so such a step is halved down to this fraction
+# of ds_max; a sign change that is still there is the caller's (a branch point).
+NECK_FLOOR = 2.0 ** -6
 
 
 class ContinuationError(RuntimeError):
@@ -86,6 +92,15 @@ def tangent(problem, u, t_prev):
     return t if t @ t_prev >= 0 else -t
 
 
+def bordered_det(problem, u, t):
+    """det [J; t] in scaled variables (t: unit tangent, scaled). Its sign is
+    constant along a branch, through folds too, and flips at a branch point."""
+    _, J = problem.residual_jacobian(u)
+    A = np.vstack([J * np.asarray(problem.scale, dtype=float)
+                   / np.asarray(problem.residual_scale, dtype=float)[:, None], t])
+    return float(np.linalg.det(A))
+
+
 def newton(problem, u_pred, t, tol):
     """Newton on [G(u); t.(u - u_pred)/scale] = 0 (t: unit tangent, scaled).
 
@@ -137,13 +152,15 @@ class Continuation:
 
     def __init__(self, problem, u0, direction, *, tol: float, ds: float, ds_min: float,
                  ds_max: float, events=(), control_index: int = -1, max_angle: float = MAX_ANGLE,
-                 detect_folds: bool = True, disarm_at_start: bool = True):
+                 detect_folds: bool = True, disarm_at_start: bool = True,
+                 guard_necks: bool = True):
         self.p = problem
         self.s = np.asarray(problem.scale, dtype=float)
         self.rs = np.asarray(problem.residual_scale, dtype=float)
         self.tol = tol
         self.ds, self.ds_min, self.ds_max = ds, ds_min, ds_max
         self.max_angle = max_angle
+        self.neck_floor = NECK_FLOOR * ds_max if guard_necks else np.inf
         self.ci = control_index
         self.events = list(events)
         if detect_folds:
@@ -233,6 +250,10 @@ class Continuation:
         shrunk = False
         at_base = [(self._eval(e, base), float(e.of(base.u))) for e in self.events
                    if e.of is not None]
+        # a base on a branch point (located there: det ~ 0) has no side to keep
+        det_base = bordered_det(self.p, base.u, base.tangent) if self.neck_floor < np.inf \
+            else 0.0
+        det_base = np.sign(det_base) if abs(det_base) > 100 * self.tol else 0.0
         while True:
             if self.ds < self.ds_min:
                 raise ContinuationError(
@@ -248,6 +269,10 @@ class Continuation:
                 self.ds = max(self.ds * SHRINK, self.ds_min)
                 continue
             if at_base and self.ds > self.ds_min * 1.01 and self._turns_back(base, new, at_base):
+                self.ds = max(self.ds * SHRINK, self.ds_min)
+                continue
+            if det_base and self.ds > self.neck_floor and \
+                    np.sign(bordered_det(self.p, new.u, new.tangent)) == -det_base:
                 self.ds = max(self.ds * SHRINK, self.ds_min)
                 continue
             break
