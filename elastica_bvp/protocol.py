@@ -395,13 +395,17 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
                     self._event("limit_point", prob, u,
                                 of="P" if prob.control == "displacement" else "dy")
                     continue
-                if kind == "fold":
+                if kind in ("fold", "branch_point"):
+                    # a sidesway branch followed back to its branch point folds there
+                    # in the control as its bordered determinant changes sign: either
+                    # event may be located first
                     back = self._rejoin_symmetric(prob, u, d, t_before)
                     if back is not None:
                         prob, u, t_keep = back
                         if self.status is not None:
                             return prob, u
                         break
+                if kind == "fold":
                     self._event("fold", prob, u)
                     if not self.jumps:
                         continue

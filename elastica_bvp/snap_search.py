@@ -7,7 +7,9 @@ state, the landing. On the way it applies the friction rules (an end may start
 or stop slipping) and the contact transitions (a hinge pressed or let go, a tip
 rolling, an end lifting on one foot), and it says why where it finds no
 landing (status -2). Where an end at its limit can neither slip along a branch
-nor stick at the jump's start, it slides at the fixed control instead (``_slide``).
+nor stick at the jump's start, it slides at the fixed control instead (``_slide``);
+so does the one slipping end of an unstable slip whose searches find no landing
+(``_slide_instead``).
 The stretch it followed is kept apart (``unstable``): it is never reported as an
 equilibrium path.
 """
@@ -24,6 +26,7 @@ from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named
 GEOMETRY_SWITCHES = ("unpress", "unlie", "unroll", "substrate_contact", "touch_down")
 GEOMETRY_EVENTS = ("end_pressed", "end_released", "lying_contact", "lying_released",
                    "rolling_contact", "unroll", "lift_off", "touch_down")
+SLIDE_FIRST = False
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
 
 
@@ -97,26 +100,30 @@ class SnapSearch:
         out of its cone. Where the slide lands, the failed searches are taken back;
         where it does not, they stand, and their message says how far the slide went.
         Under displacement control, on shooting, with one end slipping only.
-        ``failed``: the searches' (problem, point), returned where the slide fails."""
+        ``failed``: the searches' (problem, point), returned where the slide fails;
+        None where the slide goes first (``SLIDE_FIRST``): then a failed slide leaves
+        no trace and returns None."""
         slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
         if len(slipping) != 1 or prob.control != "displacement" or prob.method != "shooting":
             return failed
         end = slipping[0]
-        saved = (list(self.events), list(self.unstable), self.message)
+        saved = (list(self.events), list(self.unstable), self.status, self.message)
         self._rewind(n_events, n_unstable)
         before = prob.observe(u)
         self.unstable.append([])
         self._record(prob, u, branch="unstable")
         why = (f"The searches along the branches from control {before['lam']:.6g} found "
                f"no landing, so {ends_named(self._end_label(prob, end))} slid at that dy "
-               "instead.")
+               "instead." if failed else "")
         slid = self._slide_from(prob, u, end, prob.modes[end], before["lam"], before,
                                 "unstable slip", route, why)
         if self.status != -2:
             return slid
         # no landing by the slide either: the searches' record and message stand
-        self.events[:], self.unstable[:] = saved[0], saved[1]
-        self.message = saved[2] + " " + self.message[len(TERMINATION_MESSAGES[-2]) + 1:]
+        said = self.message[len(TERMINATION_MESSAGES[-2]) + 1:]
+        self.events[:], self.unstable[:], self.status, self.message = saved
+        if failed is not None:
+            self.message += " " + said
         return failed
 
     def _slide_from(self, prob, u, end, slip, lam_star, before, cause, route, why):
@@ -373,15 +380,21 @@ class SnapSearch:
 
     def _snap_or_fallback(self, prob, u, t, d):
         """A snap from an unstable slip along the route ``_settle`` chose; if it finds
-        no landing and the one-end-at-a-time rules had another route, along that."""
+        no landing and the one-end-at-a-time rules had another route, along that;
+        if neither lands, a slide at fixed dy (``_slide_instead``)."""
         fallback, n_unstable, n_start = self._fallback, len(self.unstable), len(self.events)
         u0, prob0 = u, prob
         route = "joint" if fallback else "sequential"
+        if SLIDE_FIRST:
+            slid = self._slide_instead(prob, u, route, n_start, n_unstable, None)
+            if slid is not None:
+                return slid
         prob, u = self._snap(prob, u0, t, d, cause="unstable slip", route=route)
         if self.status != -2:
             return prob, u
         if fallback is None:
-            return self._slide_instead(prob0, u0, route, n_start, n_unstable, (prob, u))
+            return (prob, u) if SLIDE_FIRST else \
+                self._slide_instead(prob0, u0, route, n_start, n_unstable, (prob, u))
         first = self.message
         n_events, (prob, t, _) = fallback
         self._rewind(n_events, n_unstable)
@@ -389,7 +402,8 @@ class SnapSearch:
         prob, u = self._snap(prob, u0, t, d, cause="unstable slip", route=route)
         if self.status == -2:
             self.message += f" (The joint friction rule's route: {first})"
-            return self._slide_instead(prob0, u0, route, n_events, n_unstable, (prob, u))
+            if not SLIDE_FIRST:
+                return self._slide_instead(prob0, u0, route, n_events, n_unstable, (prob, u))
         return prob, u
 
     def _landed(self, prob, v, st, before, cause, route=None):

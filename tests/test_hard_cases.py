@@ -597,10 +597,10 @@ def test_each_snap_says_truly_whether_its_path_obeys_friction(phi_deg, dmu, offs
 
 def test_an_unstable_slip_whose_branches_lead_nowhere_slides_at_fixed_dy():
     """104 deg, mu = 0.43206, centred: just inside the pinning phase the ends
-    slip out from the start, stop at dy = 0.030 (their dx peaks), and stay stuck
-    until dy = 0.0659, where they reach their cones' edges and the slip that
+    slip out from the start, stop at dy = 0.0296 (their dx peaks), and stay stuck
+    until dy = 0.0668, where they reach their cones' edges and the slip that
     starts is unstable. The searches along the slip branch (back in dy) meet a
-    stick/slip cycle at dy = 0.0466, where an end could neither slip on nor
+    stick/slip cycle at dy = 0.0465, where an end could neither slip on nor
     stick: no branch leads to a landing. The ends then slide at the jump's own
     dy (``_slide_instead``): the arch held by its ends at each dx, until friction
     holds them again. Checked independently of the slide's equations:
@@ -880,9 +880,12 @@ def test_the_path_near_the_pinning_boundary_does_not_depend_on_the_step(mu, monk
     straight across that neck, onto the other component: the run then reported
     the ends slipping out to dy = 0.0465 (or 0.049), where the arch from the
     origin turns back at 0.030 (0.027) and sticks. The independent reference is
-    the same run with a twentieth of the largest step, which cannot cross the
-    neck: the events, their kinds, ends and dy (to 100 tol), and the landing's P
-    agree. Read alone, the rows before the ends first stick only move them out."""
+    the same run with a twentieth of the largest step, which does not cross the
+    neck: the path's events up to the snap (kinds, ends, dy to 100 tol) and the
+    landing (P, dx) agree. Read alone, the rows before the ends first stick only
+    move them out. (At mu = 0.4321 the snap's search along the branch, at the
+    full step, still crosses from one component to the other on its way; its
+    landing is the slide's, which the fine run takes: see the README.)"""
     from elastica_bvp import protocol
 
     phi, tol = 104.00733594731847, 1e-8
@@ -892,9 +895,15 @@ def test_the_path_near_the_pinning_boundary_does_not_depend_on_the_step(mu, monk
     monkeypatch.setattr(protocol, "DS_MAX", protocol.DS_MAX / 20)
     fine = honest(run(scene), tol)
     assert coarse.status == fine.status == 0, (coarse.message, fine.message)
-    key = [(e["kind"], e.get("end")) for e in coarse.events]
-    assert key == [(e["kind"], e.get("end")) for e in fine.events]
-    for a, b in zip(coarse.events, fine.events):
+
+    def path(r):       # the events before the snap's search
+        start = next(i for i, e in enumerate(r.events) if e.get("during") == "snap"
+                     or e["kind"] == "snap")
+        return r.events[:start]
+
+    assert [(e["kind"], e.get("end")) for e in path(coarse)] == \
+        [(e["kind"], e.get("end")) for e in path(fine)]
+    for a, b in zip(path(coarse), path(fine)):
         assert a["dy"] == pytest.approx(b["dy"], abs=100 * tol)
     stick = next(e for e in coarse.events if e["kind"] == "slip_to_stick")
     assert 0.02 < stick["dy"] < 0.035
@@ -902,4 +911,73 @@ def test_the_path_near_the_pinning_boundary_does_not_depend_on_the_step(mu, monk
     assert all(b >= a for a, b in zip(out, out[1:]))
     (snap,) = [e for e in coarse.events if e["kind"] == "snap"]
     (snap_f,) = [e for e in fine.events if e["kind"] == "snap"]
-    assert snap["P_after"] == pytest.approx(snap_f["P_after"], abs=100 * tol * snap_f["P_after"])
+    assert snap["dy_snap"] == pytest.approx(snap_f["dy_snap"], abs=100 * tol)
+    for key in ("P_after", "dx_after"):
+        assert snap[key] == pytest.approx(snap_f[key], abs=100 * tol * max(1.0, snap_f[key]))
+
+
+@pytest.mark.parametrize("phi,mu,offset,path_to", [
+    (116.0, 0.2832, 0.0, 0.35),                    # centred, a large snap
+    (104.00733594731847, 0.4325, 0.0, 0.12),      # centred, near the pinning boundary
+    (110.0, 0.4, 0.128, 0.4),                      # off-centre: the far end alone slips
+])
+def test_an_unstable_slip_lands_alike_by_the_branch_search_and_by_the_slide(
+        phi, mu, offset, path_to, monkeypatch):
+    """Two routes to an unstable slip's landing: the search along the branches
+    (the default; equilibria on the slip branch, followed away from the jump's dy
+    and back) and the slide at the jump's fixed dy (no equilibria on the way: the
+    arch held by its slipping end at each dx, until friction holds it again).
+    They share no states, only the start and the landing's definition, so their
+    agreement checks each. With ``SLIDE_FIRST`` the first snap is slid, and
+    every snap lands on the same equilibrium, to 100 tol."""
+    from elastica_bvp import snap_search
+
+    tol = 1e-8
+    scene = {"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": [0.0, path_to], "offset": offset}, "solver": {"tol": tol}}
+    searched = honest(run(scene), tol)
+    monkeypatch.setattr(snap_search, "SLIDE_FIRST", True)
+    slid = honest(run(scene), tol)
+    assert searched.status == slid.status == 0
+    a = [e for e in searched.events if e["kind"] == "snap"]
+    b = [e for e in slid.events if e["kind"] == "snap"]
+    assert len(a) == len(b) >= 1
+    assert not a[0]["route"].startswith("slide") and b[0]["route"].startswith("slide at fixed dy")
+    for x, y in zip(a, b):
+        assert x["dy_snap"] == pytest.approx(y["dy_snap"], abs=100 * tol)
+        for key in ("P_after", "dx_after", "dx_left_after"):
+            if key in x:
+                assert x[key] == pytest.approx(y[key], abs=100 * tol * max(1.0, abs(y[key])))
+
+
+def test_a_slip_search_that_cycles_partway_slides_at_the_jump_s_own_dy():
+    """123 deg, mu = 0.2018, centred (from the random near-boundary pushes, where
+    it stopped with -2): the ends stick early and reach their cones' edges at
+    dy = 0.415, P = 32, where the slip is unstable. The search back along the
+    slip branch meets a stick/slip cycle at dy = 0.143, far from the jump's dy,
+    so no slide applied there and the run stopped. The ends now slide at the
+    jump's own dy (``_slide_instead``), and P drops to 5.8 as dx goes to 0.50.
+    Checked independently: at fixed dy the landing holds less elastic energy
+    than the state it left; and the chain (N = 33, the paper's method), which
+    snaps there by its own dynamics, ends the push at dy = 0.6 within its
+    discretisation error (~2 %) of the exact P and dx."""
+    tol = 1e-8
+    scene = {"arch": {"phi_deg": 123.018}, "ends": {"support": "friction", "mu": 0.20179},
+             "load": {"path": [0.0, 0.6]}}
+    r = honest(run(dict(scene, solver={"tol": tol})), tol)
+    assert r.status == 0, r.message
+    (snap,) = [e for e in r.events if e["kind"] == "snap"]
+    assert snap["route"].startswith("slide at fixed dy")
+    assert snap["P_before"] > 30 and snap["P_after"] < 6
+    # the ends stuck early on, and stayed stuck up to the jump
+    stick = [e for e in r.events if e["kind"] == "slip_to_stick"]
+    assert stick[0]["dy"] < 0.01 < 0.4 < snap["dy_snap"]
+    (j,) = [j for j, row in enumerate(r.points.rows) if row.get("landing")]
+    k = max(i for i, row in enumerate(r.points.rows[:j]) if row["dy"] == snap["dy_snap"])
+    (before, u), (landed, w) = r._states[k], r._states[j]
+    assert landed.energy(w, 4001) < before.energy(u, 4001)
+    exact = r.points.rows[-1]
+    chain = run(dict(scene, solver={"model": "chain"}, chain={"nodes": 33})).points.rows[-1]
+    assert chain["dy"] == pytest.approx(exact["dy"], abs=1e-9)
+    assert chain["P"] == pytest.approx(exact["P"], rel=0.03)
+    assert chain["dx"] == pytest.approx(exact["dx"], rel=0.03)
