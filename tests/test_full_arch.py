@@ -648,3 +648,37 @@ def test_a_branch_jump_near_an_imperfect_sidesway_point_is_taken_back():
     assert dense.status == 0 and not [e for e in dense.events if e["kind"] == "branch_point"]
     for w in (0.1, 0.2):
         assert at(r, w) == pytest.approx(at(dense, w), rel=10 * TOL)
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8])
+@pytest.mark.parametrize("phi,support,path", [
+    (166.84497568345142, "clamped", [0.0, 0.20388445180072018, 0.028167963702097443]),
+    (42.38205657451604, "pinned", [0.0, 0.11377956920069937, 0.029105067716265726]),
+])
+def test_a_released_sidesway_rejoins_whichever_of_its_events_is_found_first(
+        phi, support, path, tol):
+    """Two scenes of the random sweeps, free indenter, pushed past the sidesway
+    point and released below it. Back at its branch point the asymmetric branch
+    folds in dy as the full arch's bordered determinant changes sign, and the
+    step decides which of the two is located first. Found as a branch point, it
+    was read as a new one: the run switched onto the sidesway branch again, as a
+    subcritical one, and its snap's search ran into the substrate (status 2; at
+    tol 1e-6 for the clamped arch, at 1e-8 for the pinned one). Either way it is
+    now the rejoin. Independent check: a held indenter follows the symmetric
+    branch, and at the release's end both give the same P."""
+    def scene(indenter):
+        return {"arch": {"phi_deg": phi}, "ends": {"support": support},
+                "load": {"path": path, "indenter": indenter}, "solver": {"tol": tol}}
+    free, held = run(scene("free")), run(scene("held"))
+    assert free.status == held.status == 0, free.message
+    bps = [e for e in free.events if e["kind"] == "branch_point"]
+    assert [b["followed"] for b in bps] == ["bifurcating", "symmetric"] and bps[1]["rejoined"]
+    assert not [e for e in free.events if e["kind"] == "snap"]
+    a, b = free.points.rows[-1], held.points.rows[-1]
+    # the waypoint is located to tol in arclength: compare at the same dy, along
+    # the held run's slope there
+    P_held = b["P"] + b["stiffness"] * (a["dy"] - b["dy"])
+    assert abs(a["dy"] - b["dy"]) <= 10 * tol
+    fs = 0.1 * float(linear.K_pin(math.radians(phi)))
+    assert abs(a["P"] - P_held) <= 10 * tol * max(fs, b["P"])
+    assert abs(a["x_p"]) <= 10 * tol
