@@ -881,11 +881,11 @@ def test_the_path_near_the_pinning_boundary_does_not_depend_on_the_step(mu, monk
     the ends slipping out to dy = 0.0465 (or 0.049), where the arch from the
     origin turns back at 0.030 (0.027) and sticks. The independent reference is
     the same run with a twentieth of the largest step, which does not cross the
-    neck: the path's events up to the snap (kinds, ends, dy to 100 tol) and the
+    neck: every event (kind, end, dy to 100 tol), the snap's route and its
     landing (P, dx) agree. Read alone, the rows before the ends first stick only
-    move them out. (At mu = 0.4321 the snap's search along the branch, at the
-    full step, still crosses from one component to the other on its way; its
-    landing is the slide's, which the fine run takes: see the README.)"""
+    move them out. (At mu = 0.4321 the snap's search back along the slip branch
+    also once crossed from one piece to another, past a peak of dx, where the
+    bordered determinant has one sign on both: ``Continuation._misses_root``.)"""
     from elastica_bvp import protocol
 
     phi, tol = 104.00733594731847, 1e-8
@@ -896,14 +896,9 @@ def test_the_path_near_the_pinning_boundary_does_not_depend_on_the_step(mu, monk
     fine = honest(run(scene), tol)
     assert coarse.status == fine.status == 0, (coarse.message, fine.message)
 
-    def path(r):       # the events before the snap's search
-        start = next(i for i, e in enumerate(r.events) if e.get("during") == "snap"
-                     or e["kind"] == "snap")
-        return r.events[:start]
-
-    assert [(e["kind"], e.get("end")) for e in path(coarse)] == \
-        [(e["kind"], e.get("end")) for e in path(fine)]
-    for a, b in zip(path(coarse), path(fine)):
+    assert [(e["kind"], e.get("end"), e.get("route")) for e in coarse.events] == \
+        [(e["kind"], e.get("end"), e.get("route")) for e in fine.events]
+    for a, b in zip(coarse.events, fine.events):
         assert a["dy"] == pytest.approx(b["dy"], abs=100 * tol)
     stick = next(e for e in coarse.events if e["kind"] == "slip_to_stick")
     assert 0.02 < stick["dy"] < 0.035

@@ -169,6 +169,7 @@ class Continuation:
                                      of=lambda u: u[self.ci], noise=10 * tol * self.s[self.ci]))
         self.n_corrections = 0
         self._short = 0
+        self._last_rates = None      # the rate events' values at the last base, and its step
         u0 = np.asarray(u0, dtype=float)
         t0 = self.tangent(u0, np.asarray(direction, dtype=float) / self.s)
         self.point = Point(u0, t0, 0, self._res(u0))
@@ -202,6 +203,7 @@ class Continuation:
         self.point = point
         self.ds = max(min(ds, self.ds_max), self.ds_min)
         self._g = [self._eval(e, point) for e in self.events]
+        self._last_rates = None
 
     # -- stepping ----------------------------------------------------------
     def _res(self, u):
@@ -244,12 +246,29 @@ class Continuation:
                 return True
         return False
 
+    def _misses_root(self, new, rates, slopes):
+        """Whether a rate event heading for a root within the step (its trend over
+        the last step says so) ends it further from zero on the same side: the
+        step went past the root onto a nearby branch where the rate is back,
+        instead of through it (two pieces of a slip branch near its neck)."""
+        for ev, g0, slope in zip((e for e in self.events if e.of is not None), rates, slopes):
+            g1 = self._eval(ev, new)
+            if g0 != 0.0 and np.sign(g0 + slope * self.ds) == -np.sign(g0) \
+                    and np.sign(g1) == np.sign(g0) and abs(g1) > abs(g0):
+                return True
+        return False
+
     def step(self) -> StepResult:
         """Take one accepted step; stop at the first event inside it, located to tol."""
         base = self.point
         shrunk = False
         at_base = [(self._eval(e, base), float(e.of(base.u))) for e in self.events
                    if e.of is not None]
+        rates = [g for g, _ in at_base]
+        slopes = None
+        if self._last_rates is not None and len(self._last_rates[0]) == len(rates):
+            before, ds_before = self._last_rates
+            slopes = [(g - gb) / ds_before for g, gb in zip(rates, before)]
         # a base on a branch point (located there: det ~ 0) has no side to keep
         det_base = bordered_det(self.p, base.u, base.tangent) if self.neck_floor < np.inf \
             else 0.0
@@ -275,6 +294,9 @@ class Continuation:
                     np.sign(bordered_det(self.p, new.u, new.tangent)) == -det_base:
                 self.ds = max(self.ds * SHRINK, self.ds_min)
                 continue
+            if slopes and self.ds > self.neck_floor and self._misses_root(new, rates, slopes):
+                self.ds = max(self.ds * SHRINK, self.ds_min)
+                continue
             break
         used = self.ds
         # A corrector that converges only after shrinking, step after step
@@ -294,6 +316,7 @@ class Continuation:
             self._g = [g if (g0 != 0.0 or abs(g) >= 100 * self.tol) else 0.0
                        for g0, g in zip(self._g, g1)]
             self.point = new
+            self._last_rates = (rates, used)
             return StepResult(new, None, used)
         # Locate each hit; the earliest one along the arc wins.
         best = None
@@ -308,6 +331,7 @@ class Continuation:
         g_at[i] = np.sign(g1[i]) * 1e-300 if g1[i] != 0 else 0.0
         self._g = g_at
         self.point = pt
+        self._last_rates = None      # a rate just changed sign here: no trend across it
         return StepResult(pt, self.events[i].name, sig)
 
     def _locate(self, ev, base, ds, g0, g1, new):
