@@ -11,8 +11,10 @@ one being the control):
   own (collocation uses scipy's solve_bvp); Newton is used otherwise.
 
 The engine provides the tangent predictor, the Newton corrector on the
-arclength-bordered system, adaptive steps with a tangent-angle guard against
-branch jumping, fold detection (sign change of the control component of the
+arclength-bordered system, adaptive steps with guards against branch jumping
+(the angle between successive tangents; the sign of the bordered determinant
+det [J; t], which a jump to a nearby branch flips; a rate event's quantity and
+its trend, which show a step past a root of the rate), fold detection (sign change of the control component of the
 tangent) and user events, all localised to ``tol`` in arclength. It is stepped
 by the caller (``step()``), who decides what an event means.
 """
@@ -147,7 +149,10 @@ class Continuation:
     """Follow the solution curve G(u) = 0 from ``u0``.
 
     ``direction`` orients the first tangent: its dot product with the tangent
-    is made positive (in scaled variables).
+    is made positive (in scaled variables). ``guard_necks`` (default on): halve
+    a step, down to NECK_FLOOR ds_max, over which det [J; t] changes sign or a
+    rate event heading for its root ends further from zero (``_misses_root``);
+    off, for a test that shows the jump those guards stop.
     """
 
     def __init__(self, problem, u0, direction, *, tol: float, ds: float, ds_min: float,
