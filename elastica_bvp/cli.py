@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 
 import numpy as np
@@ -268,7 +269,14 @@ def main(argv=None) -> int:
     fp.add_argument("--coarse", action="store_true", help="fast, coarse settings (tests)")
     fp.set_defaults(fn=cmd_figure)
     args = ap.parse_args(argv)
-    return args.fn(args)
+    try:
+        return args.fn(args)
+    except BrokenPipeError:
+        # stdout's reader went away (`| head`): a run's outputs are on disk already,
+        # since it prints after writing. Point stdout at /dev/null so that the
+        # flush at exit does not fail again (Python's documented idiom).
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

@@ -283,3 +283,20 @@ def test_a_fold_at_an_unroll_says_where_it_is_and_that_no_mode_obeys_friction(tm
         "(at the contact's unroll) (no friction mode set obeys the law past it)")
     snaps = [ln for ln in lines if ln.startswith("snap at dy")]
     assert len(snaps) == 1 and "no mode pair obeys friction on the way" in snaps[0]
+
+
+def test_a_reader_that_goes_away_loses_no_output_and_prints_no_traceback(tmp_path):
+    """`elastica-bvp run ... | head -1`: the reader closes the pipe before the run
+    prints. The outputs are written before anything is printed, so they are all
+    on disk; the broken pipe ends the command quietly (exit 1, no traceback)."""
+    out = tmp_path / "o"
+    proc = subprocess.Popen([sys.executable, "-m", "elastica_bvp.cli", "run",
+                             str(ROOT / "examples" / "fig4a_mu04_pinned_snap.toml"), "--out", str(out),
+                             "--no-figures", "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
+    proc.stdout.close()              # the reader goes away before the first line
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 1
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
+    assert {"points.csv", "events.json", "summary.json", "unstable.csv"} <= \
+        {p.name for p in out.iterdir()}
