@@ -535,6 +535,28 @@ def test_snap_into_both_ends_slipping_under_a_free_indenter_says_why():
     assert r.events[-1].get("during") == "snap"
 
 
+def landing_releases_energy(r, snap):
+    """At fixed dy the indenter does no work and friction only takes: the landing
+    holds less elastic energy than the state it left. Returns the landing's row."""
+    (j,) = [j for j, row in enumerate(r.points.rows) if row.get("landing")]
+    k = max(i for i, row in enumerate(r.points.rows[:j]) if row["dy"] == snap["dy_snap"])
+    (before, u), (landed, w) = r._states[k], r._states[j]
+    assert landed.observe(w)["dy"] == pytest.approx(snap["dy_snap"], abs=1e-9)
+    assert landed.energy(w, 4001) < before.energy(u, 4001)
+    return r.points.rows[j]
+
+
+def chain_ends_alike(scene, exact_row, nodes=33):
+    """The paper's method (the chain) pushed along the scene's path ends within its
+    discretisation error (~2 %, test_chain) of the exact P and dx. Returns its run."""
+    chain = run(dict(scene, solver={"model": "chain"}, chain={"nodes": nodes}))
+    last = chain.points.rows[-1]
+    assert last["dy"] == pytest.approx(exact_row["dy"], abs=1e-9)
+    assert last["P"] == pytest.approx(exact_row["P"], rel=0.03)
+    assert last["dx"] == pytest.approx(exact_row["dx"], rel=0.03)
+    return chain
+
+
 def jump_rows_obey_friction(r, mu, tol):
     """Every jump path of r, row by row: a slipping end moves only the way it
     slips; a stuck end stays in its friction cone (read from the rows alone, to
@@ -630,19 +652,10 @@ def test_an_unstable_slip_whose_branches_lead_nowhere_slides_at_fixed_dy():
     assert all(b["dx"] > a["dx"] for a, b in zip(rows, rows[1:]))
     for row in rows[1:-1]:
         assert abs(row["fx"]) > mu * row["fy"]
-    (j,) = [j for j, row in enumerate(r.points.rows) if row.get("landing")]
-    land = r.points.rows[j]
+    land = landing_releases_energy(r, snap)
     assert abs(land["fx"]) == pytest.approx(mu * land["fy"], abs=100 * tol)
     assert land["dx"] == pytest.approx(rows[-1]["dx"], abs=1e-9)
-    k = max(i for i, row in enumerate(r.points.rows[:j]) if row["dy"] == snap["dy_snap"])
-    (before, u), (landed, w) = r._states[k], r._states[j]
-    assert landed.energy(w, 4001) < before.energy(u, 4001)
-
-    exact = r.points.rows[-1]
-    chain = run(dict(scene, solver={"model": "chain"}, chain={"nodes": 33})).points.rows[-1]
-    assert chain["dy"] == pytest.approx(exact["dy"], abs=1e-9)
-    assert chain["P"] == pytest.approx(exact["P"], rel=0.03)
-    assert chain["dx"] == pytest.approx(exact["dx"], rel=0.03)
+    chain_ends_alike(scene, r.points.rows[-1])
 
 
 def test_a_search_that_stops_on_a_path_against_friction_says_so():
@@ -692,24 +705,15 @@ def test_a_snap_search_does_not_cross_to_another_part_of_its_slip_branch():
     assert snap["path_obeys_friction"] and jump_rows_obey_friction(r, mu, tol) == []
     search = r.unstable[0].rows
     assert min(row["dy"] for row in search) < 0.06     # through the fold, not across
-    (j,) = [j for j, row in enumerate(r.points.rows) if row.get("landing")]
-    k = max(i for i, row in enumerate(r.points.rows[:j]) if row["dy"] == snap["dy_snap"])
-    (before, u), (landed, w) = r._states[k], r._states[j]
-    assert landed.observe(w)["dy"] == pytest.approx(snap["dy_snap"], abs=1e-9)
-    assert landed.energy(w, 4001) < before.energy(u, 4001)
+    landing_releases_energy(r, snap)
     assert r.points.rows[-1]["dy"] == pytest.approx(0.0, abs=1e-12)
     assert r.points.rows[-1]["P"] == pytest.approx(0.0, abs=100 * tol)
 
-    exact = run({"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": mu},
-                 "load": {"path": [0.0, 0.3]}, "solver": {"tol": tol}}).points.rows[-1]
-    chain = run({"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": mu},
-                 "load": {"path": [0.0, 0.3]}, "solver": {"model": "chain"},
-                 "chain": {"nodes": 33}})
+    pushed = {"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": mu},
+              "load": {"path": [0.0, 0.3]}}
+    exact = run(dict(pushed, solver={"tol": tol})).points.rows[-1]
+    chain = chain_ends_alike(pushed, exact)
     assert any(e["kind"] == "snap" for e in chain.events)
-    last = chain.points.rows[-1]
-    assert last["dy"] == pytest.approx(exact["dy"], abs=1e-9)
-    assert last["P"] == pytest.approx(exact["P"], rel=0.03)
-    assert last["dx"] == pytest.approx(exact["dx"], rel=0.03)
 
 
 @settings(max_examples=8, deadline=None)
@@ -967,12 +971,5 @@ def test_a_slip_search_that_cycles_partway_slides_at_the_jump_s_own_dy():
     # the ends stuck early on, and stayed stuck up to the jump
     stick = [e for e in r.events if e["kind"] == "slip_to_stick"]
     assert stick[0]["dy"] < 0.01 < 0.4 < snap["dy_snap"]
-    (j,) = [j for j, row in enumerate(r.points.rows) if row.get("landing")]
-    k = max(i for i, row in enumerate(r.points.rows[:j]) if row["dy"] == snap["dy_snap"])
-    (before, u), (landed, w) = r._states[k], r._states[j]
-    assert landed.energy(w, 4001) < before.energy(u, 4001)
-    exact = r.points.rows[-1]
-    chain = run(dict(scene, solver={"model": "chain"}, chain={"nodes": 33})).points.rows[-1]
-    assert chain["dy"] == pytest.approx(exact["dy"], abs=1e-9)
-    assert chain["P"] == pytest.approx(exact["P"], rel=0.03)
-    assert chain["dx"] == pytest.approx(exact["dx"], rel=0.03)
+    landing_releases_energy(r, snap)
+    chain_ends_alike(scene, r.points.rows[-1])
