@@ -26,6 +26,9 @@ from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named
 GEOMETRY_SWITCHES = ("unpress", "unlie", "unroll", "substrate_contact", "touch_down")
 GEOMETRY_EVENTS = ("end_pressed", "end_released", "lying_contact", "lying_released",
                    "rolling_contact", "unroll", "lift_off", "touch_down")
+# An unstable slip of one end (displacement control, shooting) is searched along
+# the branches first, and slid at fixed dy where they lead to no landing. True
+# slides first: a second route to the same landing, which the tests compare.
 SLIDE_FIRST = False
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
 
@@ -390,21 +393,17 @@ class SnapSearch:
             if slid is not None:
                 return slid
         prob, u = self._snap(prob, u0, t, d, cause="unstable slip", route=route)
-        if self.status != -2:
+        if self.status == -2 and fallback is not None:
+            first = self.message
+            n_start, (prob0, t, _) = fallback
+            self._rewind(n_start, n_unstable)
+            route = "sequential, the joint route found no landing"
+            prob, u = self._snap(prob0, u0, t, d, cause="unstable slip", route=route)
+            if self.status == -2:
+                self.message += f" (The joint friction rule's route: {first})"
+        if self.status != -2 or SLIDE_FIRST:
             return prob, u
-        if fallback is None:
-            return (prob, u) if SLIDE_FIRST else \
-                self._slide_instead(prob0, u0, route, n_start, n_unstable, (prob, u))
-        first = self.message
-        n_events, (prob, t, _) = fallback
-        self._rewind(n_events, n_unstable)
-        prob0, route = prob, "sequential, the joint route found no landing"
-        prob, u = self._snap(prob, u0, t, d, cause="unstable slip", route=route)
-        if self.status == -2:
-            self.message += f" (The joint friction rule's route: {first})"
-            if not SLIDE_FIRST:
-                return self._slide_instead(prob0, u0, route, n_events, n_unstable, (prob, u))
-        return prob, u
+        return self._slide_instead(prob0, u0, route, n_start, n_unstable, (prob, u))
 
     def _landed(self, prob, v, st, before, cause, route=None):
         if self.stop_at_snap:
