@@ -84,7 +84,7 @@ class SnapSearch:
         control, on shooting.
         """
         obs = prob.observe(u)
-        if len(labels) != 1 or prob.control != "displacement" or prob.method != "shooting":
+        if len(labels) != 1 or not self._can_slide(prob):
             return None
         if abs(obs["lam"] - lam_star) > 100 * self.tol * prob.lam_scale:
             return None
@@ -107,7 +107,7 @@ class SnapSearch:
         None where the slide goes first (``SLIDE_FIRST``): then a failed slide leaves
         no trace and returns None."""
         slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
-        if len(slipping) != 1 or prob.control != "displacement" or prob.method != "shooting":
+        if len(slipping) != 1 or not self._can_slide(prob):
             return failed
         end = slipping[0]
         saved = (list(self.events), list(self.unstable), self.status, self.message)
@@ -128,6 +128,12 @@ class SnapSearch:
         if failed is not None:
             self.message += " " + said
         return failed
+
+    @staticmethod
+    def _can_slide(prob):
+        """A slide holds dy and drives the end's dx: displacement control, and the
+        shooting models (``ArchModel.with_slide``)."""
+        return prob.control == "displacement" and prob.method == "shooting"
 
     def _slide_from(self, prob, u, end, slip, lam_star, before, cause, route, why):
         """Let ``end`` slide the way ``slip`` says at the fixed dy lam_star: the arch
@@ -359,8 +365,7 @@ class SnapSearch:
                         break
                     # beyond, the end would pull on the substrate: no state on is a landing
                     self._event("lift_off", prob, v, end=end, during="snap")
-                    label = self._end_label(prob, end)
-                    where = "both ends" if label == "both" else f"the {label} end"
+                    where = ends_named(self._end_label(prob, end))
                     self._no_landing(f"The jump from control {lam_star:.6g} reaches fy = 0 "
                                      f"at {where} (dy = {prob.observe(v)['dy']:.6g}) before "
                                      "any landing: the path on would pull on the substrate."

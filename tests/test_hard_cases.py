@@ -889,7 +889,7 @@ def test_the_path_near_the_pinning_boundary_does_not_depend_on_the_step(mu, monk
     landing (P, dx) agree. Read alone, the rows before the ends first stick only
     move them out. (At mu = 0.4321 the snap's search back along the slip branch
     also once crossed from one piece to another, past a peak of dx, where the
-    bordered determinant has one sign on both: ``Continuation._misses_root``.)"""
+    bordered determinant has one sign on both: ``Continuation._left_branch``.)"""
     from elastica_bvp import protocol
 
     phi, tol = 104.00733594731847, 1e-8

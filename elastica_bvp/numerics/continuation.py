@@ -151,7 +151,7 @@ class Continuation:
     ``direction`` orients the first tangent: its dot product with the tangent
     is made positive (in scaled variables). ``guard_necks`` (default on): halve
     a step, down to NECK_FLOOR ds_max, over which det [J; t] changes sign or a
-    rate event heading for its root ends further from zero (``_misses_root``);
+    rate event heading for its root ends further from zero (``_left_branch``);
     off, for a test that shows the jump those guards stop.
     """
 
@@ -240,24 +240,31 @@ class Continuation:
             return False
         return ev.direction == 0 or np.sign(g1 - g0) == ev.direction
 
-    def _turns_back(self, base, new, at_base):
-        """Whether a rate event's quantity moved over the step against the rate's
-        sign at both ends: the rate changed sign twice inside the step."""
-        for ev, (g0, q0) in zip((e for e in self.events if e.of is not None), at_base):
-            g1 = self._eval(ev, new)
-            dq = float(ev.of(new.u)) - q0
-            if np.sign(g0) == np.sign(g1) != 0 and np.sign(dq) == -np.sign(g1) \
-                    and abs(dq) > ev.noise:
-                return True
-        return False
+    def _left_branch(self, new, at_base, det_base, slopes):
+        """Whether the step to ``new`` may have left its branch unseen by the angle
+        guard, so that it should be halved (each guard down to its own floor):
 
-    def _misses_root(self, new, rates, slopes):
-        """Whether a rate event heading for a root within the step (its trend over
-        the last step says so) ends it further from zero on the same side: the
-        step went past the root onto a nearby branch where the rate is back,
-        instead of through it (two pieces of a slip branch near its neck)."""
-        for ev, g0, slope in zip((e for e in self.events if e.of is not None), rates, slopes):
-            g1 = self._eval(ev, new)
+        * a rate event's quantity moved over the step against the rate's sign at
+          both ends: the rate changed sign twice inside the step (ds_min);
+        * det [J; t] changed sign: a jump across the neck to a nearby branch, or a
+          branch point, which stays as the step shrinks (NECK_FLOOR);
+        * a rate heading for its root within the step (its trend over the last
+          step says so) ends it further from zero on the same side: the step went
+          past the root onto a nearby piece where the rate is back (NECK_FLOOR).
+        """
+        rate_events = [e for e in self.events if e.of is not None]
+        g_new = [self._eval(ev, new) for ev in rate_events]
+        if self.ds > self.ds_min * 1.01:
+            for ev, (g0, q0), g1 in zip(rate_events, at_base, g_new):
+                dq = float(ev.of(new.u)) - q0
+                if np.sign(g0) == np.sign(g1) != 0 and np.sign(dq) == -np.sign(g1) \
+                        and abs(dq) > ev.noise:
+                    return True
+        if self.ds <= self.neck_floor:
+            return False
+        if det_base and np.sign(bordered_det(self.p, new.u, new.tangent)) == -det_base:
+            return True
+        for (g0, _), g1, slope in zip(at_base, g_new, slopes or ()):
             if g0 != 0.0 and np.sign(g0 + slope * self.ds) == -np.sign(g0) \
                     and np.sign(g1) == np.sign(g0) and abs(g1) > abs(g0):
                 return True
@@ -292,14 +299,7 @@ class Continuation:
             if angle > self.max_angle and self.ds > self.ds_min * 1.01:
                 self.ds = max(self.ds * SHRINK, self.ds_min)
                 continue
-            if at_base and self.ds > self.ds_min * 1.01 and self._turns_back(base, new, at_base):
-                self.ds = max(self.ds * SHRINK, self.ds_min)
-                continue
-            if det_base and self.ds > self.neck_floor and \
-                    np.sign(bordered_det(self.p, new.u, new.tangent)) == -det_base:
-                self.ds = max(self.ds * SHRINK, self.ds_min)
-                continue
-            if slopes and self.ds > self.neck_floor and self._misses_root(new, rates, slopes):
+            if self._left_branch(new, at_base, det_base, slopes):
                 self.ds = max(self.ds * SHRINK, self.ds_min)
                 continue
             break
