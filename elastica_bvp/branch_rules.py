@@ -19,6 +19,7 @@ import numpy as np
 
 from .elastica.full_arch import FullArch
 from .elastica.full_arch_collocation import FullArchCollocation
+from .elastica.supports import slip_sign
 from .numerics.continuation import newton, tangent
 
 BRANCH_OFFSET = 1e-3    # scaled distance along the new direction, off the branch point
@@ -29,7 +30,8 @@ JUMP_RETRIES = 40       # steps taken back for branch jumps, per run
 
 class BranchRules:
     """Needs from the host: ``tol``, ``follow``, ``status``, ``message``, ``points``,
-    ``models_used``, ``_event``, ``_record`` and ``stall_message`` (status -1's)."""
+    ``models_used``, ``_event``, ``_record``, ``_rate`` (friction_rules.py) and
+    ``stall_message`` (status -1's)."""
 
     _jumps = 0           # branch jumps taken back so far in this run
 
@@ -69,7 +71,9 @@ class BranchRules:
     def _branch(self, prob, u, t_before, d):
         """Record a branch point at u; switch onto the bifurcating branch unless told not to.
 
-        Returns (problem, point, tangent on the new branch or None).
+        Returns (problem, point, tangent on the new branch or None, the end whose
+        motion orients it or None). Where the sway would move a slipping end
+        backwards, friction sticks that end first (``_sway_sticks``).
         """
         if prob.symmetric:
             v = prob.antisymmetric_mode(u)
@@ -80,7 +84,7 @@ class BranchRules:
             self._event("branch_point", prob, u, symmetry="antisymmetric",
                         followed=self.follow)
             if self.follow == "symmetric":
-                return prob, u, None
+                return prob, u, None, None
             full, uf = FullArch.from_half(prob, u)
             if prob.method == "collocation":        # the method asked for, on the full arch too
                 full = FullArchCollocation.from_shooting(full, uf)
@@ -92,10 +96,49 @@ class BranchRules:
             w = w if key >= 0 else -w
             self._event("branch_point", prob, u, symmetry=sym, followed=self.follow)
             if self.follow == "symmetric":
-                return prob, u, None
+                return prob, u, None, None
             full, uf = prob, u
-        return self._step_off(full, uf, w / np.linalg.norm(w),
-                              "Could not switch branch at the branch point.")
+        w = w / np.linalg.norm(w)
+        stuck = self._sway_sticks(full, uf, w, d)
+        if stuck is not None:
+            return stuck
+        return (*self._step_off(full, uf, w, "Could not switch branch at the branch point."),
+                None)
+
+    def _sway_sticks(self, prob, u, w, d):
+        """Where the sway w would carry a slipping end backwards while another slips
+        on (an antisymmetric mode with both ends slipping the same way), friction
+        sticks the first one at the branch point: to move back it would need its
+        friction turned round, a finite change of force. The arch leaves along the
+        path of that mode set, which goes on through the point (its Jacobian is
+        regular there), one step the loading's way where its slipping end moves
+        the way it slips; otherwise from the point itself, which the friction rules
+        then find an unstable slip. Stepping along the sway itself, as
+        ``_step_off`` does, would move the end back by the step's length.
+
+        Returns (problem, point, tangent, the slipping end), or None where the sway
+        obeys friction.
+        """
+        slipping = {e: slip_sign(prob.modes[e]) * self._rate(prob, u, w, f"dx_{e}")
+                    for e in prob.ends if slip_sign(prob.modes[e])}
+        back = [e for e, r in slipping.items() if r < 0]
+        on = [e for e, r in slipping.items() if r > 0]
+        if not back or not on:
+            return None
+        obs = prob.observe(u)
+        stuck = prob.with_modes({e: "stuck" for e in back}, {e: obs[f"dx_{e}"] for e in back})
+        for e in back:
+            self._event("slip_to_stick", stuck, u, end=e, reason="would reverse in the sway")
+        hint = np.zeros(len(u))
+        hint[-1] = d
+        t = tangent(stuck, u, hint / stuck.scale)
+        lead = on[0]
+        if slip_sign(stuck.modes[lead]) * self._rate(stuck, u, t, f"dx_{lead}") < 0:
+            t = -t
+        if t[-1] * d < 0:
+            return stuck, u, t, lead
+        return (*self._step_off(stuck, u, t / np.linalg.norm(t),
+                                "Could not leave the branch point with the end stuck."), lead)
 
     def _rejoin_symmetric(self, prob, u, d, t_before):
         """At a fold reached along a sidesway branch: step back onto the symmetric

@@ -417,7 +417,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
                     u = before.u
                     continue
                 if kind == "branch_point":
-                    prob, u, t_new = self._branch(prob, u, t_before, d)
+                    prob, u, t_new, lead = self._branch(prob, u, t_before, d)
                     if self.status is not None:
                         return prob, u
                     if t_new is None:          # stayed on the symmetric branch
@@ -427,7 +427,9 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
                         eng.point = st.point if prob.symmetric else \
                             replace(st.point, tangent=t_before)
                         continue
-                    t_keep = t_new
+                    t_keep, last = t_new, lead
+                    if lead is not None:
+                        break       # an end stuck in the sway: the friction rules go on
                     if t_new[-1] * d < 0 and self.jumps:   # subcritical: the branch turns back
                         t_keep = None
                         prob, u = self._snap(prob, u, t_new, d, cause="branch point",

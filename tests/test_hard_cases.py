@@ -557,23 +557,28 @@ def chain_ends_alike(scene, exact_row, nodes=33):
     return chain
 
 
-def jump_rows_obey_friction(r, mu, tol):
-    """Every jump path of r, row by row: a slipping end moves only the way it
-    slips; a stuck end stays in its friction cone (read from the rows alone, to
-    the driver's allowances: 10 tol in dx, 100 tol in the model's force scale)."""
-    f = r._states[0][0].f
+def rows_breaking_friction(rows, mu, tol, f, k=None):
+    """Rows of one path that break the friction law, read from the rows alone to
+    the driver's allowances (10 tol in dx, 100 tol in the force scale f): a
+    slipping end moving against the way it slips, a stuck end outside its cone."""
     bad = []
-    for k, branch in enumerate(r.unstable):
-        rows = branch.rows
-        for a, b in zip(rows, rows[1:]):
-            for e in ("left", "right"):
-                mode = b[f"state_{e}"]
-                sgn = {"slip_out": 1, "slip_in": -1}.get(mode, 0)
-                if sgn and a[f"state_{e}"] == mode and sgn * (b[f"dx_{e}"] - a[f"dx_{e}"]) < -10 * tol:
-                    bad.append((k, e, "moves against its slip", b["dy"]))
-                if mode == "stuck" and abs(b[f"fx_{e}"]) > mu * b[f"fy_{e}"] + 100 * tol * f:
-                    bad.append((k, e, "outside its cone", b["dy"]))
+    for a, b in zip(rows, rows[1:]):
+        for e in ("left", "right"):
+            mode = b[f"state_{e}"]
+            sgn = {"slip_out": 1, "slip_in": -1}.get(mode, 0)
+            if sgn and a[f"state_{e}"] == mode and sgn * (b[f"dx_{e}"] - a[f"dx_{e}"]) < -10 * tol:
+                bad.append((k, e, "moves against its slip", b["dy"]))
+            if mode == "stuck" and abs(b[f"fx_{e}"]) > mu * b[f"fy_{e}"] + 100 * tol * f:
+                bad.append((k, e, "outside its cone", b["dy"]))
     return bad
+
+
+def jump_rows_obey_friction(r, mu, tol):
+    """Every jump path of r, row by row (``rows_breaking_friction``), in the
+    model's force scale."""
+    f = r._states[0][0].f
+    return [b for k, branch in enumerate(r.unstable)
+            for b in rows_breaking_friction(branch.rows, mu, tol, f, k)]
 
 
 @settings(max_examples=8, deadline=None)
@@ -973,3 +978,63 @@ def test_a_slip_search_that_cycles_partway_slides_at_the_jump_s_own_dy():
     assert stick[0]["dy"] < 0.01 < 0.4 < snap["dy_snap"]
     landing_releases_energy(r, snap)
     chain_ends_alike(scene, r.points.rows[-1])
+
+
+def test_a_sway_that_would_move_a_slipping_end_back_sticks_it_at_the_branch_point():
+    """170 deg, mu = 0.2: both ends slip inward, and at dy = 0.0077 the symmetric
+    state meets its sidesway mode. Along the mode one end moves outward, which
+    friction stops: it sticks there, and the arch leaves the point on the path
+    with that end stuck. Stepping along the mode itself first (as the branch
+    switch did) moved that end back 4e-4 in a row still labelled slipping.
+    Every row of the path obeys friction, read from the rows alone."""
+    tol = 1e-8
+    r = honest(run(scene(170, {"support": "friction", "mu": 0.2}, [0, 0.03])), tol)
+    assert r.status == 0
+    bp, stick = [e for e in r.events if e["kind"] in ("branch_point", "slip_to_stick")]
+    assert bp["kind"] == "branch_point" and stick["reason"] == "would reverse in the sway"
+    assert stick["dy"] == pytest.approx(bp["dy"], abs=10 * tol)
+    assert rows_breaking_friction(r.points.rows, 0.2, tol, r._states[0][0].f) == []
+    assert r.points.rows[-1]["state_right"] == "stuck"
+    assert r.points.rows[-1]["state_left"] == "slip_in"
+
+
+def test_a_subcritical_sway_with_both_ends_slipping_is_the_limit_of_small_offsets():
+    """133.9 deg, mu = 0.0642, centred (from the random near-boundary pushes): the
+    ends slip outward, and at dy = 0.0411 the symmetric state meets a sidesway
+    mode whose branch turns back (subcritical). Its search had both ends slip,
+    one of them moving inward, and stopped (-2). Friction sticks that end at the
+    branch point instead, the arch goes on with the other end slipping, and it
+    snaps later, where the stuck end reaches its limit (an unstable slip).
+
+    Independent of that rule: an arch indented slightly off centre meets no
+    branch point. Its plain friction rules (the rate of dx crossing zero) stick
+    one end just before the symmetric arch's branch point, and its path tends to
+    the centred one as the offset shrinks (like sqrt(e), from the sidesway mode's
+    vanishing stiffness). The offset e/R = -1e-5 and -1e-6 runs (toward the left
+    end, the one the centred run sticks) approach the centred run's second
+    friction event and its snap's landing (P, dx) at that rate."""
+    tol = 1e-8
+    mu = 0.0641806600270215
+    base = scene(133.9240092333127, {"support": "friction", "mu": mu}, [0, 0.06], tol=tol)
+    centred = honest(run(base), tol)
+    assert centred.status == 0, centred.message
+    assert rows_breaking_friction(centred.points.rows, mu, tol, centred._states[0][0].f) == []
+    kinds = [(e["kind"], e.get("end")) for e in centred.events]
+    assert kinds[1:4] == [("branch_point", None), ("slip_to_stick", "left"),
+                          ("stick_to_slip", "left")]
+
+    def marks(r):
+        limit = [e for e in r.events if e["kind"] == "stick_to_slip" and e["dy"] > 0][0]
+        snap = [e for e in r.events if e["kind"] == "snap"][0]
+        assert limit["end"] == "left" and snap["dy_snap"] == pytest.approx(limit["dy"], abs=1e-9)
+        return np.array([limit["dy"], snap["P_after"], snap["dx_left_after"]])
+
+    ref = marks(centred)
+    gaps = []
+    for e in (-1e-5, -1e-6):
+        off = honest(run(dict(base, load={"path": [0, 0.06], "offset": e})), tol)
+        assert off.status == 0 and not [x for x in off.events if x["kind"] == "branch_point"]
+        gaps.append(np.abs(marks(off) - ref))
+    # a limit other than the centred run's would hold the gaps apart (ratio -> 1);
+    # sqrt(e) gives 1/sqrt(10) = 0.32 (observed 0.31-0.34)
+    assert np.all((0.2 < gaps[1] / gaps[0]) & (gaps[1] / gaps[0] < 0.45)), gaps
