@@ -20,18 +20,20 @@ import numpy as np
 from .elastica.full_arch import FullArch
 from .elastica.full_arch_collocation import FullArchCollocation
 from .elastica.supports import slip_sign
+from .friction_rules import RATE_EPS
 from .numerics.continuation import newton, tangent
 
 BRANCH_OFFSET = 1e-3    # scaled distance along the new direction, off the branch point
 SINGULAR = 1e-5         # smallest / largest singular value of the scaled J at a branch
                         # point, or 100 tol (observed: 1.6e-7 at tol 1e-8; a jump, 1e-3)
 JUMP_RETRIES = 40       # steps taken back for branch jumps, per run
+HELD = "held by friction"   # _sway_sticks: the symmetric branch goes on
 
 
 class BranchRules:
     """Needs from the host: ``tol``, ``follow``, ``status``, ``message``, ``points``,
-    ``models_used``, ``_event``, ``_record``, ``_rate`` (friction_rules.py) and
-    ``stall_message`` (status -1's)."""
+    ``models_used``, ``_event``, ``_record``, ``_rate`` and ``_margin_rate``
+    (friction_rules.py) and ``stall_message`` (status -1's)."""
 
     _jumps = 0           # branch jumps taken back so far in this run
 
@@ -100,6 +102,12 @@ class BranchRules:
             full, uf = prob, u
         w = w / np.linalg.norm(w)
         stuck = self._sway_sticks(full, uf, w, d)
+        if stuck is HELD:
+            # friction holds the sway back: the run stays on the symmetric branch
+            self.events[-1].update(followed="symmetric", held_by_friction=True)
+            if prob.symmetric:
+                self.models_used.pop()
+            return prob, u, None, None
         if stuck is not None:
             return stuck
         return (*self._step_off(full, uf, w, "Could not switch branch at the branch point."),
@@ -108,16 +116,22 @@ class BranchRules:
     def _sway_sticks(self, prob, u, w, d):
         """Where the sway w would carry a slipping end backwards while another slips
         on (an antisymmetric mode with both ends slipping the same way), friction
-        sticks the first one at the branch point: to move back it would need its
-        friction turned round, a finite change of force. The arch leaves along the
-        path of that mode set, which goes on through the point (its Jacobian is
-        regular there), one step the loading's way where its slipping end moves
-        the way it slips; otherwise from the point itself, which the friction rules
-        then find an unstable slip. Stepping along the sway itself, as
-        ``_step_off`` does, would move the end back by the step's length.
+        stops that end: to move back it would need its friction turned round, a
+        finite change of force. Stepping along the sway itself, as ``_step_off``
+        does, would move it back by the step's length. Two paths obey friction:
 
-        Returns (problem, point, tangent, the slipping end), or None where the sway
-        obeys friction.
+        * the end stuck, the other slipping: it goes on through the point (its
+          Jacobian is regular there), and is taken where the stuck end's margin
+          grows along it the loading's way, as it does past a point where the
+          symmetric state loses stability (an arch off centre by any amount
+          takes it); a path that runs against the loading from the point is
+          left to the friction rules, which find an unstable slip;
+        * the symmetric branch, both ends slipping on: where the stuck end's
+          margin would fall (the symmetric state regains its stability here),
+          friction holds the sway back, and the run stays on it (``HELD``).
+
+        Returns (problem, point, tangent, the slipping end), ``HELD``, or None
+        where the sway obeys friction.
         """
         slipping = {e: slip_sign(prob.modes[e]) * self._rate(prob, u, w, f"dx_{e}")
                     for e in prob.ends if slip_sign(prob.modes[e])}
@@ -127,18 +141,29 @@ class BranchRules:
             return None
         obs = prob.observe(u)
         stuck = prob.with_modes({e: "stuck" for e in back}, {e: obs[f"dx_{e}"] for e in back})
-        for e in back:
-            self._event("slip_to_stick", stuck, u, end=e, reason="would reverse in the sway")
         hint = np.zeros(len(u))
         hint[-1] = d
         t = tangent(stuck, u, hint / stuck.scale)
         lead = on[0]
         if slip_sign(stuck.modes[lead]) * self._rate(stuck, u, t, f"dx_{lead}") < 0:
             t = -t
-        if t[-1] * d < 0:
-            return stuck, u, t, lead
-        return (*self._step_off(stuck, u, t / np.linalg.norm(t),
-                                "Could not leave the branch point with the end stuck."), lead)
+        out = (stuck, u, t, lead)
+        if t[-1] * d > 0:
+            # the stuck end's margin has a zero rate at the point itself: it is read
+            # one step on, where it has a sign
+            n_rows = len(self.points)
+            p1, u1, t1 = self._step_off(stuck, u, t / np.linalg.norm(t),
+                                        "Could not leave the branch point with the end stuck.")
+            out = (p1, u1, t1, lead)
+            if t1 is not None:
+                t1 = t1 if t1[-1] * d > 0 else -t1
+                if any(self._margin_rate(p1, t1, e)[prob.modes[e]] < -RATE_EPS * p1.f
+                       for e in back):
+                    del self.points[n_rows:]
+                    return HELD
+        for e in back:
+            self._event("slip_to_stick", stuck, u, end=e, reason="would reverse in the sway")
+        return out
 
     def _rejoin_symmetric(self, prob, u, d, t_before):
         """At a fold reached along a sidesway branch: step back onto the symmetric

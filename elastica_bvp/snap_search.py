@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .contact_rules import STOP_AT_TAIL_OVERLAP
 from .elastica.supports import slip_sign
 from .numerics.continuation import Event, Point, StepResult, newton, tangent
 from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named
@@ -25,7 +26,8 @@ from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named
 # what the transitions record
 GEOMETRY_SWITCHES = ("unpress", "unlie", "unroll", "substrate_contact", "touch_down")
 GEOMETRY_EVENTS = ("end_pressed", "end_released", "lying_contact", "lying_released",
-                   "rolling_contact", "unroll", "lift_off", "touch_down")
+                   "rolling_contact", "unroll", "lift_off", "touch_down", "self_contact",
+                   "ends_separate")
 # An unstable slip of one end (displacement control, shooting) is searched along
 # the branches first, and slid at fixed dy where they lead to no landing. True
 # slides first: a second route to the same landing, which the tests compare.
@@ -36,11 +38,12 @@ MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
 class SnapSearch:
     """Needs from the host: ``tol``, ``status``, ``message``, ``events``,
     ``unstable``, ``steps``, ``stop_at_snap``, ``_event``, ``_record``,
-    ``_engine``, ``_end_events``, ``_end_label``, ``_no_horizontal_hold``; from the
-    friction rules ``_oriented``, ``_others_stick``, ``_path_obeys_friction``,
-    ``_friction_offence``, ``_end_forces``, ``_rate`` and ``_fallback``; from the contact rules ``_contact_transition``,
-    ``_entering``, ``_lift``, ``_contact_stop``, ``_margins`` and
-    ``_geometry_key``."""
+    ``_engine``, ``_end_events``, ``_end_label``, ``_no_horizontal_hold``,
+    ``stop_message``; from the friction rules ``_oriented``, ``_others_stick``,
+    ``_path_obeys_friction``, ``_friction_offence``, ``_end_forces``, ``_rate`` and
+    ``_fallback``; from the contact rules ``_contact_transition``, ``_entering``,
+    ``_lift``, ``_contact_stop``, ``_margins``, ``_geometry_key``, ``_tips_meet``
+    and ``_tails_would_overlap``."""
 
     def _snap(self, prob, u, t, d, cause, lam_star=None, route=None):
         """Jump at fixed control from u to the next admissible equilibrium on the
@@ -331,10 +334,12 @@ class SnapSearch:
                     t = tangent(prob, v, st.point.tangent)
                     u, switched = v, True
                     break
-                if kind in GEOMETRY_SWITCHES:
+                if kind in GEOMETRY_SWITCHES or (kind == "self_contact"
+                                                 and self._tips_meet(prob, v)):
                     # an end's own contact changes on the way (a hinge pressed or let go,
-                    # the rod beside it lying down or lifting, a tip rolling): the search
-                    # goes on in the new geometry, into it
+                    # the rod beside it lying down or lifting, a tip rolling, the rolled
+                    # tails meeting on the axis): the search goes on in the new geometry,
+                    # into it
                     n_ev = len(self.events)
                     moved = self._contact_transition(kind, end, prob, v, d)
                     if moved is not None and not moved[3]:
@@ -344,6 +349,22 @@ class SnapSearch:
                         t = self._entering(prob, u, st.point.tangent[-1])
                         switched = True
                         break
+                if kind == "separate":
+                    # the touching tips' push returns to zero on the way: the search goes
+                    # on with the tails rolling free, unless they would overlap
+                    rolled, w = prob.to_rolling(v)
+                    t_free = self._entering(rolled, w, st.point.tangent[-1])
+                    if self._tails_would_overlap(rolled, w, t_free):
+                        self._event("self_contact", prob, v, gaps=prob.contact_gaps(v),
+                                    ends="touch", followed=False, during="snap")
+                        self.status = 2
+                        self.message = (f"{self.stop_message} {STOP_AT_TAIL_OVERLAP} The jump "
+                                        f"from control {lam_star:.6g} reaches this before "
+                                        "any landing.")
+                        return prob, v, acted
+                    self._event("ends_separate", rolled, w, end="right", during="snap")
+                    prob, u, t, switched = rolled, w, t_free, True
+                    break
                 if kind.endswith("_contact"):
                     self._contact_stop(kind, prob, v, f" The jump from control {lam_star:.6g} "
                                        "reaches this contact before any landing.", during="snap")

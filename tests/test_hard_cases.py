@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from scipy.integrate import simpson
 
 from elastica_bvp import linear, run
+from elastica_bvp.elastica.ends_touching import HalfArchEndsTouching
 from elastica_bvp.status import TERMINATION_MESSAGES
 
 NUMERIC = ("dy", "P", "fx", "fy", "dx", "residual", "fx_left", "fx_right", "fy_left",
@@ -1038,3 +1039,72 @@ def test_a_subcritical_sway_with_both_ends_slipping_is_the_limit_of_small_offset
     # a limit other than the centred run's would hold the gaps apart (ratio -> 1);
     # sqrt(e) gives 1/sqrt(10) = 0.32 (observed 0.31-0.34)
     assert np.all((0.2 < gaps[1] / gaps[0]) & (gaps[1] / gaps[0] < 0.45)), gaps
+
+
+def test_a_snap_whose_ends_roll_and_meet_on_the_way_lands_with_them_touching():
+    """139.2 deg, mu = 0.036 (from the random near-boundary pushes): the ends stay
+    stuck to dy = 0.167, then slip inward unstably. The jump's search rolls them
+    onto the substrate and their tails meet on the axis; it used to stop there
+    (status 2). It now goes on with the ends touching, as the path does, and
+    lands at the jump's dy with the tips pushing on each other (P 16.1 -> 11.1).
+    Independent checks: the landing holds less elastic energy at that dy; the
+    jump's rows obey friction, read alone; and the chain (N = 33) snaps into
+    touching ends too and ends the push at dy = 0.2 near the exact state. Its
+    ends meet one contact radius (a segment, 0.0625) early, so it is held to a
+    segment in dx and 6 % in P: 4.4 % at N = 33, 1.5 % at N = 65 (checked)."""
+    tol, mu = 1e-8, 0.03602
+    sc = scene(139.208, {"support": "friction", "mu": mu}, [0, 0.2], tol=tol)
+    r = honest(run(sc), tol)
+    assert r.status == 0, r.message
+    kinds = [(e["kind"], e.get("during")) for e in r.events]
+    assert kinds[:4] == [("stick_to_slip", None), ("rolling_contact", "snap"),
+                         ("self_contact", "snap"), ("snap", None)]
+    (snap,) = [e for e in r.events if e["kind"] == "snap"]
+    assert snap["P_before"] > 16 and snap["P_after"] < 11.5 and snap["path_obeys_friction"]
+    landed = landing_releases_energy(r, snap)
+    assert jump_rows_obey_friction(r, mu, tol) == []
+    p, w = r._states[[i for i, row in enumerate(r.points.rows) if row.get("landing")][0]]
+    assert isinstance(p, HalfArchEndsTouching) and w[4] > 0          # the tips push
+    assert landed["dx"] < -0.25
+    chain = run(dict(sc, solver={"model": "chain"}, chain={"nodes": 33}))
+    assert [e for e in chain.events if e["kind"] == "snap"]
+    assert [e for e in chain.events if e["kind"] == "self_contact"]
+    exact, last = r.points.rows[-1], chain.points.rows[-1]
+    assert last["dy"] == pytest.approx(exact["dy"], abs=1e-9)
+    assert last["P"] == pytest.approx(exact["P"], rel=0.06)
+    assert abs(last["dx"] - exact["dx"]) < 2 / 32
+
+
+def test_released_through_a_sway_point_with_both_ends_slipping_friction_holds_the_sway():
+    """The snap into touching ends above (139.2 deg, mu = 0.036), released: the
+    tips unroll, the ends slip outward, and at dy = 0.025 the symmetric state
+    meets a sidesway mode, which would move one end back. Held stuck, that end
+    would leave its cone at once below the point: friction cannot hold it
+    there, so no sway path obeys friction, and the ends slip on together
+    (the run had stalled there, -1, taking the stuck path). Checked apart from
+    the rule: on the full arch with the left end stuck at the point's dx, the
+    state 1e-4 lower has that end outside its cone; and the release, every row
+    of it obeying friction, ends at the stress-free arch (P = 0, dx = 0)."""
+    from elastica_bvp.elastica.full_arch import FullArch
+    from elastica_bvp.numerics.continuation import newton
+
+    tol, mu = 1e-8, 0.03602
+    r = honest(run(scene(139.208, {"support": "friction", "mu": mu}, [0, 0.2, 0], tol=tol)), tol)
+    assert r.status == 0, r.message
+    (bp,) = [e for e in r.events if e["kind"] == "branch_point"]
+    assert bp["held_by_friction"] and bp["followed"] == "symmetric"
+    f = r._states[0][0].f
+    assert rows_breaking_friction(r.points.rows, mu, tol, f) == []
+    last = r.points.rows[-1]
+    assert abs(last["dy"]) < 1e-12 and abs(last["P"]) < 100 * tol and abs(last["dx"]) < 100 * tol
+    k = [i for i, row in enumerate(r.points.rows) if row["dy"] == bp["dy"]][-1]
+    half, u = r._states[k]
+    full, uf = FullArch.from_half(half, u)
+    held = full.with_modes({"left": "stuck"}, {"left": full.observe(uf)["dx_left"]})
+    e_dy = np.zeros(len(uf))
+    e_dy[-1] = 1.0
+    w = np.array(uf, dtype=float)
+    w[-1] -= 1e-4
+    lower = newton(held, w, e_dy, tol)[0]
+    o = held.observe(lower)
+    assert abs(o["fx_left"]) > mu * o["fy_left"] + 1e-6
