@@ -54,6 +54,15 @@ import numpy as np
 
 # the statuses that only dynamics can resolve (status.TERMINATION_MESSAGES)
 DYNAMICS_ONLY = (-2, -4, -5)
+
+
+def dead_end(status, events) -> bool:
+    """Whether quasi-statics has no answer where a run stopped: one of the
+    DYNAMICS_ONLY statuses, or a snap's search that reached a contact along a
+    path that breaks friction (its last event's ``path_obeys_friction``), which
+    no slow motion of the arch follows."""
+    return status in DYNAMICS_ONLY or (
+        status == 2 and bool(events) and events[-1].get("path_obeys_friction") is False)
 SHAPE_SAMPLES = 2001        # per arm: the shape's linear interpolation is then ~1e-8 off
 
 

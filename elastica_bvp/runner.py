@@ -14,7 +14,7 @@ from .elastica.full_arch import FullArch
 from .elastica.full_arch_collocation import FullArchCollocation
 from .elastica.half_arch import HalfArch, HalfArchCollocation
 from .elastica.supports import Support
-from .handoff import DYNAMICS_ONLY, back_to_exact, continue_on_chain
+from .handoff import back_to_exact, continue_on_chain, dead_end
 from .protocol import Driver
 from .result import Points, Result
 from .scene import load_scene
@@ -232,7 +232,7 @@ def run(scene, progress=None) -> Result:
               "shots": scene.shots, "shot_counts": dict(model.shot_counts)}
     rows, events, status, message = drv.points, drv.events, drv.status, drv.message
     wall, unstable = drv.wall_time, drv.unstable
-    if scene.dead_end == "chain" and status in DYNAMICS_ONLY:
+    if scene.dead_end == "chain" and dead_end(status, events):
         rows, events, states, status, message, name, wall, unstable = _through_dead_ends(
             scene, drv, states, contacts, progress, name, effects, solver)
     elif scene.dead_end == "chain":
@@ -329,7 +329,7 @@ def _through_dead_ends(scene, drv, states, contacts, progress, name, effects, so
         name += f"; full_arch again from dy = {dy:.6g} on"
         solver["methods_used"] = sorted(set(solver["methods_used"])
                                         | {r["method"] for r in drv.points})
-        if drv.status not in DYNAMICS_ONLY:
+        if not dead_end(drv.status, drv.events):
             return rows, events, states, drv.status, message, name, wall, unstable
 
 

@@ -59,7 +59,9 @@ SCHEMA = {
     "solver.follow": (str, "bifurcating", "at a branch point: bifurcating (switch onto the new "
                       "branch) | symmetric (stay, e.g. to reproduce the paper)"),
     "solver.dead_end": (str, "stop", "where quasi-statics has no answer (a snap with no landing "
-                        "or no route, no regular path, a contact cycle: status -2, -4, -5): "
+                        "or no route, no regular path, a contact cycle: status -2, -4, -5; "
+                        "a snap's search that meets a contact on a path that breaks friction: "
+                        "status 2 with path_obeys_friction false): "
                         "stop | chain (hand the last equilibrium to the discrete chain, "
                         "[chain], and follow the rest of the path with its damped dynamics)"),
     "solver.hand_back": (bool, True, "with solver.dead_end = 'chain': once the chain has landed "

@@ -461,3 +461,29 @@ def test_the_cli_prints_a_hand_back_s_geometry_and_shape_distance(lands_lying, m
     hb = next(e for e in lands_lying.events if e["kind"] == "handback")
     assert "left pinned lying, right pinned lying" in line
     assert f"nodes within {hb['shape_distance']:.2g} of the exact shape" in line
+
+
+def test_a_search_that_meets_a_contact_on_a_path_breaking_friction_is_a_dead_end():
+    """134.2 deg, mu = 0.0637, centred: past its sway point the left end is stuck
+    and the right one slips; at dy = 0.106 the left end reaches its limit too,
+    where no mode set obeys friction. The snap's search moves the right end back
+    and ends where the arms touch (status 2, its last event path_obeys_friction
+    false). No slow motion follows that path, so solver.dead_end = 'chain' takes
+    it as it takes a -2: the chain starts at the search's start, snaps, and
+    hands the path back, the exact P within the chain's error (~2 %) of its own."""
+    sc = {"arch": {"phi_deg": 134.17588078262088},
+          "ends": {"support": "friction", "mu": 0.0637160422451035},
+          "load": {"path": [0, 0.2]}, "solver": {"tol": 1e-8}}
+    stop = run(sc)
+    assert stop.status == 2 and stop.events[-1]["path_obeys_friction"] is False
+    assert "does not obey friction" in stop.message
+    r = run(dict(sc, solver={"tol": 1e-8, "dead_end": "chain"}))
+    assert r.status == 0 and r.solver["exact_status"] == 2
+    (h,) = [e for e in r.events if e["kind"] == "handoff"]
+    jump = [e for e in stop.events if e["kind"] == "stick_to_slip"][-1]
+    assert h["dy"] == pytest.approx(jump["dy"], abs=1e-12) and h["relaxed"]
+    snap = [e for e in r.events if e["kind"] == "snap" and e.get("model") == "chain"]
+    assert snap and snap[0]["P_before"] - snap[0]["P_after"] > 3
+    (back,) = [e for e in r.events if e["kind"] == "handback"]
+    assert back["P"] == pytest.approx(back["P_chain"], rel=0.03)
+    assert r.points.rows[-1]["dy"] == pytest.approx(0.2) and r.points.rows[-1]["model"] != "chain"
