@@ -3,7 +3,9 @@
 Some runs of the exact model end where statics cannot say what happens next:
 a snap whose search finds no landing, or no route that obeys friction (-2); a
 free indenter with both ends slipping, which has no regular path (-4); contact
-transitions that cycle at one point (-5). Only dynamics can continue there.
+transitions that cycle at one point (-5); a snap's search that meets a contact
+(2) along a path that breaks friction (``dead_end``). Only dynamics can
+continue there.
 With ``solver.dead_end = "chain"`` the run hands its last equilibrium to the
 paper's discrete chain and follows the rest of the loading path with the
 chain's damped dynamics ([chain] options, chain/dynamics.py).
@@ -54,6 +56,7 @@ import numpy as np
 
 # the statuses that only dynamics can resolve (status.TERMINATION_MESSAGES)
 DYNAMICS_ONLY = (-2, -4, -5)
+SHAPE_SAMPLES = 2001        # per arm: the shape's linear interpolation is then ~1e-8 off
 
 
 def dead_end(status, events) -> bool:
@@ -63,7 +66,6 @@ def dead_end(status, events) -> bool:
     no slow motion of the arch follows."""
     return status in DYNAMICS_ONLY or (
         status == 2 and bool(events) and events[-1].get("path_obeys_friction") is False)
-SHAPE_SAMPLES = 2001        # per arm: the shape's linear interpolation is then ~1e-8 off
 
 
 def _standing(row, arms=None, near=0.0):
