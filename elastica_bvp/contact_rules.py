@@ -404,6 +404,12 @@ class ContactRules:
             prob, u = prob.switch_lifted(u, end)
             self._event("touch_down", prob, u, end=end)
             return prob, u, None, False
+        if (kind == "self_contact" and isinstance(prob, HalfArchEndsTouching)
+                and prob.unroll_margin(u) <= 100 * self.tol):
+            # the touching tips' rolled contact back at the tips: there the loaded rod
+            # reaches the axis at the tips' own contact, so the self gap closes with
+            # the unroll margin, and either event may be located first; it is the unroll
+            kind = "unroll"
         if kind == "unroll":
             if isinstance(prob, HalfArchEndsTouching):
                 prob, u = prob.to_tip_at_axis(u)

@@ -182,6 +182,30 @@ def test_folded_arch_releases_through_the_axis_back_to_rest():
         assert p.tip_x(u) == pytest.approx(0.0, abs=TOL * p.a)
 
 
+def test_where_the_self_gap_closes_with_the_unroll_at_the_axis_the_unroll_is_taken():
+    """140.6 deg, mu = 0.0063, pushed to 0.2234 and released: the tips meet on the
+    axis (dy = 0.121), and released, the contact rolls back to them at 0.1198.
+    There the loaded rod reaches the axis at the tips' own contact, so the self
+    gap closes together with the unroll margin; where the gap's event was
+    located first the run stopped at a contact (status 2). It is the unroll: the
+    loop closes at rest, and every regime balances virtual work."""
+    sc = {"arch": {"phi_deg": 140.62039}, "ends": {"support": "friction", "mu": 0.00628},
+          "load": {"path": [0.0, 0.22341, 0.0]}, "solver": {"tol": TOL}}
+    r = run(sc)
+    assert r.status == 0, r.message
+    kinds = [e["kind"] for e in r.events]
+    i = kinds.index("unroll")
+    assert kinds.index("self_contact") < i and r.events[i]["at_axis"]
+    assert kinds.count("self_contact") == 1
+    assert max(r.points["residual"]) <= TOL
+    last = r.points.rows[-1]
+    assert last["dy"] == pytest.approx(0.0, abs=TOL) and abs(last["P"]) <= TOL
+    assert abs(last["dx"]) <= 10 * TOL                    # the stress-free arch again
+    for p, u in r._states[1:]:
+        if p.observe(u)["dy"] > 0.01:
+            assert _virtual_work_gap(p, u) <= 1e-6
+
+
 def _dense_arms(prob, u, n=4001):
     """Both arms sampled densely by DOP853 (not the closed-form shots the run used)."""
     q = copy.copy(prob)
