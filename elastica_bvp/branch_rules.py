@@ -32,8 +32,8 @@ HELD = "held by friction"   # _sway_sticks: the symmetric branch goes on
 
 class BranchRules:
     """Needs from the host: ``tol``, ``follow``, ``status``, ``message``, ``points``,
-    ``models_used``, ``_event``, ``_record``, ``_rate`` and ``_margin_rate``
-    (friction_rules.py) and ``stall_message`` (status -1's)."""
+    ``models_used``, ``_event``, ``_record``, ``_rate``, ``_oriented`` and
+    ``_margin_rate`` (friction_rules.py) and ``stall_message`` (status -1's)."""
 
     _jumps = 0           # branch jumps taken back so far in this run
 
@@ -143,10 +143,8 @@ class BranchRules:
         stuck = prob.with_modes({e: "stuck" for e in back}, {e: obs[f"dx_{e}"] for e in back})
         hint = np.zeros(len(u))
         hint[-1] = d
-        t = tangent(stuck, u, hint / stuck.scale)
         lead = on[0]
-        if slip_sign(stuck.modes[lead]) * self._rate(stuck, u, t, f"dx_{lead}") < 0:
-            t = -t
+        t = self._oriented(stuck, u, hint / stuck.scale, lead, slip_sign(stuck.modes[lead]))
         out = (stuck, u, t, lead)
         if t[-1] * d > 0:
             # the stuck end's margin has a zero rate at the point itself: it is read

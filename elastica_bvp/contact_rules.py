@@ -245,6 +245,14 @@ class ContactRules:
         eps = 1e-6
         return free.contact_gaps(v + eps * t)["self"] < free.contact_gaps(v - eps * t)["self"]
 
+    def _overlap_stop(self, prob, u, why="", **extra):
+        """Stop where the touching tips' push returns to zero while the free tails
+        would still overlap (STOP_AT_TAIL_OVERLAP)."""
+        self._event("self_contact", prob, u, gaps=prob.contact_gaps(u), ends="touch",
+                    followed=False, **extra)
+        self.status = 2
+        self.message = f"{self.stop_message} {STOP_AT_TAIL_OVERLAP}{why}"
+
     def _contact_stop(self, kind, prob, u, why="", **extra):
         """Stop at a contact the model does not follow, saying where it is."""
         where = prob.contact_where(u, kind.split("_")[0])
@@ -458,10 +466,7 @@ class ContactRules:
             rolled, v = prob.to_rolling(u)
             rolled, t_roll, _ = self._settle(rolled, v, d)
             if self._tails_would_overlap(rolled, v, t_roll):
-                self._event("self_contact", prob, u, gaps=prob.contact_gaps(u), ends="touch",
-                            followed=False)
-                self.status = 2
-                self.message = f"{self.stop_message} {STOP_AT_TAIL_OVERLAP}"
+                self._overlap_stop(prob, u)
                 return prob, u, None, True
             self._event("ends_separate", rolled, v, end="right")
             return rolled, v, t_roll, False

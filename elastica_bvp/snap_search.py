@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .contact_rules import STOP_AT_TAIL_OVERLAP
 from .elastica.supports import slip_sign
 from .numerics.continuation import Event, Point, StepResult, newton, tangent
 from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named
@@ -38,12 +37,12 @@ MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
 class SnapSearch:
     """Needs from the host: ``tol``, ``status``, ``message``, ``events``,
     ``unstable``, ``steps``, ``stop_at_snap``, ``_event``, ``_record``,
-    ``_engine``, ``_end_events``, ``_end_label``, ``_no_horizontal_hold``,
-    ``stop_message``; from the friction rules ``_oriented``, ``_others_stick``,
+    ``_engine``, ``_end_events``, ``_end_label``, ``_no_horizontal_hold``; from
+    the friction rules ``_oriented``, ``_others_stick``,
     ``_path_obeys_friction``, ``_friction_offence``, ``_end_forces``, ``_rate`` and
     ``_fallback``; from the contact rules ``_contact_transition``, ``_entering``,
-    ``_lift``, ``_contact_stop``, ``_margins``, ``_geometry_key``, ``_tips_meet``
-    and ``_tails_would_overlap``."""
+    ``_lift``, ``_contact_stop``, ``_overlap_stop``, ``_margins``,
+    ``_geometry_key``, ``_tips_meet`` and ``_tails_would_overlap``."""
 
     def _snap(self, prob, u, t, d, cause, lam_star=None, route=None):
         """Jump at fixed control from u to the next admissible equilibrium on the
@@ -355,12 +354,8 @@ class SnapSearch:
                     rolled, w = prob.to_rolling(v)
                     t_free = self._entering(rolled, w, st.point.tangent[-1])
                     if self._tails_would_overlap(rolled, w, t_free):
-                        self._event("self_contact", prob, v, gaps=prob.contact_gaps(v),
-                                    ends="touch", followed=False, during="snap")
-                        self.status = 2
-                        self.message = (f"{self.stop_message} {STOP_AT_TAIL_OVERLAP} The jump "
-                                        f"from control {lam_star:.6g} reaches this before "
-                                        "any landing.")
+                        self._overlap_stop(prob, v, f" The jump from control {lam_star:.6g} "
+                                           "reaches this before any landing.", during="snap")
                         return prob, v, acted
                     self._event("ends_separate", rolled, w, end="right", during="snap")
                     prob, u, t, switched = rolled, w, t_free, True
