@@ -14,9 +14,10 @@ The engine provides the tangent predictor, the Newton corrector on the
 arclength-bordered system, adaptive steps with guards against branch jumping
 (the angle between successive tangents; the sign of the bordered determinant
 det [J; t], which a jump to a nearby branch flips; a rate event's quantity and
-its trend, which show a step past a root of the rate), fold detection (sign change of the control component of the
-tangent) and user events, all localised to ``tol`` in arclength. It is stepped
-by the caller (``step()``), who decides what an event means.
+its trend, which show a step past a root of the rate), fold detection (sign
+change of the control component of the tangent) and user events, all localised
+to ``tol`` in arclength. It is stepped by the caller (``step()``), who decides
+what an event means.
 """
 from __future__ import annotations
 
