@@ -36,6 +36,7 @@ import math
 import numpy as np
 
 from .elastica.ends_touching import HalfArchEndsTouching
+from .elastica.full_arch import FullArch
 from .friction_rules import RATE_EPS
 from .elastica.tip_on_tail import FullArchTipOnTail
 from .numerics.continuation import Event, tangent
@@ -47,6 +48,17 @@ from .status import DEAD_END
 STOP_AT_TAIL_OVERLAP = ("The tips' contact force returns to zero while the free tails would "
                         "still overlap: one tip would have to slide past the other, onto its "
                         "tail, which breaks the mirror symmetry; the model does not follow.")
+
+
+# A tip held on the other end's tail (FullArchTipOnTail.contact_margins): what ends
+# the hold where each margin reaches zero; "push" releases the tip, the rest stop
+HELD_MARGINS = {
+    "push": "the push returns to zero",
+    "tail_tip": "the contact point slides off the tip of the {other} end's tail",
+    "tail_contact": ("the contact point slides down the {other} end's tail to where it "
+                     "meets the substrate"),
+    "angle": "the {toucher} rod behind its tip comes to lie along the {other} end's tail",
+}
 
 
 def describe_contact(kind, prob, where) -> str:
@@ -123,6 +135,11 @@ class ContactRules:
         if isinstance(prob, HalfArchEndsTouching):
             # the tips stop pushing on each other
             ev.append(Event("separate:right", lambda u, t: u[4], -1))
+        if isinstance(prob, FullArchTipOnTail):
+            # the held tip's push, the contact point's room on the tail, its angle
+            for name in HELD_MARGINS:
+                ev.append(Event(f"held_{name}:{prob.toucher}",
+                                lambda u, t, k=name: prob.contact_margins(u)[k], -1))
         up = getattr(prob, "lifted_end", None)
         if up is not None:
             # the lifted tip comes down to the substrate again
@@ -244,6 +261,78 @@ class ContactRules:
         t = t * free.scale
         eps = 1e-6
         return free.contact_gaps(v + eps * t)["self"] < free.contact_gaps(v - eps * t)["self"]
+
+    def _onto_tail(self, touching, u, d):
+        """Where the touching tips' push returns to zero while the free tails would
+        overlap: one tip slides past the other, onto its tail, and is held there
+        (FullArchTipOnTail.at_tips). The right tip is taken (the mirror image has the
+        left), on the side of the left tail its rod lies on. Each mode set the
+        friction law allows is tried; the hold must go on with the loading, its push
+        growing and the contact point moving onto the tail. Returns (problem, point,
+        tangent) with the event recorded, or None."""
+        rolled, v = touching.to_rolling(u)
+        full, w = FullArch.from_half(rolled, v)
+        found = []
+        for side in (1.0, -1.0):
+            touch, x = FullArchTipOnTail.at_tips(full, w, "right", side)
+            if touch.contact_margins(x)["angle"] <= 0.0:
+                continue            # the right rod lies on the other side of the tail
+            for p, ts, changes in self._mode_sets(touch, x, d):
+                h = 1e-6 * ts * p.scale
+                onto = (p.contact_margins(x + h)["tail_tip"]
+                        - p.contact_margins(x - h)["tail_tip"]) > 0.0
+                if (ts[-1] * d > 0 and onto
+                        and self._rate(p, x, ts, "N_contact") > RATE_EPS * p.fh):
+                    found.append((len(changes), len(found), p, x, ts, changes))
+        if not found:
+            return None
+        *_, p, x, ts, changes = min(found, key=lambda f: f[:2])
+        self._event("self_contact", p, x, end="right", ends="tip on tail", followed=True,
+                    where=p.held_where(x), from_="touching tips",
+                    mirror="the right tip onto the left tail; the mirror image has the left")
+        self.events[-1]["from"] = self.events[-1].pop("from_")
+        self._record_changes(p, x, changes, "contact onset")
+        return p, x, ts
+
+    def _held_transition(self, kind, end, prob, u, d):
+        """The transitions of a tip held on the other's tail (FullArchTipOnTail):
+        released where the push returns to zero, unless the tip would then cross the
+        tail; a stop, saying where and why, at its other margins and at a fold, a
+        branch point, an unroll or another contact, which the model does not follow.
+        (problem, point, tangent or None, stopped), or None for the generic rules."""
+        name = kind[len("held_"):] if kind.startswith("held_") else None
+        if name == "push":
+            free, v = prob.released(u)
+            free, t, _ = self._settle(free, v, d)
+            if not self._tip_would_cross(free, v, t):
+                self._event("ends_separate", free, v, end=prob.toucher, ends="tip on tail")
+                return free, v, t, False
+            why = ("the push returns to zero, and released the tip would cross the tail "
+                   "(the arch would jump)")
+        elif name in HELD_MARGINS:
+            why = HELD_MARGINS[name].format(toucher=prob.toucher, other=prob.other)
+        elif kind in ("unroll", "fold", "branch_point", "self_contact", "substrate_contact"):
+            why = {"unroll": f"the {end} end's rolled contact comes back to its tip",
+                   "fold": "the path folds: a snap would be due",
+                   "branch_point": "the path meets a branch point",
+                   "self_contact": "the arms touch elsewhere too",
+                   "substrate_contact": "the arch touches the substrate"}[kind]
+            if kind.endswith("contact"):
+                where = prob.contact_where(u, kind.split("_")[0])
+                why += f" ({describe_contact(kind, prob, where)[:-1]})"
+        else:
+            return None
+        self._held_stop(prob, u, why)
+        return prob, u, None, True
+
+    def _held_stop(self, prob, u, why):
+        """Stop on a held tip-on-tail contact, which the model follows no further."""
+        self._event("self_contact", prob, u, end=prob.toucher, ends="tip on tail",
+                    where=prob.held_where(u), followed=False, N_contact=float(u[8]))
+        self.status = 2
+        self.message = (f"{self.stop_message} The {prob.toucher} tip is held on the "
+                        f"{prob.other} end's tail, and there {why}; the model follows "
+                        "the hold no further.")
 
     def _overlap_stop(self, prob, u, why="", **extra):
         """Stop where the touching tips' push returns to zero while the free tails
@@ -387,6 +476,8 @@ class ContactRules:
     def _contact_transition(self, kind, end, prob, u, d):
         """The transition an event calls for: (problem, point, tangent or None,
         stopped) to restart from, or None when the event is not one of these."""
+        if isinstance(prob, FullArchTipOnTail):
+            return self._held_transition(kind, end, prob, u, d)
         if kind == "substrate_contact":
             # an end's own contact: its tip lands and rolls, a hinge is pressed, or the
             # rod beside a pressed hinge lies down. Ends that meet it at the same point
@@ -438,21 +529,21 @@ class ContactRules:
                             ends="tip on tail", end=touch.toucher, followed=False,
                             released=True)
                 onset = self._touch_or_release(prob, u, touch, v, d)
-                if onset is not None and onset[3] and not onset[4]:
-                    # released: the tip grazes the tail and moves off it
-                    p, w, t, _, _ = onset
+                if onset is not None and onset[3]:
+                    # released: the tip grazes the tail and moves off it; held: the
+                    # push grows with the loading, and the hold is followed
+                    p, w, t, _, held = onset
+                    if held:
+                        self.events[n_events].update(followed=True, released=False)
                     return p, w, t, False
                 del self.events[n_events:]      # the stop records the contact afresh
                 if onset is None:
                     why = ("no quasi-static path goes on: held there the contact would have "
                            "to pull, and released the tip would cross the tail, in every mode "
                            "set the friction law allows (the arch would jump)")
-                elif not onset[3]:
+                else:
                     why = ("no quasi-static path goes on: a snap would be due, which is not "
                            "followed from a contact")
-                else:
-                    why = ("the contact would hold, with the push growing, which the model "
-                           "does not follow")
                 self._contact_stop("self_contact", prob, u, f" The {touch.toucher} tip meets "
                                    f"the {touch.other} end's tail, and {why}.",
                                    ends="tip on tail", end=touch.toucher, followed=False)
@@ -466,7 +557,11 @@ class ContactRules:
             rolled, v = prob.to_rolling(u)
             rolled, t_roll, _ = self._settle(rolled, v, d)
             if self._tails_would_overlap(rolled, v, t_roll):
-                self._overlap_stop(prob, u)
+                onto = self._onto_tail(prob, u, d)
+                if onto is not None:
+                    return (*onto, False)
+                self._overlap_stop(prob, u, " No mode set the friction law allows holds "
+                                   "one tip on the other's tail with the loading either.")
                 return prob, u, None, True
             self._event("ends_separate", rolled, v, end="right")
             return rolled, v, t_roll, False

@@ -128,12 +128,16 @@ def build_model(scene):
                         "it (rolling_contact, unroll)")
         if half and "self" in contacts:
             included.append("touching ends: rolled-up tails that meet on the axis push on each "
-                            "other (self_contact followed, ends_separate, unroll at the axis)")
-        if "self" in contacts and (not half or scene.follow != "symmetric"):
-            # the full arch runs the scene, or takes over at a branch point
+                            "other (self_contact followed, ends_separate, unroll at the axis); "
+                            "where their push returns to zero with the tails overlapping, the "
+                            "right tip slides onto the left tail (the full arch takes over)")
+        if "self" in contacts:
+            # the full arch runs the scene, takes over at a branch point, or from
+            # touching ends whose tails would overlap
             included.append("a tip meeting the other end's rolled tail (full arch): whether "
                             "the contact can hold or release there, friction and contact "
-                            "together")
+                            "together; a hold is followed (N_contact) until the push returns "
+                            "to zero or the contact reaches an end of the tail")
     elif scene.substrate and rolls:
         excluded.append("rolling contact: not under solver.method = 'collocation' (its "
                         "boundary-value problem has the tip's conditions); the run stops there")

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .elastica.tip_on_tail import FullArchTipOnTail
 from .elastica.supports import slip_sign
 from .numerics.continuation import Event, Point, StepResult, newton, tangent
 from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named
@@ -61,6 +62,10 @@ class SnapSearch:
         whose path need not obey friction everywhere (the snap says so). A search
         in which the rule never acted is not repeated: it would be the same.
         """
+        if isinstance(prob, FullArchTipOnTail):
+            # a jump from a held contact: the search has no contact rules for it
+            self._held_stop(prob, u, f"a snap would be due ({cause})")
+            return prob, u
         n_events, n_unstable = len(self.events), len(self.unstable)
         try:
             prob1, u1, acted = self._jump(prob, u, t, d, cause, lam_star, route, strict=True)

@@ -49,11 +49,14 @@ def test_folds_rolls_and_the_ends_meet(folding):
     r = folding
     kinds = [e["kind"] for e in r.events]
     assert kinds[:4] == ["stick_to_slip", "branch_point", "rolling_contact", "self_contact"]
-    assert r.status == 2 and "tails" in r.message
+    assert r.status == 0, r.message
     # where the push returns to zero the tips meet at an angle: a contact could
-    # slide smoothly onto the tails only with a vertical tangent at the tips
+    # slide smoothly onto the tails only with a vertical tangent at the tips, so
+    # one tip slides past the other, onto its tail (test_the_touching_tips_...)
     p, u = [(p, u) for p, u in r._states if isinstance(p, HalfArchEndsTouching)][-1]
-    assert math.pi < u[3] < 1.25 * math.pi and "slide past" in r.message
+    assert math.pi < u[3] < 1.25 * math.pi
+    assert abs(u[4]) <= TOL * p.fh                  # the push back at zero
+    assert kinds[4] == "self_contact" and r.events[4]["ends"] == "tip on tail"
     roll = r.events[2]
     meet = r.events[3]
     assert meet["followed"] and meet["dy"] > roll["dy"]
@@ -83,16 +86,19 @@ def test_force_rises_steeply_once_the_ends_meet(folding):
 
 
 def test_virtual_work_in_every_regime(folding):
-    """Tip, rolling (slipping inward) and touching points all balance energy and work."""
+    """Tip, rolling (slipping inward), touching and held (a tip on a tail) points all
+    balance energy and work; the held tip's push, frictionless and normal to the
+    tail, does none."""
     seen = set()
     for (prob, u), row in zip(folding._states, folding.points.rows):
         if row["dy"] < 0.01:
             continue
         regime = ("touching" if isinstance(prob, HalfArchEndsTouching) else
+                  "held" if isinstance(prob, FullArchTipOnTail) else
                   "rolling" if prob.rolling else "tip")
         seen.add(regime)
         assert _virtual_work_gap(prob, u) <= 1e-6, (regime, row["dy"])
-    assert seen == {"tip", "rolling", "touching"}
+    assert seen == {"tip", "rolling", "touching", "held"}
 
 
 def test_stuck_rolling_is_reversible():
@@ -337,3 +343,116 @@ def test_a_tip_held_on_a_tail_balances_virtual_work(sidesway):
             assert d <= 1e-6
             checked += 1
     assert checked >= 3
+
+
+def _held(r):
+    """The rows of r with a tip held on a tail: (model, unknowns, row)."""
+    return [(p, u, row) for (p, u), row in zip(r._states, r.points.rows)
+            if isinstance(p, FullArchTipOnTail)]
+
+
+def test_the_touching_tips_slide_one_onto_the_others_tail_and_hold(folding):
+    """Where the touching tips' push returns to zero (dy = 0.215) their free tails
+    would overlap, so one tip slides past the other. The run takes the right tip
+    onto the left tail, held there by a frictionless push N along the tail's
+    normal (FullArchTipOnTail), and follows the hold to the waypoint; the force
+    keeps rising. Checked apart from the equations the run solved: on dense
+    DOP853 shapes the right tip lies on the left tail and the arms are clear of
+    each other and of the substrate everywhere else; every row obeys friction,
+    read from the rows alone; P is continuous at the hand-over. (The held rows
+    balance virtual work: test_virtual_work_in_every_regime.)"""
+    from test_hard_cases import rows_breaking_friction
+    r = folding
+    onto = r.events[4]
+    assert onto["from"] == "touching tips" and onto["followed"] and onto["end"] == "right"
+    touching = [(p, u, row) for (p, u), row in zip(r._states, r.points.rows)
+                if isinstance(p, HalfArchEndsTouching)]
+    held = _held(r)
+    assert len(held) >= 10 and held[-1][2]["dy"] == pytest.approx(0.3, abs=TOL)
+    assert onto["dy"] == pytest.approx(touching[-1][2]["dy"], abs=10 * TOL)
+    # the event is the held model's own state at the hand-over
+    assert onto["P"] == pytest.approx(touching[-1][2]["P"], rel=100 * TOL)
+    N = np.array([row["N_contact"] for _, _, row in held])
+    assert np.all(N >= -TOL * held[0][0].fh) and np.all(np.diff(N) > 0)
+    assert held[-1][2]["P"] > 1.5 * onto["P"]
+    for p, u, row in (held[1], held[len(held) // 2], held[-1]):
+        arms = _dense_arms(p, u)
+        tip = arms["right"][1][-1]
+        d, _ = _distance_to_polyline(tip, *arms["left"], 0.5)
+        assert d <= 1e-6, row["dy"]
+        # away from the held tip (the last 0.05 of the right arm) the arms are apart
+        s_r, pts_r = arms["right"]
+        near = pts_r[s_r < s_r[-1] - 0.05]
+        s_l, pts_l = arms["left"]
+        far = (s_l[:, None] + s_r[s_r < s_r[-1] - 0.05][None, :]) > 0.5
+        gaps = np.linalg.norm(pts_l[:, None, :] - near[None, :, :], axis=2)
+        assert gaps[far].min() > 1e-3, row["dy"]
+        assert min(pts_l[:, 1].min(), pts_r[:, 1].min()) >= -1e-9
+    assert rows_breaking_friction(r.points.rows, 0.2, TOL, r._states[0][0].f) == []
+
+
+def test_the_hold_of_the_left_tip_is_the_mirror_image():
+    """The held model with the left tip on the right tail, started where the
+    run's right tip slid onto the left tail, mirrored: at the same dy its
+    force and its ends' displacements are the run's, each end's for the other
+    (to tol), an independent check of the model's two orientations."""
+    r = run(_scene(0.2, [0.0, 0.23]))
+    held = _held(r)
+    p, u, _ = held[0]
+    full, w = p.released(u)
+    # the state at the hand-over (N = 0) with the left tip on the very tip of the
+    # right tail: the same, mirror-symmetric arch
+    sides = [FullArchTipOnTail.at_tips(full, w, "left", s) for s in (1.0, -1.0)]
+    mirror, v = next((m, x) for m, x in sides if m.contact_margins(x)["angle"] > 0)
+    obs = p.observe(u)
+    mirror = mirror.with_modes({"left": p.modes["right"], "right": p.modes["left"]},
+                               {"left": obs["dx_right"]})
+    e = np.eye(len(v))[-1]
+    t = tangent(mirror, v, e / mirror.scale)
+    t = t if t[-1] > 0 else -t
+    for _ in range(40):          # small steps along the mirror hold, to dy ~ 0.225
+        out = newton(mirror, v + 0.02 * t * mirror.scale, t, TOL)
+        assert out is not None
+        v, t = out[0], tangent(mirror, out[0], t)
+        if mirror.observe(v)["dy"] >= 0.225:
+            break
+    m = mirror.observe(v)
+    assert 0.225 <= m["dy"] < 0.23 and m["N_contact"] > 0
+    # the run's hold at that dy: Newton at fixed dy from its nearest row
+    q, x, _ = min(held, key=lambda h: abs(h[2]["dy"] - m["dy"]))
+    x = x.copy()
+    x[-1] = m["dy"]
+    out = newton(q, x, e, TOL)
+    assert out is not None
+    o = q.observe(out[0])
+    assert o["P"] == pytest.approx(m["P"], rel=100 * TOL)
+    assert o["N_contact"] == pytest.approx(m["N_contact"], rel=1e-6)
+    for a, b in (("left", "right"), ("right", "left")):
+        assert o[f"dx_{a}"] == pytest.approx(m[f"dx_{b}"], abs=100 * TOL)
+
+
+def test_released_from_the_hold_no_mode_pair_unloads_quasi_statically(folding):
+    """Pushed to 0.3 on the hold and released, the run stops at the reversal
+    (status 2) and says a snap would be due. Checked from the held model's own
+    tangents with dy falling, for each mode pair friction allows there (the left
+    end, slipping inward, may stick; the right one, stuck inside its cone, may
+    slip outward only where it reaches that edge): both stuck, the left end
+    leaves its cone; the left slipping inward, it moves outward instead."""
+    p, u, row = _held(folding)[-1]
+    assert row["state_left"] == "slip_in" and row["state_right"] == "stuck"
+    obs = p.observe(u)
+    mu = 0.2
+    assert abs(obs["fx_right"]) < mu * obs["fy_right"] - 1e-2        # inside its cone
+    for left in ("stuck", "slip_in"):
+        q = p.with_modes({"left": left}, {"left": obs["dx_left"]})
+        t = tangent(q, u, -np.eye(len(u))[-1] / q.scale) * q.scale
+        t = t if t[-1] < 0 else -t                                    # dy falls
+        rate = {k: float(q.gradient(u, k) @ t) for k in ("fx_left", "fy_left", "dx_left")}
+        if left == "stuck":
+            assert mu * rate["fy_left"] - rate["fx_left"] < 0       # out of its cone inward
+        else:
+            assert rate["dx_left"] > 0                              # moves outward
+    r = run(_scene(0.2, [0.0, 0.3, 0.0]))
+    assert r.status == 2 and "snap would be due" in r.message
+    assert r.events[-1]["ends"] == "tip on tail" and not r.events[-1]["followed"]
+    assert r.points.rows[-1]["dy"] == pytest.approx(0.3, abs=TOL)

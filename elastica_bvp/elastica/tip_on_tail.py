@@ -8,8 +8,11 @@ contact and its tip, this model holds it there: the two push on each other
 with a frictionless force N >= 0 along the tail's normal, and the contact
 point may slide along the tail. The protocol uses it at the touch, to decide
 whether the contact can hold (the push grows along the loading) or must
-release (contact_rules.py, ``_touch_or_release``); it does not follow it on.
-Four pieces of rod carry force:
+release (contact_rules.py, ``_touch_or_release``), and follows it on where it
+holds, to the first of its margins (``contact_margins``): the push returning
+to zero, the contact point sliding off the tail at either end, and the
+toucher's rod behind its tip turning onto the tail. Four pieces of rod carry
+force:
 
 * the toucher's tail, from its tip (moment-free: kappa = phi, angle
   ``theta_tip``) under the push N n, to its rolling contact, where
@@ -34,11 +37,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from .arch import Segment, recast
+from .arch import Segment, recast, rolled_substrate_gap, smallest
 from .full_arch import ENDS, FullArch
+from .self_gap import Arm, arm_gap
 
 FD_STEP = 1e-6      # relative to each unknown's scale: central differences, error ~1e-11
 IDX = {"right": 0, "left": 3}
+# The toucher's rod within this arc length of its tip is left out of the self gap:
+# it meets the other's tail at the held contact by construction. A crossing there
+# needs the rod behind the tip to turn onto the tail first, which the contact's
+# angle margin (``contact_margins``) sees; elsewhere a curvature of order
+# 1/S_TIP ~ 20, against the tails' ~phi, would be needed.
+S_TIP = 0.05
 
 
 def _tangent(end, theta):
@@ -103,6 +113,20 @@ class FullArchTipOnTail(FullArch):
                 new.side = 1.0 if (np.array([x[-1], z[-1]]) - pt) @ normal > 0 else -1.0
                 return new, v
         return None
+
+    @classmethod
+    def at_tips(cls, full, u, toucher, side):
+        """Where the tips of a rolling full arch meet (the touching tips of the half
+        arch, ends_touching.py, at N = 0): this model with the toucher's tip on the
+        very tip of the other's tail (tau its whole length) on ``side`` of it."""
+        if full.pieces > 1:
+            full, u = full.with_pieces(u, 1)
+        new = recast(full, cls, toucher=toucher, side=side)
+        other = new.other
+        tau = full.seg[other].length - float(u[IDX[other]])
+        th_tip = np.pi + full.phi * (full.seg[toucher].length - float(u[IDX[toucher]]))
+        v = np.concatenate([u[:7], [th_tip, 0.0, np.pi + full.phi * tau, tau], u[7:8]])
+        return new, v
 
     # -- the mechanics -------------------------------------------------------------
     def _push(self, u):
@@ -240,8 +264,59 @@ class FullArchTipOnTail(FullArch):
                 e += 0.5 * _simpson((ka[sel] - self.phi) ** 2, s[sel])
         return float(e)
 
-    def _gaps(self, u, n):   # pragma: no cover - never followed
-        raise NotImplementedError("the protocol does not follow a tip on a tail")
+    # -- the contact's margins, the gaps -------------------------------------------------
+    def contact_margins(self, u) -> dict:
+        """What must stay >= 0 while the tip is held on the tail (each an event of
+        the run, contact_rules.py): ``push``, the contact force N; ``tail_tip`` and
+        ``tail_contact``, the contact point's arc distance from the other's tip and
+        from its rolling contact; ``angle``, the sine of the angle between the
+        toucher's rod behind its tip and the tail, on the side the tip rests on
+        (zero where that rod comes to lie along the tail)."""
+        k_o = IDX[self.other]
+        tau = float(u[10])
+        n_side = self._push(np.concatenate([u[:8], [1.0], u[9:]]))      # unit, toward the tip
+        t_tip = _tangent(self.toucher, float(u[7]))
+        return {"push": float(u[8]), "tail_tip": self.seg[self.other].length - float(u[k_o]) - tau,
+                "tail_contact": tau, "angle": float(-(t_tip @ n_side))}
+
+    def released(self, u):
+        """At N = 0: the free rolling full arch in the same state (the tip leaves the tail)."""
+        free = recast(self, FullArch, rolling_ends=frozenset(ENDS))
+        for key in ("toucher", "side"):
+            free.__dict__.pop(key, None)
+        return free, np.concatenate([u[:7], u[11:12]])
+
+    def _gaps(self, u, n):
+        """``substrate``: on each arm, the clearance of a rod tangent to the substrate at
+        its rolling contact (both tails carry the push, so they are checked too);
+        ``self``: the gap between the arms (self_gap.py) with the toucher's rod within
+        S_TIP of its tip left out, the held contact being there."""
+        pieces = self._segments(u, n)
+        best, arms = None, {}
+        for end, (s, th, x, z) in pieces.items():
+            sign = 1.0 if end == "right" else -1.0
+            keep = s <= self.seg[end].length - S_TIP if end == self.toucher else s >= 0
+            arms[end] = Arm(s[keep], x[keep], z[keep], (sign * np.cos(th))[keep],
+                            (-np.sin(th))[keep])
+            gz = rolled_substrate_gap(s, z, float(u[IDX[end]]), self.phi)
+            here = smallest(gz, self.s_e + sign * s, x, z)
+            if best is None or here[0] < best[0]:
+                best = here
+        g, w = arm_gap(arms["left"], arms["right"])
+        where = {"s": [float(self.s_e - w["s_left"]), float(self.s_e + w["s_right"])],
+                 "x": w["x"], "y": w["y"]}
+        return {"self": (g, where), "substrate": best}
+
+    def held_where(self, u) -> dict:
+        """The held contact: the toucher's tip and the point of the other's tail it
+        rests on, as arc lengths from the centre, and the point."""
+        pt, _ = self._contact_point(u)
+        s_o = float(u[IDX[self.other]]) + float(u[10])
+        s_t = self.seg[self.toucher].length
+        s = {"right": self.s_e + (s_t if self.toucher == "right" else s_o),
+             "left": self.s_e - (s_t if self.toucher == "left" else s_o)}
+        return {"s": [float(s["left"]), float(s["right"])], "x": float(pt[0]),
+                "y": float(pt[1])}
 
     def as_collocation(self, u):   # pragma: no cover - guarded by the protocol
         raise ValueError("collocation does not follow a tip on a tail")
