@@ -288,9 +288,8 @@ class ContactRules:
             return None
         *_, p, x, ts, changes = min(found, key=lambda f: f[:2])
         self._event("self_contact", p, x, end="right", ends="tip on tail", followed=True,
-                    where=p.held_where(x), from_="touching tips",
+                    where=p.held_where(x), **{"from": "touching tips"},
                     mirror="the right tip onto the left tail; the mirror image has the left")
-        self.events[-1]["from"] = self.events[-1].pop("from_")
         self._record_changes(p, x, changes, "contact onset")
         return p, x, ts
 
@@ -311,15 +310,13 @@ class ContactRules:
                    "(the arch would jump)")
         elif name in HELD_MARGINS:
             why = HELD_MARGINS[name].format(toucher=prob.toucher, other=prob.other)
-        elif kind in ("unroll", "fold", "branch_point", "self_contact", "substrate_contact"):
+        elif kind in ("self_contact", "substrate_contact"):
+            said = describe_contact(kind, prob, prob.contact_where(u, kind.split("_")[0]))
+            why = f"another contact comes: {said[0].lower()}{said[1:].rstrip('.')}"
+        elif kind in ("unroll", "fold", "branch_point"):
             why = {"unroll": f"the {end} end's rolled contact comes back to its tip",
                    "fold": "the path folds: a snap would be due",
-                   "branch_point": "the path meets a branch point",
-                   "self_contact": "the arms touch elsewhere too",
-                   "substrate_contact": "the arch touches the substrate"}[kind]
-            if kind.endswith("contact"):
-                where = prob.contact_where(u, kind.split("_")[0])
-                why += f" ({describe_contact(kind, prob, where)[:-1]})"
+                   "branch_point": "the path meets a branch point"}[kind]
         else:
             return None
         self._held_stop(prob, u, why)

@@ -63,7 +63,9 @@ class SnapSearch:
         in which the rule never acted is not repeated: it would be the same.
         """
         if isinstance(prob, FullArchTipOnTail):
-            # a jump from a held contact: the search has no contact rules for it
+            # a jump from a held contact is not searched: the search has no rules for
+            # the hold's margins (a search never enters a hold: it stops at the
+            # overlap of touching tails and at any touch of the full arch's arms)
             self._held_stop(prob, u, f"a snap would be due ({cause})")
             return prob, u
         n_events, n_unstable = len(self.events), len(self.unstable)

@@ -456,3 +456,47 @@ def test_released_from_the_hold_no_mode_pair_unloads_quasi_statically(folding):
     assert r.status == 2 and "snap would be due" in r.message
     assert r.events[-1]["ends"] == "tip on tail" and not r.events[-1]["followed"]
     assert r.points.rows[-1]["dy"] == pytest.approx(0.3, abs=TOL)
+
+
+def _signed_side(pt, s, poly, s_min=0.5):
+    """The signed distance of pt from the polyline's part beyond s_min, positive on
+    its left (the normal turned counter-clockwise from its direction of growing s)."""
+    d, foot = _distance_to_polyline(pt, s, poly, s_min)
+    k = int(np.clip(np.searchsorted(s, foot), 1, len(s) - 1))
+    t = poly[k] - poly[k - 1]
+    n = np.array([-t[1], t[0]]) / np.linalg.norm(t)
+    return d * np.sign((pt - poly[k - 1]) @ n)
+
+
+def test_a_hold_whose_push_returns_to_zero_where_the_tip_would_cross_stops():
+    """139.99 deg, mu = 0.00267, a near-boundary push: the ends slip inward and
+    roll, the tips touch (dy = 0.121), and where their push returns to zero
+    (0.4225) with the tails overlapping the right tip is held on the left tail.
+    The right end slips outward, and at 0.4263 the push is back at zero. Released
+    there, the tip would cross the tail, so the run stops (status 2) and says
+    so. Checked on dense DOP853 shapes: the free arch one small Newton step on
+    along its tangent (dy growing, the ends in their modes) has the right tip
+    on the other side of the left tail from the right rod behind it; the held
+    rows balance virtual work."""
+    r = run({"arch": {"phi_deg": 139.99}, "ends": {"support": "friction", "mu": 0.00267},
+             "load": {"path": [0.0, 0.43]}, "solver": {"tol": TOL}})
+    assert r.status == 2 and "released the tip would cross the tail" in r.message
+    stop = r.events[-1]
+    assert stop["ends"] == "tip on tail" and not stop["followed"]
+    assert 0.42 < stop["dy"] < 0.43 and abs(stop["N_contact"]) <= TOL * r._states[0][0].fh
+    held = _held(r)
+    assert len(held) >= 3
+    for p, u, _ in held:
+        assert _virtual_work_gap(p, u) <= 1e-6
+    p, u = r._states[-1]
+    arms = _dense_arms(p, u)
+    s_r, pts_r = arms["right"]
+    behind = pts_r[np.searchsorted(s_r, s_r[-1] - 0.02)]
+    side = np.sign(_signed_side(behind, *arms["left"]))
+    free, v = p.released(u)
+    t = tangent(free, v, np.eye(len(v))[-1] / free.scale)
+    t = t if t[-1] > 0 else -t
+    out = newton(free, v + 1e-3 * t * free.scale, t, TOL)
+    assert out is not None and free.observe(out[0])["dy"] > stop["dy"]
+    arms = _dense_arms(free, out[0])
+    assert side * _signed_side(arms["right"][1][-1], *arms["left"]) < -1e-6

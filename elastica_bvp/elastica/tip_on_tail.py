@@ -276,7 +276,8 @@ class FullArchTipOnTail(FullArch):
         tau = float(u[10])
         n_side = self._push(np.concatenate([u[:8], [1.0], u[9:]]))      # unit, toward the tip
         t_tip = _tangent(self.toucher, float(u[7]))
-        return {"push": float(u[8]), "tail_tip": self.seg[self.other].length - float(u[k_o]) - tau,
+        return {"push": float(u[8]),
+                "tail_tip": self.seg[self.other].length - float(u[k_o]) - tau,
                 "tail_contact": tau, "angle": float(-(t_tip @ n_side))}
 
     def released(self, u):
