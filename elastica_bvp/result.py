@@ -30,7 +30,7 @@ COLUMNS = ("branch", "dy", "P", "fx", "fy", "dx", "fx_over_fy", "state", "theta_
            "fx_left", "fy_left", "dx_left", "state_left",
            "fx_right", "fy_right", "dx_right", "state_right",
            "stiffness", "model", "residual", "method", "newton_iters", "mesh_rms", "nodes", "landing",
-           "ke", "settled", "s_contact", "s_contact_left", "s_contact_right", "N_tips",
+           "ke", "settled", "s_contact", "s_contact_left", "s_contact_right", "N_tips", "N_contact",
            "lift_left", "lift_right")
 
 

@@ -10,6 +10,7 @@ The checks are independent of the shooting that found the points:
 * reversibility of a stuck (dissipation-free) rolling push and release.
 """
 import copy
+import csv
 import math
 
 import numpy as np
@@ -18,6 +19,7 @@ import pytest
 from elastica_bvp import run
 from elastica_bvp.elastica.ends_touching import HalfArchEndsTouching
 from elastica_bvp.elastica.tip_on_tail import FullArchTipOnTail
+from elastica_bvp.result import write_csv
 from elastica_bvp.numerics.continuation import newton, tangent
 
 TOL = 1e-8
@@ -351,7 +353,7 @@ def _held(r):
             if isinstance(p, FullArchTipOnTail)]
 
 
-def test_the_touching_tips_slide_one_onto_the_others_tail_and_hold(folding):
+def test_the_touching_tips_slide_one_onto_the_others_tail_and_hold(folding, tmp_path):
     """Where the touching tips' push returns to zero (dy = 0.215) their free tails
     would overlap, so one tip slides past the other. The run takes the right tip
     onto the left tail, held there by a frictionless push N along the tail's
@@ -389,6 +391,12 @@ def test_the_touching_tips_slide_one_onto_the_others_tail_and_hold(folding):
         assert gaps[far].min() > 1e-3, row["dy"]
         assert min(pts_l[:, 1].min(), pts_r[:, 1].min()) >= -1e-9
     assert rows_breaking_friction(r.points.rows, 0.2, TOL, r._states[0][0].f) == []
+    # points.csv carries the push, blank on the rows without a hold
+    write_csv(r.points, tmp_path / "points.csv")
+    with open(tmp_path / "points.csv") as f:
+        table = list(csv.DictReader(f))
+    assert [float(row["N_contact"]) for row in table if row["N_contact"]] == \
+        pytest.approx(list(N), rel=1e-12)
 
 
 def test_the_hold_of_the_left_tip_is_the_mirror_image():
