@@ -38,6 +38,7 @@ import numpy as np
 from .elastica.ends_touching import HalfArchEndsTouching
 from .elastica.full_arch import FullArch
 from .friction_rules import RATE_EPS
+from .elastica.tip_on_arm import FullArchTipOnArm
 from .elastica.tip_on_tail import FullArchTipOnTail
 from .numerics.continuation import Event, tangent
 from .status import DEAD_END
@@ -57,7 +58,9 @@ HELD_MARGINS = {
     "tail_tip": "the contact point slides off the tip of the {other} end's tail",
     "tail_contact": ("the contact point slides down the {other} end's tail to where it "
                      "meets the substrate"),
-    "angle": "the {toucher} rod behind its tip comes to lie along the {other} end's tail",
+    "angle": "the {toucher} rod behind its tip comes to lie along {met}",
+    "arm_end": "the contact point slides down the {other} arm to its end on the substrate",
+    "arm_load": "the contact point slides up the {other} arm to the load point",
 }
 
 
@@ -137,7 +140,7 @@ class ContactRules:
             ev.append(Event("separate:right", lambda u, t: u[4], -1))
         if isinstance(prob, FullArchTipOnTail):
             # the held tip's push, the contact point's room on the tail, its angle
-            for name in HELD_MARGINS:
+            for name in prob.MARGINS:
                 ev.append(Event(f"held_{name}:{prob.toucher}",
                                 lambda u, t, k=name: prob.contact_margins(u)[k], -1))
         up = getattr(prob, "lifted_end", None)
@@ -304,12 +307,13 @@ class ContactRules:
             free, v = prob.released(u)
             free, t, _ = self._settle(free, v, d)
             if not self._tip_would_cross(free, v, t):
-                self._event("ends_separate", free, v, end=prob.toucher, ends="tip on tail")
+                self._event("ends_separate", free, v, end=prob.toucher, ends=prob.TOUCH)
                 return free, v, t, False
             why = ("the push returns to zero, and released the tip would cross the tail "
                    "(the arch would jump)")
         elif name in HELD_MARGINS:
-            why = HELD_MARGINS[name].format(toucher=prob.toucher, other=prob.other)
+            why = HELD_MARGINS[name].format(toucher=prob.toucher, other=prob.other,
+                                            met=prob.contact_name)
         elif kind in ("self_contact", "substrate_contact"):
             said = describe_contact(kind, prob, prob.contact_where(u, kind.split("_")[0]))
             why = f"another contact comes: {said[0].lower()}{said[1:].rstrip('.')}"
@@ -324,12 +328,12 @@ class ContactRules:
 
     def _held_stop(self, prob, u, why):
         """Stop on a held tip-on-tail contact, which the model follows no further."""
-        self._event("self_contact", prob, u, end=prob.toucher, ends="tip on tail",
+        self._event("self_contact", prob, u, end=prob.toucher, ends=prob.TOUCH,
                     where=prob.held_where(u), followed=False, N_contact=float(u[8]))
         self.status = 2
-        self.message = (f"{self.stop_message} The {prob.toucher} tip is held on the "
-                        f"{prob.other} end's tail, and there {why}; the model follows "
-                        "the hold no further.")
+        self.message = (f"{self.stop_message} The {prob.toucher} tip is held on "
+                        f"{prob.contact_name}, and there {why}; the model follows the hold "
+                        "no further.")
 
     def _overlap_stop(self, prob, u, why="", **extra):
         """Stop where the touching tips' push returns to zero while the free tails
@@ -518,12 +522,14 @@ class ContactRules:
             where = prob.contact_where(u, "self")
             # a state just before the touch: back along the loading tangent
             t_back = tangent(prob, u, np.eye(len(u))[-1] * d / prob.scale)
-            started = FullArchTipOnTail.start(prob, u, where, u - 1e-4 * t_back * prob.scale)
+            before = u - 1e-4 * t_back * prob.scale
+            started = (FullArchTipOnTail.start(prob, u, where, before)
+                       or FullArchTipOnArm.start(prob, u, where, before))
             if started is not None:
                 touch, v = started
                 n_events = len(self.events)
                 self._event("self_contact", prob, u, gaps=prob.contact_gaps(u), where=where,
-                            ends="tip on tail", end=touch.toucher, followed=False,
+                            ends=touch.TOUCH, end=touch.toucher, followed=False,
                             released=True)
                 onset = self._touch_or_release(prob, u, touch, v, d)
                 if onset is not None and onset[3]:
@@ -542,8 +548,8 @@ class ContactRules:
                     why = ("no quasi-static path goes on: a snap would be due, which is not "
                            "followed from a contact")
                 self._contact_stop("self_contact", prob, u, f" The {touch.toucher} tip meets "
-                                   f"the {touch.other} end's tail, and {why}.",
-                                   ends="tip on tail", end=touch.toucher, followed=False)
+                                   f"{touch.contact_name}, and {why}.",
+                                   ends=touch.TOUCH, end=touch.toucher, followed=False)
                 return prob, u, None, True
         if kind == "self_contact" and self._tips_meet(prob, u):
             gaps = prob.contact_gaps(u)

@@ -134,10 +134,11 @@ def build_model(scene):
         if "self" in contacts:
             # the full arch runs the scene, takes over at a branch point, or from
             # touching ends whose tails would overlap
-            included.append("a tip meeting the other end's rolled tail (full arch): whether "
-                            "the contact can hold or release there, friction and contact "
-                            "together; a hold is followed (N_contact) until the push returns "
-                            "to zero or the contact reaches an end of the tail")
+            included.append("a tip meeting the other end's rolled tail, or a rolled tip the "
+                            "other arm (full arch): whether the contact can hold or release "
+                            "there, friction and contact together; a hold is followed "
+                            "(N_contact) until the push returns to zero or the contact point "
+                            "reaches an end of the rod it rests on")
     elif scene.substrate and rolls:
         excluded.append("rolling contact: not under solver.method = 'collocation' (its "
                         "boundary-value problem has the tip's conditions); the run stops there")

@@ -18,6 +18,7 @@ import pytest
 
 from elastica_bvp import run
 from elastica_bvp.elastica.ends_touching import HalfArchEndsTouching
+from elastica_bvp.elastica.tip_on_arm import FullArchTipOnArm
 from elastica_bvp.elastica.tip_on_tail import FullArchTipOnTail
 from elastica_bvp.result import write_csv
 from elastica_bvp.numerics.continuation import newton, tangent
@@ -508,3 +509,50 @@ def test_a_hold_whose_push_returns_to_zero_where_the_tip_would_cross_stops():
     assert out is not None and free.observe(out[0])["dy"] > stop["dy"]
     arms = _dense_arms(free, out[0])
     assert side * _signed_side(arms["right"][1][-1], *arms["left"]) < -1e-6
+
+
+@pytest.mark.parametrize("phi_deg, mu, path", [
+    (160.30387, 0.17881, [0.0, 0.15308]),          # on the push
+    (173.41084, 0.28939, [0.0, 0.17825, 0.0]),     # on the release
+])
+def test_a_rolled_tip_that_lands_on_the_other_arm_is_held_there(phi_deg, mu, path):
+    """Deep arches on their sidesway branch, from a sweep of folding scenes: the
+    left end has rolled, and its tip comes down on the right arm's loaded rod,
+    beside the right end, at a small angle (1-2 deg). The touch is held
+    (FullArchTipOnArm: a frictionless push N along the arm's normal) and
+    followed until a snap is due, where the run stops and says so. Checked
+    apart from the equations the run solved: released at the touch, the free
+    arch (Newton at the first held row's dy) has the left tip across the right
+    arm, on dense DOP853 shapes, so the touch cannot release; every held row
+    has the left tip on the right arm at the contact's arc length (dense
+    shapes, 1e-9), N > 0, rising from the touch, and balances virtual work; and
+    every row obeys friction, read from the rows alone."""
+    from test_hard_cases import rows_breaking_friction
+    r = run({"arch": {"phi_deg": phi_deg}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": path}, "solver": {"tol": TOL}})
+    touch = [e for e in r.events if e.get("ends") == "tip on arm"]
+    assert touch[0]["followed"] and touch[0]["end"] == "left"
+    assert r.status == 2 and "held on the right arm" in r.message
+    assert "snap would be due" in r.message and not touch[-1]["followed"]
+    i0 = next(i for i, (p, _) in enumerate(r._states) if isinstance(p, FullArchTipOnArm))
+    held = [(p, u) for p, u in r._states[i0:] if isinstance(p, FullArchTipOnArm)]
+    assert len(held) >= 2
+    # released at the touch, the tip would cross the arm
+    free, v = r._states[i0 - 1]
+    arms = _dense_arms(free, v)
+    s_l, pts_l = arms["left"]
+    side = np.sign(_signed_side(pts_l[np.searchsorted(s_l, s_l[-1] - 0.02)], *arms["right"]))
+    x = v.copy()
+    x[-1] = held[0][0].observe(held[0][1])["dy"]
+    out = newton(free, x, np.eye(len(x))[-1], TOL)
+    assert out is not None
+    arms = _dense_arms(free, out[0])
+    assert side * _signed_side(arms["left"][1][-1], *arms["right"]) < -1e-6
+    N = [p.observe(u)["N_contact"] for p, u in held]
+    assert min(N) > 0 and N[1] > N[0]
+    for p, u in held:
+        assert _virtual_work_gap(p, u) <= 1e-6
+        arms = _dense_arms(p, u)
+        d, foot = _distance_to_polyline(arms["left"][1][-1], *arms["right"], 0.5)
+        assert d <= 1e-9 and foot == pytest.approx(u[9], abs=1e-6)
+    assert rows_breaking_friction(r.points.rows, mu, TOL, r._states[0][0].f) == []

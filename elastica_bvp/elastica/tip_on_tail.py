@@ -65,6 +65,13 @@ class FullArchTipOnTail(FullArch):
     rolling_ends = frozenset(ENDS)
     toucher = "right"
     side = 1.0           # the side of the other's tail (along its left normal) the tip is on
+    TOUCH = "tip on tail"       # the events' "ends"
+    MARGINS = ("push", "tail_tip", "tail_contact", "angle")      # contact_margins' keys
+
+    @property
+    def contact_name(self) -> str:
+        """What the toucher's tip is held on, for the run's messages."""
+        return f"the {self.other} end's tail"
 
     @property
     def other(self):

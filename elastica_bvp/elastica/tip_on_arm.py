@@ -1,0 +1,318 @@
+"""A full arch whose rolled tip rests on the other arm's loaded rod.
+
+On a deep arch folding asymmetrically one end may roll while the other still
+stands on its tip. The rolled end's tail curls up off the substrate, and its
+tip can come down on the other arm, beside that end, at a point of its loaded
+rod (self_gap.py finds the touch). Where the *toucher*'s tip lands there, this
+model holds it: the two push on each other with a frictionless force N >= 0
+along the arm's normal, and the contact point may slide along the arm. It is
+the sibling of tip_on_tail.py (a tip on the other end's rolled tail), with the
+same margins, and the protocol decides and follows it the same way
+(contact_rules.py). Four pieces of rod carry force:
+
+* the toucher's tail, from its tip (moment-free: kappa = phi, angle
+  ``theta_tip``) under the push N n, to its rolling contact, where theta = pi;
+* the toucher's loaded segment, from that contact under N n plus the
+  substrate's force, to the load point;
+* the other's outer piece, from its end (standing on the substrate,
+  moment-free, its angle the end's unknown) under the substrate's force, to
+  the contact point, a distance ``sigma`` from the load point along the arm;
+* the other's inner piece, from the contact point (theta and kappa
+  continuous) under the substrate's force and -N n, to the load point.
+
+Unknowns ``u = (q_R, q_L, x_p, theta_tip, N, sigma, lam)``: those of the full
+arch (full_arch.py: the toucher's ``(s_c, f_x, f_y)``, the other's
+``(theta_end, f_x, f_y)``), with three of the contact before the control.
+The three equations added: theta = pi at the toucher's rolling contact and
+the tip on the contact point (x and y). The Jacobian is by central
+differences, as for the tip on a tail.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import ode
+from .arch import Segment, recast, rolled_substrate_gap, smallest, substrate_gap
+from .full_arch import FullArch
+from .self_gap import Arm, arm_gap
+from .tip_on_tail import FD_STEP, IDX, S_TIP, FullArchTipOnTail, _tangent, _to_frame
+
+
+class FullArchTipOnArm(FullArchTipOnTail):
+    """A tip held on the other arm's loaded rod; a FullArchTipOnTail in what the
+    protocol asks of a hold (``contact_margins``, ``released``, ``held_where``,
+    ``N_contact``), with its own pieces of rod."""
+
+    toucher = "left"
+    other_rolled = False    # the other end rolled too, the contact on its loaded rod
+    TOUCH = "tip on arm"       # the events' "ends"
+    MARGINS = ("push", "arm_end", "arm_load", "angle")
+
+    @property
+    def contact_name(self) -> str:
+        return f"the {self.other} arm"
+
+    @property
+    def rolling_ends(self):
+        return frozenset({self.toucher, self.other} if self.other_rolled else {self.toucher})
+
+    def _arm_end(self, u) -> float:
+        """The other's loaded length: to its end, or to its rolling contact."""
+        return float(u[IDX[self.other]]) if self.other_rolled else self.seg[self.other].length
+
+    def _rescale(self):
+        f, fh, a, ang = self.f, self.fh, self.a, self.ang
+        t, o = IDX[self.toucher], IDX[self.other]
+        scale = [0.0] * 11
+        scale[t], scale[t + 1], scale[t + 2] = ang, fh, f
+        scale[o], scale[o + 1], scale[o + 2] = ang, fh, f
+        scale[6:] = [a, ang, fh, a, self.lam_scale]
+        self.scale = np.array(scale)
+        self.residual_scale = np.array([
+            ang, 1.0, a, self.lam_scale, self.horizontal_scale("right"),
+            self.horizontal_scale("left"), a if self.indenter == "held" else fh,
+            ang, a, a])
+
+    # -- the transitions -----------------------------------------------------------
+    @classmethod
+    def start(cls, full, u, where, u_before):
+        """At a located self contact of a full arch with a rolled end: this model and
+        its unknowns (N = 0), or None where the contact is not a rolled end's tip on
+        the other arm's loaded rod (that end standing on its tip, or rolled with the
+        point between its rolling contact and the load point)."""
+        rolled = set(full.rolling_ends)
+        if not rolled or full.lying_ends or full.pressed_ends or isinstance(full, cls) \
+                or isinstance(full, FullArchTipOnTail):
+            return None
+        if full.pieces > 1:         # this model shoots each piece of rod whole
+            _, u_before = full.with_pieces(u_before, 1)
+            full, u = full.with_pieces(u, 1)
+        s_from = {"right": where["s"][1] - full.s_e, "left": full.s_e - where["s"][0]}
+        for toucher in sorted(rolled):
+            other = "left" if toucher == "right" else "right"
+            if full.seg[other].free != "theta" or full.modes[other] == "lifted":
+                continue            # a clamped or lifted other end: not this geometry
+            ln_t, sigma = full.seg[toucher].length, s_from[other]
+            reach = float(u[IDX[other]]) if other in rolled else full.seg[other].length
+            if abs(s_from[toucher] - ln_t) <= 1e-6 and 0.0 < sigma < reach:
+                break
+        else:
+            return None
+        new = recast(full, cls, toucher=toucher, other_rolled=other in rolled)
+        th_tip = np.pi + full.phi * (ln_t - float(u[IDX[toucher]]))
+        v = np.concatenate([u[:7], [th_tip, 0.0, sigma], u[7:8]])
+        x, z = full._segments(u_before, 41)[toucher][2:]
+        pt, t = new._contact_point(v)
+        normal = np.array([-t[1], t[0]])
+        new.side = 1.0 if (np.array([x[-1], z[-1]]) - pt) @ normal > 0 else -1.0
+        return new, v
+
+    def released(self, u):
+        """At N = 0: the full arch with the toucher rolled, in the same state."""
+        free = recast(self, FullArch, rolling_ends=self.rolling_ends)
+        for key in ("toucher", "side", "other_rolled"):
+            free.__dict__.pop(key, None)
+        return free, np.concatenate([u[:7], u[10:11]])
+
+    # -- the mechanics -------------------------------------------------------------
+    def _outer(self, u, rtol, method):
+        """The other's outer piece, from its end to the contact point."""
+        seg, q = self._outer_piece(u)
+        return self._shoot(seg, q, rtol, method)
+
+    def _outer_piece(self, u):
+        """The other's outer piece and its start: from a standing end (its angle the
+        unknown) or a rolling contact (theta = pi, kappa = phi: the free tail's)."""
+        k = IDX[self.other]
+        seg = Segment(self.phi, self._arm_end(u) - float(u[9]), self.supports[self.other])
+        q0 = np.pi if self.other_rolled else u[k]
+        return seg, np.array([q0, u[k + 1], u[k + 2]], dtype=float)
+
+    def _push_at(self, u, theta_c):
+        """The contact's force on the toucher's tip (substrate coordinates), normal to
+        the other arm, whose angle at the contact is theta_c (its own frame)."""
+        t = _tangent(self.other, theta_c)
+        return float(u[8]) * self.side * np.array([-t[1], t[0]])
+
+    def _shots(self, u, rtol, method):
+        t, o = self.toucher, self.other
+        kt, ko = IDX[t], IDX[o]
+        outer = self._outer(u, rtol, method)
+        F = self._push_at(u, float(outer.y0[0]))
+        Ft, Fo = _to_frame(t, F), _to_frame(o, -F)
+        sup_t, sup_o = self.supports[t], self.supports[o]
+        tail = self._shoot(Segment(self.phi, self.seg[t].length - float(u[kt]), sup_t),
+                           [u[7], Ft[0], Ft[1]], rtol, method)
+        load_t = self._shoot(Segment(self.phi, float(u[kt]), sup_t, free="kappa",
+                                     theta_end=np.pi),
+                             [tail.y0[1], Ft[0] + u[kt + 1], Ft[1] + u[kt + 2]], rtol, method)
+        inner = self._shoot(Segment(self.phi, float(u[9]), sup_o, free="kappa",
+                                    theta_end=float(outer.y0[0])),
+                            [outer.y0[1], Fo[0] + u[ko + 1], Fo[1] + u[ko + 2]], rtol, method)
+        return {"tail": tail, "load": load_t, "outer": outer, "inner": inner, "F": F}
+
+    @staticmethod
+    def _to_substrate(end, x_end, d):
+        """Substrate abscissa of a point a frame offset d (along the arm's frame x) from
+        a point at substrate abscissa x_end."""
+        return x_end + d if end == "right" else x_end - d
+
+    def _values(self, u, rtol, method):
+        t, o = self.toucher, self.other
+        sh = self._shots(u, rtol, method)
+        x_p = float(u[6])
+        Lt, I, O, T = sh["load"].y0, sh["inner"].y0, sh["outer"].y0, sh["tail"].y0
+        # the toucher's rolling contact, its tip; the other's end and contact point
+        x_c = self._to_substrate(t, x_p, -Lt[2])
+        tip = np.array([self._to_substrate(t, x_c, -T[2]), -T[3]])
+        z_p = I[3] + O[3]
+        x_end = self._to_substrate(o, x_p, -(I[2] + O[2]))
+        cp = np.array([self._to_substrate(o, x_end, O[2]), O[3]])
+        gap = tip - cp
+        ang = {t: Lt, o: I}
+        obs = {"theta_R0": ang["right"][0], "theta_L0": ang["left"][0],
+               "kappa_R0": ang["right"][1], "kappa_L0": ang["left"][1],
+               "z_R": Lt[3] if t == "right" else z_p, "z_L": Lt[3] if t == "left" else z_p,
+               "fx_right": u[1], "fy_right": u[2], "fx_left": u[4], "fy_left": u[5],
+               f"dx_{t}": (x_c if t == "right" else -x_c) - self.x0 + self._rolled_off(t, u),
+               f"dx_{o}": (x_end if o == "right" else -x_end) - self.x0 + self._rolled_off(o, u),
+               "dy": self.z_p0 - z_p, "P": u[2] + u[5], "lam": u[10], "x_p": x_p,
+               "Q": u[4] - u[1], "N_contact": u[8], "theta_c_toucher": T[0],
+               "gap_x": gap[0], "gap_y": gap[1], "x_t": cp[0], "y_t": cp[1],
+               "theta_arm": O[0], "lift_right": 0.0, "lift_left": 0.0,
+               f"theta_end_{t}": np.pi, f"kappa_end_{t}": self.phi,
+               f"s_contact_{t}": u[IDX[t]],
+               f"theta_end_{o}": np.pi if self.other_rolled else u[IDX[o]],
+               f"kappa_end_{o}": self.phi}
+        if self.other_rolled:
+            obs[f"s_contact_{o}"] = u[IDX[o]]
+        return {k: float(v) for k, v in obs.items()}
+
+    def _evaluate(self, u, rtol, method=None):
+        obs = self._values(u, rtol, method)
+        if method == "verify":          # a residual only: no Jacobian
+            return obs, {k: np.full(len(u), np.nan) for k in obs}
+        g = {k: np.zeros(len(u)) for k in obs}
+        for i in range(len(u)):
+            h = FD_STEP * self.scale[i]
+            up, dn = np.array(u, dtype=float), np.array(u, dtype=float)
+            up[i] += h
+            dn[i] -= h
+            a, b = self._values(up, rtol, method), self._values(dn, rtol, method)
+            for k in obs:
+                g[k][i] = (a[k] - b[k]) / (2 * h)
+        return obs, g
+
+    def _equations(self, obs, g):
+        rows = FullArch._equations(self, obs, g)
+        return rows + [(obs["theta_c_toucher"] - np.pi, g["theta_c_toucher"]),
+                       (obs["gap_x"], g["gap_x"]), (obs["gap_y"], g["gap_y"])]
+
+    def _contact_point(self, u):
+        """The contact point on the other arm and the arm's tangent there."""
+        obs = self._values(u, self.rtol, None)
+        return np.array([obs["x_t"], obs["y_t"]]), _tangent(self.other, obs["theta_arm"])
+
+    # -- the contact's margins, the gaps -------------------------------------------------
+    def contact_margins(self, u) -> dict:
+        """As for a tip on a tail: ``push``, N; ``arm_end`` and ``arm_load``, the
+        contact point's arc distance from the other's end and from the load point;
+        ``angle``, the sine of the angle between the toucher's rod behind its tip and
+        the arm, on the side the tip rests on."""
+        obs = self._values(u, self.rtol, None)
+        t_arm = _tangent(self.other, obs["theta_arm"])
+        n_side = self.side * np.array([-t_arm[1], t_arm[0]])      # toward the tip's side
+        t_tip = _tangent(self.toucher, float(u[7]))
+        return {"push": float(u[8]), "arm_end": self._arm_end(u) - float(u[9]),
+                "arm_load": float(u[9]), "angle": float(-(t_tip @ n_side))}
+
+    def held_where(self, u) -> dict:
+        pt, _ = self._contact_point(u)
+        s_t, s_o = self.seg[self.toucher].length, float(u[9])
+        s = {"right": self.s_e + (s_t if self.toucher == "right" else s_o),
+             "left": self.s_e - (s_t if self.toucher == "left" else s_o)}
+        return {"s": [float(s["left"]), float(s["right"])], "x": float(pt[0]),
+                "y": float(pt[1])}
+
+    # -- shapes, gaps, energy ----------------------------------------------------------
+    def _pieces(self, u, n, rtol=None):
+        """Per end: (s, theta, kappa, x, z) from the load point to the tip, in
+        substrate coordinates."""
+        rtol = rtol or max(self.rtol, 1e-10)
+        t, o = self.toucher, self.other
+        kt, ko = IDX[t], IDX[o]
+        obs = self._values(u, self.rtol, None)
+        outer_seg, q_out = self._outer_piece(u)
+        no = max(5, 2 * int(n * outer_seg.length / 2) + 3)
+        so, tho, kao, xo, zo = outer_seg.shape(q_out, rtol, no, self.shots)
+        F = self._push_at(u, float(tho[0]))
+        Ft, Fo = _to_frame(t, F), _to_frame(o, -F)
+        sigma = float(u[9])
+        ni = max(5, 2 * int(n * sigma / 2) + 1)
+        si, thi, kai, xi, zi = Segment(self.phi, sigma, self.supports[o], free="kappa",
+                                       theta_end=float(tho[0])).shape(
+            [kao[0], Fo[0] + u[ko + 1], Fo[1] + u[ko + 2]], rtol, ni, self.shots)
+        x_end = self.x0 + obs[f"dx_{o}"] - self._rolled_off(o, u)
+        s_o = np.concatenate([si, sigma + so[1:]])
+        th_o, ka_o = np.concatenate([thi, tho[1:]]), np.concatenate([kai, kao[1:]])
+        x_o, z_o = np.concatenate([xi + xo[0], xo[1:]]), np.concatenate([zi + zo[0], zo[1:]])
+        if self.other_rolled:       # the force-free tail beyond its rolling contact
+            sig, thr, xr, zr = ode.rolled_tail(self.phi, self.seg[o].length - s_o[-1], n)
+            s_o, th_o = np.concatenate([s_o, s_o[-1] + sig]), np.concatenate([th_o, thr])
+            ka_o = np.concatenate([ka_o, np.full(len(sig), self.phi)])
+            x_o, z_o = np.concatenate([x_o, xr]), np.concatenate([z_o, zr])
+        other = (s_o, th_o, ka_o, x_end + x_o, z_o)
+        ln_tail = self.seg[t].length - float(u[kt])
+        nt = max(5, 2 * int(n * ln_tail / 2) + 3)
+        st, tht, kat, xt, zt = Segment(self.phi, ln_tail, self.supports[t]).shape(
+            [u[7], Ft[0], Ft[1]], rtol, nt, self.shots)
+        s_c = float(u[kt])
+        nl = max(5, 2 * int(n * s_c / 2) + 1)
+        sl, thl, kal, xl, zl = Segment(self.phi, s_c, self.supports[t], free="kappa",
+                                       theta_end=np.pi).shape(
+            [kat[0], Ft[0] + u[kt + 1], Ft[1] + u[kt + 2]], rtol, nl, self.shots)
+        x_c = self.x0 + obs[f"dx_{t}"] - self._rolled_off(t, u)
+        touch = (np.concatenate([sl, s_c + st[1:]]), np.concatenate([thl, tht[1:]]),
+                 np.concatenate([kal, kat[1:]]),
+                 np.concatenate([x_c + xl, x_c + xt[1:] - xt[0]]),
+                 np.concatenate([zl, zt[1:] - zt[0]]))
+        out = {}
+        for end, (s, th, ka, x, z) in ((t, touch), (o, other)):
+            out[end] = (s, th, ka, (1.0 if end == "right" else -1.0) * x, z)
+        return out
+
+    def _gaps(self, u, n):
+        """``substrate``: the toucher as a rod tangent to the substrate at its rolling
+        contact, the other as one standing on its end; ``self``: the gap between the
+        arms with the toucher's rod within S_TIP of its tip left out."""
+        pieces = self._segments(u, n)
+        best, arms = None, {}
+        for end, (s, th, x, z) in pieces.items():
+            sign = 1.0 if end == "right" else -1.0
+            keep = s <= self.seg[end].length - S_TIP if end == self.toucher else s >= 0
+            arms[end] = Arm(s[keep], x[keep], z[keep], (sign * np.cos(th))[keep],
+                            (-np.sin(th))[keep])
+            if end in self.rolling_ends:
+                gz = rolled_substrate_gap(s, z, float(u[IDX[end]]), self.phi)
+            else:
+                gz = substrate_gap(s, z, self.seg[end].length, th[-1])
+            here = smallest(gz, self.s_e + sign * s, x, z)
+            if best is None or here[0] < best[0]:
+                best = here
+        g, w = arm_gap(arms["left"], arms["right"])
+        where = {"s": [float(self.s_e - w["s_left"]), float(self.s_e + w["s_right"])],
+                 "x": w["x"], "y": w["y"]}
+        return {"self": (g, where), "substrate": best}
+
+    def energy(self, u, n: int = 401) -> float:
+        from .half_arch import _simpson
+        e = 0.0
+        for end, (s, _, ka, _, _) in self._pieces(u, n, max(self.rtol, 1e-12)).items():
+            # Simpson on each piece (equally spaced samples, an odd number each)
+            # (the other's rolled tail beyond its contact is stress-free)
+            cut = float(u[IDX[end]]) if end == self.toucher else float(u[9])
+            hi = self.seg[end].length if end == self.toucher else self._arm_end(u)
+            for lo, hi in ((0.0, cut), (cut, hi)):
+                sel = (s >= lo - 1e-12) & (s <= hi + 1e-12)
+                e += 0.5 * _simpson((ka[sel] - self.phi) ** 2, s[sel])
+        return float(e)
