@@ -51,7 +51,7 @@ import numpy as np
 from . import ode
 from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap, recast,
                    rolled_substrate_gap, smallest, substrate_gap)
-from .self_gap import Arm, arm_gap
+from .self_gap import Arm, arms_gap
 
 ENDS = ("left", "right")
 # Multiple shooting: where a piece of rod amplifies a change of its start state more
@@ -595,7 +595,4 @@ class FullArch(ArchModel):
             here = smallest(gz, self.s_e + sign * s[keep], x[keep], z[keep])
             if best is None or here[0] < best[0]:
                 best = here
-        g, w = arm_gap(arms["left"], arms["right"])
-        where = {"s": [float(self.s_e - w["s_left"]), float(self.s_e + w["s_right"])],
-                 "x": w["x"], "y": w["y"]}
-        return {"self": (g, where), "substrate": best}
+        return {"self": arms_gap(arms["left"], arms["right"], self.s_e), "substrate": best}

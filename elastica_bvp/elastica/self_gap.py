@@ -215,3 +215,11 @@ def arm_gap(left: Arm, right: Arm):
     # rest of it beyond is not "past" anything: the shallower arm is the measure.
     depth = min(_depth(sa, pa, pb, hits[:, 0]), _depth(sb, pb, pa, hits[:, 1]))
     return -max(depth, 1e-300), where
+
+
+def arms_gap(left: Arm, right: Arm, s_e: float):
+    """``arm_gap`` with the pair's arc lengths measured from the arch's centre, as a
+    run reports them: (gap, {"s": [s_left, s_right], "x", "y"}), s_e the load point's."""
+    g, w = arm_gap(left, right)
+    return g, {"s": [float(s_e - w["s_left"]), float(s_e + w["s_right"])],
+               "x": w["x"], "y": w["y"]}

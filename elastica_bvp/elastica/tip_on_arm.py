@@ -32,10 +32,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import Segment, recast, rolled_substrate_gap, smallest, substrate_gap
+from .arch import Segment, recast
 from .full_arch import FullArch
-from .self_gap import Arm, arm_gap
-from .tip_on_tail import FD_STEP, IDX, S_TIP, FullArchTipOnTail, _tangent, _to_frame
+from .tip_on_tail import IDX, FullArchTipOnTail, _tangent, _to_frame
 
 
 class FullArchTipOnArm(FullArchTipOnTail):
@@ -188,21 +187,6 @@ class FullArchTipOnArm(FullArchTipOnTail):
             obs[f"s_contact_{o}"] = u[IDX[o]]
         return {k: float(v) for k, v in obs.items()}
 
-    def _evaluate(self, u, rtol, method=None):
-        obs = self._values(u, rtol, method)
-        if method == "verify":          # a residual only: no Jacobian
-            return obs, {k: np.full(len(u), np.nan) for k in obs}
-        g = {k: np.zeros(len(u)) for k in obs}
-        for i in range(len(u)):
-            h = FD_STEP * self.scale[i]
-            up, dn = np.array(u, dtype=float), np.array(u, dtype=float)
-            up[i] += h
-            dn[i] -= h
-            a, b = self._values(up, rtol, method), self._values(dn, rtol, method)
-            for k in obs:
-                g[k][i] = (a[k] - b[k]) / (2 * h)
-        return obs, g
-
     def _equations(self, obs, g):
         rows = FullArch._equations(self, obs, g)
         return rows + [(obs["theta_c_toucher"] - np.pi, g["theta_c_toucher"]),
@@ -226,15 +210,10 @@ class FullArchTipOnArm(FullArchTipOnTail):
         return {"push": float(u[8]), "arm_end": self._arm_end(u) - float(u[9]),
                 "arm_load": float(u[9]), "angle": float(-(t_tip @ n_side))}
 
-    def held_where(self, u) -> dict:
-        pt, _ = self._contact_point(u)
-        s_t, s_o = self.seg[self.toucher].length, float(u[9])
-        s = {"right": self.s_e + (s_t if self.toucher == "right" else s_o),
-             "left": self.s_e - (s_t if self.toucher == "left" else s_o)}
-        return {"s": [float(s["left"]), float(s["right"])], "x": float(pt[0]),
-                "y": float(pt[1])}
+    def _contact_arc(self, u) -> float:
+        return float(u[9])
 
-    # -- shapes, gaps, energy ----------------------------------------------------------
+    # -- shapes, energy (the gaps are the tip on a tail's) -----------------------------
     def _pieces(self, u, n, rtol=None):
         """Per end: (s, theta, kappa, x, z) from the load point to the tip, in
         substrate coordinates."""
@@ -280,29 +259,6 @@ class FullArchTipOnArm(FullArchTipOnTail):
         for end, (s, th, ka, x, z) in ((t, touch), (o, other)):
             out[end] = (s, th, ka, (1.0 if end == "right" else -1.0) * x, z)
         return out
-
-    def _gaps(self, u, n):
-        """``substrate``: the toucher as a rod tangent to the substrate at its rolling
-        contact, the other as one standing on its end; ``self``: the gap between the
-        arms with the toucher's rod within S_TIP of its tip left out."""
-        pieces = self._segments(u, n)
-        best, arms = None, {}
-        for end, (s, th, x, z) in pieces.items():
-            sign = 1.0 if end == "right" else -1.0
-            keep = s <= self.seg[end].length - S_TIP if end == self.toucher else s >= 0
-            arms[end] = Arm(s[keep], x[keep], z[keep], (sign * np.cos(th))[keep],
-                            (-np.sin(th))[keep])
-            if end in self.rolling_ends:
-                gz = rolled_substrate_gap(s, z, float(u[IDX[end]]), self.phi)
-            else:
-                gz = substrate_gap(s, z, self.seg[end].length, th[-1])
-            here = smallest(gz, self.s_e + sign * s, x, z)
-            if best is None or here[0] < best[0]:
-                best = here
-        g, w = arm_gap(arms["left"], arms["right"])
-        where = {"s": [float(self.s_e - w["s_left"]), float(self.s_e + w["s_right"])],
-                 "x": w["x"], "y": w["y"]}
-        return {"self": (g, where), "substrate": best}
 
     def energy(self, u, n: int = 401) -> float:
         from .half_arch import _simpson

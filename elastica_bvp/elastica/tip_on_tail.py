@@ -37,9 +37,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .arch import Segment, recast, rolled_substrate_gap, smallest
+from .arch import Segment, recast, rolled_substrate_gap, smallest, substrate_gap
 from .full_arch import ENDS, FullArch
-from .self_gap import Arm, arm_gap
+from .self_gap import Arm, arms_gap
 
 FD_STEP = 1e-6      # relative to each unknown's scale: central differences, error ~1e-11
 IDX = {"right": 0, "left": 3}
@@ -296,9 +296,10 @@ class FullArchTipOnTail(FullArch):
 
     def _gaps(self, u, n):
         """``substrate``: on each arm, the clearance of a rod tangent to the substrate at
-        its rolling contact (both tails carry the push, so they are checked too);
-        ``self``: the gap between the arms (self_gap.py) with the toucher's rod within
-        S_TIP of its tip left out, the held contact being there."""
+        its rolling contact (the tails carry the push, so they are checked too), or of
+        one standing on its end; ``self``: the gap between the arms (self_gap.py) with
+        the toucher's rod within S_TIP of its tip left out, the held contact being
+        there."""
         pieces = self._segments(u, n)
         best, arms = None, {}
         for end, (s, th, x, z) in pieces.items():
@@ -306,20 +307,24 @@ class FullArchTipOnTail(FullArch):
             keep = s <= self.seg[end].length - S_TIP if end == self.toucher else s >= 0
             arms[end] = Arm(s[keep], x[keep], z[keep], (sign * np.cos(th))[keep],
                             (-np.sin(th))[keep])
-            gz = rolled_substrate_gap(s, z, float(u[IDX[end]]), self.phi)
+            if end in self.rolling_ends:
+                gz = rolled_substrate_gap(s, z, float(u[IDX[end]]), self.phi)
+            else:
+                gz = substrate_gap(s, z, self.seg[end].length, th[-1])
             here = smallest(gz, self.s_e + sign * s, x, z)
             if best is None or here[0] < best[0]:
                 best = here
-        g, w = arm_gap(arms["left"], arms["right"])
-        where = {"s": [float(self.s_e - w["s_left"]), float(self.s_e + w["s_right"])],
-                 "x": w["x"], "y": w["y"]}
-        return {"self": (g, where), "substrate": best}
+        return {"self": arms_gap(arms["left"], arms["right"], self.s_e), "substrate": best}
+
+    def _contact_arc(self, u) -> float:
+        """The contact point's arc length along the other arm, from the load point."""
+        return float(u[IDX[self.other]]) + float(u[10])
 
     def held_where(self, u) -> dict:
-        """The held contact: the toucher's tip and the point of the other's tail it
+        """The held contact: the toucher's tip and the point of the other's rod it
         rests on, as arc lengths from the centre, and the point."""
         pt, _ = self._contact_point(u)
-        s_o = float(u[IDX[self.other]]) + float(u[10])
+        s_o = self._contact_arc(u)
         s_t = self.seg[self.toucher].length
         s = {"right": self.s_e + (s_t if self.toucher == "right" else s_o),
              "left": self.s_e - (s_t if self.toucher == "left" else s_o)}
