@@ -37,9 +37,9 @@ import numpy as np
 
 from .elastica.ends_touching import HalfArchEndsTouching
 from .elastica.full_arch import FullArch
-from .friction_rules import RATE_EPS
 from .elastica.tip_on_arm import FullArchTipOnArm
 from .elastica.tip_on_tail import FullArchTipOnTail
+from .friction_rules import RATE_EPS
 from .numerics.continuation import Event, tangent
 from .status import DEAD_END
 
@@ -51,8 +51,9 @@ STOP_AT_TAIL_OVERLAP = ("The tips' contact force returns to zero while the free 
                         "tail, which breaks the mirror symmetry; the model does not follow.")
 
 
-# A tip held on the other end's tail (FullArchTipOnTail.contact_margins): what ends
-# the hold where each margin reaches zero; "push" releases the tip, the rest stop
+# A tip held on the other end's tail or arm (``contact_margins`` of tip_on_tail.py
+# and tip_on_arm.py): what ends the hold where each margin reaches zero; "push"
+# releases the tip, the rest stop
 HELD_MARGINS = {
     "push": "the push returns to zero",
     "tail_tip": "the contact point slides off the tip of the {other} end's tail",
@@ -297,7 +298,8 @@ class ContactRules:
         return p, x, ts
 
     def _held_transition(self, kind, end, prob, u, d):
-        """The transitions of a tip held on the other's tail (FullArchTipOnTail):
+        """The transitions of a tip held on the other's tail or arm (FullArchTipOnTail,
+        FullArchTipOnArm):
         released where the push returns to zero, unless the tip would then cross the
         tail; a stop, saying where and why, at its other margins and at a fold, a
         branch point, an unroll or another contact, which the model does not follow.
@@ -309,8 +311,8 @@ class ContactRules:
             if not self._tip_would_cross(free, v, t):
                 self._event("ends_separate", free, v, end=prob.toucher, ends=prob.TOUCH)
                 return free, v, t, False
-            why = ("the push returns to zero, and released the tip would cross the tail "
-                   "(the arch would jump)")
+            why = (f"the push returns to zero, and released the tip would cross "
+                   f"{prob.contact_name} (the arch would jump)")
         elif name in HELD_MARGINS:
             why = HELD_MARGINS[name].format(toucher=prob.toucher, other=prob.other,
                                             met=prob.contact_name)
@@ -327,7 +329,7 @@ class ContactRules:
         return prob, u, None, True
 
     def _held_stop(self, prob, u, why):
-        """Stop on a held tip-on-tail contact, which the model follows no further."""
+        """Stop on a held tip, which the model follows no further."""
         self._event("self_contact", prob, u, end=prob.toucher, ends=prob.TOUCH,
                     where=prob.held_where(u), followed=False, N_contact=float(u[8]))
         self.status = 2

@@ -134,7 +134,7 @@ def build_model(scene):
         if "self" in contacts:
             # the full arch runs the scene, takes over at a branch point, or from
             # touching ends whose tails would overlap
-            included.append("a tip meeting the other end's rolled tail, or a rolled tip the "
+            included.append("a tip meeting the other end's rolled tail, or a rolled tip on the "
                             "other arm (full arch): whether the contact can hold or release "
                             "there, friction and contact together; a hold is followed "
                             "(N_contact) until the push returns to zero or the contact point "

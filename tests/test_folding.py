@@ -489,7 +489,7 @@ def test_a_hold_whose_push_returns_to_zero_where_the_tip_would_cross_stops():
     rows balance virtual work."""
     r = run({"arch": {"phi_deg": 139.99}, "ends": {"support": "friction", "mu": 0.00267},
              "load": {"path": [0.0, 0.43]}, "solver": {"tol": TOL}})
-    assert r.status == 2 and "released the tip would cross the tail" in r.message
+    assert r.status == 2 and "released the tip would cross the left end's tail" in r.message
     stop = r.events[-1]
     assert stop["ends"] == "tip on tail" and not stop["followed"]
     assert 0.42 < stop["dy"] < 0.43 and abs(stop["N_contact"]) <= TOL * r._states[0][0].fh
