@@ -51,6 +51,8 @@ STOP_AT_TAIL_OVERLAP = ("The tips' contact force returns to zero while the free 
                         "tail, which breaks the mirror symmetry; the model does not follow.")
 
 
+ENDS_OF_ARCH = ("right", "left")
+
 # A tip held on the other end's tail or arm (``contact_margins`` of tip_on_tail.py
 # and tip_on_arm.py): what ends the hold where each margin reaches zero; "push"
 # releases the tip, the rest stop
@@ -296,6 +298,31 @@ class ContactRules:
                     mirror="the right tip onto the left tail; the mirror image has the left")
         self._record_changes(p, x, changes, "contact onset")
         return p, x, ts
+
+    @staticmethod
+    def _touch_not_held(full, u, where) -> str:
+        """Why a touch of the full arch's arms is none that the model can hold (a
+        rolled tip on the other's tail or loaded rod), as a sentence."""
+        s_from = {"right": where["s"][1] - full.s_e, "left": full.s_e - where["s"][0]}
+        tips = [e for e in ENDS_OF_ARCH if abs(s_from[e] - full.seg[e].length) <= 1e-6]
+        if not tips:
+            return "Two points away from the tips meet; the model follows no such contact."
+        if len(tips) == 2:
+            return ("The two tips meet; the full arch does not follow touching tips (the "
+                    "half arch does, on a symmetric scene).")
+        end = tips[0]
+        other = "left" if end == "right" else "right"
+        if end not in full.rolling_ends:
+            on = ("end's rolled tail" if other in full.rolling_ends
+                  and s_from[other] > float(u[0 if other == "right" else 3]) else "arm")
+            return (f"The {end} tip, standing on the substrate, meets the {other} {on}; the "
+                    "model holds only a rolled tip.")
+        state = ("clamped" if full.seg[other].free != "theta" else
+                 "lifted" if full.modes[other] == "lifted" else
+                 "lying" if other in full.lying_ends else
+                 "pressed" if other in full.pressed_ends else "in another geometry")
+        return (f"The {end} tip meets the {other} arm, whose end is {state}; the model "
+                "does not hold a tip on such an arm.")
 
     def _held_transition(self, kind, end, prob, u, d):
         """The transitions of a tip held on the other's tail or arm (FullArchTipOnTail,
@@ -553,6 +580,8 @@ class ContactRules:
                                    f"{touch.contact_name}, and {why}.",
                                    ends=touch.TOUCH, end=touch.toucher, followed=False)
                 return prob, u, None, True
+            self._contact_stop("self_contact", prob, u, " " + self._touch_not_held(prob, u, where))
+            return prob, u, None, True
         if kind == "self_contact" and self._tips_meet(prob, u):
             gaps = prob.contact_gaps(u)
             prob, u = HalfArchEndsTouching.from_rolling(prob, u)

@@ -556,3 +556,26 @@ def test_a_rolled_tip_that_lands_on_the_other_arm_is_held_there(phi_deg, mu, pat
         d, foot = _distance_to_polyline(arms["left"][1][-1], *arms["right"], 0.5)
         assert d <= 1e-9 and foot == pytest.approx(u[9], abs=1e-6)
     assert rows_breaking_friction(r.points.rows, mu, TOL, r._states[0][0].f) == []
+
+
+def test_a_standing_tip_that_meets_a_rolled_tail_stops_and_says_so():
+    """174.4 deg, mu = 0.050 on its sidesway branch: the left end rolls and slides
+    inward, and its tail, just above the substrate, runs into the right tip,
+    which still stands on the substrate. No model holds a standing tip; the run
+    stops (status 2) and says which contact it is. Checked on dense DOP853
+    shapes: the right tip is on the substrate and on the left tail, beyond the
+    left end's rolling contact. (Within 1e-4, not tol: the tail meets the tip
+    nearly along the substrate, where the self gap decides the crossing on its
+    sampled polylines, whose sagitta at 121 samples per L is ~3e-5.)"""
+    r = run({"arch": {"phi_deg": 174.41484}, "ends": {"support": "friction", "mu": 0.05046},
+             "load": {"path": [0.0, 0.19024]}, "solver": {"tol": TOL}})
+    assert r.status == 2
+    assert "The right tip, standing on the substrate, meets the left end's rolled tail" \
+        in r.message
+    p, u = r._states[-1]
+    assert p.rolling_ends == frozenset({"left"})
+    arms = _dense_arms(p, u)
+    tip = arms["right"][1][-1]
+    d, foot = _distance_to_polyline(tip, *arms["left"], 0.5)
+    assert abs(tip[1]) <= 1e-9 and d <= 1e-4
+    assert foot > p.observe(u)["s_contact_left"]
