@@ -267,7 +267,7 @@ def test_sidesway_tails_pass_over_each_other_before_they_touch(sidesway):
     # and the step before it was clear of the arm
     p, u = r._states[-2]
     arms = _dense_arms(p, u)
-    assert _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.5)[0] > 1e-6
+    assert _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.5)[0] > 2 * d
 
 
 def test_full_arch_finds_the_tips_meeting_where_the_half_arch_does(folding):
@@ -558,24 +558,28 @@ def test_a_rolled_tip_that_lands_on_the_other_arm_is_held_there(phi_deg, mu, pat
     assert rows_breaking_friction(r.points.rows, mu, TOL, r._states[0][0].f) == []
 
 
-def test_a_standing_tip_that_meets_a_rolled_tail_stops_and_says_so():
+def test_a_grazing_touch_is_located_on_the_curves_not_their_chords():
     """174.4 deg, mu = 0.050 on its sidesway branch: the left end rolls and slides
-    inward, and its tail, just above the substrate, runs into the right tip,
-    which still stands on the substrate. No model holds a standing tip; the run
-    stops (status 2) and says which contact it is. Checked on dense DOP853
-    shapes: the right tip is on the substrate and on the left tail, beyond the
-    left end's rolling contact. (Within 1e-4, not tol: the tail meets the tip
-    nearly along the substrate, where the self gap decides the crossing on its
-    sampled polylines, whose sagitta at 121 samples per L is ~3e-5.)"""
+    inward, and its tail, just above the substrate, comes to the right tip along
+    the substrate, at a grazing angle. The self gap's sampled polylines cross
+    there a chord's sagitta (~3e-5 at 121 samples per L) before the curves do,
+    and the run used to stop at dy = 0.0434 with the right tip still standing
+    and 2e-5 from the tail. The crossing is now confirmed on the curves: the
+    right end rolls first (dy = 0.0485), and the right tip meets the left tail
+    at dy = 0.0487. Checked on dense DOP853 shapes: the right tip is on the left
+    tail to 1e-6, beyond the left end's rolling contact, and farther from it on
+    the row before."""
     r = run({"arch": {"phi_deg": 174.41484}, "ends": {"support": "friction", "mu": 0.05046},
              "load": {"path": [0.0, 0.19024]}, "solver": {"tol": TOL}})
     assert r.status == 2
-    assert "The right tip, standing on the substrate, meets the left end's rolled tail" \
-        in r.message
+    touch = r.events[-1]
+    rolled = [e["end"] for e in r.events if e["kind"] == "rolling_contact"]
+    assert touch["kind"] == "self_contact" and rolled == ["left", "right"]
+    assert touch["where"]["s"][1] == pytest.approx(1.0, abs=1e-9)
     p, u = r._states[-1]
-    assert p.rolling_ends == frozenset({"left"})
     arms = _dense_arms(p, u)
-    tip = arms["right"][1][-1]
-    d, foot = _distance_to_polyline(tip, *arms["left"], 0.5)
-    assert abs(tip[1]) <= 1e-9 and d <= 1e-4
-    assert foot > p.observe(u)["s_contact_left"]
+    d, foot = _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.5)
+    assert d <= 1e-6 and foot > p.observe(u)["s_contact_left"]
+    p, u = r._states[-2]
+    arms = _dense_arms(p, u)
+    assert _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.5)[0] > 2 * d

@@ -118,3 +118,27 @@ def test_the_sign_flips_where_the_curves_cross_not_where_the_chords_do():
     for r, sign in ((1.0 + 1e-6, 1), (1.0 - 1e-6, -1)):
         g, _ = arm_gap(line(2.5 * u, r * u), b)
         assert np.sign(g) == sign
+
+
+@pytest.mark.parametrize("radius, delta, crossed", [
+    (0.5, 5e-4, False),     # inside the circle, curving more: the chords cross it, the arc not
+    (0.5, -5e-4, True),     # its top out through the circle
+    (2.0, 5e-4, True),      # flatter: it leaves the circle at x = +-2 sqrt(delta), at 1.3 deg
+])
+def test_chords_that_cross_where_the_curves_do_not_are_no_contact(radius, delta, crossed):
+    """A coarsely sampled arc (the unit circle, 10 deg between samples: its chords'
+    sagitta is 3.8e-3) and a finely sampled arc of another radius whose top lies
+    delta below the circle's: the arms meet at a grazing angle. Curving more
+    (radius 0.5) and inside, it stays clear of the circle while the coarse chord
+    over the top cuts it twice: the gap is the curves' distance, delta at the
+    top, not a penetration. Its top outside (delta < 0), or flatter (radius 2,
+    so that it leaves the circle 0.045 off the top), the curves cross and the gap
+    is negative."""
+    a = arc([0.0, 0.0], 1.0, math.radians(30), math.radians(150), n=13)
+    b = arc([0.0, 1.0 - delta - radius], radius, math.radians(60), math.radians(120), s0=1.0)
+    g, w = arm_gap(a, b)
+    if crossed:
+        assert g < 0
+    else:
+        assert g == pytest.approx(delta, rel=1e-6)
+        assert w["x"] == pytest.approx(0.0, abs=1e-6)

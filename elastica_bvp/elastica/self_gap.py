@@ -41,6 +41,7 @@ import numpy as np
 
 S_NEAR = 0.5      # pairs closer than this along the rod, through the load point, are skipped
 NEWTON_ITERS = 12
+CROSS_ITERS = 30  # Newton on a(sig) = b(tau): quadratic once near a crossing
 TOUCH = 1e-12     # a refined distance this small is a crossing: Newton converges to it there
 
 
@@ -137,6 +138,38 @@ def _crossings(sa, pa, sb, pb):
     return np.argwhere(hit)
 
 
+def _curves_cross(a: Arm, b: Arm, start) -> bool:
+    """Whether the curves cross near ``start`` (the parameters where their chords
+    cross): Newton on a(sig) = b(tau), each parameter kept on its arm. A grazing
+    crossing lies up to ~sagitta / angle along the arms from the chords'."""
+    sig, tau = start
+    lim = 2 * max(a.s[1] - a.s[0], b.s[1] - b.s[0])
+    for _ in range(CROSS_ITERS):
+        pa, da, _ = a.at(sig)
+        pb, db, _ = b.at(tau)
+        r = pa - pb
+        if np.linalg.norm(r) <= TOUCH:
+            return True
+        J = np.column_stack([da, -db])
+        try:
+            step = -np.linalg.solve(J, r)
+        except np.linalg.LinAlgError:
+            return False
+        step = np.clip(step, -lim, lim)
+        sig = min(max(sig + step[0], a.s[0]), a.s[-1])
+        tau = min(max(tau + step[1], b.s[0]), b.s[-1])
+    return bool(np.linalg.norm(a.at(sig)[0] - b.at(tau)[0]) <= TOUCH)
+
+
+def _chords_cross(sa, pa, sb, pb, i, j):
+    """The arc-length parameters where the chords a_i a_i+1 and b_j b_j+1 cross."""
+    da, db, w = pa[i + 1] - pa[i], pb[j + 1] - pb[j], pb[j] - pa[i]
+    den = da[0] * db[1] - da[1] * db[0]
+    ta = (w[0] * db[1] - w[1] * db[0]) / den
+    tb = (w[0] * da[1] - w[1] * da[0]) / den
+    return (sa[i] + ta * (sa[i + 1] - sa[i]), sb[j] + tb * (sb[j + 1] - sb[j]))
+
+
 def _point_polyline_distance(pts, poly):
     """Distance of each point to the polyline."""
     a, b = poly[:-1], poly[1:]
@@ -197,14 +230,20 @@ def arm_gap(left: Arm, right: Arm):
         if not len(hits):
             return dist, where
         # they cross elsewhere: where is the crossing nearest the closest pair
-        best = None
+        best, real = None, False
         for hi, hj in hits:
             ii = int(np.clip(np.searchsorted(left.s, sa[hi]), 0, len(left.s) - 1))
             jj = int(np.clip(np.searchsorted(right.s, sb[hj]), 0, len(right.s) - 1))
             c = _closest(left, right, ii, jj)
             if best is None or c[2] < best[2]:
                 best = c
+            real = (real or c[2] <= TOUCH
+                    or _curves_cross(left, right, _chords_cross(sa, pa, sb, pb, hi, hj)))
         where = _where(left, right, best[0], best[1])
+        if not real:
+            # the chords cross within their sagitta where the arms meet at a grazing
+            # angle, and the curves do not (yet): the refined distance is the gap
+            return best[2], where
     else:
         # Newton has found a crossing (distance 0 to round-off)
         sa, pa, sb, pb = left.s, left.p, right.s, right.p
