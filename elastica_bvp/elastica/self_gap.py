@@ -25,6 +25,11 @@ curves, with a sign that turns negative once they cross:
   exact closest points, and near the touch they cross just where the curves
   do (for a transversal approach), not a chord's sagitta, O(h^2), earlier
   or later.
+* At a grazing approach the chords can still cross a sagitta before the
+  curves do, away from the closest pair. So a crossing of the polylines
+  counts only where Newton on a(sig) = b(tau), started from the chords'
+  crossing, finds the curves' own; otherwise the arms are apart, by the
+  refined distance.
 
 The gap is the refined distance while the arms are apart, and minus a
 penetration depth once they cross: the largest distance from the other arm of
