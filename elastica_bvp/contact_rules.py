@@ -571,8 +571,8 @@ class ContactRules:
                 del self.events[n_events:]      # the stop records the contact afresh
                 if onset is None:
                     why = ("no quasi-static path goes on: held there the contact would have "
-                           "to pull, and released the tip would cross the tail, in every mode "
-                           "set the friction law allows (the arch would jump)")
+                           "to pull, and released the tip would cross it, in every mode set "
+                           "the friction law allows (the arch would jump)")
                 else:
                     why = ("no quasi-static path goes on: a snap would be due, which is not "
                            "followed from a contact")
