@@ -38,7 +38,7 @@ import numpy as np
 from .elastica.ends_touching import HalfArchEndsTouching
 from .elastica.full_arch import FullArch
 from .elastica.tip_on_arm import FullArchTipOnArm
-from .elastica.tip_on_tail import FullArchTipOnTail
+from .elastica.tip_on_tail import FullArchTipOnTail, at_tip
 from .friction_rules import RATE_EPS
 from .numerics.continuation import Event, tangent
 from .status import DEAD_END
@@ -304,7 +304,7 @@ class ContactRules:
         """Why a touch of the full arch's arms is none that the model can hold (a
         rolled tip on the other's tail or loaded rod), as a sentence."""
         s_from = {"right": where["s"][1] - full.s_e, "left": full.s_e - where["s"][0]}
-        tips = [e for e in ENDS_OF_ARCH if abs(s_from[e] - full.seg[e].length) <= 1e-6]
+        tips = [e for e in ENDS_OF_ARCH if at_tip(full, s_from[e], e)]
         if not tips:
             return "Two points away from the tips meet; the model follows no such contact."
         if len(tips) == 2:

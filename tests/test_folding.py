@@ -583,3 +583,25 @@ def test_a_grazing_touch_is_located_on_the_curves_not_their_chords():
     p, u = r._states[-2]
     arms = _dense_arms(p, u)
     assert _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.5)[0] > 2 * d
+
+
+def test_a_grazing_tip_located_at_a_coarse_tol_is_still_a_tip():
+    """173.6 deg off centre (e/R = 0.562, mu = 0.455) at tol 1e-6, from the
+    off-centre sweep: the right tip comes down on the left arm at a grazing
+    angle, and the contact is located a little past the touch, its foot 4e-6
+    behind the tip. It was once taken for two points away from the tips. It is
+    the tip to the location's accuracy (100 tol): the touch is held (tip on
+    arm). Checked on dense DOP853 shapes at the located point: the right tip
+    is within 1e-4 of the left arm, at the reported arc length."""
+    r = run({"arch": {"phi_deg": 173.60786431168316},
+             "ends": {"support": "friction", "mu": 0.45488541175944297},
+             "load": {"path": [0.0, 0.3670529082580553], "offset": 0.5621945349222288},
+             "solver": {"tol": 1e-6}})
+    touch = next(e for e in r.events if e.get("ends") == "tip on arm")
+    assert touch["followed"] and touch["end"] == "right"
+    assert 1e-6 < 1.0 - touch["where"]["s"][1] < 1e-4
+    i0 = next(i for i, (p, _) in enumerate(r._states) if isinstance(p, FullArchTipOnArm))
+    free, v = r._states[i0 - 1]
+    arms = _dense_arms(free, v)
+    d, foot = _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.5)
+    assert d <= 1e-4 and foot == pytest.approx(r.scene.s_e - touch["where"]["s"][0], abs=1e-3)

@@ -34,7 +34,7 @@ import numpy as np
 from . import ode
 from .arch import Segment, recast
 from .full_arch import FullArch
-from .tip_on_tail import IDX, FullArchTipOnTail, _tangent, _to_frame
+from .tip_on_tail import IDX, FullArchTipOnTail, _tangent, _to_frame, at_tip
 
 
 class FullArchTipOnArm(FullArchTipOnTail):
@@ -93,7 +93,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
                 continue            # a clamped or lifted other end: not this geometry
             ln_t, sigma = full.seg[toucher].length, s_from[other]
             reach = float(u[IDX[other]]) if other in rolled else full.seg[other].length
-            if abs(s_from[toucher] - ln_t) <= 1e-6 and 0.0 < sigma < reach:
+            if at_tip(full, s_from[toucher], toucher) and 0.0 < sigma < reach:
                 break
         else:
             return None

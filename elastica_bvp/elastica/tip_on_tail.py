@@ -51,6 +51,14 @@ IDX = {"right": 0, "left": 3}
 S_TIP = 0.05
 
 
+def at_tip(full, s_from, end) -> bool:
+    """Whether a located contact ``s_from`` (the arc length from the load point) is
+    the end's tip: to the location's accuracy, 100 tol (not below 1e-6). At a
+    grazing angle the contact is located a little past the touch, and its foot
+    lies behind the tip by the overlap over the angle (4e-6 at tol 1e-6 and 1 deg)."""
+    return abs(s_from - full.seg[end].length) <= max(1e-6, 100 * full.tol)
+
+
 def _tangent(end, theta):
     """The arm's unit tangent (toward its tip) in substrate coordinates, from the
     angle in the end's frame (the left frame is mirrored)."""
@@ -108,7 +116,7 @@ class FullArchTipOnTail(FullArch):
         for toucher, other in (("right", "left"), ("left", "right")):
             ln_t, ln_o = full.seg[toucher].length, full.seg[other].length
             s_c = float(u[IDX[other]])
-            if abs(s_from[toucher] - ln_t) <= 1e-6 and s_c < s_from[other] < ln_o:
+            if at_tip(full, s_from[toucher], toucher) and s_c < s_from[other] < ln_o:
                 tau = s_from[other] - s_c
                 new = recast(full, cls, toucher=toucher)
                 th_tip = np.pi + full.phi * (ln_t - float(u[IDX[toucher]]))
