@@ -36,9 +36,9 @@ import math
 import numpy as np
 
 from .elastica.ends_touching import HalfArchEndsTouching
-from .elastica.full_arch import FullArch
+from .elastica.full_arch import ENDS, FullArch
 from .elastica.tip_on_arm import FullArchTipOnArm
-from .elastica.tip_on_tail import FullArchTipOnTail, at_tip
+from .elastica.tip_on_tail import FullArchTipOnTail, arcs_from_load, at_tip
 from .friction_rules import RATE_EPS
 from .numerics.continuation import Event, tangent
 from .status import DEAD_END
@@ -50,8 +50,6 @@ STOP_AT_TAIL_OVERLAP = ("The tips' contact force returns to zero while the free 
                         "still overlap: one tip would have to slide past the other, onto its "
                         "tail, which breaks the mirror symmetry; the model does not follow.")
 
-
-ENDS_OF_ARCH = ("right", "left")
 
 # A tip held on the other end's tail or arm (``contact_margins`` of tip_on_tail.py
 # and tip_on_arm.py): what ends the hold where each margin reaches zero; "push"
@@ -303,8 +301,8 @@ class ContactRules:
     def _touch_not_held(full, u, where) -> str:
         """Why a touch of the full arch's arms is none that the model can hold (a
         rolled tip on the other's tail or loaded rod), as a sentence."""
-        s_from = {"right": where["s"][1] - full.s_e, "left": full.s_e - where["s"][0]}
-        tips = [e for e in ENDS_OF_ARCH if at_tip(full, s_from[e], e)]
+        s_from = arcs_from_load(full, where)
+        tips = [e for e in ENDS if at_tip(full, s_from[e], e)]
         if not tips:
             return "Two points away from the tips meet; the model follows no such contact."
         if len(tips) == 2:

@@ -34,7 +34,7 @@ import numpy as np
 from . import ode
 from .arch import Segment, recast
 from .full_arch import FullArch
-from .tip_on_tail import IDX, FullArchTipOnTail, _tangent, _to_frame, at_tip
+from .tip_on_tail import IDX, FullArchTipOnTail, _tangent, _to_frame, arcs_from_load, at_tip
 
 
 class FullArchTipOnArm(FullArchTipOnTail):
@@ -86,7 +86,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
         if full.pieces > 1:         # this model shoots each piece of rod whole
             _, u_before = full.with_pieces(u_before, 1)
             full, u = full.with_pieces(u, 1)
-        s_from = {"right": where["s"][1] - full.s_e, "left": full.s_e - where["s"][0]}
+        s_from = arcs_from_load(full, where)
         for toucher in sorted(rolled):
             other = "left" if toucher == "right" else "right"
             if full.seg[other].free != "theta" or full.modes[other] == "lifted":

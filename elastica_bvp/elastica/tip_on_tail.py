@@ -51,6 +51,12 @@ IDX = {"right": 0, "left": 3}
 S_TIP = 0.05
 
 
+def arcs_from_load(full, where) -> dict:
+    """Each end's arc length from the load point to a located self contact's point
+    on that arm (``where["s"]``: the two points, from the centre)."""
+    return {"right": where["s"][1] - full.s_e, "left": full.s_e - where["s"][0]}
+
+
 def at_tip(full, s_from, end) -> bool:
     """Whether a located contact ``s_from`` (the arc length from the load point) is
     the end's tip: to the location's accuracy, 100 tol (not below 1e-6). At a
@@ -112,7 +118,7 @@ class FullArchTipOnTail(FullArch):
         if full.pieces > 1:         # this model shoots each piece of rod whole
             _, u_before = full.with_pieces(u_before, 1)
             full, u = full.with_pieces(u, 1)
-        s_from = {"right": where["s"][1] - full.s_e, "left": full.s_e - where["s"][0]}
+        s_from = arcs_from_load(full, where)
         for toucher, other in (("right", "left"), ("left", "right")):
             ln_t, ln_o = full.seg[toucher].length, full.seg[other].length
             s_c = float(u[IDX[other]])
