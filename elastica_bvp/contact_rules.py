@@ -327,7 +327,8 @@ class ContactRules:
         FullArchTipOnArm):
         released where the push returns to zero, unless the tip would then cross the
         tail; a stop, saying where and why, at its other margins and at a fold, a
-        branch point, an unroll or another contact, which the model does not follow.
+        branch point, an unroll, a lift-off or another contact, which the model does
+        not follow.
         (problem, point, tangent or None, stopped), or None for the generic rules."""
         name = kind[len("held_"):] if kind.startswith("held_") else None
         if name == "push":
@@ -344,10 +345,12 @@ class ContactRules:
         elif kind in ("self_contact", "substrate_contact"):
             said = describe_contact(kind, prob, prob.contact_where(u, kind.split("_")[0]))
             why = f"another contact comes: {said[0].lower()}{said[1:].rstrip('.')}"
-        elif kind in ("unroll", "fold", "branch_point"):
+        elif kind in ("unroll", "fold", "branch_point", "lift_off"):
             why = {"unroll": f"the {end} end's rolled contact comes back to its tip",
                    "fold": "the path folds: a snap would be due",
-                   "branch_point": "the path meets a branch point"}[kind]
+                   "branch_point": "the path meets a branch point",
+                   # the held models keep both feet down (no one-foot geometry)
+                   "lift_off": f"the {end} end's contact force returns to zero"}[kind]
         else:
             return None
         self._held_stop(prob, u, why)
