@@ -8,7 +8,14 @@ turns into what (COCO's "one segment per mode"):
 * rolling -> tip (``unroll``): the contact rolls back to the tip;
 * rolling -> touching (``self_contact``, followed): the curled tails meet on the axis;
 * touching -> rolling (``ends_separate``): the tips' push returns to zero and
-  the free tails move apart; if they would overlap instead, the run stops;
+  the free tails move apart;
+* touching -> a tip on a tail (``self_contact``, "from": "touching tips"): the
+  push returns to zero with the free tails overlapping, and the right tip
+  slides onto the left tail, held there (``_onto_tail``; the full arch);
+* full arch: a touch -> a tip held on the other's tail or arm (``self_contact``,
+  followed), where released the tip would cross it and held its push grows
+  (``_touch_or_release``); held -> free (``ends_separate``) where the push
+  returns to zero; a hold's other margins stop the run (``_held_transition``);
 * touching -> tip on the axis (``unroll``, at_axis): released, the contact
   rolls back to the tips while they still touch;
 * hinge -> pressed (``end_pressed``): a pinned end's tangent reaches the
@@ -27,7 +34,8 @@ geometry's path leads on); the run stops with status -5 (``_transition_cycle``),
 unless the two geometries join there as a fold's halves do (a hinge's release
 and press, a contact's unroll and roll; ``_contact_fold``), and the arch snaps.
 
-See half_arch.py and ends_touching.py for the mechanics of each geometry.
+See half_arch.py, ends_touching.py, tip_on_tail.py and tip_on_arm.py for the
+mechanics of each geometry.
 """
 from __future__ import annotations
 
@@ -38,7 +46,7 @@ import numpy as np
 from .elastica.ends_touching import HalfArchEndsTouching
 from .elastica.full_arch import ENDS, FullArch
 from .elastica.tip_on_arm import FullArchTipOnArm
-from .elastica.tip_on_tail import FullArchTipOnTail, arcs_from_load, at_tip
+from .elastica.tip_on_tail import IDX, FullArchTipOnTail, arcs_from_load, at_tip
 from .friction_rules import RATE_EPS
 from .numerics.continuation import Event, tangent
 from .status import DEAD_END
@@ -312,7 +320,7 @@ class ContactRules:
         other = "left" if end == "right" else "right"
         if end not in full.rolling_ends:
             on = ("end's rolled tail" if other in full.rolling_ends
-                  and s_from[other] > float(u[0 if other == "right" else 3]) else "arm")
+                  and s_from[other] > float(u[IDX[other]]) else "arm")
             return (f"The {end} tip, standing on the substrate, meets the {other} {on}; the "
                     "model holds only a rolled tip.")
         state = ("clamped" if full.seg[other].free != "theta" else
@@ -324,12 +332,11 @@ class ContactRules:
 
     def _held_transition(self, kind, end, prob, u, d):
         """The transitions of a tip held on the other's tail or arm (FullArchTipOnTail,
-        FullArchTipOnArm):
-        released where the push returns to zero, unless the tip would then cross the
-        tail; a stop, saying where and why, at its other margins and at a fold, a
-        branch point, an unroll, a lift-off or another contact, which the model does
-        not follow.
-        (problem, point, tangent or None, stopped), or None for the generic rules."""
+        FullArchTipOnArm): released where the push returns to zero, unless the tip
+        would then cross what it rests on; a stop, saying where and why, at its other
+        margins and at a fold, a branch point, an unroll, a lift-off or another
+        contact, which the model does not follow. (problem, point, tangent or None,
+        stopped), or None for the generic rules."""
         name = kind[len("held_"):] if kind.startswith("held_") else None
         if name == "push":
             free, v = prob.released(u)

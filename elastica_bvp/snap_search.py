@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .elastica.tip_on_tail import FullArchTipOnTail
 from .elastica.supports import slip_sign
+from .elastica.tip_on_tail import FullArchTipOnTail
 from .numerics.continuation import Event, Point, StepResult, newton, tangent
 from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named
 

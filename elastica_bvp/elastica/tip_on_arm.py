@@ -130,8 +130,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
     def _push_at(self, u, theta_c):
         """The contact's force on the toucher's tip (substrate coordinates), normal to
         the other arm, whose angle at the contact is theta_c (its own frame)."""
-        t = _tangent(self.other, theta_c)
-        return float(u[8]) * self.side * np.array([-t[1], t[0]])
+        return float(u[8]) * self._normal(theta_c)
 
     def _shots(self, u, rtol, method):
         t, o = self.toucher, self.other
@@ -202,13 +201,12 @@ class FullArchTipOnArm(FullArchTipOnTail):
         """As for a tip on a tail: ``push``, N; ``arm_end`` and ``arm_load``, the
         contact point's arc distance from the other's end and from the load point;
         ``angle``, the sine of the angle between the toucher's rod behind its tip and
-        the arm, on the side the tip rests on."""
-        obs = self._values(u, self.rtol, None)
-        t_arm = _tangent(self.other, obs["theta_arm"])
-        n_side = self.side * np.array([-t_arm[1], t_arm[0]])      # toward the tip's side
+        the arm, on the side the tip rests on. (The arm's angle at the contact is
+        its outer piece's: one shot, not the four of ``_values``.)"""
+        theta_arm = float(self._outer(u, self.rtol, None).y0[0])
         t_tip = _tangent(self.toucher, float(u[7]))
         return {"push": float(u[8]), "arm_end": self._arm_end(u) - float(u[9]),
-                "arm_load": float(u[9]), "angle": float(-(t_tip @ n_side))}
+                "arm_load": float(u[9]), "angle": float(-(t_tip @ self._normal(theta_arm)))}
 
     def _contact_arc(self, u) -> float:
         return float(u[9])

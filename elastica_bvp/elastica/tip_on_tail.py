@@ -150,10 +150,15 @@ class FullArchTipOnTail(FullArch):
         return new, v
 
     # -- the mechanics -------------------------------------------------------------
+    def _normal(self, theta):
+        """The unit normal of the other's rod at the contact, toward the side the tip
+        rests on (substrate coordinates), from the rod's angle there (its own frame)."""
+        t = _tangent(self.other, theta)
+        return self.side * np.array([-t[1], t[0]])
+
     def _push(self, u):
         """The contact's force on the toucher's tip, substrate coordinates."""
-        t = _tangent(self.other, float(u[9]))
-        return float(u[8]) * self.side * np.array([-t[1], t[0]])
+        return float(u[8]) * self._normal(float(u[9]))
 
     def _tail_piece(self, end, u):
         """The end's loaded tail piece: the force on it (in the end's frame), its
@@ -295,11 +300,10 @@ class FullArchTipOnTail(FullArch):
         (zero where that rod comes to lie along the tail)."""
         k_o = IDX[self.other]
         tau = float(u[10])
-        n_side = self._push(np.concatenate([u[:8], [1.0], u[9:]]))      # unit, toward the tip
         t_tip = _tangent(self.toucher, float(u[7]))
         return {"push": float(u[8]),
                 "tail_tip": self.seg[self.other].length - float(u[k_o]) - tau,
-                "tail_contact": tau, "angle": float(-(t_tip @ n_side))}
+                "tail_contact": tau, "angle": float(-(t_tip @ self._normal(float(u[9]))))}
 
     def released(self, u):
         """At N = 0: the free rolling full arch in the same state (the tip leaves the tail)."""
