@@ -24,14 +24,16 @@ Unknowns ``u = (q_R, q_L, x_p, theta_tip, N, sigma, lam)``: those of the full
 arch (full_arch.py: the toucher's ``(s_c, f_x, f_y)``, the other's
 ``(theta_end, f_x, f_y)``), with three of the contact before the control.
 The three equations added: theta = pi at the toucher's rolling contact and
-the tip on the contact point (x and y). The Jacobian is by central
-differences, as for the tip on a tail.
+the tip on the contact point (x and y). The Jacobian is the chain rule
+through the shots (jets.py), as for the tip on a tail; the inner piece starts
+at the outer one's angle, whose jet enters by the elastica's rotation
+invariance (``jets.shoot``'s ``theta_end``).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from . import ode
+from . import jets, ode
 from .arch import Segment, recast
 from .full_arch import FullArch
 from .tip_on_tail import IDX, FullArchTipOnTail, _tangent, _to_frame, arcs_from_load, at_tip
@@ -54,10 +56,6 @@ class FullArchTipOnArm(FullArchTipOnTail):
     @property
     def rolling_ends(self):
         return frozenset({self.toucher, self.other} if self.other_rolled else {self.toucher})
-
-    def _arm_end(self, u) -> float:
-        """The other's loaded length: to its end, or to its rolling contact."""
-        return float(u[IDX[self.other]]) if self.other_rolled else self.seg[self.other].length
 
     def _rescale(self):
         f, fh, a, ang = self.f, self.fh, self.a, self.ang
@@ -115,38 +113,53 @@ class FullArchTipOnArm(FullArchTipOnTail):
 
     # -- the mechanics -------------------------------------------------------------
     def _outer(self, u, rtol, method):
-        """The other's outer piece, from its end to the contact point."""
-        seg, q = self._outer_piece(u)
-        return self._shoot(seg, q, rtol, method)
+        """The other's outer piece, from its end to the contact point: jets of its
+        start state (jets.py), in u's jets, or its Shot from floats."""
+        if isinstance(u[0], jets.Jet):
+            seg, q, length = self._outer_piece(u)
+            return jets.shoot(self, seg, q, rtol, method, length=length)
+        seg, q, _ = self._outer_piece(jets.variables(u))
+        return self._shoot(seg, [float(x) for x in q], rtol, method)
 
-    def _outer_piece(self, u):
-        """The other's outer piece and its start: from a standing end (its angle the
-        unknown) or a rolling contact (theta = pi, kappa = phi: the free tail's)."""
+    def _outer_piece(self, U):
+        """The other's outer piece, its start and its length (a jet): from a standing
+        end (its angle the unknown) or a rolling contact (theta = pi, kappa = phi:
+        the free tail's)."""
         k = IDX[self.other]
-        seg = Segment(self.phi, self._arm_end(u) - float(u[9]), self.supports[self.other])
-        q0 = np.pi if self.other_rolled else u[k]
-        return seg, np.array([q0, u[k + 1], u[k + 2]], dtype=float)
+        length = self._arm_end(U) - U[9]
+        seg = Segment(self.phi, float(length), self.supports[self.other])
+        q0 = np.pi if self.other_rolled else U[k]
+        return seg, [q0, U[k + 1], U[k + 2]], length
 
-    def _push_at(self, u, theta_c):
+    def _arm_end(self, u):
+        """The other's loaded length: to its end, or to its rolling contact."""
+        return u[IDX[self.other]] if self.other_rolled else self.seg[self.other].length
+
+    def _push_at(self, N, theta_c):
         """The contact's force on the toucher's tip (substrate coordinates), normal to
         the other arm, whose angle at the contact is theta_c (its own frame)."""
-        return float(u[8]) * self._normal(theta_c)
+        n = self._normal(theta_c)
+        return np.array([N * n[0], N * n[1]])
 
-    def _shots(self, u, rtol, method):
+    def _shots(self, U, rtol, method):
+        """The jets of the four pieces' start states, and the push's."""
         t, o = self.toucher, self.other
         kt, ko = IDX[t], IDX[o]
-        outer = self._outer(u, rtol, method)
-        F = self._push_at(u, float(outer.y0[0]))
+        outer = self._outer(U, rtol, method)
+        F = self._push_at(U[8], outer[0])
         Ft, Fo = _to_frame(t, F), _to_frame(o, -F)
         sup_t, sup_o = self.supports[t], self.supports[o]
-        tail = self._shoot(Segment(self.phi, self.seg[t].length - float(u[kt]), sup_t),
-                           [u[7], Ft[0], Ft[1]], rtol, method)
-        load_t = self._shoot(Segment(self.phi, float(u[kt]), sup_t, free="kappa",
-                                     theta_end=np.pi),
-                             [tail.y0[1], Ft[0] + u[kt + 1], Ft[1] + u[kt + 2]], rtol, method)
-        inner = self._shoot(Segment(self.phi, float(u[9]), sup_o, free="kappa",
-                                    theta_end=float(outer.y0[0])),
-                            [outer.y0[1], Fo[0] + u[ko + 1], Fo[1] + u[ko + 2]], rtol, method)
+        ln_tail = self.seg[t].length - U[kt]
+        tail = jets.shoot(self, Segment(self.phi, float(ln_tail), sup_t),
+                          [U[7], Ft[0], Ft[1]], rtol, method, length=ln_tail)
+        load_t = jets.shoot(self, Segment(self.phi, float(U[kt]), sup_t, free="kappa",
+                                          theta_end=np.pi),
+                            [tail[1], Ft[0] + U[kt + 1], Ft[1] + U[kt + 2]], rtol, method,
+                            length=U[kt])
+        inner = jets.shoot(self, Segment(self.phi, float(U[9]), sup_o, free="kappa",
+                                         theta_end=float(outer[0])),
+                           [outer[1], Fo[0] + U[ko + 1], Fo[1] + U[ko + 2]], rtol, method,
+                           length=U[9], theta_end=outer[0])
         return {"tail": tail, "load": load_t, "outer": outer, "inner": inner, "F": F}
 
     @staticmethod
@@ -155,36 +168,38 @@ class FullArchTipOnArm(FullArchTipOnTail):
         a point at substrate abscissa x_end."""
         return x_end + d if end == "right" else x_end - d
 
-    def _values(self, u, rtol, method):
+    def _jets(self, u, rtol, method):
         t, o = self.toucher, self.other
-        sh = self._shots(u, rtol, method)
-        x_p = float(u[6])
-        Lt, I, O, T = sh["load"].y0, sh["inner"].y0, sh["outer"].y0, sh["tail"].y0
+        U = jets.variables(u)
+        sh = self._shots(U, rtol, method)
+        x_p = U[6]
+        Lt, I, O, T = sh["load"], sh["inner"], sh["outer"], sh["tail"]
         # the toucher's rolling contact, its tip; the other's end and contact point
         x_c = self._to_substrate(t, x_p, -Lt[2])
-        tip = np.array([self._to_substrate(t, x_c, -T[2]), -T[3]])
+        tip = (self._to_substrate(t, x_c, -T[2]), -T[3])
         z_p = I[3] + O[3]
         x_end = self._to_substrate(o, x_p, -(I[2] + O[2]))
-        cp = np.array([self._to_substrate(o, x_end, O[2]), O[3]])
-        gap = tip - cp
+        cp = (self._to_substrate(o, x_end, O[2]), O[3])
         ang = {t: Lt, o: I}
         obs = {"theta_R0": ang["right"][0], "theta_L0": ang["left"][0],
                "kappa_R0": ang["right"][1], "kappa_L0": ang["left"][1],
                "z_R": Lt[3] if t == "right" else z_p, "z_L": Lt[3] if t == "left" else z_p,
-               "fx_right": u[1], "fy_right": u[2], "fx_left": u[4], "fy_left": u[5],
-               f"dx_{t}": (x_c if t == "right" else -x_c) - self.x0 + self._rolled_off(t, u),
-               f"dx_{o}": (x_end if o == "right" else -x_end) - self.x0 + self._rolled_off(o, u),
-               "dy": self.z_p0 - z_p, "P": u[2] + u[5], "lam": u[10], "x_p": x_p,
-               "Q": u[4] - u[1], "N_contact": u[8], "theta_c_toucher": T[0],
-               "gap_x": gap[0], "gap_y": gap[1], "x_t": cp[0], "y_t": cp[1],
+               "fx_right": U[1], "fy_right": U[2], "fx_left": U[4], "fy_left": U[5],
+               f"dx_{t}": ((x_c if t == "right" else -x_c) - self.x0
+                           + self._rolled_off_jet(t, U)),
+               f"dx_{o}": ((x_end if o == "right" else -x_end) - self.x0
+                           + self._rolled_off_jet(o, U)),
+               "dy": self.z_p0 - z_p, "P": U[2] + U[5], "lam": U[10], "x_p": x_p,
+               "Q": U[4] - U[1], "N_contact": U[8], "theta_c_toucher": T[0],
+               "gap_x": tip[0] - cp[0], "gap_y": tip[1] - cp[1], "x_t": cp[0], "y_t": cp[1],
                "theta_arm": O[0], "lift_right": 0.0, "lift_left": 0.0,
                f"theta_end_{t}": np.pi, f"kappa_end_{t}": self.phi,
-               f"s_contact_{t}": u[IDX[t]],
-               f"theta_end_{o}": np.pi if self.other_rolled else u[IDX[o]],
+               f"s_contact_{t}": U[IDX[t]],
+               f"theta_end_{o}": np.pi if self.other_rolled else U[IDX[o]],
                f"kappa_end_{o}": self.phi}
         if self.other_rolled:
-            obs[f"s_contact_{o}"] = u[IDX[o]]
-        return {k: float(v) for k, v in obs.items()}
+            obs[f"s_contact_{o}"] = U[IDX[o]]
+        return obs
 
     def _equations(self, obs, g):
         rows = FullArch._equations(self, obs, g)
@@ -205,7 +220,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
         its outer piece's: one shot, not the four of ``_values``.)"""
         theta_arm = float(self._outer(u, self.rtol, None).y0[0])
         t_tip = _tangent(self.toucher, float(u[7]))
-        return {"push": float(u[8]), "arm_end": self._arm_end(u) - float(u[9]),
+        return {"push": float(u[8]), "arm_end": float(self._arm_end(u) - u[9]),
                 "arm_load": float(u[9]), "angle": float(-(t_tip @ self._normal(theta_arm)))}
 
     def _contact_arc(self, u) -> float:
@@ -219,10 +234,11 @@ class FullArchTipOnArm(FullArchTipOnTail):
         t, o = self.toucher, self.other
         kt, ko = IDX[t], IDX[o]
         obs = self._values(u, self.rtol, None)
-        outer_seg, q_out = self._outer_piece(u)
+        outer_seg, q_out, _ = self._outer_piece(jets.variables(u))
+        q_out = [float(x) for x in q_out]
         no = max(5, 2 * int(n * outer_seg.length / 2) + 3)
         so, tho, kao, xo, zo = outer_seg.shape(q_out, rtol, no, self.shots)
-        F = self._push_at(u, float(tho[0]))
+        F = self._push_at(float(u[8]), float(tho[0]))
         Ft, Fo = _to_frame(t, F), _to_frame(o, -F)
         sigma = float(u[9])
         ni = max(5, 2 * int(n * sigma / 2) + 1)
@@ -265,7 +281,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
             # Simpson on each piece (equally spaced samples, an odd number each)
             # (the other's rolled tail beyond its contact is stress-free)
             cut = float(u[IDX[end]]) if end == self.toucher else float(u[9])
-            hi = self.seg[end].length if end == self.toucher else self._arm_end(u)
+            hi = self.seg[end].length if end == self.toucher else float(self._arm_end(u))
             for lo, hi in ((0.0, cut), (cut, hi)):
                 sel = (s >= lo - 1e-12) & (s <= hi + 1e-12)
                 e += 0.5 * _simpson((ka[sel] - self.phi) ** 2, s[sel])

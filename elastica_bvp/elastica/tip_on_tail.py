@@ -30,18 +30,19 @@ tau, lam)``: those of the rolling full arch (full_arch.py), with the four of
 the contact before the control. The four equations added: theta = pi at
 both rolling contacts, and the tip on the contact point (x and y).
 
-The Jacobian is by central differences (the pieces feed each other: a chain
-rule through four shots is long and buys little in a regime this rare).
+The Jacobian is the chain rule through the four shots, each quantity carried
+with its gradient (jets.py): four shots per evaluation, where central
+differences took 25 evaluations of four.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from . import jets
 from .arch import Segment, recast, rolled_substrate_gap, smallest, substrate_gap
 from .full_arch import ENDS, FullArch
 from .self_gap import Arm, arms_gap
 
-FD_STEP = 1e-6      # relative to each unknown's scale: central differences, error ~1e-11
 IDX = {"right": 0, "left": 3}
 # The toucher's rod within this arc length of its tip is left out of the self gap:
 # it meets the other's tail at the held contact by construction. A crossing there
@@ -67,8 +68,10 @@ def at_tip(full, s_from, end) -> bool:
 
 def _tangent(end, theta):
     """The arm's unit tangent (toward its tip) in substrate coordinates, from the
-    angle in the end's frame (the left frame is mirrored)."""
-    return np.array([np.cos(theta) if end == "right" else -np.cos(theta), -np.sin(theta)])
+    angle in the end's frame (the left frame is mirrored); of a jet (jets.py), jets."""
+    c, s = ((jets.cos(theta), jets.sin(theta)) if isinstance(theta, jets.Jet)
+            else (np.cos(theta), np.sin(theta)))
+    return np.array([c if end == "right" else -c, -s])
 
 
 def _to_frame(end, F):
@@ -156,75 +159,78 @@ class FullArchTipOnTail(FullArch):
         t = _tangent(self.other, theta)
         return self.side * np.array([-t[1], t[0]])
 
-    def _push(self, u):
-        """The contact's force on the toucher's tip, substrate coordinates."""
-        return float(u[8]) * self._normal(float(u[9]))
+    def _push(self, U):
+        """The contact's force on the toucher's tip, substrate coordinates: jets
+        (jets.py) of u's jets ``U``."""
+        n = self._normal(U[9])
+        return np.array([U[8] * n[0], U[8] * n[1]])
 
-    def _tail_piece(self, end, u):
+    def _tail_piece(self, end, U):
         """The end's loaded tail piece: the force on it (in the end's frame), its
-        start angle and its length. The toucher's runs from its tip, the other's
-        from the contact point."""
-        F = self._push(u)
+        start angle and its length, as jets. The toucher's runs from its tip, the
+        other's from the contact point."""
+        F = self._push(U)
         if end == self.toucher:
-            return (_to_frame(end, F), float(u[7]),
-                    self.seg[end].length - float(u[IDX[end]]))
-        return _to_frame(end, -F), float(u[9]), float(u[10])
+            return _to_frame(end, F), U[7], self.seg[end].length - U[IDX[end]]
+        return _to_frame(end, -F), U[9], U[10]
 
-    def _shots(self, u, rtol, method):
+    def _shots(self, U, rtol, method):
+        """Per end, the jets of its tail's and loaded segment's start states."""
         out = {}
         for end in ENDS:
             k = IDX[end]
-            Ff, th0, ln_tail = self._tail_piece(end, u)
+            Ff, th0, ln_tail = self._tail_piece(end, U)
             sup = self.supports[end]
-            tail = self._shoot(Segment(self.phi, ln_tail, sup), [th0, Ff[0], Ff[1]], rtol,
-                               method)
-            load = self._shoot(Segment(self.phi, float(u[k]), sup, free="kappa",
-                                       theta_end=np.pi),
-                               [tail.y0[1], Ff[0] + u[k + 1], Ff[1] + u[k + 2]], rtol, method)
+            tail = jets.shoot(self, Segment(self.phi, float(ln_tail), sup),
+                              [th0, Ff[0], Ff[1]], rtol, method, length=ln_tail)
+            load = jets.shoot(self, Segment(self.phi, float(U[k]), sup, free="kappa",
+                                            theta_end=np.pi),
+                              [tail[1], Ff[0] + U[k + 1], Ff[1] + U[k + 2]], rtol, method,
+                              length=U[k])
             out[end] = (tail, load)
         return out
 
-    def _values(self, u, rtol, method):
-        shots = self._shots(u, rtol, method)
-        R, L = shots["right"][1].y0, shots["left"][1].y0
-        x_p = float(u[6])
+    def _rolled_off_jet(self, end, U):
+        k = IDX[end]
+        return U[k] - self.seg[end].length if self._anchored(end) else 0.0
+
+    def _jets(self, u, rtol, method):
+        """The observables as jets in u (jets.py): each piece shot once."""
+        U = jets.variables(u)
+        shots = self._shots(U, rtol, method)
+        R, L = shots["right"][1], shots["left"][1]
+        x_p = U[6]
         x_c = {"right": x_p - R[2], "left": x_p + L[2]}
         pos = {}
         for end in ENDS:
-            d = shots[end][0].y0      # the piece's far end (the rolling contact) minus its start
+            d = shots[end][0]      # the piece's far end (the rolling contact) minus its start
             pos[end] = np.array([x_c[end] - d[2] if end == "right" else x_c[end] + d[2], -d[3]])
         gap = pos[self.toucher] - pos[self.other]
         obs = {"theta_R0": R[0], "theta_L0": L[0], "kappa_R0": R[1], "kappa_L0": L[1],
-               "z_R": R[3], "z_L": L[3], "fx_right": u[1], "fy_right": u[2],
-               "fx_left": u[4], "fy_left": u[5],
-               "dx_right": x_c["right"] - self.x0 + self._rolled_off("right", u),
-               "dx_left": -x_c["left"] - self.x0 + self._rolled_off("left", u),
-               "dy": self.z_p0 - R[3], "P": u[2] + u[5], "lam": u[11], "x_p": x_p,
-               "Q": u[4] - u[1], "N_contact": u[8],
-               "theta_c_toucher": shots[self.toucher][0].y0[0],
-               "theta_c_other": shots[self.other][0].y0[0],
+               "z_R": R[3], "z_L": L[3], "fx_right": U[1], "fy_right": U[2],
+               "fx_left": U[4], "fy_left": U[5],
+               "dx_right": x_c["right"] - self.x0 + self._rolled_off_jet("right", U),
+               "dx_left": -x_c["left"] - self.x0 + self._rolled_off_jet("left", U),
+               "dy": self.z_p0 - R[3], "P": U[2] + U[5], "lam": U[11], "x_p": x_p,
+               "Q": U[4] - U[1], "N_contact": U[8],
+               "theta_c_toucher": shots[self.toucher][0][0],
+               "theta_c_other": shots[self.other][0][0],
                "gap_x": gap[0], "gap_y": gap[1],
                "x_t": pos[self.other][0], "y_t": pos[self.other][1]}
         for end in ENDS:
             obs[f"theta_end_{end}"] = np.pi
             obs[f"kappa_end_{end}"] = self.phi
-            obs[f"s_contact_{end}"] = u[IDX[end]]
-        return {k: float(v) for k, v in obs.items()}
+            obs[f"s_contact_{end}"] = U[IDX[end]]
+        return obs
+
+    def _values(self, u, rtol, method):
+        return jets.values(self._jets(u, rtol, method))
 
     def _evaluate(self, u, rtol, method=None):
-        obs = self._values(u, rtol, method)
-        if method == "verify":          # a residual only: no Jacobian
-            return obs, {k: np.full(len(u), np.nan) for k in obs}
-        g = {k: np.zeros(len(u)) for k in obs}
-        for i in range(len(u)):
-            h = FD_STEP * self.scale[i]
-            up, dn = np.array(u, dtype=float), np.array(u, dtype=float)
-            up[i] += h
-            dn[i] -= h
-            a, b = self._values(up, rtol, method), self._values(dn, rtol, method)
-            for k in obs:
-                g[k][i] = (a[k] - b[k]) / (2 * h)
-        return obs, g
+        """Observables and their gradients by the chain rule through the shots
+        (jets.py); the re-check's shots carry no derivative, so its gradients are NaN."""
+        obs = self._jets(u, rtol, method)
+        return jets.values(obs), jets.gradients(obs, len(u))
 
     def _equations(self, obs, g):
         rows = super()._equations(obs, g)
@@ -242,12 +248,14 @@ class FullArchTipOnTail(FullArch):
         """Per end: (s, theta, kappa, x, z) from the load point to the tip, in
         substrate coordinates."""
         rtol = rtol or max(self.rtol, 1e-10)
-        obs = self._values(u, self.rtol, None)      # no Jacobian needed here
+        obs = self._values(u, self.rtol, None)
+        U = jets.variables(u)
         out = {}
         for end in ENDS:
             k = IDX[end]
             sign = 1.0 if end == "right" else -1.0
-            Ff, th0, ln_tail = self._tail_piece(end, u)
+            Ff, th0, ln_tail = self._tail_piece(end, U)
+            Ff, th0, ln_tail = [float(f) for f in Ff], float(th0), float(ln_tail)
             sup, s_c, ln = self.supports[end], float(u[k]), self.seg[end].length
             nt = max(5, 2 * int(n * ln_tail / 2) + 3)
             st, tht, kat, xt, zt = Segment(self.phi, ln_tail, sup).shape(
