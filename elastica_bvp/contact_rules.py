@@ -311,6 +311,11 @@ class ContactRules:
         rolled tip on the other's tail or loaded rod), as a sentence."""
         s_from = arcs_from_load(full, where)
         tips = [e for e in ENDS if at_tip(full, s_from[e], e)]
+        springs = sorted(getattr(full, "spring_tails", ()))
+        if springs and tips:
+            who = "The two tips meet" if len(tips) == 2 else f"The {tips[0]} tip meets the other arm"
+            return (f"{who} while a spring pulls a rolled tail ({' and '.join(springs)}); the "
+                    "model holds no contact on such an arm.")
         if not tips:
             return "Two points away from the tips meet; the model follows no such contact."
         if len(tips) == 2:
@@ -526,8 +531,12 @@ class ContactRules:
                 which = found(prob, u)
                 if which:
                     while which:
+                        before, at = prob, u
                         prob, u = getattr(prob, switch)(u, which)
-                        self._event(event, prob, u, end=which)
+                        # where the full arch takes over from the half (a spring end
+                        # rolls), the event is the half arch's: both ends
+                        self._event(event, *((before, at) if before.symmetric
+                                             and not prob.symmetric else (prob, u)), end=which)
                         which = found(prob, u)
                     return prob, u, None, False
         releases = {"unpress": ("switch_pressed", "end_released"),

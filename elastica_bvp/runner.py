@@ -142,6 +142,15 @@ def build_model(scene):
     elif scene.substrate and rolls:
         excluded.append("rolling contact: not under solver.method = 'collocation' (its "
                         "boundary-value problem has the tip's conditions); the run stops there")
+    springs = [e for e, s in sups.items() if s.kind == "spring"]
+    if scene.substrate and scene.method != "collocation" and springs:
+        included.append("rolling spring ends: a spring end whose tangent reaches the substrate "
+                        "lifts its tip, which the spring pulls, and touches the substrate "
+                        "behind it at a frictionless rolling contact (rolling_contact, unroll; "
+                        "on the full arch, which takes over from the half arch there)")
+    elif scene.substrate and springs:
+        excluded.append("rolling spring ends: not under solver.method = 'collocation' (its "
+                        "boundary-value problem has the tip's conditions); the run stops there")
     if feet_held_down:
         excluded.append("one foot after a lift-off: not under solver.method = 'collocation' on "
                         "the full arch (its conditions have both feet down); the run ends at "
@@ -207,6 +216,24 @@ def run_chain(scene, progress=None) -> Result:
                   _states=[(sim.chain, z) for z in sim.states], _shape_fn=_shape)
 
 
+# what hands a symmetric scene from the half arch to the full arch, as the model's
+# name says it
+TAKEOVER = {"branch_point": "the branch point", "rolling_contact": "the spring ends' roll",
+            "self_contact": "the tips' slide onto a tail"}
+
+
+def _taken_over(drv) -> str:
+    """Where the full arch took over from the half arch (a branch point, a spring
+    end's roll, touching tips sliding onto a tail), for the model's name; or ''."""
+    first = next((r for r in drv.points if r.get("model") == "full"), None)
+    if first is None:
+        return ""
+    before = [e for e in drv.events if e["dy"] <= first["dy"] + 1e-9 and e["kind"] in TAKEOVER]
+    if not before:
+        return "; full_arch later on"
+    return f"; full_arch from {TAKEOVER[before[-1]['kind']]} (dy = {before[-1]['dy']:.6g}) on"
+
+
 def run(scene, progress=None) -> Result:
     """Follow a scene's loading path; see ``Result`` for what comes back.
 
@@ -227,8 +254,8 @@ def run(scene, progress=None) -> Result:
                  follow=scene.follow, protocol=scene.protocol,
                  max_force=scene.max_force).run()
     states = _detach(drv)
-    if "FullArch" in drv.models_used and isinstance(model, HalfArch):
-        name += "; full_arch from the branch point on"
+    if isinstance(model, HalfArch):
+        name += _taken_over(drv)
     solver = {"method": scene.method, "tol": scene.tol, "model": scene.model,
               "follow": scene.follow, "dead_end": scene.dead_end,
               "max_force": scene.max_force,

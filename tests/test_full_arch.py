@@ -54,7 +54,7 @@ def test_sidesway_of_the_hinged_arch_under_a_free_indenter():
     bps = [e for e in free.events if e["kind"] == "branch_point"]
     assert len(bps) == 1 and bps[0]["symmetry"] == "antisymmetric"
     assert bps[0]["followed"] == "bifurcating"
-    assert "full_arch from the branch point on" in free.model
+    assert "full_arch from the branch point (dy = " in free.model
     # the full arch finds the same point by an independent test: the sign of
     # its bordered Jacobian's determinant, with the kernel's symmetry
     full = run(sc(110, ends, [0, 0.1], indenter="free", model="full", follow="symmetric"))
@@ -543,7 +543,7 @@ def test_a_collocation_run_that_sways_goes_on_by_collocation_on_the_full_arch():
     sh = run(dict(base, solver={"tol": TOL, "method": "shooting"}))
     co = run(dict(base, solver={"tol": TOL, "method": "collocation"}))
     assert co.status == 0, co.message
-    assert "full_arch from the branch point on" in co.model
+    assert "full_arch from the branch point (dy = " in co.model
     assert set(co.points["method"]) == {"collocation"} and max(co.points["residual"]) <= TOL
     (b_sh,), (b_co,) = ([e for e in r.events if e["kind"] == "branch_point"] for r in (sh, co))
     assert b_co["dy"] == pytest.approx(b_sh["dy"], abs=10 * TOL)

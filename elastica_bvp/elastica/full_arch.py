@@ -256,8 +256,9 @@ class FullArch(ArchModel):
         return bool(self.rolling_ends)
 
     def can_roll(self, end) -> bool:
-        """As on the half arch: moment-free unilateral ends, shot (not collocated)."""
-        return (self.supports[end].kind in ("friction", "frictionless")
+        """As on the half arch: moment-free unilateral ends, shot (not collocated). A
+        spring end rolls with its tail pulled by the spring (spring_tail.py)."""
+        return (self.supports[end].kind in ("friction", "frictionless", "spring")
                 and self.modes[end] != "lifted"
                 and self.seg[end].free == "theta" and self.method == "shooting")
 
@@ -310,6 +311,9 @@ class FullArch(ArchModel):
 
     def switch_rolling(self, u, end):
         """The same state with this end switched between tip and rolling contact."""
+        if self.supports[end].kind == "spring":     # its tail is loaded by the spring
+            from .spring_tail import FullArchSpringTail
+            return FullArchSpringTail.rolled(self, u, end)
         new = self.with_modes()
         k = 0 if end == "right" else 3
         v = np.array(u, dtype=float)
@@ -536,16 +540,22 @@ class FullArch(ArchModel):
         rtol = rtol or max(self.rtol, 1e-10)
         out = {}
         for end, sign in (("right", 1.0), ("left", -1.0)):
-            s, th, ka, x, z = self._loaded_shape(end, u, rtol, n)
-            # the end's (or contact's) abscissa in the end's frame
-            x_end = self.x0 + obs[f"dx_{end}"] - self._rolled_off(end, u)
-            if self._anchored(end):     # the force-free tail curls up, or the rod lies flat
-                tail = ode.lying_tail if end in self.lying_ends else ode.rolled_tail
-                sig, tht, xt, zt = tail(self.phi, self.seg[end].length - s[-1], n)
-                s, th = np.concatenate([s, s[-1] + sig]), np.concatenate([th, tht])
-                x, z = np.concatenate([x, xt]), np.concatenate([z, zt])
-            out[end] = (s, th, sign * (x_end + x), z + obs[f"lift_{end}"])
+            s, th, x, z = self._arm(end, u, n, rtol, obs)
+            out[end] = (s, th, sign * x, z)
         return out
+
+    def _arm(self, end, u, n, rtol, obs):
+        """(s, theta, x, z) of one arm from the load point to its tip, x in the end's
+        frame from the centre."""
+        s, th, ka, x, z = self._loaded_shape(end, u, rtol, n)
+        # the end's (or contact's) abscissa in the end's frame
+        x_end = self.x0 + obs[f"dx_{end}"] - self._rolled_off(end, u)
+        if self._anchored(end):     # the force-free tail curls up, or the rod lies flat
+            tail = ode.lying_tail if end in self.lying_ends else ode.rolled_tail
+            sig, tht, xt, zt = tail(self.phi, self.seg[end].length - s[-1], n)
+            s, th = np.concatenate([s, s[-1] + sig]), np.concatenate([th, tht])
+            x, z = np.concatenate([x, xt]), np.concatenate([z, zt])
+        return s, th, x_end + x, z + obs[f"lift_{end}"]
 
     def energy(self, u, n: int = 401) -> float:
         """Bending energy, the sum over both segments of int (kappa - phi)^2 / 2 ds."""
@@ -574,25 +584,26 @@ class FullArch(ArchModel):
         for end, (s, th, x, z) in seg.items():
             sign = 1.0 if end == "right" else -1.0
             arms[end] = Arm(s, x, z, sign * np.cos(th), -np.sin(th))
-            if end in self.rolling_ends:   # tangent at the contact; the tail curls up
-                ln = float(u[0 if end == "right" else 3])
-                keep = s <= ln
-                gz = rolled_substrate_gap(s, z, ln, self.phi)[keep]
-            elif end in self.lying_ends:       # leaves the substrate as f_y (s_c - s)^3 / 6
-                k = 0 if end == "right" else 3
-                keep = s <= float(u[k])
-                gz = lying_substrate_gap(s, z, float(u[k]), float(u[k + 2]))[keep]
-            elif end in self.pressed_ends:     # tangent at the hinge, rising as kappa s^2/2
-                keep = np.ones(len(s), dtype=bool)
-                gz = rolled_substrate_gap(s, z, self.seg[end].length,
-                                          float(u[0 if end == "right" else 3]))
-            elif self.modes[end] == "lifted":  # its tip's height is the touch-down's
-                keep = s < self.seg[end].length             # margin (lift_<end>)
-                gz = substrate_gap(s, z, self.seg[end].length, th[-1])[keep]
-            else:
-                keep = np.ones(len(s), dtype=bool)
-                gz = substrate_gap(s, z, self.seg[end].length, th[-1])
+            gz, keep = self._arm_substrate_gap(end, u, s, th, z)
             here = smallest(gz, self.s_e + sign * s[keep], x[keep], z[keep])
             if best is None or here[0] < best[0]:
                 best = here
         return {"self": arms_gap(arms["left"], arms["right"], self.s_e), "substrate": best}
+
+    def _arm_substrate_gap(self, end, u, s, th, z):
+        """One arm's clearance of the substrate at its samples, as a ratio that stays
+        finite at its own contact, and which samples it covers: (gap, mask)."""
+        k = 0 if end == "right" else 3
+        if end in self.rolling_ends:   # tangent at the contact; the tail curls up
+            keep = s <= float(u[k])
+            return rolled_substrate_gap(s, z, float(u[k]), self.phi)[keep], keep
+        if end in self.lying_ends:       # leaves the substrate as f_y (s_c - s)^3 / 6
+            keep = s <= float(u[k])
+            return lying_substrate_gap(s, z, float(u[k]), float(u[k + 2]))[keep], keep
+        if end in self.pressed_ends:     # tangent at the hinge, rising as kappa s^2/2
+            return (rolled_substrate_gap(s, z, self.seg[end].length, float(u[k])),
+                    np.ones(len(s), dtype=bool))
+        if self.modes[end] == "lifted":  # its tip's height is the touch-down's
+            keep = s < self.seg[end].length             # margin (lift_<end>)
+            return substrate_gap(s, z, self.seg[end].length, th[-1])[keep], keep
+        return substrate_gap(s, z, self.seg[end].length, th[-1]), np.ones(len(s), dtype=bool)

@@ -115,9 +115,10 @@ class HalfArch(ArchModel):
 
     def can_roll(self, end="right") -> bool:
         """Moment-free unilateral ends roll; hinges, clamps and springs stop at contact,
-        and so does collocation (its boundary-value problem has the tip's conditions)."""
-        return (self.support.kind in ("friction", "frictionless") and self.seg.free == "theta"
-                and self.method == "shooting")
+        and so does collocation (its boundary-value problem has the tip's conditions).
+        A spring end rolls on the full arch (``switch_rolling``)."""
+        return (self.support.kind in ("friction", "frictionless", "spring")
+                and self.seg.free == "theta" and self.method == "shooting")
 
     def can_press(self, end="right") -> bool:
         """Hinged ends press on the substrate (module docstring); shot, not collocated."""
@@ -161,7 +162,15 @@ class HalfArch(ArchModel):
         return 1.0 - float(u[0])
 
     def switch_rolling(self, u, end="right"):
-        """The same state in the other end geometry: tip (theta_end = pi) <-> rolling (s_c = 1)."""
+        """The same state in the other end geometry: tip (theta_end = pi) <-> rolling (s_c = 1).
+        A spring end's tail is pulled by the spring, a geometry the full arch has
+        (spring_tail.py): the full arch takes over there, with both ends rolled."""
+        if self.support.kind == "spring":
+            from .full_arch import FullArch
+            full, v = FullArch.from_half(self, u)
+            for e in ("right", "left"):
+                full, v = full.switch_rolling(v, e)
+            return full, v
         new = self.with_rolling(not self.rolling)
         v = np.array(u, dtype=float)
         v[0] = np.pi if self.rolling else 1.0

@@ -79,7 +79,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
         point between its rolling contact and the load point)."""
         rolled = set(full.rolling_ends)
         if not rolled or full.lying_ends or full.pressed_ends or isinstance(full, cls) \
-                or isinstance(full, FullArchTipOnTail):
+                or isinstance(full, FullArchTipOnTail) or getattr(full, "spring_tails", ()):
             return None
         if full.pieces > 1:         # this model shoots each piece of rod whole
             _, u_before = full.with_pieces(u_before, 1)

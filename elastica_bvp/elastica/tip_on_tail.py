@@ -116,7 +116,8 @@ class FullArchTipOnTail(FullArch):
         its unknowns (N = 0), or None where the contact is not a tip on the other's
         rolled tail. ``u_before`` is a state of ``full`` just before the touch: the
         side the tip came from is the side it rests on."""
-        if set(full.rolling_ends) != set(ENDS) or isinstance(full, cls):
+        if set(full.rolling_ends) != set(ENDS) or isinstance(full, cls) \
+                or getattr(full, "spring_tails", ()):     # its tails are force-free
             return None
         if full.pieces > 1:         # this model shoots each piece of rod whole
             _, u_before = full.with_pieces(u_before, 1)

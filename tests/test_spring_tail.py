@@ -1,0 +1,161 @@
+"""A spring end whose tangent reaches the substrate rolls with its tip lifted and
+pulled by the spring (elastica/spring_tail.py).
+
+Checked against what the model does not solve for:
+
+* virtual work: the bending energy's rate, from the shapes, equals the work of
+  P and of the springs on the tips (the frictionless rolling contact does none);
+* the geometry on dense DOP853 shapes: the arm touches the substrate at the
+  contact, flat there, and clears it everywhere else; the tip is in the air, and
+  the spring's force is -k times the tip's own displacement, read off the shape;
+* a conservative loop (springs, no friction) retraces itself: the roll and the
+  unroll at the same dy, the same P on the way back;
+* the chain, which knows nothing of this geometry (slow);
+* the Jacobian against central differences of the residual.
+"""
+import numpy as np
+import pytest
+
+from elastica_bvp import run
+from elastica_bvp.elastica.spring_tail import FullArchSpringTail
+from test_folding import _dense_arms, _virtual_work_gap
+from test_held_jacobians import _jacobian_gap, _off
+
+TOL = 1e-8
+SYMMETRIC = {"arch": {"phi_deg": 160}, "ends": {"support": "spring", "k": 10.0},
+             "solver": {"tol": TOL}}
+# sways at dy = 0.060, and its left end rolls at 0.086
+SWAYED = {"arch": {"phi_deg": 140}, "ends": {"support": "spring", "k": 3.0},
+          "load": {"path": [0.0, 0.15]}, "solver": {"tol": TOL}}
+# a hinge and a spring end off centre: the spring end rolls alone
+MIXED = {"arch": {"phi_deg": 161.22681941690064},
+         "ends": {"left": {"support": "pinned"}, "right": {"support": "spring", "k": 5.0}},
+         "load": {"path": [0.0, 0.2]}, "solver": {"tol": TOL}}
+
+
+def _tailed(r):
+    return [(p, u, row) for (p, u), row in zip(r._states, r.points.rows)
+            if isinstance(p, FullArchSpringTail)]
+
+
+@pytest.fixture(scope="module")
+def loop():
+    return run(dict(SYMMETRIC, load={"path": [0.0, 0.14, 0.0]}))
+
+
+@pytest.fixture(scope="module", params=["symmetric", "swayed", "mixed"])
+def tailed(request, loop):
+    r = loop if request.param == "symmetric" else run(
+        {"swayed": SWAYED, "mixed": MIXED}[request.param])
+    assert r.status == 0, r.message
+    held = _tailed(r)
+    assert len(held) >= 5
+    return request.param, r, held
+
+
+def test_the_symmetric_arch_rolls_both_spring_ends_on_the_full_arch(loop):
+    r = loop
+    kinds = [(e["kind"], e.get("end")) for e in r.events]
+    assert kinds == [("rolling_contact", "both"), ("unroll", "right"), ("unroll", "left")]
+    assert any("rolling spring ends" in s for s in r.effects["included"])
+    assert "full_arch from the spring ends' roll (dy = 0.09" in r.model
+    held = _tailed(r)
+    p, u, _ = held[0]
+    assert p.spring_tails == frozenset({"right", "left"})
+    # P is continuous at the hand-over from the half arch (the onset: s_c = 1)
+    i = next(i for i, (q, _) in enumerate(r._states) if isinstance(q, FullArchSpringTail))
+    before, after = r.points.rows[i - 1], r.points.rows[i]
+    slope = (after["P"] - before["P"]) / (after["dy"] - before["dy"])
+    assert 0 < slope < 100
+
+
+def test_every_rolled_row_balances_virtual_work(tailed):
+    name, r, held = tailed
+    for p, u, row in held:
+        assert _virtual_work_gap(p, u) <= 1e-6, (name, row["dy"])
+
+
+def test_the_tip_is_lifted_and_pulled_by_its_spring(tailed):
+    """On dense DOP853 shapes: the arm meets the substrate at the contact s_c, flat
+    (theta = pi there), and is above it everywhere else, the tip by a finite
+    height; and the spring's force is -k times the tip's displacement from where
+    it stood, both read off the shape."""
+    name, r, held = tailed
+    for p, u, row in (held[0], held[len(held) // 2], held[-1]):
+        obs = p.observe(u)
+        arms = _dense_arms(p, u)
+        for end in p.spring_tails:
+            s, pts = arms[end]
+            s_c = obs[f"s_contact_{end}"]
+            i = int(np.argmin(np.abs(s - s_c)))
+            assert abs(pts[i, 1]) <= 1e-9, (name, end)
+            # flat at the contact: the chord across it is horizontal to O(ds^2)
+            assert abs(pts[i + 1, 1] - pts[i - 1, 1]) <= 1e-6
+            away = np.abs(s - s_c) > 0.02
+            assert pts[away, 1].min() > 0, (name, end)
+            assert pts[-1, 1] > 0                           # the tip in the air
+            sign = 1.0 if end == "right" else -1.0
+            dx_tip = sign * pts[-1, 0] - p.x0
+            k = p.supports[end].k
+            assert obs[f"fx_{end}"] == pytest.approx(-k * dx_tip, abs=1e-6 * max(1, k))
+
+
+def test_the_conservative_loop_retraces_itself(loop):
+    """Springs and a frictionless substrate store or pass on all the work: the
+    release goes back through the same states. The roll and the unrolls at the
+    same dy (to 1e-6, the events' location); at rows of the way back, rolled and
+    not, the P of a push to the same dy, to 100 tol; back at dy = 0 the arch is
+    unloaded."""
+    r = loop
+    dys = [row["dy"] for row in r.points.rows]
+    back = r.points.rows[int(np.argmax(dys)) + 1:]
+    rolled = [row for row in back if row.get("s_contact_right")]
+    standing = [row for row in back if not row.get("s_contact_right") and row["dy"] > 0.01]
+    assert rolled and standing
+    for row in (rolled[0], rolled[-1], standing[0]):
+        pushed = run(dict(SYMMETRIC, load={"path": [0.0, row["dy"]]})).points.rows[-1]
+        assert pushed["P"] == pytest.approx(row["P"], abs=100 * TOL)
+    roll = r.events[0]["dy"]
+    assert all(abs(e["dy"] - roll) <= 1e-6 for e in r.events[1:])
+    last = r.points.rows[-1]
+    assert last["dy"] == pytest.approx(0.0, abs=TOL) and abs(last["P"]) <= 10 * TOL
+
+
+def test_the_jacobian_is_the_chain_rule(tailed):
+    name, r, held = tailed
+    for k, (p, u, _) in enumerate((held[0], held[-1])):
+        assert _jacobian_gap(p, u) <= 1e-6, name
+        assert _jacobian_gap(p, _off(p, u, 40 + k)) <= 1e-6, name
+
+
+def test_tips_that_meet_on_spring_tails_stop_the_run():
+    r = run(dict(SYMMETRIC, load={"path": [0.0, 0.6]}))
+    assert r.status == 2
+    assert "The two tips meet while a spring pulls a rolled tail" in r.message
+    stop = r.events[-1]
+    assert stop["kind"] == "self_contact" and 0.14 < stop["dy"] < 0.2
+
+
+@pytest.mark.slow
+def test_the_chain_comes_down_on_the_substrate_as_the_exact_elastica_does():
+    """The chain (N = 41, 81, default loading), whose substrate simply pushes on
+    whichever nodes reach it and whose springs pull its end nodes, pushed to
+    dy = 0.12 on the symmetric scene (rolled from 0.092): within 4 % of the exact
+    P, and at least three times closer to it than to an arch that passed through
+    the substrate instead (12 % less). A loose check: the chain's end nodes come
+    down on the substrate late and dynamically, and its P at 0.12 still rings by
+    ~2 % (the virtual-work and geometry tests are the sharp ones)."""
+    exact = run(dict(SYMMETRIC, load={"path": [0.0, 0.12]})).points.rows[-1]["P"]
+    through = run(dict(SYMMETRIC, load={"path": [0.0, 0.12]},
+                       contact={"substrate": False})).points.rows[-1]["P"]
+    errs = []
+    for n in (41, 81):
+        c = run(dict(SYMMETRIC, load={"path": [0.0, 0.12]}, solver={"model": "chain"},
+                     chain={"nodes": n}))
+        row = c.points.rows[-1]
+        assert row["dy"] == pytest.approx(0.12, abs=1e-9)
+        # the chain's rod came down on the substrate beside its end nodes
+        assert any(e["kind"] == "substrate_contact" and abs(e["s"]) < 1 for e in c.events)
+        errs.append(abs(row["P"] / exact - 1))
+    assert max(errs) <= 0.04
+    assert abs(through / exact - 1) > 3 * max(errs)
