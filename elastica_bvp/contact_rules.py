@@ -163,9 +163,12 @@ class ContactRules:
         """At an end's lift-off (f_y = 0): (problem, point, tangent) on one foot, the
         tangent oriented so that the tip rises (``_entering``), with the event
         recorded; or (None, why not, None) where the model does not go on."""
-        if getattr(prob, "lifted_end", None) is not None:
+        up = getattr(prob, "lifted_end", None)
+        if up is not None:
+            n = sum(prob.supports[e].kind == "spring" for e in prob.ends)
+            held = f"pulled sideways by its spring{'s' if n > 1 else ''}" if n else "stress-free"
             return None, (" Its other end is lifted already: the arch hangs from the held "
-                          "indenter, stress-free, and would swing about it."), None
+                          f"indenter, {held}, and the model follows it no further."), None
         if prob.observe(u)["P"] <= 100 * self.tol * prob.f:
             # no load (the start of a push, or its end, or both ends of a symmetric
             # arch at once): a foot slipping or free carries no force off its cone's

@@ -71,13 +71,16 @@ def build_model(scene):
             # reaches at a sidesway branch point unless it stays symmetric; not under
             # collocation (the full arch's has both feet down, and a half-arch run
             # that sways goes on by it)
-            could_lift = (scene.indenter == "held" and sup.kind in ("friction", "frictionless")
+            could_lift = (scene.indenter == "held"
+                          and sup.kind in ("friction", "frictionless", "spring")
                           and not (half and scene.follow == "symmetric"))
             one_foot = could_lift and scene.method != "collocation"
             feet_held_down |= could_lift and not one_foot
+            lifted_rod = ("pulled by its spring alone" if sup.kind == "spring"
+                          else "stress-free")
             included.append(f"unilateral contact at {where}: lift-off at f_y = 0"
                             + (("; past a sidesway, one end at a time" if half else "")
-                               + "; then on one foot, the lifted rod stress-free, until it "
+                               + f"; then on one foot, the lifted rod {lifted_rod}, until it "
                                "touches down" if one_foot else ""))
         else:
             excluded.append(f"lift-off at {where}: a {sup.kind} end holds both ways")

@@ -224,13 +224,14 @@ def test_the_lifted_tip_touches_down_where_it_lifted():
     ({"support": "friction", "mu": 0.5}, "held", "shooting", None),
     ({"support": "frictionless"}, "held", "shooting", None),
     ({"support": "friction", "mu": 0.5}, "free", "shooting", "tip over the free indenter"),
-    ({"support": "spring", "k": 10.0}, "held", "shooting", "does not follow a spring end"),
+    ({"support": "spring", "k": 10.0}, "held", "shooting", None),
     ({"support": "friction", "mu": 0.5}, "held", "collocation", "Collocation does not"),
 ])
 def test_which_model_follows_an_end_off_the_substrate(ends, indenter, method, why):
     """The rule behind the lift-off's message (FullArch.why_not_lift): one foot only
-    under a held indenter, for a tip standing free (friction or frictionless), and
-    on shooting; otherwise the run ends there saying which of these stops it."""
+    under a held indenter, for a tip standing free (friction, frictionless, or on
+    a spring, which pulls it on), and on shooting; otherwise the run ends there
+    saying which of these stops it."""
     from elastica_bvp.runner import build_model
     from elastica_bvp.scene import load_scene
     scene = load_scene({"arch": {"phi_deg": 150.0}, "ends": ends,
@@ -241,3 +242,84 @@ def test_which_model_follows_an_end_off_the_substrate(ends, indenter, method, wh
         got = model.why_not_lift(end)
         assert (got is None) if why is None else (why in got)
         assert model.can_lift(end) == (why is None)
+
+
+# spring ends (k = 1), off centre, held: the far (left) end lifts at dy ~ 0.036 and
+# its spring pulls the lifted tip on; the near end rolls at ~0.075
+SPRING_LIFT = {"arch": {"phi_deg": 150.0}, "ends": {"support": "spring", "k": 1.0},
+               "load": {"path": [0.0, 0.07], "offset": 0.4, "indenter": "held"},
+               "solver": {"tol": TOL}}
+
+
+def _moment_about_load_point(p, v):
+    """The substrate's forces' moment about the load point (the indenter's P and Q
+    act there), from dense DOP853 shapes and the reported forces, relative to the
+    forces' size: zero in balance."""
+    from test_folding import _dense_arms
+    o = p.observe(v)
+    arms = _dense_arms(p, v)
+    load = arms["right"][1][0]
+    m = 0.0
+    for end, out in (("right", 1.0), ("left", -1.0)):
+        r = arms[end][1][-1] - load                       # to the tip (foot or lifted)
+        fx, fy = out * o[f"fx_{end}"], o[f"fy_{end}"]     # substrate coordinates
+        m += r[0] * fy - r[1] * fx
+    return abs(m) / (1.0 + o["P"])
+
+
+def test_a_lifted_spring_end_is_pulled_on_by_its_spring():
+    """Where the left spring end's contact force returns to zero under the push,
+    the spring holds its tip: no fold (the one-foot branch goes on with the push,
+    by both models' tangents), and the arch goes on on one foot. On that branch,
+    checked apart from the equations solved: virtual work (the springs' work on
+    both tips); on dense DOP853 shapes, the lifted tip above the substrate by the
+    reported height, the left spring's force -k times that tip's displacement, and
+    the moments of the substrate's forces about the load point in balance."""
+    r = run(SPRING_LIFT)
+    assert r.status == 0, r.message
+    kinds = [(e["kind"], e.get("end")) for e in r.events]
+    assert kinds[0] == ("lift_off", "left") and ("fold", "left") not in kinds
+    lift = r.events[0]
+    assert lift["followed"] and abs(lift["fy"]) <= 100 * TOL * lift["P"]
+    i = next(i for i, row in enumerate(r.points.rows) if row["state_left"] == "lifted")
+    prob, u = r._states[i - 1]
+    e = np.zeros(len(u))
+    e[-1] = 1.0
+    t2 = tangent(prob, u, e / prob.scale)       # on two feet the left end would pull
+    assert t2[-1] > 0 and _rate(prob, u, t2, "fy_left") < 0
+    up, v = prob.switch_lifted(u, "left")       # on one foot its tip rises with the push
+    t1 = tangent(up, v, e / up.scale)
+    assert _rate(up, v, t1, "lift_left") * t1[-1] > 0
+    from test_folding import _dense_arms
+    one_foot = [(p, w) for p, w in r._states[i:] if p.modes["left"] == "lifted"]
+    assert len(one_foot) >= 5
+    for p, w in one_foot:
+        o = p.observe(w)
+        assert _virtual_work_gap(p, w) <= 1e-6, o["dy"]
+        assert _moment_about_load_point(p, w) <= 1e-7, o["dy"]
+        tip = _dense_arms(p, w)["left"][1][-1]
+        assert tip[1] == pytest.approx(o["lift_left"], abs=1e-9) and tip[1] > 0
+        dx_tip = -tip[0] - p.x0          # the left end: outward is -x
+        assert o["fx_left"] == pytest.approx(-p.supports["left"].k * dx_tip, abs=1e-7)
+    heights = [p.observe(w)["lift_left"] for p, w in one_foot]
+    assert np.all(np.diff(heights) > 0)
+
+
+def test_a_soft_spring_end_s_lift_off_is_a_fold_and_the_snap_lands_on_one_foot():
+    """With softer springs (k = 0.3) the same arch's lift-off is a fold: on one foot
+    the tip rises only as the push is undone. The snap's search goes along the
+    one-foot branch and lands on it, at the same dy with a lower force: the
+    landing and the rows after it balance virtual work, the tip stays up."""
+    r = run(dict(SPRING_LIFT, ends={"support": "spring", "k": 0.3},
+                 load=dict(SPRING_LIFT["load"], path=[0.0, 0.05])))
+    assert r.status == 0, r.message
+    kinds = [(e["kind"], e.get("end")) for e in r.events]
+    assert kinds[:3] == [("lift_off", "left"), ("fold", "left"), ("snap", None)]
+    snap = r.events[2]
+    assert snap["P_after"] < snap["P_before"]
+    landed = [(p, w) for p, w in r._states if p.modes["left"] == "lifted"]
+    assert landed and landed[0][0].observe(landed[0][1])["dy"] == pytest.approx(
+        snap["dy_snap"], abs=10 * TOL)
+    for p, w in landed:
+        assert _virtual_work_gap(p, w) <= 1e-6
+        assert p.observe(w)["lift_left"] > 0

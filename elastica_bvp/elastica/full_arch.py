@@ -220,16 +220,16 @@ class FullArch(ArchModel):
         Only under a held indenter: it holds the load point in x, so the arch on
         one foot keeps its balance. A free indenter pushes down only, and an arch
         on one foot would tip over it: no quasi-static path goes on there. Only a
-        unilateral end whose tip stands on the substrate (no rolling contact, no
-        spring to hold it), while the other end is down."""
+        unilateral end whose tip stands on the substrate (no rolling contact),
+        while the other end is down. A lifted spring end's tip is still pulled by
+        its spring (``supports.Support.condition``): its rod carries (f_x, 0)."""
         return (self.indenter == "held" and self.lifted_end is None
-                and self.supports[end].kind in ("friction", "frictionless")
+                and self.supports[end].kind in ("friction", "frictionless", "spring")
                 and end not in self.rolling_ends and self.seg[end].free == "theta")
 
     # why an end that reaches f_y = 0 is not followed off the substrate (see
     # ``why_not_lift``); the collocation model holds both feet down and says so
-    _NO_LIFT = ("The model does not follow a spring end, or one in rolling contact, "
-                "off the substrate.")
+    _NO_LIFT = "The model does not follow an end in rolling contact off the substrate."
 
     def why_not_lift(self, end):
         """None where the end can lift and the path go on (``can_lift``), else why not,

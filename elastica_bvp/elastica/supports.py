@@ -11,7 +11,8 @@ mode            condition                    used by
 ``slip_in``     ``f_x - mu f_y = 0``         friction ends sliding inward
 ``spring``      ``f_x + k dx = 0``           spring ends (paper Eq. 19)
 ``free``        ``f_x = 0``                  frictionless ends
-``lifted``      ``f_x = 0``, ``f_y = 0``     an end off the substrate (full_arch.py)
+``lifted``      ``f_x = 0``, ``f_y = 0``     an end off the substrate (full_arch.py);
+                                             a spring end's ``f_x + k dx = 0``
 ==============  ===========================  ==================================
 
 Amontons-Coulomb, quasi-static (these rules define the answers):
@@ -62,7 +63,8 @@ class Support:
             return obs["fx"] + self.mu * obs["fy"], grad["fx"] + self.mu * grad["fy"]
         if mode == "slip_in":
             return obs["fx"] - self.mu * obs["fy"], grad["fx"] - self.mu * grad["fy"]
-        if mode == "spring":
+        if mode == "spring" or (mode == "lifted" and self.kind == "spring"):
+            # lifted, the spring still pulls the tip
             return obs["fx"] + self.k * obs["dx"], grad["fx"] + self.k * grad["dx"]
         if mode in ("free", "lifted"):
             return obs["fx"], grad["fx"]
