@@ -116,19 +116,26 @@ def build_model(scene):
                         "the arch would touch "
                         + " or ".join({"substrate": "the substrate", "self": "itself"}[c]
                                       for c in contacts))
-    hinges = [e for e, s in sups.items() if s.kind == "pinned"]
-    if scene.substrate and scene.method != "collocation" and hinges:
-        included.append("pressed hinges: a pinned end whose tangent reaches the substrate is "
-                        "held there by a one-sided reaction moment (end_pressed, end_released), and "
-                        "the rod beside it lies on the substrate where its curvature reaches 0 "
-                        "(lying_contact, lying_released)")
-    elif scene.substrate and hinges:
-        excluded.append("pressed hinges: not under solver.method = 'collocation' (its "
-                        "boundary-value problem has the hinge's conditions); the run stops there")
-    rolls = [e for e, s in sups.items() if s.kind in ("friction", "frictionless")]
-    if scene.substrate and scene.method != "collocation" and rolls:
-        included.append("rolling contact: an end whose tangent reaches the substrate rolls on "
-                        "it (rolling_contact, unroll)")
+    def end_geometry(kinds, name, what, conditions):
+        """Whether the scene follows an end geometry its ends of these kinds can
+        reach on the substrate (shooting only), said either way."""
+        if not scene.substrate or not any(s.kind in kinds for s in sups.values()):
+            return False
+        if scene.method != "collocation":
+            included.append(f"{name}: {what}")
+            return True
+        excluded.append(f"{name}: not under solver.method = 'collocation' (its boundary-value "
+                        f"problem has the {conditions} conditions); the run stops there")
+        return False
+
+    end_geometry(("pinned",), "pressed hinges",
+                 "a pinned end whose tangent reaches the substrate is held there by a "
+                 "one-sided reaction moment (end_pressed, end_released), and the rod beside "
+                 "it lies on the substrate where its curvature reaches 0 (lying_contact, "
+                 "lying_released)", "hinge's")
+    if end_geometry(("friction", "frictionless"), "rolling contact",
+                    "an end whose tangent reaches the substrate rolls on it "
+                    "(rolling_contact, unroll)", "tip's"):
         if half and "self" in contacts:
             included.append("touching ends: rolled-up tails that meet on the axis push on each "
                             "other (self_contact followed, ends_separate, unroll at the axis); "
@@ -142,18 +149,11 @@ def build_model(scene):
                             "there, friction and contact together; a hold is followed "
                             "(N_contact) until the push returns to zero or the contact point "
                             "reaches an end of the rod it rests on")
-    elif scene.substrate and rolls:
-        excluded.append("rolling contact: not under solver.method = 'collocation' (its "
-                        "boundary-value problem has the tip's conditions); the run stops there")
-    springs = [e for e, s in sups.items() if s.kind == "spring"]
-    if scene.substrate and scene.method != "collocation" and springs:
-        included.append("rolling spring ends: a spring end whose tangent reaches the substrate "
-                        "lifts its tip, which the spring pulls, and touches the substrate "
-                        "behind it at a frictionless rolling contact (rolling_contact, unroll; "
-                        "on the full arch, which takes over from the half arch there)")
-    elif scene.substrate and springs:
-        excluded.append("rolling spring ends: not under solver.method = 'collocation' (its "
-                        "boundary-value problem has the tip's conditions); the run stops there")
+    end_geometry(("spring",), "rolling spring ends",
+                 "a spring end whose tangent reaches the substrate lifts its tip, which the "
+                 "spring pulls, and touches the substrate behind it at a frictionless rolling "
+                 "contact (rolling_contact, unroll; on the full arch, which takes over from "
+                 "the half arch there)", "tip's")
     if feet_held_down:
         excluded.append("one foot after a lift-off: not under solver.method = 'collocation' on "
                         "the full arch (its conditions have both feet down); the run ends at "
