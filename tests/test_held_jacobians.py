@@ -5,6 +5,10 @@ off them (the chain rule holds everywhere, not only on solutions), in every
 orientation and geometry the models have: either tip on the other's tail, a tip
 on a standing arm, and a tip on a rolled arm.
 
+Also two of the holds' rules that no run of the tests reaches, asked directly:
+a hold stops at an end's lift-off, and a touch no held model takes says which
+it is.
+
 The tolerance: with closed-form shots (round-off ~1e-15) and steps 1e-6 of each
 unknown's scale, the central difference is good to ~1e-9 of the scaled entries
 (truncation h^2 ~ 1e-12, round-off 1e-15 / h ~ 1e-9); 1e-6 leaves room, and a
@@ -124,3 +128,49 @@ def test_jets_follow_the_chain_rule():
     # numpy's numbers defer to the jet
     g = np.float64(2.0) * a - np.float64(1.0)
     assert isinstance(g, jets.Jet) and g.g == pytest.approx([2.0, 0.0])
+
+
+def test_a_hold_stops_where_an_end_s_contact_force_returns_to_zero(tip_on_tail):
+    """The held models keep both feet down (no one-foot geometry), so an end's
+    lift-off on a hold stops the run, saying so, instead of the one-foot switch,
+    which would recast the held model as a free full arch. No run of the tests
+    reaches it: the driver is asked directly, at a held state."""
+    from elastica_bvp.protocol import Driver
+    p, u = tip_on_tail[len(tip_on_tail) // 2]
+    dy = p.observe(u)["dy"]
+    drv = Driver(p, [dy, dy + 0.01], TOL)
+    got = drv._contact_transition("lift_off", "left", p, u, 1.0)
+    assert got is not None and got[0] is p and got[2] is None and got[3]
+    assert drv.status == 2
+    assert "The right tip is held on the left end's tail" in drv.message
+    assert "the left end's contact force returns to zero" in drv.message
+    stop = drv.events[-1]
+    assert stop["kind"] == "self_contact" and not stop["followed"]
+
+
+def test_a_touch_that_no_model_holds_says_which_it_is(tip_on_arm):
+    """The sentence for a touch of the full arch's arms that neither held model
+    takes (ContactRules._touch_not_held), at the example's last free state (the
+    right end rolled, the left one a hinge standing): by where the two points
+    are, from the centre."""
+    from elastica_bvp.contact_rules import ContactRules
+    from elastica_bvp.elastica.full_arch import FullArch
+    with open(ROOT / "examples" / "tip_lands_on_arm.toml", "rb") as f:
+        scene = tomllib.load(f)
+    r = run(scene)
+    i = next(i for i, (p, _) in enumerate(r._states) if isinstance(p, FullArchTipOnArm))
+    full, u = r._states[i - 1]
+    assert type(full) is FullArch and full.rolling_ends == frozenset({"right"})
+    say = ContactRules._touch_not_held
+    s_e = full.s_e
+    assert say(full, u, {"s": (-0.5, 0.5)}).startswith("Two points away from the tips meet")
+    assert say(full, u, {"s": (-1.0, 1.0)}).startswith("The two tips meet")
+    s_c = float(u[0])                   # the right end's contact, from the load point
+    on_rod, on_tail = s_e + 0.3 * s_c, s_e + 0.5 * (s_c + full.seg["right"].length)
+    assert say(full, u, {"s": (-1.0, on_rod)}) == (
+        "The left tip, standing on the substrate, meets the right arm; the model holds only "
+        "a rolled tip.")
+    assert say(full, u, {"s": (-1.0, on_tail)}) == (
+        "The left tip, standing on the substrate, meets the right end's rolled tail; the "
+        "model holds only a rolled tip.")
+    assert "whose end is in another geometry" in say(full, u, {"s": (-0.5, 1.0)})
