@@ -87,9 +87,7 @@ class FullArchSpringTail(FullArch):
     def switch_rolling(self, u, end):
         """A spring tail unrolls to its tip standing (theta_end = theta_tip = pi); the
         model's other ends switch as the full arch's do."""
-        if end not in self.spring_tails:
-            if self.supports[end].kind == "spring":
-                return self.rolled(self, u, end)
+        if end not in self.spring_tails:        # (a spring end rolls by ``rolled``)
             return super().switch_rolling(u, end)
         rest = self.spring_tails - {end}
         v = np.array(u, dtype=float)
@@ -102,9 +100,6 @@ class FullArchSpringTail(FullArch):
         new = recast(self, FullArch, rolling_ends=self.rolling_ends - {end})
         new.__dict__.pop("spring_tails", None)
         return new, v
-
-    def unroll_margin(self, u, end) -> float:
-        return self.seg[end].length - float(u[IDX[end]])
 
     def _anchored(self, end) -> bool:
         # the spring holds the tip: the contact slides on the frictionless substrate

@@ -112,19 +112,10 @@ class FullArchTipOnArm(FullArchTipOnTail):
         return free, np.concatenate([u[:7], u[10:11]])
 
     # -- the mechanics -------------------------------------------------------------
-    def _outer(self, u, rtol, method):
-        """The other's outer piece, from its end to the contact point: jets of its
-        start state (jets.py), in u's jets, or its Shot from floats."""
-        if isinstance(u[0], jets.Jet):
-            seg, q, length = self._outer_piece(u)
-            return jets.shoot(self, seg, q, rtol, method, length=length)
-        seg, q, _ = self._outer_piece(jets.variables(u))
-        return self._shoot(seg, [float(x) for x in q], rtol, method)
-
     def _outer_piece(self, U):
-        """The other's outer piece, its start and its length (a jet): from a standing
-        end (its angle the unknown) or a rolling contact (theta = pi, kappa = phi:
-        the free tail's)."""
+        """The other's outer piece (from its end to the contact point), its start and
+        its length, in u or its jets (jets.py): from a standing end (its angle the
+        unknown) or a rolling contact (theta = pi, kappa = phi: the free tail's)."""
         k = IDX[self.other]
         length = self._arm_end(U) - U[9]
         seg = Segment(self.phi, float(length), self.supports[self.other])
@@ -145,7 +136,8 @@ class FullArchTipOnArm(FullArchTipOnTail):
         """The jets of the four pieces' start states, and the push's."""
         t, o = self.toucher, self.other
         kt, ko = IDX[t], IDX[o]
-        outer = self._outer(U, rtol, method)
+        seg, q, length = self._outer_piece(U)
+        outer = jets.shoot(self, seg, q, rtol, method, length=length)
         F = self._push_at(U[8], outer[0])
         Ft, Fo = _to_frame(t, F), _to_frame(o, -F)
         sup_t, sup_o = self.supports[t], self.supports[o]
@@ -218,7 +210,8 @@ class FullArchTipOnArm(FullArchTipOnTail):
         ``angle``, the sine of the angle between the toucher's rod behind its tip and
         the arm, on the side the tip rests on. (The arm's angle at the contact is
         its outer piece's: one shot, not the four of ``_values``.)"""
-        theta_arm = float(self._outer(u, self.rtol, None).y0[0])
+        seg, q, _ = self._outer_piece(u)
+        theta_arm = float(self._shoot(seg, q, self.rtol, None).y0[0])
         t_tip = _tangent(self.toucher, float(u[7]))
         return {"push": float(u[8]), "arm_end": float(self._arm_end(u) - u[9]),
                 "arm_load": float(u[9]), "angle": float(-(t_tip @ self._normal(theta_arm)))}
@@ -234,8 +227,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
         t, o = self.toucher, self.other
         kt, ko = IDX[t], IDX[o]
         obs = self._values(u, self.rtol, None)
-        outer_seg, q_out, _ = self._outer_piece(jets.variables(u))
-        q_out = [float(x) for x in q_out]
+        outer_seg, q_out, _ = self._outer_piece(u)
         no = max(5, 2 * int(n * outer_seg.length / 2) + 3)
         so, tho, kao, xo, zo = outer_seg.shape(q_out, rtol, no, self.shots)
         F = self._push_at(float(u[8]), float(tho[0]))
