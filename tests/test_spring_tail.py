@@ -159,3 +159,21 @@ def test_the_chain_comes_down_on_the_substrate_as_the_exact_elastica_does():
         errs.append(abs(row["P"] / exact - 1))
     assert max(errs) <= 0.04
     assert abs(through / exact - 1) > 3 * max(errs)
+
+
+def test_the_hand_over_gives_the_full_arch_s_answer(loop):
+    """The symmetric scene run on the full arch throughout (solver.model = "full")
+    rolls its spring ends at the same dy and has the same P at the waypoint, to
+    tol: the half arch's hand-over loses nothing."""
+    full = run(dict(SYMMETRIC, load={"path": [0.0, 0.14, 0.0]},
+                    solver={"tol": TOL, "model": "full"}))
+    assert full.status == 0
+    rolls = [e for e in full.events if e["kind"] == "rolling_contact"]
+    assert sorted(e["end"] for e in rolls) == ["left", "right"]
+    for e in rolls:
+        assert e["dy"] == pytest.approx(loop.events[0]["dy"], abs=1e-6)
+    top = max(full.points.rows, key=lambda x: x["dy"])
+    ref = max(loop.points.rows, key=lambda x: x["dy"])
+    assert top["dy"] == pytest.approx(ref["dy"], abs=TOL)
+    assert top["P"] == pytest.approx(ref["P"], abs=100 * TOL * max(1.0, ref["P"]))
+    assert top["s_contact_left"] == pytest.approx(ref["s_contact_right"], abs=100 * TOL)
