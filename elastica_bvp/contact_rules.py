@@ -45,6 +45,7 @@ import numpy as np
 
 from .elastica.ends_touching import HalfArchEndsTouching
 from .elastica.full_arch import ENDS, FullArch
+from .elastica.spring_tail import FullArchSpringTipsTouching
 from .elastica.tip_on_arm import FullArchTipOnArm
 from .elastica.tip_on_tail import IDX, FullArchTipOnTail, arcs_from_load, at_tip
 from .friction_rules import RATE_EPS
@@ -147,6 +148,9 @@ class ContactRules:
         if isinstance(prob, HalfArchEndsTouching):
             # the tips stop pushing on each other
             ev.append(Event("separate:right", lambda u, t: u[4], -1))
+        if isinstance(prob, FullArchSpringTipsTouching):
+            # the spring tails' tips stop pushing on each other
+            ev.append(Event("tips_push:right", lambda u, t: prob.push(u), -1))
         if isinstance(prob, FullArchTipOnTail):
             # the held tip's push, the contact point's room on the tail, its angle
             for name in prob.MARGINS:
@@ -371,6 +375,56 @@ class ContactRules:
         self._held_stop(prob, u, why)
         return prob, u, None, True
 
+    def _spring_tips_meet(self, prob, u, touch, v, d):
+        """Where the spring tails' tips meet on the axis: they push on each other
+        (followed) if the push N grows with the loading; released, they would
+        cross, so otherwise the run stops."""
+        touch, t, _ = self._settle(touch, v, d)
+        rate = float(touch.gradient(v, "N_contact") @ (t * touch.scale))
+        if rate > 0:
+            self._event("self_contact", touch, v, gaps=prob.contact_gaps(u),
+                        where=prob.contact_where(u, "self"), ends=touch.TOUCH,
+                        followed=True, N_contact=0.0)
+            return touch, v, t, False
+        self._contact_stop("self_contact", prob, u, " The two tips meet on the axis, and no "
+                           "quasi-static path goes on: pushing on each other they would "
+                           "have to pull, and released they would cross.",
+                           ends=touch.TOUCH, followed=False)
+        return prob, u, None, True
+
+    def _spring_tips_transition(self, kind, prob, u, d):
+        """The transitions of the spring tails' touching tips
+        (FullArchSpringTipsTouching): they separate where the push returns to zero,
+        if the tips then move apart; the rest, which the model does not follow,
+        stop the run, saying which. (problem, point, tangent or None, stopped), or
+        None for the generic rules."""
+        if kind == "tips_push":
+            free, v = prob.released(u)
+            free, t, _ = self._settle(free, v, d)
+            # apart: each tip moves outward, away from the axis
+            if float(free.gradient(v, "dx_right") @ (t * free.scale)) > 0:
+                self._event("ends_separate", free, v, ends=prob.TOUCH)
+                return free, v, t, False
+            why = "their push returns to zero, and released they would cross"
+        elif kind in ("self_contact", "substrate_contact"):
+            said = describe_contact(kind, prob, prob.contact_where(u, kind.split("_")[0]))
+            why = f"another contact comes: {said[0].lower()}{said[1:].rstrip('.')}"
+        elif kind in ("unroll", "fold", "branch_point", "lift_off"):
+            why = {"unroll": "a rolled contact comes back to its tip",
+                   "fold": "the path folds: a snap would be due",
+                   # off the mirror image the tips would no longer meet
+                   "branch_point": "the path meets a branch point (a sidesway)",
+                   "lift_off": "an end's contact force returns to zero"}[kind]
+        else:
+            return None
+        self._event("self_contact", prob, u, ends=prob.TOUCH, followed=False,
+                    N_contact=prob.push(u))
+        self.status = 2
+        self.message = (f"{self.stop_message} The two tips push on each other on the axis "
+                        f"while their springs pull them, and there {why}; the model follows "
+                        "them no further.")
+        return prob, u, None, True
+
     def _held_stop(self, prob, u, why):
         """Stop on a held tip, which the model follows no further."""
         self._event("self_contact", prob, u, end=prob.toucher, ends=prob.TOUCH,
@@ -524,6 +578,8 @@ class ContactRules:
         stopped) to restart from, or None when the event is not one of these."""
         if isinstance(prob, FullArchTipOnTail):
             return self._held_transition(kind, end, prob, u, d)
+        if isinstance(prob, FullArchSpringTipsTouching):
+            return self._spring_tips_transition(kind, prob, u, d)
         if kind == "substrate_contact":
             # an end's own contact: its tip lands and rolls, a hinge is pressed, or the
             # rod beside a pressed hinge lies down. Ends that meet it at the same point
@@ -572,6 +628,9 @@ class ContactRules:
             # a state just before the touch: back along the loading tangent
             t_back = tangent(prob, u, np.eye(len(u))[-1] * d / prob.scale)
             before = u - 1e-4 * t_back * prob.scale
+            tips = FullArchSpringTipsTouching.start(prob, u, where)
+            if tips is not None:
+                return self._spring_tips_meet(prob, u, *tips, d)
             started = (FullArchTipOnTail.start(prob, u, where, before)
                        or FullArchTipOnArm.start(prob, u, where, before))
             if started is not None:

@@ -153,7 +153,9 @@ def build_model(scene):
                  "a spring end whose tangent reaches the substrate lifts its tip, which the "
                  "spring pulls, and touches the substrate behind it at a frictionless rolling "
                  "contact (rolling_contact, unroll; on the full arch, which takes over from "
-                 "the half arch there)", "tip's")
+                 "the half arch there); on a symmetric arch, the lifted tips that meet on the "
+                 "axis push on each other (self_contact with ends 'tips', ends_separate)",
+                 "tip's")
     if feet_held_down:
         excluded.append("one foot after a lift-off: not under solver.method = 'collocation' on "
                         "the full arch (its conditions have both feet down); the run ends at "

@@ -128,14 +128,6 @@ def test_the_jacobian_is_the_chain_rule(tailed):
         assert _jacobian_gap(p, _off(p, u, 40 + k)) <= 1e-6, name
 
 
-def test_tips_that_meet_on_spring_tails_stop_the_run():
-    r = run(dict(SYMMETRIC, load={"path": [0.0, 0.6]}))
-    assert r.status == 2
-    assert "The two tips meet while a spring pulls a rolled tail" in r.message
-    stop = r.events[-1]
-    assert stop["kind"] == "self_contact" and 0.14 < stop["dy"] < 0.2
-
-
 @pytest.mark.slow
 def test_the_chain_comes_down_on_the_substrate_as_the_exact_elastica_does():
     """The chain (N = 41, 81, default loading), whose substrate simply pushes on
@@ -177,3 +169,101 @@ def test_the_hand_over_gives_the_full_arch_s_answer(loop):
     assert top["dy"] == pytest.approx(ref["dy"], abs=TOL)
     assert top["P"] == pytest.approx(ref["P"], abs=100 * TOL * max(1.0, ref["P"]))
     assert top["s_contact_left"] == pytest.approx(ref["s_contact_right"], abs=100 * TOL)
+
+
+@pytest.fixture(scope="module")
+def tips():
+    return run(dict(SYMMETRIC, load={"path": [0.0, 0.3, 0.0]}))
+
+
+def test_the_rolled_spring_tips_meet_on_the_axis_and_push_on_each_other(tips):
+    """Pushed on, the symmetric arch's lifted tips meet on the axis (dy = 0.159) and
+    push on each other (FullArchSpringTipsTouching), the push N growing; on the
+    release they separate where N returns to zero, at the same dy, and the contacts
+    unroll where they rolled. Checked apart from the equations solved: every
+    touching row balances virtual work (neither the push nor the springs work:
+    the tips do not move sideways); on dense DOP853 shapes the tips are on the axis
+    and at one height, the arms clear of each other away from the tips and of the
+    substrate away from the contacts."""
+    from elastica_bvp.elastica.spring_tail import FullArchSpringTipsTouching
+    r = tips
+    assert r.status == 0, r.message
+    kinds = [(e["kind"], e.get("ends")) for e in r.events]
+    assert kinds == [("rolling_contact", None), ("self_contact", "tips"),
+                     ("ends_separate", "tips"), ("unroll", None), ("unroll", None)]
+    touch, apart = r.events[1], r.events[2]
+    assert touch["followed"] and 0.15 < touch["dy"] < 0.17
+    assert apart["dy"] == pytest.approx(touch["dy"], abs=1e-6)
+    assert r.events[3]["dy"] == pytest.approx(r.events[0]["dy"], abs=1e-6)
+    held = [(p, u) for p, u in r._states if isinstance(p, FullArchSpringTipsTouching)]
+    assert len(held) >= 10
+    N = np.array([p.observe(u)["N_contact"] for p, u in held])
+    assert np.all(N >= -TOL) and N.max() > 0.5
+    for p, u in held[::3]:
+        assert _virtual_work_gap(p, u) <= 1e-6
+        arms = _dense_arms(p, u)
+        tip_r, tip_l = arms["right"][1][-1], arms["left"][1][-1]
+        assert abs(tip_r[0]) <= 1e-9 and abs(tip_l[0]) <= 1e-9
+        assert tip_r[1] == pytest.approx(tip_l[1], abs=1e-9) and tip_r[1] > 0
+        # away from the tips (their last 0.05) and from the load point the arms
+        # are apart
+        (s_r, pts_r), (s_l, pts_l) = arms["right"], arms["left"]
+        kr, kl = s_r < s_r[-1] - 0.05, s_l < s_l[-1] - 0.05      # every 8th sample
+        sr, pr, sl, pl = s_r[kr][::8], pts_r[kr][::8], s_l[kl][::8], pts_l[kl][::8]
+        far = (sl[:, None] + sr[None, :]) > 0.5
+        gaps = np.linalg.norm(pl[:, None, :] - pr[None, :, :], axis=2)
+        assert gaps[far].min() > 1e-3
+        obs = p.observe(u)
+        for end in ("right", "left"):
+            s, pts = arms[end]
+            away = np.abs(s - obs[f"s_contact_{end}"]) > 0.02
+            assert pts[away, 1].min() > 0
+    # the run's rows carry the push
+    rows = [row for row in r.points.rows if row.get("N_contact") is not None]
+    assert len(rows) == len(held)
+
+
+def test_tips_whose_push_returns_to_zero_on_the_push_stop_the_run():
+    """167.5 deg, k = 3.86 (a sweep scene): the tips meet at dy = 0.067 and push on
+    each other, but their push returns to zero at dy = 0.399 with the loading
+    still pushing. Released there the tips would cross: one Newton step of the
+    free spring tails past the stop, along the loading, puts the right tip across
+    the axis on dense DOP853 shapes. The run stops and says so."""
+    from elastica_bvp.elastica.spring_tail import FullArchSpringTipsTouching
+    from elastica_bvp.numerics.continuation import newton, tangent
+    r = run({"arch": {"phi_deg": 167.54555462782096},
+             "ends": {"support": "spring", "k": 3.8646674886403076},
+             "load": {"path": [0.0, 0.41]}, "solver": {"tol": TOL}})
+    assert r.status == 2
+    assert "their push returns to zero, and released they would cross" in r.message
+    stop = r.events[-1]
+    assert stop["ends"] == "tips" and not stop["followed"] and 0.39 < stop["dy"] < 0.41
+    p, u = r._states[-1]
+    assert isinstance(p, FullArchSpringTipsTouching) and abs(p.push(u)) <= 10 * TOL * p.fh
+    free, v = p.released(u)
+    e = np.zeros(len(v))
+    e[-1] = 1.0
+    t = tangent(free, v, e / free.scale)
+    t = t if t[-1] > 0 else -t
+    out = newton(free, v + 1e-3 * t * free.scale, t, TOL)
+    assert out is not None and free.observe(out[0])["dy"] > stop["dy"]
+    assert _dense_arms(free, out[0])["right"][1][-1][0] < -1e-6
+
+
+def test_tips_met_while_unloading_are_not_held(tips):
+    """No run of the tests meets the tips with the loading undone. Asked directly at
+    the touch of the push, with the loading reversed, the driver finds the push
+    would fall below zero at once (held, the tips would pull on each other), and
+    stops there, saying so."""
+    from elastica_bvp.elastica.spring_tail import FullArchSpringTail, FullArchSpringTipsTouching
+    from elastica_bvp.protocol import Driver
+    i = next(i for i, (p, _) in enumerate(tips._states)
+             if isinstance(p, FullArchSpringTipsTouching))
+    p, u = tips._states[i]
+    free, v = p.released(u)
+    assert type(free) is FullArchSpringTail
+    touch, w = FullArchSpringTipsTouching.start(free, v, {"s": (-1.0, 1.0)})
+    drv = Driver(free, [free.observe(v)["dy"], 0.0], TOL)
+    got = drv._spring_tips_meet(free, v, touch, w, -1.0)
+    assert got[3] and drv.status == 2
+    assert "pushing on each other they would have to pull" in drv.message

@@ -583,12 +583,17 @@ class FullArch(ArchModel):
         best, arms = None, {}
         for end, (s, th, x, z) in seg.items():
             sign = 1.0 if end == "right" else -1.0
-            arms[end] = Arm(s, x, z, sign * np.cos(th), -np.sin(th))
+            arms[end] = self._self_gap_arm(end, s, th, x, z)
             gz, keep = self._arm_substrate_gap(end, u, s, th, z)
             here = smallest(gz, self.s_e + sign * s[keep], x[keep], z[keep])
             if best is None or here[0] < best[0]:
                 best = here
         return {"self": arms_gap(arms["left"], arms["right"], self.s_e), "substrate": best}
+
+    def _self_gap_arm(self, end, s, th, x, z):
+        """The arm as the self gap sees it (self_gap.py): all of it."""
+        sign = 1.0 if end == "right" else -1.0
+        return Arm(s, x, z, sign * np.cos(th), -np.sin(th))
 
     def _arm_substrate_gap(self, end, u, s, th, z):
         """One arm's clearance of the substrate at its samples, as a ratio that stays

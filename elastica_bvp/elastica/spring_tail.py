@@ -36,7 +36,9 @@ import numpy as np
 
 from . import jets
 from .arch import Segment, recast, rolled_substrate_gap
-from .full_arch import FullArch
+from .full_arch import ENDS, FullArch
+from .self_gap import Arm
+from .tip_on_tail import S_TIP, arcs_from_load, at_tip
 
 IDX = {"right": 0, "left": 3}
 
@@ -195,3 +197,54 @@ class FullArchSpringTail(FullArch):
     def as_collocation(self, u):   # pragma: no cover - guarded by the protocol
         raise ValueError("collocation does not follow a rolled spring end")
 
+
+
+class FullArchSpringTipsTouching(FullArchSpringTail):
+    """Both spring tails' tips meet on the axis of a symmetric arch and push on each
+    other. By symmetry the push N is horizontal and the tips stay on the axis, at
+    the same height: each end's tip is held at dx = -x0 (mode ``stuck``), and the
+    tip's horizontal force f_x is its spring's, k x0, plus the push,
+    N = f_x + k dx >= 0 (``N_contact``). The tips separate where N returns to zero
+    (``ends_separate``). The model holds only the symmetric state: a branch point
+    on it stops the run (contact_rules.py), since off the mirror image the tips
+    would no longer meet. The self gap leaves out each arm's last S_TIP, where the
+    tips touch."""
+
+    TOUCH = "tips"
+
+    @classmethod
+    def start(cls, full, u, where):
+        """At a located self contact of a symmetric arch with both ends' spring tails
+        rolled, where the two tips meet: this model at N = 0 and its unknowns (the
+        same), or None."""
+        if (not isinstance(full, FullArchSpringTail) or isinstance(full, cls)
+                or full.spring_tails != frozenset(ENDS) or not full.symmetric_scene
+                or not full.is_mirror_symmetric(u, max(1e-6, 100 * full.tol))):
+            return None
+        s_from = arcs_from_load(full, where)
+        if not all(at_tip(full, s_from[e], e) for e in ENDS):
+            return None
+        obs = full.observe(u)
+        new = recast(full, cls).with_modes({e: "stuck" for e in ENDS},
+                                           {e: obs[f"dx_{e}"] for e in ENDS})
+        return new, np.array(u, dtype=float)
+
+    def released(self, u):
+        """At N = 0: the spring tails free again (the springs' own law), the same state."""
+        free = recast(self, FullArchSpringTail).with_modes({e: "spring" for e in ENDS})
+        return free, np.array(u, dtype=float)
+
+    def push(self, u) -> float:
+        return float(self.observe(u)["N_contact"])
+
+    def _evaluate(self, u, rtol, method=None):
+        obs, g = super()._evaluate(u, rtol, method)
+        k = self.supports["right"].k
+        obs["N_contact"] = obs["fx_right"] + k * obs["dx_right"]
+        g["N_contact"] = g["fx_right"] + k * g["dx_right"]
+        return obs, g
+
+    def _self_gap_arm(self, end, s, th, x, z):
+        keep = s <= self.seg[end].length - S_TIP      # the tips touch there
+        sign = 1.0 if end == "right" else -1.0
+        return Arm(s[keep], x[keep], z[keep], (sign * np.cos(th))[keep], (-np.sin(th))[keep])

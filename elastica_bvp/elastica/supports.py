@@ -86,6 +86,8 @@ def state_name(mode: str, kind: str) -> str:
     or the support's own name for ends that have no friction states."""
     if kind in ("pinned", "clamped"):
         return kind
+    if kind == "spring" and mode != "lifted":
+        return "spring"          # also where touching tips hold it (spring_tail.py)
     if mode in ("slip_out", "slip_in", "stuck", "lifted"):
         return mode
     return {"spring": "spring", "free": "sliding_free"}[mode]
