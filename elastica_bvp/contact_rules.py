@@ -361,19 +361,27 @@ class ContactRules:
         elif name in HELD_MARGINS:
             why = HELD_MARGINS[name].format(toucher=prob.toucher, other=prob.other,
                                             met=prob.contact_name)
-        elif kind in ("self_contact", "substrate_contact"):
-            said = describe_contact(kind, prob, prob.contact_where(u, kind.split("_")[0]))
-            why = f"another contact comes: {said[0].lower()}{said[1:].rstrip('.')}"
-        elif kind in ("unroll", "fold", "branch_point", "lift_off"):
-            why = {"unroll": f"the {end} end's rolled contact comes back to its tip",
-                   "fold": "the path folds: a snap would be due",
-                   "branch_point": "the path meets a branch point",
-                   # the held models keep both feet down (no one-foot geometry)
-                   "lift_off": f"the {end} end's contact force returns to zero"}[kind]
         else:
-            return None
+            why = self._not_followed(kind, end, prob, u)
+            if why is None:
+                return None
         self._held_stop(prob, u, why)
         return prob, u, None, True
+
+    @staticmethod
+    def _not_followed(kind, end, prob, u):
+        """What a transition that a contact model does not follow is, as a clause for
+        the stop's message (a held tip, touching spring tips), or None for the
+        transitions it does follow or leaves to the generic rules."""
+        if kind in ("self_contact", "substrate_contact"):
+            said = describe_contact(kind, prob, prob.contact_where(u, kind.split("_")[0]))
+            return f"another contact comes: {said[0].lower()}{said[1:].rstrip('.')}"
+        return {"unroll": f"the {end} end's rolled contact comes back to its tip",
+                "fold": "the path folds: a snap would be due",
+                # off a held contact's or the touching tips' own geometry
+                "branch_point": "the path meets a branch point",
+                # the held models keep both feet down (no one-foot geometry)
+                "lift_off": f"the {end} end's contact force returns to zero"}.get(kind)
 
     def _spring_tips_meet(self, prob, u, touch, v, d):
         """Where the spring tails' tips meet on the axis: they push on each other
@@ -392,7 +400,7 @@ class ContactRules:
                            ends=touch.TOUCH, followed=False)
         return prob, u, None, True
 
-    def _spring_tips_transition(self, kind, prob, u, d):
+    def _spring_tips_transition(self, kind, end, prob, u, d):
         """The transitions of the spring tails' touching tips
         (FullArchSpringTipsTouching): they separate where the push returns to zero,
         if the tips then move apart; the rest, which the model does not follow,
@@ -406,17 +414,11 @@ class ContactRules:
                 self._event("ends_separate", free, v, ends=prob.TOUCH)
                 return free, v, t, False
             why = "their push returns to zero, and released they would cross"
-        elif kind in ("self_contact", "substrate_contact"):
-            said = describe_contact(kind, prob, prob.contact_where(u, kind.split("_")[0]))
-            why = f"another contact comes: {said[0].lower()}{said[1:].rstrip('.')}"
-        elif kind in ("unroll", "fold", "branch_point", "lift_off"):
-            why = {"unroll": "a rolled contact comes back to its tip",
-                   "fold": "the path folds: a snap would be due",
-                   # off the mirror image the tips would no longer meet
-                   "branch_point": "the path meets a branch point (a sidesway)",
-                   "lift_off": "an end's contact force returns to zero"}[kind]
         else:
-            return None
+            # (at a branch point: off the mirror image the tips would no longer meet)
+            why = self._not_followed(kind, end, prob, u)
+            if why is None:
+                return None
         self._event("self_contact", prob, u, ends=prob.TOUCH, followed=False,
                     N_contact=prob.push(u))
         self.status = 2
@@ -579,7 +581,7 @@ class ContactRules:
         if isinstance(prob, FullArchTipOnTail):
             return self._held_transition(kind, end, prob, u, d)
         if isinstance(prob, FullArchSpringTipsTouching):
-            return self._spring_tips_transition(kind, prob, u, d)
+            return self._spring_tips_transition(kind, end, prob, u, d)
         if kind == "substrate_contact":
             # an end's own contact: its tip lands and rolls, a hinge is pressed, or the
             # rod beside a pressed hinge lies down. Ends that meet it at the same point

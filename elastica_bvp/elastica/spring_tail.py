@@ -37,7 +37,6 @@ import numpy as np
 from . import jets
 from .arch import Segment, recast, rolled_substrate_gap
 from .full_arch import ENDS, FullArch
-from .self_gap import Arm
 from .tip_on_tail import S_TIP, arcs_from_load, at_tip
 
 IDX = {"right": 0, "left": 3}
@@ -246,5 +245,4 @@ class FullArchSpringTipsTouching(FullArchSpringTail):
 
     def _self_gap_arm(self, end, s, th, x, z):
         keep = s <= self.seg[end].length - S_TIP      # the tips touch there
-        sign = 1.0 if end == "right" else -1.0
-        return Arm(s[keep], x[keep], z[keep], (sign * np.cos(th))[keep], (-np.sin(th))[keep])
+        return super()._self_gap_arm(end, s[keep], th[keep], x[keep], z[keep])
