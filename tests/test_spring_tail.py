@@ -267,3 +267,21 @@ def test_tips_met_while_unloading_are_not_held(tips):
     got = drv._spring_tips_meet(free, v, touch, w, -1.0)
     assert got[3] and drv.status == 2
     assert "pushing on each other they would have to pull" in drv.message
+
+
+def test_the_touching_tips_jacobian_and_push_gradient_are_the_chain_rule(tips):
+    """The touching tips' residual Jacobian, and the push's gradient that decides
+    whether the touch holds, against central differences."""
+    from elastica_bvp.elastica.spring_tail import FullArchSpringTipsTouching
+    held = [(p, u) for p, u in tips._states if isinstance(p, FullArchSpringTipsTouching)]
+    p, u = held[len(held) // 2]
+    assert _jacobian_gap(p, u) <= 1e-6
+    g = p.gradient(u, "N_contact")
+    fd = np.empty(len(u))
+    for i in range(len(u)):
+        h = 1e-6 * p.scale[i]
+        up, dn = np.array(u, dtype=float), np.array(u, dtype=float)
+        up[i] += h
+        dn[i] -= h
+        fd[i] = (p.push(up) - p.push(dn)) / (2 * h)
+    assert np.max(np.abs((g - fd) * p.scale)) <= 1e-6 * (1 + np.max(np.abs(fd * p.scale)))
