@@ -37,9 +37,7 @@ import numpy as np
 from . import jets
 from .arch import Segment, recast, rolled_substrate_gap
 from .full_arch import ENDS, FullArch
-from .tip_on_tail import S_TIP, arcs_from_load, at_tip
-
-IDX = {"right": 0, "left": 3}
+from .tip_on_tail import IDX, S_TIP, arcs_from_load, at_tip
 
 
 class FullArchSpringTail(FullArch):
@@ -107,16 +105,22 @@ class FullArchSpringTail(FullArch):
         return super()._anchored(end) and end not in self.spring_tails
 
     # -- the mechanics -----------------------------------------------------------------
+    def _tail_piece(self, end, U):
+        """The tail (from the tip to the contact), its start and its length, in u or
+        its jets (jets.py): moment-free at the tip, under the spring's (f_x, 0)."""
+        k = IDX[end]
+        length = self.seg[end].length - U[k]
+        return (Segment(self.phi, float(length), self.supports[end]),
+                [U[self._tip_index(end)], U[k + 1], 0.0], length)
+
     def _tail_shots(self, end, U, rtol, method):
         """The jets (jets.py) of the tail's and the loaded segment's start states: the
         contact relative to the tip, and the load point relative to the contact."""
-        k, sup = IDX[end], self.supports[end]
-        ln_tail = self.seg[end].length - U[k]
-        tail = jets.shoot(self, Segment(self.phi, float(ln_tail), sup),
-                          [U[self._tip_index(end)], U[k + 1], 0.0], rtol, method,
-                          length=ln_tail)
-        load = jets.shoot(self, Segment(self.phi, float(U[k]), sup, free="kappa",
-                                        theta_end=np.pi),
+        k = IDX[end]
+        seg, q, length = self._tail_piece(end, U)
+        tail = jets.shoot(self, seg, q, rtol, method, length=length)
+        load = jets.shoot(self, Segment(self.phi, float(U[k]), self.supports[end],
+                                        free="kappa", theta_end=np.pi),
                           [tail[1], U[k + 1], U[k + 2]], rtol, method, length=U[k])
         return tail, load
 
@@ -158,11 +162,9 @@ class FullArchSpringTail(FullArch):
 
     def _tail_shape(self, end, u, n, rtol):
         """s (from the contact), theta, kappa, x, z (from the contact) of the tail."""
-        k = IDX[end]
-        ln = self.seg[end].length - float(u[k])
-        m = max(5, 2 * int(n * ln / 2) + 3)
-        s, th, ka, x, z = Segment(self.phi, ln, self.supports[end]).shape(
-            [float(u[self._tip_index(end)]), float(u[k + 1]), 0.0], rtol, m, self.shots)
+        seg, q, _ = self._tail_piece(end, u)
+        m = max(5, 2 * int(n * seg.length / 2) + 3)
+        s, th, ka, x, z = seg.shape([float(v) for v in q], rtol, m, self.shots)
         return s, th, ka, x - x[0], z - z[0]
 
     def _arm(self, end, u, n, rtol, obs):
@@ -195,7 +197,6 @@ class FullArchSpringTail(FullArch):
 
     def as_collocation(self, u):   # pragma: no cover - guarded by the protocol
         raise ValueError("collocation does not follow a rolled spring end")
-
 
 
 class FullArchSpringTipsTouching(FullArchSpringTail):

@@ -90,4 +90,4 @@ def state_name(mode: str, kind: str) -> str:
         return "spring"          # also where touching tips hold it (spring_tail.py)
     if mode in ("slip_out", "slip_in", "stuck", "lifted"):
         return mode
-    return {"spring": "spring", "free": "sliding_free"}[mode]
+    return {"free": "sliding_free"}[mode]
