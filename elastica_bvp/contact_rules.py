@@ -46,6 +46,7 @@ import numpy as np
 from .elastica.ends_touching import HalfArchEndsTouching
 from .elastica.full_arch import ENDS, FullArch
 from .elastica.spring_tail import FullArchSpringTipsTouching
+from .elastica.spring_tip_on_arm import FullArchSpringTipOnArm
 from .elastica.tip_on_arm import FullArchTipOnArm
 from .elastica.tip_on_tail import IDX, FullArchTipOnTail, arcs_from_load, at_tip
 from .friction_rules import RATE_EPS
@@ -319,7 +320,9 @@ class ContactRules:
         s_from = arcs_from_load(full, where)
         tips = [e for e in ENDS if at_tip(full, s_from[e], e)]
         springs = sorted(getattr(full, "spring_tails", ()))
-        if springs and tips:
+        if springs and tips and (len(tips) == 2 or set(springs) - set(tips)):
+            # a rolled spring tip on the other arm is held (spring_tip_on_arm.py),
+            # unless that arm's own tail is a spring's too
             who = "The two tips meet" if len(tips) == 2 else f"The {tips[0]} tip meets the other arm"
             return (f"{who} while a spring pulls a rolled tail ({' and '.join(springs)}); the "
                     "model holds no contact on such an arm.")
@@ -335,10 +338,10 @@ class ContactRules:
                   and s_from[other] > float(u[IDX[other]]) else "arm")
             return (f"The {end} tip, standing on the substrate, meets the {other} {on}; the "
                     "model holds only a rolled tip.")
-        state = ("clamped" if full.seg[other].free != "theta" else
-                 "lifted" if full.modes[other] == "lifted" else
+        state = ("lifted" if full.modes[other] == "lifted" else
                  "lying" if other in full.lying_ends else
-                 "pressed" if other in full.pressed_ends else "in another geometry")
+                 "pressed" if other in full.pressed_ends else
+                 "clamped" if full.seg[other].free != "theta" else "in another geometry")
         return (f"The {end} tip meets the {other} arm, whose end is {state}; the model "
                 "does not hold a tip on such an arm.")
 
@@ -634,7 +637,8 @@ class ContactRules:
             if tips is not None:
                 return self._spring_tips_meet(prob, u, *tips, d)
             started = (FullArchTipOnTail.start(prob, u, where, before)
-                       or FullArchTipOnArm.start(prob, u, where, before))
+                       or FullArchTipOnArm.start(prob, u, where, before)
+                       or FullArchSpringTipOnArm.start(prob, u, where, before))
             if started is not None:
                 touch, v = started
                 n_events = len(self.events)

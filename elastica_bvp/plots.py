@@ -188,8 +188,24 @@ def shape_rows(result, count: int = 6):
     return [int(np.argmin(np.abs(travel - t))) for t in places]
 
 
+def _first_touch(result):
+    """The point (x, y) of the run's first self contact that says where it is, or
+    None: where the arms meet the picture is small, and a second panel zooms on it."""
+    for e in result.events:
+        where = e.get("where") or {}
+        if e["kind"] == "self_contact" and "x" in where and "y" in where:
+            return float(where["x"]), float(where["y"])
+    return None
+
+
 def shapes_figure(result, count: int = 6):
-    fig, ax = plt.subplots(figsize=(8.4, 3.8), constrained_layout=True)
+    touch = _first_touch(result)
+    if touch is None:
+        fig, ax = plt.subplots(figsize=(8.4, 3.8), constrained_layout=True)
+        zoom = None
+    else:
+        fig, (ax, zoom) = plt.subplots(1, 2, figsize=(10.0, 3.8), constrained_layout=True,
+                                       gridspec_kw={"width_ratios": [1.6, 1.0]})
     dy = result.points["dy"]
     cmap = plt.get_cmap("viridis")
     # after a dead end handed to the chain (solver.dead_end), some shapes are the chain's
@@ -213,10 +229,27 @@ def shapes_figure(result, count: int = 6):
         at = dy[j] if abs(dy[j]) > 1e-12 else 0.0
         ax.plot(x, y, color=c, lw=1.6, label=rf"$\Delta_y/L$ = {at:.3g} ({states})")
         ax.plot([row["x_p"]], [result.scene.height - dy[j]], "v", color=c, ms=5)
+        if zoom is not None:
+            zoom.plot(x, y, color=c, lw=1.2)
     ax.axhline(0.0, color="k", lw=2)
     ax.set_aspect("equal")
     ax.set_xlabel("x / L")
     ax.set_ylabel("y / L")
+    if zoom is not None:
+        # a box of 0.2 L about the first self contact, the substrate in view
+        h = 0.1
+        x0, y0 = touch[0], max(touch[1], h - 0.02)
+        zoom.axhline(0.0, color="k", lw=2)
+        zoom.plot([touch[0]], [touch[1]], "x", color="tab:red", ms=8, mew=2)
+        zoom.set_xlim(x0 - h, x0 + h)
+        zoom.set_ylim(y0 - h, y0 + h)
+        zoom.set_aspect("equal")
+        zoom.set_xlabel("x / L")
+        zoom.set_title(f"the first self contact, ({touch[0]:.3g}, {touch[1]:.3g})",
+                       fontsize=9)
+        ax.add_patch(plt.Rectangle((x0 - h, y0 - h), 2 * h, 2 * h, fill=False, ls=":",
+                                   color="tab:red"))
+    # (constrained layout makes room for it, between the panels)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
     model = (f"exact elastica; discrete chain, N = {result.scene.chain['nodes']}, after the "
              "dead end" if handed else _model_label(result))

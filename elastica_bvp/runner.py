@@ -149,13 +149,17 @@ def build_model(scene):
                             "there, friction and contact together; a hold is followed "
                             "(N_contact) until the push returns to zero or the contact point "
                             "reaches an end of the rod it rests on")
-    end_geometry(("spring",), "rolling spring ends",
-                 "a spring end whose tangent reaches the substrate lifts its tip, which the "
-                 "spring pulls, and touches the substrate behind it at a frictionless rolling "
-                 "contact (rolling_contact, unroll; on the full arch, which takes over from "
-                 "the half arch there); on a symmetric arch, the lifted tips that meet on the "
-                 "axis push on each other (self_contact with ends 'tips', ends_separate)",
-                 "tip's")
+    if end_geometry(("spring",), "rolling spring ends",
+                    "a spring end whose tangent reaches the substrate lifts its tip, which "
+                    "the spring pulls, and touches the substrate behind it at a frictionless "
+                    "rolling contact (rolling_contact, unroll; on the full arch, which takes "
+                    "over from the half arch there); on a symmetric arch, the lifted tips "
+                    "that meet on the axis push on each other (self_contact with ends "
+                    "'tips', ends_separate)", "tip's") and "self" in contacts:
+        included.append("a rolled spring end's lifted tip meeting the other arm's loaded rod "
+                        "(full arch): held there as a rolled friction tip is (self_contact "
+                        "with ends 'tip on arm'), the spring pulling it, until the push "
+                        "returns to zero")
     if feet_held_down:
         excluded.append("one foot after a lift-off: not under solver.method = 'collocation' on "
                         "the full arch (its conditions have both feet down); the run ends at "

@@ -13,7 +13,8 @@ from elastica_bvp import linear, load_scene
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 # examples that only show what they are for run whole: those are tested where they are
 RUN_WHOLE_ELSEWHERE = {"deep_snap_lands_lying": "tests/test_handoff.py",
-                       "held_lift_off_fold": "tests/test_lift_off.py"}
+                       "held_lift_off_fold": "tests/test_lift_off.py",
+                       "spring_tip_on_arm": "tests/test_tip_on_arm_ends.py"}
 EXAMPLES = sorted(p for p in (ROOT / "examples").glob("*.toml")
                   if p.stem not in RUN_WHOLE_ELSEWHERE)
 

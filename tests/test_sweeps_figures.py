@@ -239,3 +239,32 @@ def test_the_shapes_of_a_push_and_release_are_drawn_in_path_order():
     labels = [t.get_text() for t in shapes_figure(r).axes[0].get_legend().get_texts()]
     assert [t.endswith(", push)") for t in labels] == [j <= turn for j in rows]
     assert [t.endswith(", release)") for t in labels] == [j > turn for j in rows]
+
+
+def test_the_shapes_figure_zooms_on_the_first_self_contact():
+    """Where the arms meet, the picture of the whole arch is too small to show it: a
+    second panel draws the same shapes in a box of 0.2 L about the first self
+    contact's point (the event's ``where``), marked; a run with no self contact
+    has the one panel. On examples/spring_tip_on_arm.toml the tip lands on the
+    other arm beside its hinge, at the point the event says."""
+    import tomllib
+    from elastica_bvp.plots import shapes_figure
+    with open(ROOT / "examples" / "spring_tip_on_arm.toml", "rb") as f:
+        scene = tomllib.load(f)
+    scene["load"]["path"] = [0.0, 0.2]          # past the touch (dy = 0.146)
+    r = run(scene)
+    touch = next(e for e in r.events if e["kind"] == "self_contact")
+    x, y = touch["where"]["x"], touch["where"]["y"]
+    fig = shapes_figure(r)
+    assert len(fig.axes) == 2
+    zoom = fig.axes[1]
+    (x0, x1), (y0, y1) = zoom.get_xlim(), zoom.get_ylim()
+    assert x1 - x0 == pytest.approx(0.2) and y1 - y0 == pytest.approx(0.2)
+    assert x0 < x < x1 and y0 < y < y1 and y0 < 0.0       # the substrate in view
+    marks = [ln for ln in zoom.lines if ln.get_marker() == "x"]
+    assert marks and tuple(marks[0].get_xydata()[0]) == pytest.approx((x, y))
+    # the whole arch beside it, with its legend; without a self contact, one panel
+    assert fig.axes[0].get_legend() is not None
+    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+             "load": {"path": [0, 0.1]}, "solver": {"tol": 1e-6}})
+    assert len(shapes_figure(r).axes) == 1

@@ -8,15 +8,18 @@ model holds it: the two push on each other with a frictionless force N >= 0
 along the arm's normal, and the contact point may slide along the arm. It is
 the sibling of tip_on_tail.py (a tip on the other end's rolled tail), with the
 same margins, and the protocol decides and follows it the same way
-(contact_rules.py). Four pieces of rod carry force:
+(contact_rules.py). A rolled spring end touches with its lifted tip
+(spring_tip_on_arm.py, through ``_tail_force`` and ``DX_AT_TIP``).
+Four pieces of rod carry force:
 
 * the toucher's tail, from its tip (moment-free: kappa = phi, angle
   ``theta_tip``) under the push N n, to its rolling contact, where theta = pi;
 * the toucher's loaded segment, from that contact under N n plus the
   substrate's force, to the load point;
-* the other's outer piece, from its end (standing on the substrate,
-  moment-free, its angle the end's unknown) under the substrate's force, to
-  the contact point, a distance ``sigma`` from the load point along the arm;
+* the other's outer piece, from its end (standing on the substrate: moment-
+  free, its angle the end's unknown; or clamped or a pressed hinge, its
+  curvature the unknown) under the substrate's force, to the contact point, a
+  distance ``sigma`` from the load point along the arm;
 * the other's inner piece, from the contact point (theta and kappa
   continuous) under the substrate's force and -N n, to the load point.
 
@@ -47,6 +50,10 @@ class FullArchTipOnArm(FullArchTipOnTail):
     toucher = "left"
     other_rolled = False    # the other end rolled too, the contact on its loaded rod
     TOUCH = "tip on arm"       # the events' "ends"
+    spring_tails = frozenset()      # a rolled spring toucher's (spring_tip_on_arm.py)
+    # the toucher's dx is its rolling contact's (plus its anchor's rolled-off
+    # length), or its tip's where a spring pulls the tip
+    DX_AT_TIP = False
     MARGINS = ("push", "arm_end", "arm_load", "angle")
 
     @property
@@ -78,31 +85,44 @@ class FullArchTipOnArm(FullArchTipOnTail):
         the other arm's loaded rod (that end standing on its tip, or rolled with the
         point between its rolling contact and the load point)."""
         rolled = set(full.rolling_ends)
-        if not rolled or full.lying_ends or full.pressed_ends or isinstance(full, cls) \
-                or isinstance(full, FullArchTipOnTail) or getattr(full, "spring_tails", ()):
+        if not rolled or isinstance(full, (FullArchTipOnTail, cls)):
             return None
         if full.pieces > 1:         # this model shoots each piece of rod whole
             _, u_before = full.with_pieces(u_before, 1)
             full, u = full.with_pieces(u, 1)
         s_from = arcs_from_load(full, where)
+        springs = frozenset(getattr(full, "spring_tails", ()))
         for toucher in sorted(rolled):
             other = "left" if toucher == "right" else "right"
-            if full.seg[other].free != "theta" or full.modes[other] == "lifted":
-                continue            # a clamped or lifted other end: not this geometry
-            ln_t, sigma = full.seg[toucher].length, s_from[other]
+            if other in full.lying_ends or full.modes[other] == "lifted":
+                continue            # a lying or lifted other end: not this geometry
+            if springs != cls._spring_tails(toucher):
+                continue            # the tails this model loads, or a spring's on the arm
+            sigma = s_from[other]
             reach = float(u[IDX[other]]) if other in rolled else full.seg[other].length
             if at_tip(full, s_from[toucher], toucher) and 0.0 < sigma < reach:
                 break
         else:
             return None
-        new = recast(full, cls, toucher=toucher, other_rolled=other in rolled)
-        th_tip = np.pi + full.phi * (ln_t - float(u[IDX[toucher]]))
-        v = np.concatenate([u[:7], [th_tip, 0.0, sigma], u[7:8]])
+        new = recast(full, cls, toucher=toucher, other_rolled=other in rolled,
+                     **({"spring_tails": springs} if springs else {}))
+        v = np.concatenate([u[:7], [cls._tip_angle(full, u, toucher), 0.0, sigma], u[-1:]])
         x, z = full._segments(u_before, 41)[toucher][2:]
         pt, t = new._contact_point(v)
         normal = np.array([-t[1], t[0]])
         new.side = 1.0 if (np.array([x[-1], z[-1]]) - pt) @ normal > 0 else -1.0
         return new, v
+
+    @staticmethod
+    def _spring_tails(toucher) -> frozenset:
+        """The spring tails this model holds with ``toucher`` touching: none (its
+        toucher's tail is force-free but for the push)."""
+        return frozenset()
+
+    @staticmethod
+    def _tip_angle(full, u, toucher) -> float:
+        """The toucher's tip angle at the touch: its force-free tail's."""
+        return np.pi + full.phi * (full.seg[toucher].length - float(u[IDX[toucher]]))
 
     def released(self, u):
         """At N = 0: the full arch with the toucher rolled, in the same state."""
@@ -115,11 +135,17 @@ class FullArchTipOnArm(FullArchTipOnTail):
     def _outer_piece(self, U):
         """The other's outer piece (from its end to the contact point), its start and
         its length, in u or its jets (jets.py): from a standing end (its angle the
-        unknown) or a rolling contact (theta = pi, kappa = phi: the free tail's)."""
+        unknown, or its curvature at a clamp or a pressed hinge) or a rolling
+        contact (theta = pi, kappa = phi: the free tail's)."""
         k = IDX[self.other]
         length = self._arm_end(U) - U[9]
-        seg = Segment(self.phi, float(length), self.supports[self.other])
-        q0 = np.pi if self.other_rolled else U[k]
+        if self.other_rolled:
+            seg, q0 = Segment(self.phi, float(length), self.supports[self.other]), np.pi
+        else:       # its end's own unknown: theta (moment-free) or kappa (clamped, pressed)
+            end = self.seg[self.other]
+            seg = Segment(self.phi, float(length), end.support, free=end.free,
+                          theta_end=end.theta_end)
+            q0 = U[k]
         return seg, [q0, U[k + 1], U[k + 2]], length
 
     def _arm_end(self, u):
@@ -142,8 +168,9 @@ class FullArchTipOnArm(FullArchTipOnTail):
         Ft, Fo = _to_frame(t, F), _to_frame(o, -F)
         sup_t, sup_o = self.supports[t], self.supports[o]
         ln_tail = self.seg[t].length - U[kt]
+        Fs = self._tail_force(Ft, U)
         tail = jets.shoot(self, Segment(self.phi, float(ln_tail), sup_t),
-                          [U[7], Ft[0], Ft[1]], rtol, method, length=ln_tail)
+                          [U[7], Fs[0], Fs[1]], rtol, method, length=ln_tail)
         load_t = jets.shoot(self, Segment(self.phi, float(U[kt]), sup_t, free="kappa",
                                           theta_end=np.pi),
                             [tail[1], Ft[0] + U[kt + 1], Ft[1] + U[kt + 2]], rtol, method,
@@ -153,6 +180,11 @@ class FullArchTipOnArm(FullArchTipOnTail):
                            [outer[1], Fo[0] + U[ko + 1], Fo[1] + U[ko + 2]], rtol, method,
                            length=U[9], theta_end=outer[0])
         return {"tail": tail, "load": load_t, "outer": outer, "inner": inner, "F": F}
+
+    def _tail_force(self, Ft, u):
+        """The force on the toucher's tail (its frame): the push alone, the tail
+        beyond the rolling contact being force-free otherwise."""
+        return Ft
 
     @staticmethod
     def _to_substrate(end, x_end, d):
@@ -169,6 +201,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
         # the toucher's rolling contact, its tip; the other's end and contact point
         x_c = self._to_substrate(t, x_p, -Lt[2])
         tip = (self._to_substrate(t, x_c, -T[2]), -T[3])
+        x_t = tip[0] if self.DX_AT_TIP else x_c
         z_p = I[3] + O[3]
         x_end = self._to_substrate(o, x_p, -(I[2] + O[2]))
         cp = (self._to_substrate(o, x_end, O[2]), O[3])
@@ -177,7 +210,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
                "kappa_R0": ang["right"][1], "kappa_L0": ang["left"][1],
                "z_R": Lt[3] if t == "right" else z_p, "z_L": Lt[3] if t == "left" else z_p,
                "fx_right": U[1], "fy_right": U[2], "fx_left": U[4], "fy_left": U[5],
-               f"dx_{t}": ((x_c if t == "right" else -x_c) - self.x0
+               f"dx_{t}": ((x_t if t == "right" else -x_t) - self.x0
                            + self._rolled_off_jet(t, U)),
                f"dx_{o}": ((x_end if o == "right" else -x_end) - self.x0
                            + self._rolled_off_jet(o, U)),
@@ -185,10 +218,14 @@ class FullArchTipOnArm(FullArchTipOnTail):
                "Q": U[4] - U[1], "N_contact": U[8], "theta_c_toucher": T[0],
                "gap_x": tip[0] - cp[0], "gap_y": tip[1] - cp[1], "x_t": cp[0], "y_t": cp[1],
                "theta_arm": O[0], "lift_right": 0.0, "lift_left": 0.0,
-               f"theta_end_{t}": np.pi, f"kappa_end_{t}": self.phi,
+               # a spring tail's tip is lifted, at its own angle
+               f"theta_end_{t}": U[7] if t in self.spring_tails else np.pi,
+               f"kappa_end_{t}": self.phi,
                f"s_contact_{t}": U[IDX[t]],
-               f"theta_end_{o}": np.pi if self.other_rolled else U[IDX[o]],
-               f"kappa_end_{o}": self.phi}
+               f"theta_end_{o}": np.pi if self.other_rolled else (
+                   U[IDX[o]] if self.seg[o].free == "theta" else self.seg[o].theta_end),
+               f"kappa_end_{o}": U[IDX[o]] if self.seg[o].free == "kappa" and not
+               self.other_rolled else self.phi}
         if self.other_rolled:
             obs[f"s_contact_{o}"] = U[IDX[o]]
         return obs
@@ -249,14 +286,18 @@ class FullArchTipOnArm(FullArchTipOnTail):
         other = (s_o, th_o, ka_o, x_end + x_o, z_o)
         ln_tail = self.seg[t].length - float(u[kt])
         nt = max(5, 2 * int(n * ln_tail / 2) + 3)
+        Fs = self._tail_force(Ft, u)
         st, tht, kat, xt, zt = Segment(self.phi, ln_tail, self.supports[t]).shape(
-            [u[7], Ft[0], Ft[1]], rtol, nt, self.shots)
+            [u[7], Fs[0], Fs[1]], rtol, nt, self.shots)
         s_c = float(u[kt])
         nl = max(5, 2 * int(n * s_c / 2) + 1)
         sl, thl, kal, xl, zl = Segment(self.phi, s_c, self.supports[t], free="kappa",
                                        theta_end=np.pi).shape(
             [kat[0], Ft[0] + u[kt + 1], Ft[1] + u[kt + 2]], rtol, nl, self.shots)
+        # the contact's abscissa (the end's frame), from the one dx is measured at
         x_c = self.x0 + obs[f"dx_{t}"] - self._rolled_off(t, u)
+        if self.DX_AT_TIP:
+            x_c -= xt[-1] - xt[0]
         touch = (np.concatenate([sl, s_c + st[1:]]), np.concatenate([thl, tht[1:]]),
                  np.concatenate([kal, kat[1:]]),
                  np.concatenate([x_c + xl, x_c + xt[1:] - xt[0]]),

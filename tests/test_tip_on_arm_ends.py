@@ -1,0 +1,254 @@
+"""Which ends a tip held on the other arm (elastica/tip_on_arm.py) may have: a
+rolled spring end's lifted tip now touches too (elastica/spring_tip_on_arm.py),
+and the arm it lands on may stand on a clamp or a pressed hinge (its curvature
+the unknown there) besides a moment-free end.
+
+Scenes with a hinge or a clamp on the left, where the run used to stop at the
+touch: two hinge-spring ones from the deep-hinged sweep
+(benchmarks/random_scenes.py --focus pinned --seed 4), and a 160 deg arch
+clamped on the left, with a spring or a friction end on the right. Checked
+against what the models do not solve for:
+
+* virtual work: the bending energy's rate equals the work of P and of the
+  spring on its tip; the frictionless push does none;
+* on dense DOP853 shapes: the tip on the other arm at the contact's arc
+  length, the arms apart elsewhere, the two arms meeting at the load point,
+  the rod flat on the substrate at its rolling contact and the tip in the air,
+  and a spring's force -k times the tip's displacement, read off the shape;
+* released at the touch, the free arch would put the tip across the arm;
+* the conservative loop (a hinge, a spring, no friction) retraces itself;
+  the friction end's rows obey friction, read from the rows alone;
+* the Jacobian against central differences of the residual.
+"""
+import functools
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from elastica_bvp import run
+from elastica_bvp.elastica.full_arch import FullArch
+from elastica_bvp.elastica.spring_tail import FullArchSpringTail
+from elastica_bvp.elastica.spring_tip_on_arm import FullArchSpringTipOnArm
+from elastica_bvp.elastica.tip_on_arm import FullArchTipOnArm
+from elastica_bvp.numerics.continuation import newton
+from test_folding import _dense_arms, _distance_to_polyline, _signed_side, _virtual_work_gap
+from test_held_jacobians import _jacobian_gap, _off
+
+ROOT = Path(__file__).resolve().parent.parent
+TOL = 1e-8
+HINGE_SPRING = {"left": {"support": "pinned"}, "right": {"support": "spring", "k": 5.0}}
+# examples/spring_tip_on_arm.toml (164.4 deg, e/R = 0.842, pushed to dy = 0.42 and
+# released): rolls at dy = 0.062, its tip lands on the standing left arm at 0.146
+with open(ROOT / "examples" / "spring_tip_on_arm.toml", "rb") as f:
+    LOOP = tomllib.load(f)
+LOOP.pop("name")
+# centred: rolls at 0.060, the left hinge is pressed at 0.168, and the tip lands on
+# the pressed arm at 0.234; at 0.237 the spring's rolling contact reaches the hinge
+PRESSED = {"arch": {"phi_deg": 161.22681941690064}, "ends": HINGE_SPRING,
+           "load": {"path": [0.0, 0.3882253279387737], "indenter": "held"},
+           "solver": {"tol": TOL}}
+# clamped on the left: the right end rolls at dy = 0.078 (0.080) and its tip lands
+# on the left arm at 0.211 (0.186); the spring's is released again at 0.398, on the push
+MU = 0.3
+CLAMPED = {"arch": {"phi_deg": 160.0}, "load": {"path": [0.0, 0.5], "indenter": "held",
+                                                 "offset": 0.84}, "solver": {"tol": TOL}}
+CLAMP = {"support": "clamped"}
+SCENES = {"loop": LOOP, "pressed": PRESSED,
+          "clamped_spring": dict(CLAMPED, ends={"left": CLAMP, "right": HINGE_SPRING["right"]}),
+          "clamped_friction": dict(CLAMPED, ends={"left": CLAMP, "right": {
+              "support": "friction", "mu": MU}})}
+
+
+def _held(r):
+    return [(p, u) for p, u in r._states if isinstance(p, FullArchTipOnArm)]
+
+
+@functools.lru_cache(maxsize=None)
+def _result(name):
+    return run(SCENES[name])
+
+
+@pytest.fixture
+def loop():
+    return _result("loop")
+
+
+@pytest.fixture
+def pressed():
+    return _result("pressed")
+
+
+@pytest.fixture(params=list(SCENES))
+def held(request):
+    r = _result(request.param)
+    return request.param, r, _held(r)
+
+
+@pytest.fixture(params=["clamped_spring", "clamped_friction"])
+def clamped(request):
+    r = _result(request.param)
+    return request.param, r, _held(r)
+
+
+def test_the_spring_tip_is_held_and_released_where_it_landed(loop):
+    r = loop
+    assert r.status == 0, r.message
+    kinds = [(e["kind"], e.get("end"), e.get("ends")) for e in r.events if e["kind"] !=
+             "limit_point"]
+    assert kinds == [("rolling_contact", "right", None), ("self_contact", "right", "tip on arm"),
+                     ("ends_separate", "right", "tip on arm"), ("unroll", "right", None)]
+    touch, apart = r.events[1], next(e for e in r.events if e["kind"] == "ends_separate")
+    # the touch is the tip's to its location's accuracy (100 tol)
+    assert touch["followed"] and touch["where"]["s"][1] == pytest.approx(1.0, abs=100 * TOL)
+    # no friction: the release goes back through the same states
+    assert apart["dy"] == pytest.approx(touch["dy"], abs=1e-6)
+    held = _held(r)
+    assert len(held) >= 10
+    p, _ = held[0]
+    assert p.toucher == "right" and p.spring_tails == frozenset({"right"})
+    N = [p.observe(u)["N_contact"] for p, u in held]
+    assert min(N) >= -TOL * p.fh and N[1] > N[0] > 0      # zero again at the release
+    # released, the arch is the spring tail's again
+    i = max(i for i, (q, _) in enumerate(r._states) if isinstance(q, FullArchSpringTipOnArm))
+    assert type(r._states[i + 1][0]) is FullArchSpringTail
+
+
+def test_the_conservative_loop_retraces_itself(loop):
+    """At rows of the way back, held and released, the P of a push to the same dy,
+    to 100 tol: a hinge, a spring and a frictionless push store or pass on all
+    the work."""
+    r = loop
+    dys = [row["dy"] for row in r.points.rows]
+    top = int(np.argmax(dys))
+    states, rows = r._states[top + 1:], r.points.rows[top + 1:]
+    held = [row for (p, _), row in zip(states, rows) if isinstance(p, FullArchSpringTipOnArm)]
+    free = [row for (p, _), row in zip(states, rows)
+            if type(p) is FullArchSpringTail and row["dy"] > 0.07]
+    assert held and free
+    for row in (held[0], held[-1], free[0]):
+        pushed = run(dict(LOOP, load=dict(LOOP["load"], path=[0.0, row["dy"]])))
+        assert pushed.points.rows[-1]["P"] == pytest.approx(row["P"], abs=100 * TOL)
+
+
+def test_every_held_row_balances_virtual_work(held):
+    name, r, rows = held
+    assert len(rows) >= 2, name
+    for p, u in rows:
+        assert _virtual_work_gap(p, u) <= 1e-6, name
+
+
+def test_on_dense_shapes_the_tip_is_on_the_arm(held):
+    name, r, rows = held
+    assert type(rows[0][0]) is (FullArchTipOnArm if name == "clamped_friction"
+                                else FullArchSpringTipOnArm)
+    assert rows[0][0].seg["left"].free == ("theta" if name == "loop" else "kappa")
+    for p, u in (rows[0], rows[len(rows) // 2], rows[-1]):
+        obs = p.observe(u)
+        arms = _dense_arms(p, u)
+        (s_t, pts_t), (s_o, pts_o) = arms["right"], arms["left"]
+        # the tip on the left arm, at the contact's arc length from the load point
+        d, foot = _distance_to_polyline(pts_t[-1], s_o, pts_o, 0.0)
+        assert d <= 1e-9 and foot == pytest.approx(u[9], abs=1e-6), name
+        # elsewhere apart: the rod near the tip is at the contact by construction,
+        # the arms join at the load point, and the pressed hinge's tip comes to the
+        # spring's rod on the substrate (the second contact, below); beside the
+        # hinge both rods lie along the substrate, 7e-4 apart 0.05 from it
+        away = (s_t > 0.1) & (s_t < s_t[-1] - 0.05)
+        keep = s_o < s_o[-1] - 0.05
+        gaps = [_distance_to_polyline(q, s_o[keep], pts_o[keep], 0.0)[0]
+                for q in pts_t[away][::20]]
+        assert min(gaps) > (1e-4 if name == "pressed" else 1e-3), name
+        # both arms leave the same load point (the equations solve for z only)
+        assert np.allclose(pts_t[0], pts_o[0], atol=1e-9), name
+        # the rod flat on the substrate at its contact, the tip in the air
+        i = int(np.argmin(np.abs(s_t - obs["s_contact_right"])))
+        assert abs(pts_t[i, 1]) <= 1e-9 and abs(pts_t[i + 1, 1] - pts_t[i - 1, 1]) <= 1e-6
+        assert pts_t[-1, 1] > 1e-3
+        if name == "clamped_friction":
+            continue
+        # the spring's force from the tip's own displacement
+        k = p.supports["right"].k
+        assert obs["fx_right"] == pytest.approx(-k * (pts_t[-1, 0] - p.x0), abs=1e-6 * k)
+
+
+def test_released_at_the_touch_the_tip_would_cross_the_arm(held):
+    """The run's onset rule decides hold or release from the models' tangents.
+    Apart from it: the free arch (a spring tail's or a rolled end's), solved by
+    Newton at the first held row's dy, has the tip on the other side of the arm
+    from the rod behind it, on dense shapes."""
+    name, r, rows = held
+    i0 = next(i for i, (p, _) in enumerate(r._states) if isinstance(p, FullArchTipOnArm))
+    free, v = r._states[i0 - 1]
+    assert isinstance(free, FullArch) and not isinstance(free, FullArchTipOnArm)
+    arms = _dense_arms(free, v)
+    s_t, pts_t = arms["right"]
+    behind = pts_t[np.searchsorted(s_t, s_t[-1] - 0.02)]
+    side = np.sign(_signed_side(behind, *arms["left"], 0.0))
+    x = v.copy()
+    x[-1] = rows[0][0].observe(rows[0][1])["dy"]
+    out = newton(free, x, np.eye(len(x))[-1], TOL)
+    assert out is not None, name
+    arms = _dense_arms(free, out[0])
+    assert side * _signed_side(arms["right"][1][-1], *arms["left"], 0.0) < -1e-6, name
+
+
+def test_a_tip_held_on_a_pressed_hinge_s_arm(pressed):
+    r = pressed
+    kinds = [e["kind"] for e in r.events if e["kind"] != "limit_point"]
+    assert kinds == ["rolling_contact", "end_pressed", "self_contact", "self_contact"]
+    p, u = _held(r)[0]
+    assert p.pressed_ends == frozenset({"left"}) and p.seg["left"].free == "kappa"
+    assert p.press_margin(u, "left") > 0       # the hinge still pressed
+    # the run stops at the second contact, said: the hinge's tip on the spring's rod
+    assert r.status == 2 and "held on the left arm" in r.message
+    assert "another contact comes: the arch touches itself: s = -1 meets" in r.message
+    # from the touch on, the spring's rod grazes the hinge's tip along the substrate
+    for p, u in _held(r):
+        arms = _dense_arms(p, u)
+        assert _distance_to_polyline(arms["left"][1][-1], *arms["right"], 0.1)[0] < 1e-5
+
+
+def test_on_a_clamp_s_arm_the_spring_tip_is_released_on_the_push(clamped):
+    """160 deg, clamped on the left: the spring's tip leaves the arm again at
+    dy = 0.398 while the push goes on (its push N back at zero, and released the
+    tip moves off the arm); the friction end's stays held to the waypoint, and
+    its rows obey friction."""
+    from test_hard_cases import rows_breaking_friction
+    name, r, rows = clamped
+    assert r.status == 0, r.message
+    kinds = [e["kind"] for e in r.events if e["kind"] in ("self_contact", "ends_separate")]
+    N = [p.observe(u)["N_contact"] for p, u in rows]
+    assert N[1] > N[0] > 0 and min(N) >= -TOL * rows[0][0].fh
+    if name == "clamped_spring":
+        assert kinds == ["self_contact", "ends_separate"]
+        touch, apart = (next(e for e in r.events if e["kind"] == k) for k in kinds)
+        assert r.points.rows[-1]["dy"] > apart["dy"] > touch["dy"] + 0.1
+        arms = _dense_arms(*r._states[-1])
+        assert _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.0)[0] > 1e-3
+    else:
+        assert kinds == ["self_contact"]
+        assert rows_breaking_friction(r.points.rows, MU, TOL, rows[0][0].f) == []
+
+
+def test_the_jacobian_is_the_chain_rule(held):
+    name, r, rows = held
+    for k, (p, u) in enumerate((rows[0], rows[-1])):
+        assert _jacobian_gap(p, u) <= 1e-6, name
+        assert _jacobian_gap(p, _off(p, u, 60 + k)) <= 1e-6, name
+
+
+def test_touches_still_not_held_say_why():
+    """A standing tip on a spring's rolled arm, and a rolled spring tip on a lifted
+    arm: from the same sweep and the 'all' sweep (seed 1)."""
+    r = run({"arch": {"phi_deg": 178.12184392288424}, "ends": HINGE_SPRING,
+             "load": {"path": [0.0, 0.281802359053802], "indenter": "held"},
+             "solver": {"tol": 1e-6}})
+    assert r.status == 2 and ("The left tip meets the other arm while a spring pulls a "
+                              "rolled tail (right)") in r.message
+    r = run({"arch": {"phi_deg": 174.96449441252514},
+             "ends": {"support": "spring", "k": 6.465169228622821},
+             "load": {"path": [0.0, 0.33994478621697394, 0.10806803783636475],
+                      "offset": -1.0306361004286513}, "solver": {"tol": 1e-6}})
+    assert r.status == 2 and "The left tip meets the right arm, whose end is lifted" in r.message
