@@ -364,6 +364,14 @@ class ContactRules:
         elif name in HELD_MARGINS:
             why = HELD_MARGINS[name].format(toucher=prob.toucher, other=prob.other,
                                             met=prob.contact_name)
+        elif isinstance(prob, FullArchTipOnArm) and (
+                (kind == "substrate_contact" and self._tip_lands(prob, u) == prob.other)
+                or (kind == "unroll" and end == prob.other)):
+            # the arm's own end rolls or unrolls under the held tip (tip_on_arm.py)
+            prob, u = prob.switch_rolling(u, prob.other)
+            self._event("rolling_contact" if kind == "substrate_contact" else "unroll",
+                        prob, u, end=prob.other)
+            return prob, u, None, False
         else:
             why = self._not_followed(kind, end, prob, u)
             if why is None:

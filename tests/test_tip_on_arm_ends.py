@@ -252,3 +252,43 @@ def test_touches_still_not_held_say_why():
              "load": {"path": [0.0, 0.33994478621697394, 0.10806803783636475],
                       "offset": -1.0306361004286513}, "solver": {"tol": 1e-6}})
     assert r.status == 2 and "The left tip meets the right arm, whose end is lifted" in r.message
+
+
+def test_the_arm_s_own_end_rolls_under_the_held_tip():
+    """173.6 deg off centre (e/R = 0.562, mu = 0.455, tol 1e-6; the off-centre
+    sweep, seed 13): the right end rolls, and at dy = 0.1380 its tip is held on
+    the left arm. At 0.1382 the left end's tangent comes down to the substrate:
+    it rolls too, the tip still held on its loaded rod (the run used to stop
+    there). At 0.1390 the left tail's tip meets the right rod, a second contact,
+    and the run stops and says so. On every held row, before the roll and
+    after it: virtual work, the right tip on the left arm on dense shapes, and
+    after it the left rod flat on the substrate at its rolling contact, its tail
+    clear of it, and the contact point between that contact and the load point;
+    N grows; every row obeys friction."""
+    from test_hard_cases import rows_breaking_friction
+    mu = 0.45488541175944297
+    r = run({"arch": {"phi_deg": 173.60786431168316}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": [0.0, 0.3670529082580553], "offset": 0.5621945349222288,
+                      "indenter": "held"}, "solver": {"tol": 1e-6}})
+    kinds = [(e["kind"], e.get("end")) for e in r.events]
+    assert kinds[-3:] == [("self_contact", "right"), ("rolling_contact", "left"),
+                          ("self_contact", "right")]
+    assert r.status == 2 and "held on the left arm, and there another contact comes" in r.message
+    rows = _held(r)
+    rolled = [p.other_rolled for p, _ in rows]
+    assert rolled[0] is False and rolled[-1] is True and sum(rolled) >= 2
+    N = [p.observe(u)["N_contact"] for p, u in rows]
+    assert all(b > a for a, b in zip(N, N[1:])) and N[0] > 0
+    for p, u in rows:
+        assert _virtual_work_gap(p, u) <= 1e-6
+        arms = _dense_arms(p, u)
+        assert _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.0)[0] <= 1e-9
+        if p.other_rolled:
+            s, pts = arms["left"]
+            s_c = p.observe(u)["s_contact_left"]
+            assert 0 < u[9] < s_c
+            i = int(np.argmin(np.abs(s - s_c)))
+            assert abs(pts[i, 1]) <= 1e-9 and abs(pts[i + 1, 1] - pts[i - 1, 1]) <= 1e-6
+            tail = s > s_c + 1e-9           # (rolled by 6e-4 at most before the stop)
+            assert tail.any() and pts[tail, 1].min() > 0
+    assert rows_breaking_friction(r.points.rows, mu, 1e-6, r._states[0][0].f) == []

@@ -124,6 +124,22 @@ class FullArchTipOnArm(FullArchTipOnTail):
         """The toucher's tip angle at the touch: its force-free tail's."""
         return np.pi + full.phi * (full.seg[toucher].length - float(u[IDX[toucher]]))
 
+    def can_roll(self, end) -> bool:
+        """The other end, standing on a moment-free tip, may roll while the tip is
+        held on its arm (the contact then between its rolling contact and the load
+        point); a spring's roll would load its tail, which this model does not."""
+        return (end == self.other and not self.other_rolled
+                and self.supports[end].kind != "spring" and super().can_roll(end))
+
+    def switch_rolling(self, u, end):
+        """The other end rolls at its tip (s_c = its length) or unrolls (theta_end = pi),
+        the tip held on its arm throughout."""
+        if end != self.other:
+            raise ValueError(f"the held toucher ({end}) does not switch its rolling here")
+        v = np.array(u, dtype=float)
+        v[IDX[end]] = np.pi if self.other_rolled else self.seg[end].length
+        return recast(self, type(self), other_rolled=not self.other_rolled), v
+
     def released(self, u):
         """At N = 0: the full arch with the toucher rolled, in the same state."""
         free = recast(self, FullArch, rolling_ends=self.rolling_ends)
