@@ -20,6 +20,7 @@ against what the models do not solve for:
   the friction end's rows obey friction, read from the rows alone;
 * the Jacobian against central differences of the residual.
 """
+import copy
 import functools
 import tomllib
 from pathlib import Path
@@ -32,6 +33,7 @@ from elastica_bvp.elastica.full_arch import FullArch
 from elastica_bvp.elastica.spring_tail import FullArchSpringTail
 from elastica_bvp.elastica.spring_tip_on_arm import FullArchSpringTipOnArm
 from elastica_bvp.elastica.tip_on_arm import FullArchTipOnArm
+from elastica_bvp.elastica.tip_on_tail import _tangent
 from elastica_bvp.numerics.continuation import newton
 from test_folding import _dense_arms, _distance_to_polyline, _signed_side, _virtual_work_gap
 from test_held_jacobians import _jacobian_gap, _off
@@ -50,7 +52,8 @@ PRESSED = {"arch": {"phi_deg": 161.22681941690064}, "ends": HINGE_SPRING,
            "load": {"path": [0.0, 0.3882253279387737], "indenter": "held"},
            "solver": {"tol": TOL}}
 # clamped on the left: the right end rolls at dy = 0.078 (0.080) and its tip lands
-# on the left arm at 0.211 (0.186); the spring's is released again at 0.398, on the push
+# on the left arm at 0.211 (0.186); the spring's is released again at 0.398, on the
+# push; the friction end's, pushed to 0.5 and back, on the release at 0.169
 MU = 0.3
 CLAMPED = {"arch": {"phi_deg": 160.0}, "load": {"path": [0.0, 0.5], "indenter": "held",
                                                  "offset": 0.84}, "solver": {"tol": TOL}}
@@ -58,7 +61,7 @@ CLAMP = {"support": "clamped"}
 SCENES = {"loop": LOOP, "pressed": PRESSED,
           "clamped_spring": dict(CLAMPED, ends={"left": CLAMP, "right": HINGE_SPRING["right"]}),
           "clamped_friction": dict(CLAMPED, ends={"left": CLAMP, "right": {
-              "support": "friction", "mu": MU}})}
+              "support": "friction", "mu": MU}}, load=dict(CLAMPED["load"], path=[0, 0.5, 0]))}
 
 
 def _held(r):
@@ -210,11 +213,13 @@ def test_a_tip_held_on_a_pressed_hinge_s_arm(pressed):
         assert _distance_to_polyline(arms["left"][1][-1], *arms["right"], 0.1)[0] < 1e-5
 
 
-def test_on_a_clamp_s_arm_the_spring_tip_is_released_on_the_push(clamped):
+def test_on_a_clamp_s_arm_a_held_tip_is_released(clamped):
     """160 deg, clamped on the left: the spring's tip leaves the arm again at
     dy = 0.398 while the push goes on (its push N back at zero, and released the
-    tip moves off the arm); the friction end's stays held to the waypoint, and
-    its rows obey friction."""
+    tip moves off the arm, clear of it at the waypoint). The friction end's stays
+    held to the push's end and leaves the arm on the release, below the dy where
+    it landed (friction's hysteresis); the arch comes back to dy = 0 and every
+    row obeys friction."""
     from test_hard_cases import rows_breaking_friction
     name, r, rows = clamped
     assert r.status == 0, r.message
@@ -228,7 +233,14 @@ def test_on_a_clamp_s_arm_the_spring_tip_is_released_on_the_push(clamped):
         arms = _dense_arms(*r._states[-1])
         assert _distance_to_polyline(arms["right"][1][-1], *arms["left"], 0.0)[0] > 1e-3
     else:
-        assert kinds == ["self_contact"]
+        assert kinds == ["self_contact", "ends_separate"]
+        touch, apart = (next(e for e in r.events if e["kind"] == k) for k in kinds)
+        assert touch["dy"] - apart["dy"] > 0.01
+        dys = [p.observe(u)["dy"] for p, u in rows]
+        assert max(dys) == pytest.approx(0.5, abs=1e-9)
+        assert r.points.rows[-1]["dy"] == pytest.approx(0.0, abs=TOL)
+        i = max(i for i, (p, _) in enumerate(r._states) if isinstance(p, FullArchTipOnArm))
+        assert type(r._states[i + 1][0]) is FullArch          # released: the free arch
         assert rows_breaking_friction(r.points.rows, MU, TOL, rows[0][0].f) == []
 
 
@@ -292,3 +304,34 @@ def test_the_arm_s_own_end_rolls_under_the_held_tip():
             tail = s > s_c + 1e-9           # (rolled by 6e-4 at most before the stop)
             assert tail.any() and pts[tail, 1].min() > 0
     assert rows_breaking_friction(r.points.rows, mu, 1e-6, r._states[0][0].f) == []
+
+
+def test_a_hold_stops_where_the_rod_behind_the_tip_comes_to_lie_along_the_arm():
+    """160 deg, clamped on the left, a spring end (k = 5) on the right, centred
+    under the held indenter: the spring's lifted tip lands on the left arm at
+    dy = 0.132 and is held; at 0.148 the rod just behind the tip turns onto the
+    arm (the hold's angle margin), a line contact the model does not follow, and
+    the run stops and says so. On dense shapes: the toucher's tangent at its tip
+    parallel to the arm's at the contact there, and not at the touch."""
+    r = run({"arch": {"phi_deg": 160.0}, "ends": {"left": CLAMP, "right": HINGE_SPRING["right"]},
+             "load": {"path": [0.0, 0.5], "indenter": "held"}, "solver": {"tol": TOL}})
+    assert r.status == 2 and ("held on the left arm, and there the right rod behind its tip "
+                              "comes to lie along the left arm") in r.message
+    rows = _held(r)
+
+    def cross(p, u):
+        """The sine of the angle between the right rod at its tip and the left arm
+        at the contact, from the angles of dense DOP853 shapes (the left one's
+        interpolated at the contact's arc length, to ~1e-8)."""
+        q = copy.copy(p)
+        q.shots, q._cache = "integrate", {}
+        seg = q._segments(u, 4001, 1e-12)
+        t = _tangent("right", seg["right"][1][-1])
+        a = _tangent("left", np.interp(u[9], seg["left"][0], seg["left"][1]))
+        return abs(t[0] * a[1] - t[1] * a[0])
+
+    assert cross(*rows[0]) > 0.04           # the tip lands at 2.6 deg
+    assert cross(*rows[-1]) <= 1e-6
+    assert abs(rows[-1][0].contact_margins(rows[-1][1])["angle"]) <= 100 * TOL
+    for p, u in rows:
+        assert _virtual_work_gap(p, u) <= 1e-6
