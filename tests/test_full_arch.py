@@ -630,15 +630,17 @@ def test_unloading_a_sidesway_branch_rejoins_the_symmetric_branch():
     assert abs(free.points["x_p"][i]) > 0.05
 
 
-def test_a_branch_jump_near_an_imperfect_sidesway_point_is_taken_back():
+def test_no_branch_jump_near_an_imperfect_sidesway_point():
     """Off-centre (e/R = 0.077) at mu = 0.37: the far end slips from the start and
     the path passes close to a sidesway point (the scaled J's smallest singular
-    value dips to 1e-3 of its largest near dy = 0.045). A long step landed on the
-    nearby, nearly parallel branch; the bordered determinant's sign change read as
-    a branch point, and switching from it stalled (-1). A located branch point
-    whose J is regular is now taken back with a shorter step.
-    Independent check: the same scene with waypoints every 0.002 in dy (steps
-    too short to jump) gives the same P at the common waypoints."""
+    value dips to 1e-3 of its largest near dy = 0.045). A long step once landed on
+    the nearby, nearly parallel branch; the bordered determinant's sign change
+    read as a branch point, and switching from it stalled (-1). The neck guard
+    (a step over which the determinant changes sign is halved) now keeps the
+    path on its branch before the jump's own check is reached (that check is
+    asked directly, below). Independent check: the same scene with waypoints
+    every 0.002 in dy (steps too short to jump) gives the same P at the common
+    waypoints, and neither reports a branch point."""
     ends = {"support": "friction", "mu": 0.37}
     r = run(sc(110, ends, [0, 0.1, 0.2], offset=0.077))
     assert r.status == 0, r.message
@@ -648,6 +650,46 @@ def test_a_branch_jump_near_an_imperfect_sidesway_point_is_taken_back():
     assert dense.status == 0 and not [e for e in dense.events if e["kind"] == "branch_point"]
     for w in (0.1, 0.2):
         assert at(r, w) == pytest.approx(at(dense, w), rel=10 * TOL)
+
+
+def test_a_located_branch_point_whose_jacobian_is_regular_is_a_jump_taken_back():
+    """The branch-jump check (BranchRules._jumped), asked of the driver directly, as
+    no scene of the tests reaches it past the neck guard: at the hinged arch's
+    sidesway point on the full arch (free indenter) the scaled J is singular
+    (smallest singular value 8e-10 of its largest): a true branch point, kept. At
+    a regular state of the same run (2e-2) a located sign change is a jump: the
+    row of the step is dropped and the engine steps back from where it was, a
+    quarter of the step's length; after JUMP_RETRIES of them the point is kept."""
+    from elastica_bvp.branch_rules import JUMP_RETRIES
+    from elastica_bvp.protocol import Driver
+    r = run(sc(110, {"support": "pinned"}, [0, 0.1], indenter="free", model="full",
+               follow="symmetric"))
+    bp = next(e for e in r.events if e["kind"] == "branch_point")
+    i = int(np.argmin(np.abs(np.array(r.points["dy"]) - bp["dy"])))
+    (p, u), (q, v) = r._states[i], r._states[2]
+    assert r.points["dy"][i] == pytest.approx(bp["dy"], abs=1e-12)
+
+    class Engine:
+        def __init__(self):
+            self.back = []
+
+        def retreat(self, point, length):
+            self.back.append((point, length))
+
+    class Step:
+        arclength = 0.8
+
+    drv = Driver(q, [0.0, 0.1], TOL)
+    drv._record(q, v)
+    eng, before = Engine(), object()
+    assert not drv._jumped(p, u, eng, before, Step) and not eng.back
+    n = len(drv.points)
+    assert drv._jumped(q, v, eng, before, Step)
+    assert len(drv.points) == n - 1 and eng.back == [(before, 0.2)]
+    for _ in range(JUMP_RETRIES - 1):
+        drv._record(q, v)
+        assert drv._jumped(q, v, eng, before, Step)
+    assert not drv._jumped(q, v, eng, before, Step) and len(eng.back) == JUMP_RETRIES
 
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-8])
