@@ -148,3 +148,40 @@ def test_cli_subcommands_bad_input(tmp_path, args, opt):
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and opt in lines[0] and "Traceback" not in p.stderr, p.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def _scene(**sections):
+    sc = with_key("arch.phi_deg", 110.0)
+    for sect, val in sections.items():
+        # the ends replaced whole (the base's own would apply to both), the rest merged
+        sc[sect] = val if sect == "ends" else {**sc.get(sect, {}), **val}
+    return sc
+
+
+@pytest.mark.parametrize("sections,needle", [
+    ({"ends": {"support": "pinned", "left": 3}}, r"\[ends.left\] must be a table"),
+    ({"ends": {"support": "pinned", "left": {"support": "pinned", "mu": 0.3}}},
+     r"ends.left.mu applies to support = 'friction' only, not 'pinned'"),
+    ({"ends": {"support": "pinned", "right": {"support": "friction", "mu": 0.3, "k": 2.0}}},
+     r"ends.right.k applies to support = 'spring' only, not 'friction'"),
+    ({"solver": {"model": "chain"}, "chain": {"nodes": 2003}}, r"chain.nodes must be <= 2001"),
+    ({"solver": {"model": "chain"}, "chain": {"nodes": 40}}, r"chain.nodes must be odd"),
+    ({"solver": {"model": "chain"}, "chain": {"rate": 0.0}}, r"chain.rate must be > 0"),
+    ({"solver": {"model": "chain"}, "chain": {"stretch": -1.0}}, r"chain.stretch must be > 0"),
+    ({"solver": {"model": "chain"}, "chain": {"damping": -0.1}}, r"chain.damping must be >= 0"),
+    ({"arch": {}}, r"arch.phi_deg is required"),
+    ({"load": {"offset": 2.0}}, r"load.offset = 2.0 puts the indenter off the arch"),
+    ({"load": {"protocol": "arclength", "path": [0.0, 0.1, 0.2]}},
+     r"load.path must be \[0, end\] with load.protocol = 'arclength'"),
+    ({"load": {"offset": 0.1}, "solver": {"model": "half"}},
+     r"solver.model = 'half' needs a symmetric scene"),
+])
+def test_scenes_that_are_well_typed_but_impossible(sections, needle):
+    """Each key has the right type, but the scene cannot be run as asked: refused
+    with one line that names the key (or the table) and says why."""
+    sc = _scene(**sections)
+    if sections.get("arch") == {}:
+        sc["arch"] = {}                 # no phi_deg at all
+    with pytest.raises(ValueError, match=needle) as exc:
+        load_scene(sc)
+    assert "\n" not in str(exc.value)
