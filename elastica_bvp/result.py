@@ -132,11 +132,12 @@ class Result:
         unstable = [r["residual"] for br in self.unstable for r in br.rows]
         if unstable:    # the snaps' searches (unstable.csv), with their own evidence
             out.update(unstable_branches=len(self.unstable), unstable_points=len(unstable),
-                       unstable_max_residual=float(max(unstable)))
+                       # (np.max: a NaN shows; the builtin max can pass over one)
+                       unstable_max_residual=float(np.max(unstable)))
         if handed:
             settled = [r["residual"] for r in chain if r.get("settled")]
-            out.update(chain_points=len(chain), chain_settled_out_of_balance=max(
-                settled, default=None))
+            out.update(chain_points=len(chain), chain_settled_out_of_balance=(
+                float(np.max(settled)) if settled else None))
         return out
 
 

@@ -1108,3 +1108,43 @@ def test_released_through_a_sway_point_with_both_ends_slipping_friction_holds_th
     lower = newton(held, w, e_dy, tol)[0]
     o = held.observe(lower)
     assert abs(o["fx_left"]) > mu * o["fy_left"] + 1e-6
+
+
+def test_points_that_miss_tol_on_the_re_check_are_said(monkeypatch):
+    """Never a silent miss: where the independent re-check of a row reads above tol
+    (or NaN), the run's message says how many, the largest and where, and the
+    rows carry it. No scene of the tests misses tol (the guards above see to
+    that), so the re-check is made to read 10 tol at one row and NaN at another;
+    the status is the path's own."""
+    from elastica_bvp import protocol
+    real = protocol.verify_many
+
+    def worse(items):
+        res = list(real(items))
+        res[3], res[5] = 10 * 1e-8, math.nan
+        return res
+
+    monkeypatch.setattr(protocol, "verify_many", worse)
+    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+             "load": {"path": [0.0, 0.2]}, "solver": {"tol": 1e-8}})
+    assert r.status == 0
+    n = len(r.points.rows)
+    dy5 = r.points.rows[5]["dy"]
+    assert r.message.startswith("The loading path was followed to its last waypoint.")
+    assert (f" 2 of {n} points exceed tol on the independent re-check (largest nan at "
+            f"dy = {dy5:.6g})") in r.message
+    assert r.points.rows[3]["residual"] == pytest.approx(1e-7)
+    assert math.isnan(r.points.rows[5]["residual"])
+    assert math.isnan(r.summary()["max_residual"])
+
+
+def test_a_nan_on_a_snap_s_unstable_branch_shows_in_the_summary():
+    """The unstable branches' largest residual in summary.json is NaN where any of
+    their rows' is (the builtin max passed over a NaN that did not come first).
+    Fig. 4a's snap (110 deg, mu = 0.4), its unstable branch's second row set NaN."""
+    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+             "load": {"path": [0.0, 0.4]}, "solver": {"tol": 1e-8}})
+    rows = r.unstable[0].rows
+    assert len(rows) >= 3 and not math.isnan(rows[0]["residual"])
+    rows[1]["residual"] = math.nan
+    assert math.isnan(r.summary()["unstable_max_residual"])
