@@ -236,7 +236,8 @@ def shapes_figure(result, count: int = 6):
     ax.set_xlabel("x / L")
     ax.set_ylabel("y / L")
     if zoom is not None:
-        # a box of 0.2 L about the first self contact, the substrate in view
+        # a box of 0.2 L about the first self contact; the substrate in view where
+        # the contact is within 0.08 of it
         h = 0.1
         x0, y0 = touch[0], max(touch[1], h - 0.02)
         zoom.axhline(0.0, color="k", lw=2)
