@@ -105,6 +105,37 @@ def test_half_and_full_arch_agree_on_pressed_hinges():
     assert full.points.rows[-1]["P"] == pytest.approx(half.points.rows[-1]["P"], rel=1e-6)
 
 
+def test_a_pressed_or_lying_half_arch_hands_over_to_the_full_arch_unchanged():
+    """A symmetric half-arch state with its hinges pressed, or lying, handed to the
+    full arch (FullArch.from_half, as at a sidesway point or a spring end's roll;
+    no scene of the tests sways from these geometries) is an equilibrium of the
+    full arch's own equations (residual <= tol) with the same P, dy and dx at
+    both ends. 168 deg pinned (examples/pressed_hinges_168_lying.toml): pressed
+    at dy = 0.075, lying from 0.258."""
+    from elastica_bvp.elastica.full_arch import FullArch
+    tol = 1e-8
+    r = run({"arch": {"phi_deg": 168.0}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.3]}, "solver": {"tol": tol}})
+    seen = set()
+    for half, u in r._states:
+        stage = ("lying" if half.lying else "pressed") if half.pressed else None
+        if stage is None or stage in seen:
+            continue
+        seen.add(stage)
+        full, v = FullArch.from_half(half, u)
+        assert full.pressed_ends == frozenset({"left", "right"})
+        assert full.lying_ends == (frozenset({"left", "right"}) if stage == "lying"
+                                   else frozenset())
+        res, _ = full.residual_jacobian(v)
+        assert np.max(np.abs(res / full.residual_scale)) <= tol, stage
+        a, b = half.observe(u), full.observe(v)
+        for key in ("P", "dy"):
+            assert b[key] == pytest.approx(a[key], abs=10 * tol), (stage, key)
+        for end in ("left", "right"):
+            assert b[f"dx_{end}"] == pytest.approx(a["dx_right"], abs=10 * tol), (stage, end)
+    assert seen == {"pressed", "lying"}
+
+
 def test_off_centre_each_hinge_presses_and_lies_on_its_own_and_the_loop_closes():
     """150 deg, e/R = 0.3, pushed to dy = 0.6 and released: the near (right) end presses
     first, then the left one; each end's curvature falls to 0 in turn, where the rod
