@@ -140,6 +140,51 @@ def test_bad_sweep_files(tmp_path):
         load_sweep({**base, "kind": "magic", "grid": {"ends.mu": [0.1]}})
 
 
+@pytest.mark.parametrize("change,msg", [
+    ({"grid": {"arch.phi_deg": {"start": 0, "stop": 1, "num": 3, "step": 1}}},
+     r"grid.arch.phi_deg must be a list or \{start, stop, num\}"),
+    ({"grid": {"arch.phi_deg": {"start": "a", "stop": 1, "num": 3}}},
+     r"grid.arch.phi_deg.start must be a finite number"),
+    ({"grid": {"arch.phi_deg": {"start": 10, "stop": float("inf"), "num": 3}}},
+     r"grid.arch.phi_deg.stop must be a finite number"),
+    ({"grid": {"arch.phi_deg": {"start": 10, "stop": 20, "num": 0}}},
+     r"grid.arch.phi_deg.num must be a positive integer"),
+    ({"grid": {"arch.phi_deg": {"start": 10, "stop": 20, "num": 2.5}}},
+     r"grid.arch.phi_deg.num must be a positive integer"),
+    ({"grid": {"arch.phi_deg": "90"}}, r"grid.arch.phi_deg must be a list"),
+    ({"colour": "red"}, r"unknown key 'colour' \(known: "),
+    ({"base": 3}, r"base must be a scene table or a scene file name"),
+    ({"base": "no_such_scene.toml"}, r"base: cannot read scene no_such_scene.toml"),
+    ({"grid": {}}, r"grid must be a table of scene keys -> values"),
+    ({"grid": 3}, r"grid must be a table of scene keys -> values"),
+    ({"plot": {"size": 3}}, r"plot takes x, y and color"),
+    ({"plot": {"x": "ends.mu"}}, r"plot.x = 'ends.mu' is not a grid key \(arch.phi_deg\)"),
+    ({"plot": {"color": "P_after"}}, r"plot.color = 'P_after' is not an output of kind 'phase'"),
+    ({"base": {"arch": {"phi_deg": 90}, "ends": {"support": "pinned"}}},
+     r"kind = 'phase' needs friction ends with ends.mu \(grid point"),
+])
+def test_a_bad_sweep_is_refused_before_anything_runs(change, msg):
+    """Each part of a sweep file checked, one line naming the key: the grid's ranges,
+    the top-level keys, the base scene, the plot's axes and colour, and what the
+    kind needs of the scenes."""
+    sw = {"kind": "phase", "base": {"arch": {"phi_deg": 90},
+                                    "ends": {"support": "friction", "mu": 0.2}},
+          "grid": {"arch.phi_deg": [80.0, 100.0]}}
+    sw.update(change)
+    with pytest.raises(ValueError, match=msg) as exc:
+        load_sweep(sw)
+    assert "\n" not in str(exc.value)
+
+
+def test_a_sweep_file_that_is_not_toml_or_not_a_table(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("kind = [unclosed\n")
+    with pytest.raises(ValueError, match=r"sweep file .*bad.toml is not valid TOML"):
+        load_sweep(bad)
+    with pytest.raises(ValueError, match="a sweep is a TOML file or a dict"):
+        load_sweep(3)
+
+
 @pytest.mark.parametrize("spec", FIGS, ids=[p.stem for p in FIGS])
 def test_every_figure_renders_coarse(spec, tmp_path):
     p = subprocess.run([sys.executable, "-m", "elastica_bvp.cli", "figure", str(spec),
