@@ -76,6 +76,7 @@ class FullArch(ArchModel):
     rolling_ends = frozenset()
     pressed_ends = frozenset()
     lying_ends = frozenset()          # a subset of pressed_ends
+    spring_tails = frozenset()        # rolled spring ends, a subset of rolling_ends
     pieces = 1                        # shots per end: > 1 is multiple shooting
     force_scale = 0.0                 # the forces' working scale, if above f and fh
 
@@ -303,8 +304,11 @@ class FullArch(ArchModel):
         return new, v
 
     def _anchored(self, end) -> bool:
-        """The end's dx is the anchor's: the contact plus the rod beyond it."""
-        return end in self.rolling_ends or end in self.lying_ends
+        """The end's dx is the anchor's: the contact plus the rod beyond it. Not a
+        rolled spring end's: the spring holds its tip, and the contact slides on
+        the frictionless substrate (spring_tail.py)."""
+        return ((end in self.rolling_ends and end not in self.spring_tails)
+                or end in self.lying_ends)
 
     def unroll_margin(self, u, end) -> float:
         return self.seg[end].length - float(u[0 if end == "right" else 3])

@@ -41,8 +41,6 @@ from .tip_on_tail import IDX, S_TIP, arcs_from_load, at_tip
 
 
 class FullArchSpringTail(FullArch):
-    spring_tails = frozenset()      # the spring ends rolled, a subset of rolling_ends
-
     # -- the unknowns ------------------------------------------------------------------
     def _tails(self):
         """The spring tails in the order of their theta_tip unknowns."""
@@ -99,10 +97,6 @@ class FullArchSpringTail(FullArch):
         new = recast(self, FullArch, rolling_ends=self.rolling_ends - {end})
         new.__dict__.pop("spring_tails", None)
         return new, v
-
-    def _anchored(self, end) -> bool:
-        # the spring holds the tip: the contact slides on the frictionless substrate
-        return super()._anchored(end) and end not in self.spring_tails
 
     # -- the mechanics -----------------------------------------------------------------
     def _tail_piece(self, end, U):

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .arch import recast
 from .spring_tail import FullArchSpringTail
 from .tip_on_arm import FullArchTipOnArm
 
@@ -33,6 +32,7 @@ class FullArchSpringTipOnArm(FullArchTipOnArm):
     """A rolled spring end's lifted tip held on the other arm's loaded rod."""
 
     DX_AT_TIP = True        # the spring's point
+    RELEASED = FullArchSpringTail
 
     @staticmethod
     def _spring_tails(toucher) -> frozenset:
@@ -42,20 +42,9 @@ class FullArchSpringTipOnArm(FullArchTipOnArm):
     def _tip_angle(full, u, toucher) -> float:
         return float(u[full._tip_index(toucher)])      # the spring tail's own unknown
 
-    def _anchored(self, end) -> bool:
-        # the spring holds the tip: the contact slides on the frictionless substrate
-        return super()._anchored(end) and end not in self.spring_tails
-
     def _tail_force(self, Ft, u):
         """The push plus the spring's pull at the tip, (f_x, 0) in the toucher's frame."""
         return np.array([Ft[0] + u[1 if self.toucher == "right" else 4], Ft[1]])
-
-    def released(self, u):
-        """At N = 0: the spring tail free of the arm, in the same state."""
-        free = recast(self, FullArchSpringTail, rolling_ends=self.rolling_ends)
-        for key in ("toucher", "side", "other_rolled"):
-            free.__dict__.pop(key, None)
-        return free, np.concatenate([u[:8], u[10:11]])
 
     def as_collocation(self, u):   # pragma: no cover - guarded by the protocol
         raise ValueError("collocation does not follow a rolled spring end")

@@ -50,10 +50,10 @@ class FullArchTipOnArm(FullArchTipOnTail):
     toucher = "left"
     other_rolled = False    # the other end rolled too, the contact on its loaded rod
     TOUCH = "tip on arm"       # the events' "ends"
-    spring_tails = frozenset()      # a rolled spring toucher's (spring_tip_on_arm.py)
     # the toucher's dx is its rolling contact's (plus its anchor's rolled-off
     # length), or its tip's where a spring pulls the tip
     DX_AT_TIP = False
+    RELEASED = FullArch     # the model once the tip leaves the arm
     MARGINS = ("push", "arm_end", "arm_load", "angle")
 
     @property
@@ -104,8 +104,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
                 break
         else:
             return None
-        new = recast(full, cls, toucher=toucher, other_rolled=other in rolled,
-                     **({"spring_tails": springs} if springs else {}))
+        new = recast(full, cls, toucher=toucher, other_rolled=other in rolled)
         v = np.concatenate([u[:7], [cls._tip_angle(full, u, toucher), 0.0, sigma], u[-1:]])
         x, z = full._segments(u_before, 41)[toucher][2:]
         pt, t = new._contact_point(v)
@@ -141,11 +140,12 @@ class FullArchTipOnArm(FullArchTipOnTail):
         return recast(self, type(self), other_rolled=not self.other_rolled), v
 
     def released(self, u):
-        """At N = 0: the full arch with the toucher rolled, in the same state."""
-        free = recast(self, FullArch, rolling_ends=self.rolling_ends)
+        """At N = 0: the full arch with the toucher rolled, in the same state (a
+        spring toucher's tail keeps its tip angle, the unknown after the ends')."""
+        free = recast(self, self.RELEASED, rolling_ends=self.rolling_ends)
         for key in ("toucher", "side", "other_rolled"):
             free.__dict__.pop(key, None)
-        return free, np.concatenate([u[:7], u[10:11]])
+        return free, np.concatenate([u[:7 + len(self.spring_tails)], u[10:11]])
 
     # -- the mechanics -------------------------------------------------------------
     def _outer_piece(self, U):
