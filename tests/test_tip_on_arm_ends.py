@@ -276,7 +276,8 @@ def test_the_arm_s_own_end_rolls_under_the_held_tip():
     after it: virtual work, the right tip on the left arm on dense shapes, and
     after it the left rod flat on the substrate at its rolling contact, its tail
     clear of it, and the contact point between that contact and the load point;
-    N grows; every row obeys friction."""
+    N grows; every row obeys friction. At the roll both geometries hold the same
+    state, and switching back (the unroll) returns it."""
     from test_hard_cases import rows_breaking_friction
     mu = 0.45488541175944297
     r = run({"arch": {"phi_deg": 173.60786431168316}, "ends": {"support": "friction", "mu": mu},
@@ -304,6 +305,19 @@ def test_the_arm_s_own_end_rolls_under_the_held_tip():
             tail = s > s_c + 1e-9           # (rolled by 6e-4 at most before the stop)
             assert tail.any() and pts[tail, 1].min() > 0
     assert rows_breaking_friction(r.points.rows, mu, 1e-6, r._states[0][0].f) == []
+    # at the roll both geometries hold the same state (theta_end = pi, s_c = the
+    # arm's length), and the switch back is the unroll's
+    p, u = next((p, u) for p, u in rows if not p.other_rolled
+                and abs(u[3] - np.pi) <= 1e-9)
+    q, v = p.switch_rolling(u, "left")
+    assert q.other_rolled and q.unroll_margin(v, "left") == 0.0
+    res, _ = q.residual_jacobian(v)
+    assert np.max(np.abs(res / q.residual_scale)) <= 1e-6
+    a, b = p.observe(u), q.observe(v)
+    for key in ("P", "dy", "dx_left", "dx_right", "N_contact"):
+        assert b[key] == pytest.approx(a[key], abs=1e-9), key
+    back, w = q.switch_rolling(v, "left")
+    assert not back.other_rolled and np.allclose(w, u, rtol=0, atol=1e-12)
 
 
 def test_a_hold_stops_where_the_rod_behind_the_tip_comes_to_lie_along_the_arm():
