@@ -2,9 +2,11 @@
 (elastica/jets.py, the default) against central differences of its observables
 (the sessions 19-20 way: 2 n + 1 evaluations of every piece, n unknowns).
 
-Two scenes with a hold: Fig. 2b(ii) on its symmetric branch (170 deg, mu = 0.2,
-the right tip held on the left tail from dy = 0.215 to 0.3) and
-examples/tip_lands_on_arm.toml (the right tip held on the left arm). Each runs
+Three scenes with a hold: Fig. 2b(ii) on its symmetric branch (170 deg, mu = 0.2,
+the right tip held on the left tail from dy = 0.215 to 0.3),
+examples/tip_lands_on_arm.toml (the right tip held on the left arm) and
+examples/spring_tip_on_arm.toml (a spring end's lifted tip held on the left
+arm, pushed and released). Each runs
 both ways, best of three; the table gives the wall time, the solver's own time
 and shot count, and how far the two runs' P lie apart (the same path: a
 Jacobian changes Newton's iterates, not the points they converge to at tol).
@@ -29,6 +31,8 @@ FOLDING = {"arch": {"phi_deg": 170}, "ends": {"support": "friction", "mu": 0.2},
            "load": {"path": [0.0, 0.3]}, "solver": {"tol": 1e-8, "follow": "symmetric"}}
 with open(HERE.parent / "examples" / "tip_lands_on_arm.toml", "rb") as f:
     ARM = tomllib.load(f)
+with open(HERE.parent / "examples" / "spring_tip_on_arm.toml", "rb") as f:
+    SPRING_ARM = tomllib.load(f)
 
 
 def _central(self, u, rtol, method=None):
@@ -78,7 +82,8 @@ def main():
              "| --- | --- | --- | --- | --- | --- |"]
     cells = []
     for name, scene in (("170deg mu=0.2, tip on tail", FOLDING),
-                        ("162.3deg, tip on arm (example)", ARM)):
+                        ("162.3deg, tip on arm (example)", ARM),
+                        ("164.4deg, spring tip on arm (example)", SPRING_ARM)):
         got = measure(scene)
         P0 = got["chain rule"][-1]
         for label, (t, shots, pts, held, P) in got.items():
