@@ -25,7 +25,7 @@ import itertools
 
 import numpy as np
 
-from .elastica.supports import slip_sign
+from .elastica.supports import departure, slip_sign
 from .numerics.continuation import tangent
 
 RATE_EPS = 1e-7    # a rate this small (per unit scaled arclength) counts as zero
@@ -227,6 +227,18 @@ class FrictionRules:
             for sign in (1, -1):
                 if self._consistent(p, u, sign * t):
                     yield p, sign * t, changes
+
+    def _depart(self, prob, u, end, slip, **extra):
+        """A stuck end whose friction margin ``slip`` reached zero at u: it slips that
+        way (``stick_to_slip``); a frictionless tip held on the axis leaves it free
+        instead (``ends_separate`` with ``at_axis``: its mirror's push is zero there)."""
+        mode = departure(prob.supports[end], slip)
+        prob = prob.with_modes({end: mode})
+        if mode == "free":
+            self._event("ends_separate", prob, u, end=end, at_axis=True, **extra)
+        else:
+            self._event("stick_to_slip", prob, u, end=end, direction=slip, **extra)
+        return prob
 
     def _record_changes(self, p, u, changes, reason):
         for end, mode in changes.items():

@@ -157,7 +157,9 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
         for end in prob.ends:
             sup, mode = prob.supports[end], prob.modes[end]
             obs = prob.observe
-            if sup.has_friction and mode == "stuck":
+            # (a frictionless tip held on the axis leaves it where its push, f_x, returns
+            # to zero: the friction margin at mu = 0)
+            if mode == "stuck" and (sup.has_friction or getattr(prob, "at_axis", False)):
                 for slip in self._slips(prob):
                     ev.append(Event(f"{slip}:{end}", lambda u, t, e=end, sl=slip, sp=sup:
                                     sp.friction_margin(self._end_forces(obs(u), e))[sl], -1))
@@ -336,8 +338,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
                         # unloaded to rest, the cone shrinks to a point and round-off
                         # crosses its edge: the waypoint is reached, not a friction limit
                         return prob, u
-                    prob = prob.with_modes({end: kind})
-                    self._event("stick_to_slip", prob, u, end=end, direction=kind)
+                    prob = self._depart(prob, u, end, kind)
                     last = end
                     t_keep = None if self.jumps else st.point.tangent
                     break

@@ -305,9 +305,7 @@ class SnapSearch:
                         continue
                     return prob, self._landed(prob, v, st, before, cause, route), acted
                 if kind in ("slip_out", "slip_in"):
-                    prob = prob.with_modes({end: kind})
-                    self._event("stick_to_slip", prob, v, end=end, direction=kind,
-                                during="snap")
+                    prob = self._depart(prob, v, end, kind, during="snap")
                     try:
                         t = self._oriented(prob, v, st.point.tangent, end, slip_sign(kind))
                     except np.linalg.LinAlgError:

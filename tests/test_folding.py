@@ -191,6 +191,39 @@ def test_folded_arch_releases_through_the_axis_back_to_rest():
         assert p.tip_x(u) == pytest.approx(0.0, abs=TOL * p.a)
 
 
+def test_a_frictionless_tip_on_the_axis_leaves_it_where_its_push_returns_to_zero():
+    """150 deg, frictionless ends, free indenter, pushed to 0.35 and released: the
+    ends roll and their tails touch on the axis at dy = 0.1018; released, the
+    contact rolls back to the tips where it rolled, with the push back at zero.
+    The tips then sit on the axis, held there by the mirror alone (no friction),
+    so they leave it at once (``ends_separate`` with ``at_axis``). They used to
+    stay stuck there with the mirror pulling on them (f_x down to -1.04: a
+    tensile contact), and the run ended at a lift-off at dy = 0.043. Checked
+    apart from the rule: a conservative arch retraces its push (P on the way
+    back = a push's to the same dy, to 100 tol) and comes back unloaded; no row
+    on the axis pulls."""
+    sc = {"arch": {"phi_deg": 150.0}, "ends": {"support": "frictionless"},
+          "load": {"path": [0.0, 0.35, 0.0], "indenter": "free"}, "solver": {"tol": TOL}}
+    r = run(sc)
+    assert r.status == 0, r.message
+    kinds = [e["kind"] for e in r.events]
+    i = kinds.index("unroll")
+    assert r.events[i]["at_axis"] and kinds[i + 1] == "ends_separate"
+    assert r.events[i + 1]["at_axis"] and r.events[i + 1]["dy"] == pytest.approx(
+        r.events[i]["dy"], abs=10 * TOL)           # located to tol
+    for (p, u), row in zip(r._states, r.points.rows):
+        if getattr(p, "at_axis", False):
+            assert row["fx"] >= -TOL * p.f                # the mirror pushes, never pulls
+    dys = [row["dy"] for row in r.points.rows]
+    back = [row for row in r.points.rows[int(np.argmax(dys)) + 1:] if 0.01 < row["dy"] < 0.1]
+    assert back and all(row["state"] == "sliding_free" for row in back)
+    for row in (back[0], back[len(back) // 2], back[-1]):
+        pushed = run(dict(sc, load=dict(sc["load"], path=[0.0, row["dy"]]))).points.rows[-1]
+        assert pushed["P"] == pytest.approx(row["P"], abs=100 * TOL)
+    last = r.points.rows[-1]
+    assert last["dy"] == pytest.approx(0.0, abs=TOL) and abs(last["P"]) <= 10 * TOL
+
+
 def test_where_the_self_gap_closes_with_the_unroll_at_the_axis_the_unroll_is_taken():
     """140.6 deg, mu = 0.0063, pushed to 0.2234 and released: the tips meet on the
     axis (dy = 0.121), and released, the contact rolls back to them at 0.1198.

@@ -59,7 +59,6 @@ from . import ode
 from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap,
                    rolled_substrate_gap, smallest, substrate_gap)
 from .collocated import Collocated, first_mesh
-from .supports import slip_sign
 
 
 def _simpson(f, s):
@@ -109,8 +108,8 @@ class HalfArch(ArchModel):
 
     def with_modes(self, modes=None, dx_stick=None):
         new = super().with_modes(modes, dx_stick)
-        if new.at_axis and slip_sign(new.modes["right"]):
-            new.at_axis = False              # slipping outward, the tip leaves the axis
+        if new.at_axis and new.modes["right"] != "stuck":
+            new.at_axis = False              # slipping outward or free, the tip leaves the axis
         return new
 
     def can_roll(self, end="right") -> bool:

@@ -76,6 +76,14 @@ class Support:
                 "slip_in": self.mu * obs["fy"] - obs["fx"]}
 
 
+def departure(support, slip: str) -> str:
+    """The mode a stuck end takes where its friction margin ``slip`` reaches zero:
+    that slip direction for a friction end. A frictionless tip held on the axis by
+    its mirror image's push alone (the half arch's ``at_axis``; margin f_x, mu = 0)
+    leaves the axis free instead: it has no friction to slip against."""
+    return slip if support.has_friction else "free"
+
+
 def slip_sign(mode: str) -> int:
     """+1 for outward slip, -1 for inward, 0 otherwise."""
     return {"slip_out": 1, "slip_in": -1}.get(mode, 0)
