@@ -236,6 +236,27 @@ class ContactRules:
             return False
         return abs(prob.tip_x(u)) <= max(1e-6, 100 * self.tol) * prob.a
 
+    def _tips_meet_as_they_roll(self, prob, u) -> bool:
+        """A self contact of a symmetric half arch at its standing tip, on the axis,
+        just as the tip's tangent comes down to the substrate: frictionless ends
+        under a free indenter, which carry no horizontal force, reach the axis
+        exactly as their tangent turns horizontal (seen to 1e-16 in x)."""
+        if (not prob.symmetric or getattr(prob, "rolling", False) or prob.at_axis
+                or isinstance(prob, HalfArchEndsTouching)):
+            return False
+        return (abs(prob.tip_x(u)) <= max(1e-6, 100 * self.tol) * prob.a
+                and self._tip_lands(prob, u) == "right")
+
+    def _roll_and_touch(self, prob, u):
+        """The tips roll and touch at once: the touching ends (ends_touching.py) from
+        their onset, s_c = 1 and N = 0."""
+        gaps = prob.contact_gaps(u)
+        rolled, v = prob.switch_rolling(u, "right")
+        self._event("rolling_contact", rolled, v, end="right")
+        touching, w = HalfArchEndsTouching.from_rolling(rolled, v)
+        self._event("self_contact", touching, w, gaps=gaps, ends="touch", followed=True)
+        return touching, w, None, False
+
     @staticmethod
     def _tails_would_overlap(rolled, v, t) -> bool:
         """Whether the free tails of the rolling arch at v, moving along its tangent t
@@ -675,6 +696,8 @@ class ContactRules:
                 return prob, u, None, True
             self._contact_stop("self_contact", prob, u, " " + self._touch_not_held(prob, u, where))
             return prob, u, None, True
+        if kind == "self_contact" and self._tips_meet_as_they_roll(prob, u):
+            return self._roll_and_touch(prob, u)
         if kind == "self_contact" and self._tips_meet(prob, u):
             gaps = prob.contact_gaps(u)
             prob, u = HalfArchEndsTouching.from_rolling(prob, u)

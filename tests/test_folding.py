@@ -224,6 +224,46 @@ def test_a_frictionless_tip_on_the_axis_leaves_it_where_its_push_returns_to_zero
     assert last["dy"] == pytest.approx(0.0, abs=TOL) and abs(last["P"]) <= 10 * TOL
 
 
+def test_frictionless_tips_that_meet_on_the_axis_as_they_roll_touch_and_push():
+    """160 deg, frictionless ends, free indenter, pushed to 0.35 and released. With
+    no horizontal force, the tips slide in and reach the axis exactly as their
+    tangents come down to the substrate (dy = 0.0749). The run used to stop there
+    at a self contact (status 2); the ends now roll and touch at once, the push
+    N grows, and on the release the contact rolls back to the tips and they
+    leave the axis where they met. Checked apart from the rules: at the last
+    standing row the tip is on the axis (1e-12) with its tangent horizontal
+    (1e-6); every touching row balances virtual work (1e-6); the conservative
+    arch retraces its push (P on the way back = a push's, to 100 tol) and comes
+    back unloaded."""
+    sc = {"arch": {"phi_deg": 160.0}, "ends": {"support": "frictionless"},
+          "load": {"path": [0.0, 0.35, 0.0], "indenter": "free"}, "solver": {"tol": TOL}}
+    r = run(sc)
+    assert r.status == 0, r.message
+    kinds = [e["kind"] for e in r.events]
+    assert kinds == ["rolling_contact", "self_contact", "unroll", "ends_separate"]
+    roll, touch = r.events[0], r.events[1]
+    assert touch["ends"] == "touch" and touch["followed"] and touch["dy"] == roll["dy"]
+    i = next(i for i, (p, _) in enumerate(r._states) if isinstance(p, HalfArchEndsTouching))
+    p, u = r._states[i - 1]
+    assert abs(p.tip_x(u)) <= 1e-12
+    assert p.observe(u)["theta_end_right"] == pytest.approx(math.pi, abs=1e-6)
+    touching = [(p, u) for p, u in r._states if isinstance(p, HalfArchEndsTouching)]
+    N = [float(u[4]) for _, u in touching]
+    assert min(N) >= -TOL * touching[0][0].fh and max(N) > 1.0
+    for p, u in touching[1::4]:
+        assert _virtual_work_gap(p, u) <= 1e-6
+    dys = [row["dy"] for row in r.points.rows]
+    back = r.points.rows[int(np.argmax(dys)) + 1:]
+    held = [row for row in back if row.get("N_tips") is not None and row["dy"] > 0.1]
+    free = [row for row in back if row.get("N_tips") is None and 0.01 < row["dy"] < 0.07]
+    assert held and free
+    for row in (held[0], held[-1], free[len(free) // 2]):
+        pushed = run(dict(sc, load=dict(sc["load"], path=[0.0, row["dy"]]))).points.rows[-1]
+        assert pushed["P"] == pytest.approx(row["P"], abs=100 * TOL)
+    last = r.points.rows[-1]
+    assert last["dy"] == pytest.approx(0.0, abs=TOL) and abs(last["P"]) <= 10 * TOL
+
+
 def test_where_the_self_gap_closes_with_the_unroll_at_the_axis_the_unroll_is_taken():
     """140.6 deg, mu = 0.0063, pushed to 0.2234 and released: the tips meet on the
     axis (dy = 0.121), and released, the contact rolls back to them at 0.1198.
