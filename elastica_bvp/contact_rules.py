@@ -234,6 +234,10 @@ class ContactRules:
         if (not prob.symmetric or not getattr(prob, "rolling", False)
                 or isinstance(prob, HalfArchEndsTouching)):
             return False
+        return self._tip_on_axis(prob, u)
+
+    def _tip_on_axis(self, prob, u) -> bool:
+        """The half arch's tip (a rolled tail's, if rolled) on the axis, to 100 tol."""
         return abs(prob.tip_x(u)) <= max(1e-6, 100 * self.tol) * prob.a
 
     def _tips_meet_as_they_roll(self, prob, u) -> bool:
@@ -244,8 +248,7 @@ class ContactRules:
         if (not prob.symmetric or getattr(prob, "rolling", False) or prob.at_axis
                 or isinstance(prob, HalfArchEndsTouching)):
             return False
-        return (abs(prob.tip_x(u)) <= max(1e-6, 100 * self.tol) * prob.a
-                and self._tip_lands(prob, u) == "right")
+        return self._tip_on_axis(prob, u) and self._tip_lands(prob, u) == "right"
 
     def _roll_and_touch(self, prob, u):
         """The tips roll and touch at once: the touching ends (ends_touching.py) from
