@@ -256,6 +256,11 @@ class ContactRules:
         gaps = prob.contact_gaps(u)
         rolled, v = prob.switch_rolling(u, "right")
         self._event("rolling_contact", rolled, v, end="right")
+        return self._touching(rolled, v, gaps)
+
+    def _touching(self, rolled, v, gaps):
+        """The rolled tails of the half arch touch on the axis (``gaps`` the contact
+        gaps there): the touching ends from their onset, N = 0, followed."""
         touching, w = HalfArchEndsTouching.from_rolling(rolled, v)
         self._event("self_contact", touching, w, gaps=gaps, ends="touch", followed=True)
         return touching, w, None, False
@@ -423,8 +428,7 @@ class ContactRules:
         (followed) if the push N grows with the loading; released, they would
         cross, so otherwise the run stops."""
         touch, t, _ = self._settle(touch, v, d)
-        rate = float(touch.gradient(v, "N_contact") @ (t * touch.scale))
-        if rate > 0:
+        if self._rate(touch, v, t, "N_contact") > 0:
             self._event("self_contact", touch, v, gaps=prob.contact_gaps(u),
                         where=prob.contact_where(u, "self"), ends=touch.TOUCH,
                         followed=True, N_contact=0.0)
@@ -445,7 +449,7 @@ class ContactRules:
             free, v = prob.released(u)
             free, t, _ = self._settle(free, v, d)
             # apart: each tip moves outward, away from the axis
-            if float(free.gradient(v, "dx_right") @ (t * free.scale)) > 0:
+            if self._rate(free, v, t, "dx_right") > 0:
                 self._event("ends_separate", free, v, ends=prob.TOUCH)
                 return free, v, t, False
             why = "their push returns to zero, and released they would cross"
@@ -702,10 +706,7 @@ class ContactRules:
         if kind == "self_contact" and self._tips_meet_as_they_roll(prob, u):
             return self._roll_and_touch(prob, u)
         if kind == "self_contact" and self._tips_meet(prob, u):
-            gaps = prob.contact_gaps(u)
-            prob, u = HalfArchEndsTouching.from_rolling(prob, u)
-            self._event("self_contact", prob, u, gaps=gaps, ends="touch", followed=True)
-            return prob, u, None, False
+            return self._touching(prob, u, prob.contact_gaps(u))
         if kind == "separate":
             rolled, v = prob.to_rolling(u)
             rolled, t_roll, _ = self._settle(rolled, v, d)
