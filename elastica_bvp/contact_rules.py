@@ -45,6 +45,7 @@ import numpy as np
 
 from .elastica.ends_touching import HalfArchEndsTouching
 from .elastica.full_arch import ENDS, FullArch
+from .elastica.rod_on_substrate import FullArchRodOnSubstrate
 from .elastica.spring_tail import FullArchSpringTipsTouching
 from .elastica.spring_tip_on_arm import FullArchSpringTipOnArm
 from .elastica.tip_on_arm import FullArchTipOnArm
@@ -157,6 +158,13 @@ class ContactRules:
             for name in prob.MARGINS:
                 ev.append(Event(f"held_{name}:{prob.toucher}",
                                 lambda u, t, k=name: prob.contact_margins(u)[k], -1))
+        if isinstance(prob, FullArchRodOnSubstrate):
+            # a held rod's push, and its contact point's room toward the load point
+            # and toward the end
+            for end in prob._contacts():
+                for name in ("release", "load", "end"):
+                    ev.append(Event(f"rod_{name}:{end}", lambda u, t, e=end, k=name:
+                                    prob.contact_margins(u)[f"{k}:{e}"], -1))
         up = getattr(prob, "lifted_end", None)
         if up is not None:
             # the lifted tip comes down to the substrate again
@@ -490,6 +498,96 @@ class ContactRules:
         self.status = 2
         self.message = f"{self.stop_message} {describe_contact(kind, prob, where)}{why}"
 
+    # -- a rod held on the substrate (rod_on_substrate.py) -------------------------------
+    @staticmethod
+    def _rod_touches(prob, u):
+        """Where a located substrate contact is the touch of an arm's rod that
+        FullArchRodOnSubstrate can hold (between an end and the load point): (full
+        arch, its point, {end: arc length from the load point}), the half arch
+        handing over to the full with both arms touching; else None."""
+        where = prob.contact_where(u, "substrate")
+        if prob.symmetric:
+            if (isinstance(prob, HalfArchEndsTouching) or getattr(prob, "at_axis", False)
+                    or any(getattr(prob, g, False) for g in ("rolling", "pressed", "lying"))):
+                return None
+            full, v = FullArch.from_half(prob, u)
+            s = abs(float(where["s"]))
+            spots = {"right": s, "left": -s}
+        else:
+            full, v = prob, u
+            spots = {"right" if where["s"] > prob.s_e else "left": float(where["s"])}
+        touches = {}
+        for end, s in spots.items():
+            if FullArchRodOnSubstrate.touching_end(full, {"s": s}) != end:
+                return None
+            touches[end] = abs(s - full.s_e)
+        return full, v, touches
+
+    def _hold_rod(self, prob, u, d):
+        """At a located touch of an arm's rod on the substrate: held there
+        (FullArchRodOnSubstrate, followed) where in a mode set the friction law
+        allows the push grows with the loading; where none does, held it would
+        have to pull and released the rod would cross the substrate, and the run
+        stops. (problem, point, tangent, stopped), or None where the touch is none
+        this model holds."""
+        found = self._rod_touches(prob, u)
+        started = found and FullArchRodOnSubstrate.start(*found)
+        if not started:
+            return None
+        held, w = started
+        ends = held._contacts() if prob.symmetric else list(found[2])
+        options = []
+        for p, ts, changes in self._mode_sets(held, w, d):
+            if ts[-1] * d > 0 and all(self._rate(p, w, ts, f"N_substrate_{e}")
+                                      > RATE_EPS * p.fh for e in ends):
+                options.append((len(changes), len(options), p, ts, changes))
+        if not options:
+            self._contact_stop("substrate_contact", prob, u, " Held there, the rod's contact "
+                               "would have to pull, and released the rod would cross the "
+                               "substrate: no quasi-static path goes on (the arch would jump).",
+                               followed=False)
+            return prob, u, None, True
+        *_, p, ts, changes = min(options, key=lambda o: o[:2])
+        ev = self._event("substrate_contact", p, w, end=None if len(ends) > 1 else ends[0],
+                         where=p.contact_point(w, ends[0]), ends="rod on substrate",
+                         followed=True)
+        if len(ends) > 1:
+            ev["end"] = "both"
+        self._record_changes(p, w, changes, "contact onset")
+        return p, w, ts, False
+
+    @staticmethod
+    def _gap_opens(free, v, t) -> bool:
+        """Whether the free arch at v, moving along its tangent t (scaled), lifts its
+        rod off the substrate where it was held (its substrate gap grows)."""
+        t = t * free.scale
+        eps = 1e-6
+        return (free.contact_gaps(v + eps * t)["substrate"]
+                > free.contact_gaps(v - eps * t)["substrate"])
+
+    def _rod_transition(self, kind, end, prob, u, d):
+        """The transitions of a rod held on the substrate: released where its push
+        returns to zero, if the rod then lifts; else, and where the contact point
+        reaches the load point or the end, a stop that says where and why."""
+        name = kind[len("rod_"):]
+        if name == "release":
+            free, v = prob.released(u, end)
+            free, t, _ = self._settle(free, v, d)
+            if self._gap_opens(free, v, t):
+                self._event("substrate_release", free, v, end=end)
+                return free, v, t, False
+            why = "its push returns to zero, and released the rod would cross the substrate"
+        else:
+            why = {"load": "the contact point rolls along the arm to the load point",
+                   "end": "the contact point rolls along the arm to its end"}[name]
+        self._event("substrate_contact", prob, u, end=end, where=prob.contact_point(u, end),
+                    ends="rod on substrate", followed=False,
+                    N_substrate=float(prob.observe(u)[f"N_substrate_{end}"]))
+        self.status = 2
+        self.message = (f"{self.stop_message} The {end} arm's rod is held on the substrate, "
+                        f"and there {why}; the model follows the contact no further.")
+        return prob, u, None, True
+
     # -- the transitions ---------------------------------------------------------------
     def _transition_cycle(self, kind, end, prob, u) -> bool:
         """Whether this contact transition repeats one made at the same point.
@@ -639,6 +737,11 @@ class ContactRules:
                                              and not prob.symmetric else (prob, u)), end=which)
                         which = found(prob, u)
                     return prob, u, None, False
+            held = self._hold_rod(prob, u, d)
+            if held is not None:
+                return held
+        if isinstance(prob, FullArchRodOnSubstrate) and kind.startswith("rod_"):
+            return self._rod_transition(kind, end, prob, u, d)
         releases = {"unpress": ("switch_pressed", "end_released"),
                     "unlie": ("switch_lying", "lying_released")}
         if kind in releases:

@@ -115,7 +115,9 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
             if prob.modes[src] == "lifted":             # one foot: the tip's height
                 row[f"lift_{end}"] = obs[f"lift_{end}"]
         row["state"] = row["state_right"]
-        for key in ("s_contact", "s_contact_left", "s_contact_right", "N_tips", "N_contact"):
+        for key in ("s_contact", "s_contact_left", "s_contact_right", "N_tips", "N_contact",
+                    "s_substrate_left", "s_substrate_right", "N_substrate_left",
+                    "N_substrate_right"):
             if key in obs:          # only where the geometry has them (rolling, touching)
                 row[key] = obs[key]
         if info:

@@ -77,6 +77,7 @@ class FullArch(ArchModel):
     pressed_ends = frozenset()
     lying_ends = frozenset()          # a subset of pressed_ends
     spring_tails = frozenset()        # rolled spring ends, a subset of rolling_ends
+    substrate_contacts = frozenset()  # ends whose rod is held on the substrate (rod_on_substrate.py)
     pieces = 1                        # shots per end: > 1 is multiple shooting
     force_scale = 0.0                 # the forces' working scale, if above f and fh
 
