@@ -500,11 +500,12 @@ class ContactRules:
 
     # -- a rod held on the substrate (rod_on_substrate.py) -------------------------------
     @staticmethod
-    def _rod_touches(prob, u):
+    def _rod_touches(prob, u, kinds=None):
         """Where a located substrate contact is the touch of an arm's rod that
-        FullArchRodOnSubstrate can hold (between an end and the load point): (full
-        arch, its point, {end: arc length from the load point}), the half arch
-        handing over to the full with both arms touching; else None."""
+        FullArchRodOnSubstrate can hold (between an end and the load point; the
+        ends' supports among ``kinds``, by default the model's): (full arch, its
+        point, {end: arc length from the load point}), the half arch handing over
+        to the full with both arms touching; else None."""
         where = prob.contact_where(u, "substrate")
         if prob.symmetric:
             if (isinstance(prob, HalfArchEndsTouching) or getattr(prob, "at_axis", False)
@@ -518,7 +519,8 @@ class ContactRules:
             spots = {"right" if where["s"] > prob.s_e else "left": float(where["s"])}
         touches = {}
         for end, s in spots.items():
-            if FullArchRodOnSubstrate.touching_end(full, {"s": s}) != end:
+            if FullArchRodOnSubstrate.touching_end(full, {"s": s},
+                                                   **({"kinds": kinds} if kinds else {})) != end:
                 return None
             touches[end] = abs(s - full.s_e)
         return full, v, touches
@@ -531,6 +533,11 @@ class ContactRules:
         stops. (problem, point, tangent, stopped), or None where the touch is none
         this model holds."""
         found = self._rod_touches(prob, u)
+        if found is None and self._rod_touches(prob, u, kinds=("friction",)):
+            self._contact_stop("substrate_contact", prob, u, " Its end is a friction end: the "
+                               "model holds no rod on a frictional substrate away from the "
+                               "ends (the contact would need a friction law of its own).")
+            return prob, u, None, True
         started = found and FullArchRodOnSubstrate.start(*found)
         if not started:
             return None
@@ -571,10 +578,18 @@ class ContactRules:
         reaches the load point or the end, a stop that says where and why."""
         name = kind[len("rod_"):]
         if name == "release":
-            free, v = prob.released(u, end)
+            # a symmetric pair's pushes return to zero together: both rods released
+            both = [e for e in prob._contacts() if e == end or abs(
+                prob.observe(u)[f"N_substrate_{e}"]) <= 100 * self.tol * prob.f]
+            free, v = prob, u
+            for e in both:
+                free, v = free.released(v, e)
             free, t, _ = self._settle(free, v, d)
             if self._gap_opens(free, v, t):
-                self._event("substrate_release", free, v, end=end)
+                ev = self._event("substrate_release", free, v,
+                                 end=end if len(both) == 1 else None)
+                if len(both) > 1:
+                    ev["end"] = "both"
                 return free, v, t, False
             why = "its push returns to zero, and released the rod would cross the substrate"
         else:

@@ -105,11 +105,11 @@ class FullArchRodOnSubstrate(FullArch):
 
     # -- the transitions ---------------------------------------------------------------
     @classmethod
-    def touching_end(cls, full, where):
+    def touching_end(cls, full, where, kinds=HOLDS_ON):
         """The end whose arm the located substrate contact ``where`` is on, if this
         model can hold it there: strictly between the load point and the end, the
         end standing on its own support (not rolled, pressed, lying or lifted), its
-        substrate frictionless. Else None."""
+        substrate frictionless (its support among ``kinds``). Else None."""
         if full.symmetric or full.spring_tails:
             return None
         s = float(where["s"])
@@ -119,7 +119,7 @@ class FullArchRodOnSubstrate(FullArch):
         margin = max(1e-3, 100 * full.tol)
         if (end in full.substrate_contacts or end in full.rolling_ends
                 or end in full.pressed_ends or full.modes[end] == "lifted"
-                or full.supports[end].kind not in HOLDS_ON
+                or full.supports[end].kind not in kinds
                 or full.seg[end].free != Segment(full.phi, 1.0, full.supports[end]).free
                 or not margin < sigma < length - margin or full.method != "shooting"):
             return None

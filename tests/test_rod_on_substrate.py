@@ -1,0 +1,195 @@
+"""An arm's rod held on the substrate between its end and the load point
+(elastica/rod_on_substrate.py), where the run used to stop at the touch.
+
+Three scenes: a 172 deg clamped arch, centred (the rods beside both clamps come
+down outside them; the half arch hands over to the full); the same arch pushed
+off centre (one rod, e/R = -1); and a 90 deg hinged arch under a free indenter,
+whose swayed left arm is laid down toward the centre (the rod's angle there 0,
+not pi). Each is pushed and released. Checked against what the model does not
+solve for:
+
+* virtual work: the bending energy's rate equals the work of P (and of a free
+  indenter's Q = 0); a frictionless point contact and the supports do none;
+* on dense DOP853 shapes: the rod on the substrate at the contact's arc length
+  and flat there, above the substrate everywhere else, and the end where its
+  support holds it;
+* released at the first held row's dy, the free arch would put the rod through
+  the substrate;
+* the conservative loop retraces itself, and the rod leaves the substrate where
+  it touched;
+* the Jacobian against central differences of the residual.
+"""
+import copy
+
+import numpy as np
+import pytest
+
+from elastica_bvp import run
+from elastica_bvp.elastica.rod_on_substrate import FullArchRodOnSubstrate
+from elastica_bvp.numerics.continuation import newton
+from test_folding import _dense_arms, _virtual_work_gap
+from test_held_jacobians import _jacobian_gap, _off
+
+TOL = 1e-8
+CLAMPED = {"arch": {"phi_deg": 172.0}, "ends": {"support": "clamped"},
+           "load": {"path": [0.0, 0.45, 0.0]}, "solver": {"tol": TOL}}
+OFF_CENTRE = {"arch": {"phi_deg": 172.0}, "ends": {"support": "clamped"},
+              "load": {"path": [0.0, 0.3, 0.0], "offset": -1.0}, "solver": {"tol": TOL}}
+SWAYED = {"arch": {"phi_deg": 90.0}, "ends": {"support": "pinned"},
+          "load": {"path": [0.0, 0.6, 0.0], "indenter": "free"}, "solver": {"tol": TOL}}
+SCENES = {"clamped": CLAMPED, "off_centre": OFF_CENTRE, "swayed": SWAYED}
+
+
+@pytest.fixture(scope="module", params=list(SCENES))
+def loop(request):
+    r = run(SCENES[request.param])
+    assert r.status == 0, r.message
+    return request.param, r
+
+
+def _held(r):
+    return [(p, u, row) for (p, u), row in zip(r._states, r.points.rows)
+            if isinstance(p, FullArchRodOnSubstrate)]
+
+
+def test_the_touch_is_held_and_released_where_it_came(loop):
+    name, r = loop
+    kinds = [e["kind"] for e in r.events]
+    assert kinds.count("substrate_contact") == 1 and kinds.count("substrate_release") == 1
+    touch = r.events[kinds.index("substrate_contact")]
+    free = r.events[kinds.index("substrate_release")]
+    assert touch["followed"] and touch["ends"] == "rod on substrate"
+    assert touch["end"] == {"clamped": "both", "off_centre": "left", "swayed": "left"}[name]
+    assert free["end"] == touch["end"]
+    # a conservative arch: the rod leaves the substrate on the way back where it
+    # touched on the way out (the touch is Newton's, N = 0, not a sampled one)
+    assert free["dy"] == pytest.approx(touch["dy"], abs=1e-6)
+    held = _held(r)
+    assert len(held) >= 10
+    top = int(np.argmax([row["dy"] for _, _, row in held]))
+    for p, u, row in held:
+        for end in p._contacts():
+            assert row[f"N_substrate_{end}"] >= -TOL * p.fh
+    # the push grows on the way out, and the load is the reactions' and the pushes'
+    out = [row for _, _, row in held[:top + 1]]
+    ends = held[0][0]._contacts()
+    for e in ends:
+        N = [row[f"N_substrate_{e}"] for row in out]
+        assert np.all(np.diff(N) > 0), name
+    for p, u, row in held:
+        o = p.observe(u)
+        assert o["P"] == pytest.approx(o["fy_left"] + o["fy_right"] + sum(
+            o[f"N_substrate_{e}"] for e in p._contacts()), abs=1e-12)
+
+
+def test_a_centred_arch_hands_over_from_the_half_arch_and_stays_mirror_symmetric():
+    r = run(CLAMPED)
+    models = [row["model"] for row in r.points.rows]
+    assert models[0] == "half" and "full" in models
+    for p, u, row in _held(r):
+        assert p.substrate_contacts == frozenset({"left", "right"})
+        assert row["N_substrate_left"] == pytest.approx(row["N_substrate_right"],
+                                                        abs=10 * TOL * p.f)
+        assert row["s_substrate_left"] == pytest.approx(-row["s_substrate_right"], abs=1e-6)
+        assert p.is_mirror_symmetric(u, 1e-6)
+
+
+def test_every_held_row_balances_virtual_work(loop):
+    name, r = loop
+    held = _held(r)
+    for p, u, _ in held[::max(1, len(held) // 12)]:
+        assert _virtual_work_gap(p, u) <= 1e-6, name
+
+
+def test_on_dense_shapes_the_rod_rests_on_the_substrate(loop):
+    name, r = loop
+    held = _held(r)
+    for p, u, row in (held[0], held[len(held) // 2], held[-1]):
+        arms = _dense_arms(p, u)
+        for end, (s, pts) in arms.items():
+            lowest = float(np.min(pts[:, 1]))
+            if end not in p.substrate_contacts:
+                # the free arm is clear, down to its own end
+                assert np.all(pts[s < s[-1] - 0.02, 1] > 1e-4), (name, end)
+                continue
+            j = p._contact_index(end)
+            i = int(np.argmin(np.abs(s - u[j])))
+            assert s[i] == pytest.approx(u[j], abs=1e-12)        # the contact is a sample
+            # on the substrate there, flat (a tangent contact), and above it elsewhere
+            assert abs(pts[i, 1]) <= 1e-9, (name, end)
+            slope = (pts[i + 1, 1] - pts[i - 1, 1]) / np.hypot(*(pts[i + 1] - pts[i - 1]))
+            assert abs(slope) <= 1e-6, (name, end)
+            assert lowest >= -1e-9, (name, end)
+            apart = np.abs(s - u[j]) > 0.02
+            assert np.all(pts[apart & (s < s[-1] - 0.02), 1] > 0.0), (name, end)
+            # the end stays where its support holds it: on the substrate, at x0
+            sign = 1.0 if end == "right" else -1.0
+            assert pts[-1] == pytest.approx([sign * p.x0, 0.0], abs=1e-9), (name, end)
+        # both arms leave the same load point
+        assert np.allclose(arms["left"][1][0], arms["right"][1][0], atol=1e-9)
+
+
+def test_released_at_the_touch_the_rod_would_cross_the_substrate(loop):
+    """The free arch, Newton-solved at the dy of a held row a little past the
+    touch (each held rod released), dips below the substrate (dense shapes)."""
+    name, r = loop
+    held = _held(r)
+    p, u, row = held[min(3, len(held) - 1)]
+    free, v = p, u
+    for end in p._contacts():
+        free, v = free.released(v, end)
+    t = np.zeros(len(v))
+    t[-1] = 1.0
+    v = np.array(v, dtype=float)
+    out = newton(free, v, t, TOL)
+    assert out is not None
+    w = out[0]
+    assert free.observe(w)["dy"] == pytest.approx(row["dy"], abs=1e-9)
+    lowest = min(float(np.min(pts[:, 1])) for _, pts in _dense_arms(free, w).values())
+    assert lowest < -1e-6, name
+
+
+def test_the_conservative_loop_retraces_itself(loop):
+    """At held rows of the way back, the P of a fresh push to the same dy, to 100
+    tol: clamps, hinges and frictionless contacts store or pass on all the work."""
+    name, r = loop
+    held = _held(r)
+    dys = [row["dy"] for _, _, row in held]
+    top = int(np.argmax(dys))
+    back = [row for _, _, row in held[top + 1:]]
+    assert back
+    scene = SCENES[name]
+    for row in (back[0], back[len(back) // 2]):
+        pushed = run(dict(scene, load=dict(scene["load"], path=[0.0, row["dy"]])))
+        assert pushed.points.rows[-1]["P"] == pytest.approx(row["P"], abs=100 * TOL * (1 + row["P"]))
+
+
+def test_the_jacobian_is_the_residuals_derivative(loop):
+    name, r = loop
+    held = _held(r)
+    p, u, _ = held[len(held) // 2]
+    assert _jacobian_gap(p, u) <= 1e-5, name
+    assert _jacobian_gap(p, _off(p, u, 3)) <= 1e-5, name
+
+
+def test_the_swayed_arm_lies_toward_the_centre():
+    """The 90 deg hinged arch sways (branch point, free indenter) and its left arm
+    comes down running inward: the rod's angle at the contact is 0 in the end's
+    frame, where beside a clamp it is pi (it runs outward)."""
+    sw, cl = run(SWAYED), run(CLAMPED)
+    assert [e["kind"] for e in sw.events][0] == "branch_point"
+    assert _held(sw)[0][0].touch_angles == {"left": 0.0}
+    assert _held(cl)[0][0].touch_angles == {"right": np.pi, "left": np.pi}
+    # inward of the end: between the centre and the left hinge
+    p, u, row = _held(sw)[0]
+    x = p.contact_point(u, "left")["x"]
+    assert -p.x0 < x < 0.0
+
+
+def test_a_friction_ends_arm_is_not_held_and_the_stop_says_why():
+    r = run({"arch": {"phi_deg": 114.0}, "ends": {"left": {"support": "pinned"},
+                                                   "right": {"support": "friction", "mu": 0.3}},
+             "load": {"path": [0.0, 0.62], "offset": -0.43}, "solver": {"tol": TOL}})
+    assert r.status == 2
+    assert "Its end is a friction end" in r.message
+    assert r.events[-1]["kind"] == "substrate_contact"
