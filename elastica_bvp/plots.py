@@ -190,11 +190,17 @@ def shape_rows(result, count: int = 6):
 
 def _first_touch(result):
     """The point (x, y) of the run's first self contact that says where it is, or
-    None: where the arms meet the picture is small, and a second panel zooms on it."""
-    for e in result.events:
-        where = e.get("where") or {}
-        if e["kind"] == "self_contact" and "x" in where and "y" in where:
-            return float(where["x"]), float(where["y"])
+    else of its first rod held on the substrate, and what it is; or None: where
+    the arms meet, or a rod comes down beside its end, the picture is small, and
+    a second panel zooms on it."""
+    for kind, ends, what in (("self_contact", None, "the first self contact"),
+                             ("substrate_contact", "rod on substrate",
+                              "a rod held on the substrate")):
+        for e in result.events:
+            where = e.get("where") or {}
+            if (e["kind"] == kind and "x" in where and "y" in where
+                    and (ends is None or (e.get("ends") == ends and e.get("followed")))):
+                return float(where["x"]), float(where["y"]), what
     return None
 
 
@@ -236,7 +242,7 @@ def shapes_figure(result, count: int = 6):
     ax.set_xlabel("x / L")
     ax.set_ylabel("y / L")
     if zoom is not None:
-        # a box of 0.2 L about the first self contact; the substrate in view where
+        # a box of 0.2 L about the first contact; the substrate in view where
         # the contact is within 0.08 of it
         h = 0.1
         x0, y0 = touch[0], max(touch[1], h - 0.02)
@@ -246,8 +252,7 @@ def shapes_figure(result, count: int = 6):
         zoom.set_ylim(y0 - h, y0 + h)
         zoom.set_aspect("equal")
         zoom.set_xlabel("x / L")
-        zoom.set_title(f"the first self contact, ({touch[0]:.3g}, {touch[1]:.3g})",
-                       fontsize=9)
+        zoom.set_title(f"{touch[2]}, ({touch[0]:.3g}, {touch[1]:.3g})", fontsize=9)
         ax.add_patch(plt.Rectangle((x0 - h, y0 - h), 2 * h, 2 * h, fill=False, ls=":",
                                    color="tab:red"))
     # (constrained layout makes room for it, between the panels)

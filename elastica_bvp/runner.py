@@ -160,13 +160,18 @@ def build_model(scene):
                         "(full arch): held there as a rolled friction tip is (self_contact "
                         "with ends 'tip on arm'), the spring pulling it, until the push "
                         "returns to zero")
+    end_geometry(("clamped", "pinned", "frictionless", "spring"), "rod on substrate",
+                 "an arm's rod that touches the substrate between its end and the load point "
+                 "is held there by a frictionless point force (full arch: substrate_contact "
+                 "with ends 'rod on substrate', N_substrate_<end>) until it returns to zero "
+                 "(substrate_release); a friction end's arm is not held", "arm's")
     if feet_held_down:
         excluded.append("one foot after a lift-off: not under solver.method = 'collocation' on "
                         "the full arch (its conditions have both feet down); the run ends at "
                         "the lift-off")
-    excluded.append("other contacts stop the run, located and named: away from the ends, "
-                    "the arms meeting on the full arch, or touching tips that would slide "
-                    "past each other")
+    excluded.append("other contacts stop the run, located and named: away from the ends "
+                    "where no model holds the rod, the arms meeting on the full arch, or "
+                    "touching tips that would slide past each other")
     effects = {"included": included, "excluded": excluded, "contacts": contacts}
     return model, name, effects, contacts
 

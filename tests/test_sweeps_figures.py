@@ -313,3 +313,20 @@ def test_the_shapes_figure_zooms_on_the_first_self_contact():
     r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
              "load": {"path": [0, 0.1]}, "solver": {"tol": 1e-6}})
     assert len(shapes_figure(r).axes) == 1
+
+
+def test_the_shapes_figure_zooms_on_a_rod_held_on_the_substrate():
+    """Where a rod comes down on the substrate beside its clamp (no self contact),
+    the second panel zooms on the held contact's point, titled so; the point is
+    on the substrate, in the box."""
+    from elastica_bvp.plots import shapes_figure
+    r = run({"arch": {"phi_deg": 172.0}, "ends": {"support": "clamped"},
+             "load": {"path": [0.0, 0.43]}, "solver": {"tol": 1e-6}})
+    touch = next(e for e in r.events if e["kind"] == "substrate_contact")
+    assert touch["followed"] and touch["where"]["y"] == 0.0
+    fig = shapes_figure(r)
+    assert len(fig.axes) == 2
+    zoom = fig.axes[1]
+    (x0, x1), (y0, y1) = zoom.get_xlim(), zoom.get_ylim()
+    assert x0 < touch["where"]["x"] < x1 and y0 < 0.0 < y1
+    assert zoom.get_title().startswith("a rod held on the substrate")
