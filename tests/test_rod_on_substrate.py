@@ -19,7 +19,6 @@ solve for:
   it touched;
 * the Jacobian against central differences of the residual.
 """
-import copy
 
 import numpy as np
 import pytest
