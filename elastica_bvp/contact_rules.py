@@ -500,10 +500,10 @@ class ContactRules:
 
     # -- a rod held on the substrate (rod_on_substrate.py) -------------------------------
     @staticmethod
-    def _rod_touches(prob, u, kinds=None):
-        """Where a located substrate contact is the touch of an arm's rod that
-        FullArchRodOnSubstrate can hold (between an end and the load point; the
-        ends' supports among ``kinds``, by default the model's): (full arch, its
+    def _rod_touches(prob, u):
+        """Where a located substrate contact is the touch of an arm's rod between
+        an end and the load point, as FullArchRodOnSubstrate holds it (on a
+        frictionless substrate; a friction end's arm is found too): (full arch, its
         point, {end: arc length from the load point}), the half arch handing over
         to the full with both arms touching; else None."""
         where = prob.contact_where(u, "substrate")
@@ -519,8 +519,7 @@ class ContactRules:
             spots = {"right" if where["s"] > prob.s_e else "left": float(where["s"])}
         touches = {}
         for end, s in spots.items():
-            if FullArchRodOnSubstrate.touching_end(full, {"s": s},
-                                                   **({"kinds": kinds} if kinds else {})) != end:
+            if FullArchRodOnSubstrate.touching_end(full, {"s": s}) != end:
                 return None
             touches[end] = abs(s - full.s_e)
         return full, v, touches
@@ -533,13 +532,15 @@ class ContactRules:
         stops. (problem, point, tangent, stopped), or None where the touch is none
         this model holds."""
         found = self._rod_touches(prob, u)
-        if found is None and self._rod_touches(prob, u, kinds=("friction",)):
+        if found is None:
+            return self._held_rod_touches(prob, u)
+        if any(found[0].supports[e].has_friction for e in found[2]):
             self._contact_stop("substrate_contact", prob, u, " Its end is a friction end: the "
                                "model holds no rod on a frictional substrate away from the "
                                "ends (the contact would need a friction law of its own).")
             return prob, u, None, True
-        started = found and FullArchRodOnSubstrate.start(*found)
-        if not started:
+        started = FullArchRodOnSubstrate.start(*found)
+        if started is None:
             return None
         held, w = started
         ends = held._contacts() if prob.symmetric else list(found[2])
@@ -562,6 +563,26 @@ class ContactRules:
             ev["end"] = "both"
         self._record_changes(p, w, changes, "contact onset")
         return p, w, ts, False
+
+    def _held_rod_touches(self, prob, u):
+        """A located substrate contact on an arm whose rod is held already: at its
+        contact, the rod comes to lie along the substrate (a line contact); away
+        from it, a second contact. Neither is followed: the run stops, saying
+        which. (problem, point, None, True), or None for other contacts."""
+        if not isinstance(prob, FullArchRodOnSubstrate):
+            return None
+        where = prob.contact_where(u, "substrate")
+        end = "right" if where["s"] > prob.s_e else "left"
+        if end not in prob.substrate_contacts:
+            return None
+        at = prob.observe(u)[f"s_substrate_{end}"]
+        why = ("at its contact the rod comes to lie along the substrate (its curvature "
+               "there through zero): a line contact" if abs(where["s"] - at) <= 0.02 else
+               f"it touches the substrate a second time (held at s = {at:.4g})")
+        self._contact_stop("substrate_contact", prob, u, f" The {end} arm's rod is held on "
+                           f"the substrate already, and {why}; the model follows neither.",
+                           end=end)
+        return prob, u, None, True
 
     @staticmethod
     def _gap_opens(free, v, t) -> bool:

@@ -192,3 +192,27 @@ def test_a_friction_ends_arm_is_not_held_and_the_stop_says_why():
     assert r.status == 2
     assert "Its end is a friction end" in r.message
     assert r.events[-1]["kind"] == "substrate_contact"
+
+
+@pytest.mark.parametrize("s, said", [(0.5, "it touches the substrate a second time"),
+                                     (None, "a line contact")])
+def test_a_held_arm_that_touches_again_stops_and_says_which(s, said):
+    """No scene of the tests or sweeps brings a held arm down a second time, or its
+    contact's curvature through zero (a line contact), so the driver is asked
+    directly, at a held state of the centred clamped arch with the located point
+    put on the right arm: away from its contact, and at it. The run stops
+    (status 2), the message names the arm and which it is, and the event is
+    the substrate contact's, not followed."""
+    from elastica_bvp.protocol import Driver
+    r = run(CLAMPED)
+    p, u, row = _held(r)[2]
+    at = row["s_substrate_right"] if s is None else s
+    where = {"s": at, "x": 0.2, "y": 0.0}
+    drv = Driver(p, [0.0, 0.45], TOL)
+    p.contact_where = lambda v, kind, n=121: where       # the located point, put there
+    assert drv._hold_rod(p, u, 1.0) == (p, u, None, True)
+    assert drv.status == 2
+    assert "The right arm's rod is held on the substrate already" in drv.message
+    assert said in drv.message
+    ev = drv.events[-1]
+    assert ev["kind"] == "substrate_contact" and ev["end"] == "right" and ev["where"] == where

@@ -160,6 +160,22 @@ class FullArch(ArchModel):
         c = 2 * (self.pieces - 1)
         return slice(7, 7 + c), slice(7 + c, 7 + 2 * c)
 
+    @staticmethod
+    def _paired_slices(ends, width: int):
+        """Where u holds two ends' own extra unknowns, ``width`` each from index 7
+        (a geometry's, the right end's first), which mirror each other on a
+        symmetric state; empty slices unless both ends have them."""
+        if len(ends) == 2:
+            return slice(7, 7 + width), slice(7 + width, 7 + 2 * width)
+        return slice(7, 7), slice(7, 7)
+
+    def _extra_scales(self, ends, scales, residual_scales):
+        """The scales with each of ``ends``' extra unknowns (``scales`` each) before
+        the control, and their equations' (``residual_scales`` each) at the end."""
+        n = len(ends)
+        self.scale = np.concatenate([self.scale[:-1], list(scales) * n, self.scale[-1:]])
+        self.residual_scale = np.concatenate([self.residual_scale, list(residual_scales) * n])
+
     def _antisymmetric(self, w):
         """The antisymmetric part of a scaled vector w: the ends' (and their cuts')
         differences and the load point's abscissa (both ends share their scales)."""

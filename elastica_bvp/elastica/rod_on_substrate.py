@@ -50,6 +50,8 @@ from .half_arch import _simpson
 IDX = {"right": 0, "left": 3}
 # The supports whose substrate this model can hold the rod on (frictionless there)
 HOLDS_ON = ("clamped", "pinned", "frictionless", "spring")
+# and the arms it finds touching: a friction end's too, which it does not hold
+TOUCHING = HOLDS_ON + ("friction",)
 # Newton on the touch (N = 0 held): its iterations and the residual it must reach,
 # relative to the model's tol
 TOUCH_ITERATIONS = 30
@@ -69,20 +71,15 @@ class FullArchRodOnSubstrate(FullArch):
 
     def _rescale(self):
         super()._rescale()
-        n = len(self.substrate_contacts)
-        fw = max(self.f, self.force_scale)
-        self.scale = np.concatenate([self.scale[:-1], [self.ang, fw] * n, self.scale[-1:]])
-        self.residual_scale = np.concatenate([self.residual_scale, [self.ang, self.a] * n])
+        self._extra_scales(self.substrate_contacts, [self.ang, max(self.f, self.force_scale)],
+                           [self.ang, self.a])
 
     def for_large_forces(self, u):
         return None      # each of its pieces of rod is shot whole
 
     def _cut_slices(self):
-        """The paired unknowns beyond the ends' own: both contacts' (s_c, N), which
-        mirror each other on a symmetric state; none with one contact."""
-        if len(self.substrate_contacts) == 2:
-            return slice(7, 9), slice(9, 11)
-        return slice(7, 7), slice(7, 7)
+        """The paired unknowns beyond the ends' own: both contacts' (s_c, N)."""
+        return self._paired_slices(self.substrate_contacts, 2)
 
     def is_mirror_symmetric(self, u, eps: float) -> bool:
         return len(self.substrate_contacts) != 1 and super().is_mirror_symmetric(u, eps)
@@ -105,11 +102,12 @@ class FullArchRodOnSubstrate(FullArch):
 
     # -- the transitions ---------------------------------------------------------------
     @classmethod
-    def touching_end(cls, full, where, kinds=HOLDS_ON):
-        """The end whose arm the located substrate contact ``where`` is on, if this
-        model can hold it there: strictly between the load point and the end, the
-        end standing on its own support (not rolled, pressed, lying or lifted), its
-        substrate frictionless (its support among ``kinds``). Else None."""
+    def touching_end(cls, full, where):
+        """The end whose arm the located substrate contact ``where`` is on, if it
+        touches there as this model holds it: strictly between the load point and
+        the end, the end standing on its own support (not rolled, pressed, lying or
+        lifted). Else None. (Only a frictionless substrate is held, HOLDS_ON: a
+        friction end's arm is found, and refused by the contact rules.)"""
         if full.symmetric or full.spring_tails:
             return None
         s = float(where["s"])
@@ -119,8 +117,7 @@ class FullArchRodOnSubstrate(FullArch):
         margin = max(1e-3, 100 * full.tol)
         if (end in full.substrate_contacts or end in full.rolling_ends
                 or end in full.pressed_ends or full.modes[end] == "lifted"
-                or full.supports[end].kind not in kinds
-                or full.seg[end].free != Segment(full.phi, 1.0, full.supports[end]).free
+                or full.supports[end].kind not in TOUCHING
                 or not margin < sigma < length - margin or full.method != "shooting"):
             return None
         return end
@@ -296,12 +293,13 @@ class FullArchRodOnSubstrate(FullArch):
             return super()._arm_substrate_gap(end, u, s, th, z)
         j = self._contact_index(end)
         s_c, length = float(u[j]), self.seg[end].length
-        (_, _, kab, _, _), _ = self._piece_shapes(end, u, self.rtol, 5)
+        seg, q, _, _ = self._pieces_of(end, [float(v) for v in u])
+        kappa_c = self._shoot(seg, q, self.rtol).y0[1]       # the end piece's, at the contact
         obs = self.observe(u)
         with np.errstate(divide="ignore", invalid="ignore"):
             at_c, at_end = np.abs(s - s_c) <= 1e-12, s >= length - 1e-12
             den = np.where(at_c | at_end, 1.0, (s - s_c) ** 2 * (length - s))
-            rise = -0.5 * kab[-1] * np.cos(self.touch_angles[end])
+            rise = -0.5 * kappa_c * np.cos(self.touch_angles[end])
             gap = np.where(at_c, rise / (length - s_c),
                            np.where(at_end, np.sin(obs[f"theta_end_{end}"]) / (length - s_c) ** 2,
                                     z / den))

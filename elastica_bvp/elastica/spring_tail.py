@@ -51,19 +51,14 @@ class FullArchSpringTail(FullArch):
 
     def _rescale(self):
         super()._rescale()
-        n = len(self.spring_tails)
-        self.scale = np.concatenate([self.scale[:-1], [self.ang] * n, self.scale[-1:]])
-        self.residual_scale = np.concatenate([self.residual_scale, [self.ang] * n])
+        self._extra_scales(self.spring_tails, [self.ang], [self.ang])
 
     def for_large_forces(self, u):
         return None      # each of its pieces of rod is shot whole
 
     def _cut_slices(self):
-        """The paired unknowns beyond the ends' own: both tails' theta_tip, which
-        mirror each other on a symmetric state; none with one tail."""
-        if len(self.spring_tails) == 2:
-            return slice(7, 8), slice(8, 9)
-        return slice(7, 7), slice(7, 7)
+        """The paired unknowns beyond the ends' own: both tails' theta_tip."""
+        return self._paired_slices(self.spring_tails, 1)
 
     # -- the transitions ---------------------------------------------------------------
     @classmethod
