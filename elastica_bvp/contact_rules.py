@@ -517,6 +517,11 @@ class ContactRules:
         else:
             full, v = prob, u
             spots = {"right" if where["s"] > prob.s_e else "left": float(where["s"])}
+            if (not prob.substrate_contacts
+                    and prob.is_mirror_symmetric(u, max(1e-6, 100 * prob.tol))):
+                # a symmetric state: its mirror point touches too, as on the half arch
+                s = abs(float(where["s"]))
+                spots = {"right": s, "left": -s}
         touches = {}
         for end, s in spots.items():
             if FullArchRodOnSubstrate.touching_end(full, {"s": s}) != end:

@@ -216,3 +216,24 @@ def test_a_held_arm_that_touches_again_stops_and_says_which(s, said):
     assert said in drv.message
     ev = drv.events[-1]
     assert ev["kind"] == "substrate_contact" and ev["end"] == "right" and ev["where"] == where
+
+
+def test_half_and_full_arch_hold_the_same_rods():
+    """The centred clamped arch on the half arch (handing over at the touch) and
+    on the full arch from the start (solver.model = "full"): both rods touch at
+    once, at the same dy, and the push's P at the waypoint is the same, to 100
+    tol. So is it at tol 1e-6 and 1e-10 (closed-form shots: the points do not
+    drift with tol)."""
+    base = dict(CLAMPED, load={"path": [0.0, 0.44]})
+    half = run(base)
+    full = run(dict(base, solver={"tol": TOL, "model": "full"}))
+    for r in (half, full):
+        touch = [e for e in r.events if e["kind"] == "substrate_contact"]
+        assert len(touch) == 1 and touch[0]["end"] == "both", r.events
+    assert full.events[0]["dy"] == pytest.approx(half.events[0]["dy"], abs=10 * TOL)
+    assert all(row["model"] == "full" for row in full.points.rows)
+    P = half.points.rows[-1]["P"]
+    assert full.points.rows[-1]["P"] == pytest.approx(P, abs=100 * TOL)
+    for tol in (1e-6, 1e-10):
+        other = run(dict(base, solver={"tol": tol}))
+        assert other.points.rows[-1]["P"] == pytest.approx(P, abs=100 * max(tol, TOL))
