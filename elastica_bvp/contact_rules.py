@@ -529,17 +529,21 @@ class ContactRules:
             touches[end] = abs(s - full.s_e)
         return full, v, touches
 
-    def _hold_rod(self, prob, u, d):
+    def _hold_rod(self, prob, u, d, during_snap=False):
         """At a located touch of an arm's rod on the substrate: held there
         (FullArchRodOnSubstrate, followed) where in a mode set the friction law
         allows the push grows with the loading; where none does, held it would
         have to pull and released the rod would cross the substrate, and the run
-        stops. (problem, point, tangent, stopped), or None where the touch is none
-        this model holds."""
+        stops. On a snap's search the held geometry is entered as it is (N = 0),
+        the search orienting its branch, and a touch it cannot hold is left to the
+        search's own stop. (problem, point, tangent, stopped), or None where the
+        touch is none this model holds."""
         found = self._rod_touches(prob, u)
         if found is None:
-            return self._held_rod_touches(prob, u)
+            return None if during_snap else self._held_rod_touches(prob, u)
         if any(found[0].supports[e].has_friction for e in found[2]):
+            if during_snap:
+                return None
             self._contact_stop("substrate_contact", prob, u, " Its end is a friction end: the "
                                "model holds no rod on a frictional substrate away from the "
                                "ends (the contact would need a friction law of its own).")
@@ -549,25 +553,27 @@ class ContactRules:
             return None
         held, w = started
         ends = held._contacts() if prob.symmetric else list(found[2])
-        options = []
-        for p, ts, changes in self._mode_sets(held, w, d):
-            if ts[-1] * d > 0 and all(self._rate(p, w, ts, f"N_substrate_{e}")
-                                      > RATE_EPS * p.fh for e in ends):
-                options.append((len(changes), len(options), p, ts, changes))
-        if not options:
-            self._contact_stop("substrate_contact", prob, u, " Held there, the rod's contact "
-                               "would have to pull, and released the rod would cross the "
-                               "substrate: no quasi-static path goes on (the arch would jump).",
-                               followed=False)
-            return prob, u, None, True
-        *_, p, ts, changes = min(options, key=lambda o: o[:2])
-        ev = self._event("substrate_contact", p, w, end=None if len(ends) > 1 else ends[0],
-                         where=p.contact_point(w, ends[0]), ends="rod on substrate",
+        ts, changes = None, {}
+        if not during_snap:
+            options = []
+            for p, t, ch in self._mode_sets(held, w, d):
+                if t[-1] * d > 0 and all(self._rate(p, w, t, f"N_substrate_{e}")
+                                         > RATE_EPS * p.fh for e in ends):
+                    options.append((len(ch), len(options), p, t, ch))
+            if not options:
+                self._contact_stop("substrate_contact", prob, u, " Held there, the rod's "
+                                   "contact would have to pull, and released the rod would "
+                                   "cross the substrate: no quasi-static path goes on (the "
+                                   "arch would jump).", followed=False)
+                return prob, u, None, True
+            *_, held, ts, changes = min(options, key=lambda o: o[:2])
+        ev = self._event("substrate_contact", held, w, end=None if len(ends) > 1 else ends[0],
+                         where=held.contact_point(w, ends[0]), ends="rod on substrate",
                          followed=True)
         if len(ends) > 1:
             ev["end"] = "both"
-        self._record_changes(p, w, changes, "contact onset")
-        return p, w, ts, False
+        self._record_changes(held, w, changes, "contact onset")
+        return held, w, ts, False
 
     def _held_rod_touches(self, prob, u):
         """A located substrate contact on an arm whose rod is held already: at its
@@ -753,9 +759,11 @@ class ContactRules:
         self._record_changes(released, v, changes, "fold")
         return self._snap(released, v, t, d, cause="fold")
 
-    def _contact_transition(self, kind, end, prob, u, d):
+    def _contact_transition(self, kind, end, prob, u, d, during_snap=False):
         """The transition an event calls for: (problem, point, tangent or None,
-        stopped) to restart from, or None when the event is not one of these."""
+        stopped) to restart from, or None when the event is not one of these.
+        ``during_snap``: met on a snap's search, which enters the new geometry
+        along its own branch (``_entering``) and stops itself where none goes on."""
         if isinstance(prob, FullArchTipOnTail):
             return self._held_transition(kind, end, prob, u, d)
         if isinstance(prob, FullArchSpringTipsTouching):
@@ -778,7 +786,7 @@ class ContactRules:
                                              and not prob.symmetric else (prob, u)), end=which)
                         which = found(prob, u)
                     return prob, u, None, False
-            held = self._hold_rod(prob, u, d)
+            held = self._hold_rod(prob, u, d, during_snap)
             if held is not None:
                 return held
         if isinstance(prob, FullArchRodOnSubstrate) and kind.startswith("rod_"):

@@ -345,7 +345,7 @@ class SnapSearch:
                     # tails meeting on the axis): the search goes on in the new geometry,
                     # into it
                     n_ev = len(self.events)
-                    moved = self._contact_transition(kind, end, prob, v, d)
+                    moved = self._contact_transition(kind, end, prob, v, d, during_snap=True)
                     if moved is not None and not moved[3]:
                         for e in self.events[n_ev:]:
                             e["during"] = "snap"

@@ -237,3 +237,20 @@ def test_half_and_full_arch_hold_the_same_rods():
     for tol in (1e-6, 1e-10):
         other = run(dict(base, solver={"tol": tol}))
         assert other.points.rows[-1]["P"] == pytest.approx(P, abs=100 * max(tol, TOL))
+
+
+def test_a_snaps_search_that_meets_an_arm_it_cannot_hold_records_the_contact_once():
+    """Deep-hinged sweep seed 4: 131.1 deg, hinge and friction end (mu = 0.3). The
+    snap's search reaches the friction end's rod on the substrate; the search
+    stops there (status 2) with one substrate_contact event, marked as met during
+    the snap (the contact rules leave the stop to the search, which used to
+    record it twice)."""
+    r = run({"arch": {"phi_deg": 131.0659619984952},
+             "ends": {"left": {"support": "pinned"},
+                      "right": {"support": "friction", "mu": 0.3}},
+             "load": {"path": [0.0, 0.66500513193379, 0.10349032570736018]},
+             "solver": {"tol": 1e-6}})
+    assert r.status == 2 and "reaches this contact before any landing" in r.message
+    touches = [e for e in r.events if e["kind"] == "substrate_contact"]
+    assert len(touches) == 1 and touches[0]["during"] == "snap"
+    assert touches[0]["where"]["s"] > 0        # the friction end's (right) arm
