@@ -46,14 +46,13 @@ from . import jets
 from .arch import Segment, recast
 from .full_arch import ENDS, FullArch
 from .half_arch import _simpson
-
-IDX = {"right": 0, "left": 3}
+from .tip_on_tail import IDX
 # The supports whose substrate this model can hold the rod on (frictionless there)
 HOLDS_ON = ("clamped", "pinned", "frictionless", "spring")
 # and the arms it finds touching: a friction end's too, which it does not hold
 TOUCHING = HOLDS_ON + ("friction",)
-# Newton on the touch (N = 0 held): its iterations and the residual it must reach,
-# relative to the model's tol
+# Newton on the touch (N = 0 held): at most this many iterations, to a scaled
+# residual of tol (the first continuation step corrects to tol/10 from there)
 TOUCH_ITERATIONS = 30
 
 
