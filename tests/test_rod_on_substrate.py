@@ -254,3 +254,43 @@ def test_a_snaps_search_that_meets_an_arm_it_cannot_hold_records_the_contact_onc
     touches = [e for e in r.events if e["kind"] == "substrate_contact"]
     assert len(touches) == 1 and touches[0]["during"] == "snap"
     assert touches[0]["where"]["s"] > 0        # the friction end's (right) arm
+
+
+@pytest.mark.parametrize("kind, said", [("rod_load", "rolls along the arm to the load point"),
+                                        ("rod_end", "rolls along the arm to its end")])
+def test_a_held_contact_at_the_end_of_its_rod_stops_and_says_where(kind, said):
+    """No scene reaches these margins (the contact point sliding to the load point
+    or to the end), so the driver is asked at a held state of the off-centre
+    clamped arch: the run stops (status 2), naming the arm, the event the held
+    contact's, not followed, with its push."""
+    from elastica_bvp.protocol import Driver
+    r = run(OFF_CENTRE)
+    p, u, row = _held(r)[5]
+    drv = Driver(p, [0.0, 0.3], TOL)
+    assert drv._rod_transition(kind, "left", p, u, 1.0) == (p, u, None, True)
+    assert drv.status == 2 and said in drv.message
+    assert "The left arm's rod is held on the substrate" in drv.message
+    ev = drv.events[-1]
+    assert ev["kind"] == "substrate_contact" and not ev["followed"]
+    assert ev["N_substrate"] == pytest.approx(row["N_substrate_left"])
+    assert ev["where"]["s"] == pytest.approx(row["s_substrate_left"])
+
+
+def test_a_touch_whose_push_would_fall_is_not_held():
+    """At the touch of the off-centre clamped arch (the free state just before it),
+    with the loading undone (d = -1) the held rod's push would fall from zero:
+    no mode set holds it, and the driver stops there saying it would have to
+    pull; with the loading (d = +1) it is held (followed, N = 0 at the touch)."""
+    from elastica_bvp.protocol import Driver
+    r = run(OFF_CENTRE)
+    i = next(k for k, (p, _) in enumerate(r._states) if isinstance(p, FullArchRodOnSubstrate))
+    free, u = r._states[i - 1]
+    for d, held in ((1.0, True), (-1.0, False)):
+        drv = Driver(free, [0.0, 0.3], TOL)
+        p, w, t, stopped = drv._hold_rod(free, u, d)
+        assert stopped is (not held)
+        if held:
+            assert isinstance(p, FullArchRodOnSubstrate) and drv.events[-1]["followed"]
+            assert abs(p.observe(w)["N_substrate_left"]) <= TOL * p.f
+        else:
+            assert drv.status == 2 and "would have to pull" in drv.message
