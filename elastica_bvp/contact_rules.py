@@ -716,21 +716,25 @@ class ContactRules:
         and the released (tip) branch is the continuation past it, if along it the
         end turns back above the substrate. Under displacement control the arch
         snaps: the landing is searched along that branch, as from a fold
-        (``_snap``)."""
+        (``_snap``). On a symmetric full arch both ends may fold at once, their
+        transitions taken one end at a time: the cycle is then the pair's, and
+        both are released."""
         kinds = frozenset(k for k, _ in self._cycle)
-        ends = {e for _, e in self._cycle}
-        if not self.jumps or kinds not in FOLD_CYCLES or len(ends) != 1:
+        ends = sorted({e for _, e in self._cycle})
+        if not self.jumps or kinds not in FOLD_CYCLES or not ends:
             return None
-        (end,) = ends
         geometry, at = FOLD_CYCLES[kinds]
-        released, v = (getattr(prob, f"switch_{geometry}")(u, end)
-                       if end in self._ends_in(prob, geometry) else (prob, u))
-        k = 0 if end == "right" else 3
-        scale_k = released.scale[k]
+        released, v = prob, u
+        for end in ends:
+            if end in self._ends_in(released, geometry):
+                released, v = getattr(released, f"switch_{geometry}")(v, end)
+        if len(ends) > 1 and not released.is_mirror_symmetric(v, max(1e-6, 100 * self.tol)):
+            return None
+        ks = [(0 if end == "right" else 3) for end in ends]
 
         def lifts(t):
-            # the end turns back above the substrate (theta_end falls below pi)
-            return t[k] * scale_k < 0
+            # the ends turn back above the substrate (theta_end falls below pi)
+            return all(t[k] * released.scale[k] < 0 for k in ks)
 
         # the released branch with the loading undone, the end lifting, in the
         # friction modes that obey the law along it, the fewest changed; else in
@@ -752,10 +756,13 @@ class ContactRules:
         # transition: the path folds here
         here = prob.observe(u)["dy"]
         while (self.events and self.events[-1]["kind"] in kinds
-               and self.events[-1].get("end") == end
+               and self.events[-1].get("end") in ends
                and abs(self.events[-1]["dy"] - here) <= 1e-6 * prob.a):
             self.events.pop()
-        self._event("fold", released, v, end=end, at=at, obeys_friction=bool(back))
+        ev = self._event("fold", released, v, end=ends[0] if len(ends) == 1 else None, at=at,
+                         obeys_friction=bool(back))
+        if len(ends) > 1:
+            ev["end"] = "both"
         self._record_changes(released, v, changes, "fold")
         return self._snap(released, v, t, d, cause="fold")
 

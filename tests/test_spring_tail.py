@@ -285,3 +285,40 @@ def test_the_touching_tips_jacobian_and_push_gradient_are_the_chain_rule(tips):
         dn[i] -= h
         fd[i] = (p.push(up) - p.push(dn)) / (2 * h)
     assert np.max(np.abs((g - fd) * p.scale)) <= 1e-6 * (1 + np.max(np.abs(fd * p.scale)))
+
+
+def test_both_spring_tails_that_unroll_where_their_tips_would_land_again_fold_and_snap():
+    """146.4 deg, k = 20, centred, held: both tails roll at dy = 0.177 and their
+    contacts come back to their tips together at 0.556, where the tips would land
+    again at once. The transitions are taken one end at a time, so the cycle is
+    the pair's: it is a fold (both ends, "contact's unroll"; it used to stop as a
+    dead end, -5), and the arch snaps at fixed dy. The jump releases energy (the
+    held indenter does no work at fixed dy: bending plus the springs' k dx^2 / 2
+    fall), and it lands on a mirror-symmetric state standing on both tips, every
+    gap open, every point within tol."""
+    r = run(dict(SYMMETRIC, arch={"phi_deg": 146.4}, ends={"support": "spring", "k": 20.0},
+                 load={"path": [0.0, 0.57]}))
+    assert r.status == 0, r.message
+    (fold,) = [e for e in r.events if e["kind"] == "fold"]
+    (snap,) = [e for e in r.events if e["kind"] == "snap"]
+    assert fold["end"] == "both" and fold["at"] == "contact's unroll"
+    assert snap["cause"] == "fold" and snap["dy_snap"] == fold["dy"] and snap["force_drop"] > 0
+    (j,) = [j for j, row in enumerate(r.points.rows) if row.get("landing")]
+    # the last state with both tails rolled, at the fold (the cycle's steps between
+    # its transitions are 1e-9 long in dy)
+    k = max(i for i, ((p, _), row) in enumerate(zip(r._states[:j], r.points.rows))
+            if abs(row["dy"] - fold["dy"]) <= 1e-8 and len(p.spring_tails) == 2)
+    (before, u), (landed, w) = r._states[k], r._states[j]
+    assert max(before.unroll_margin(u, e) for e in ("left", "right")) < 1e-8
+    # at fixed dy, to the events' location (the cycle's steps apart)
+    assert landed.observe(w)["dy"] == pytest.approx(fold["dy"], abs=10 * TOL)
+    spring = 20.0
+
+    def potential(p, v):
+        o = p.observe(v)
+        return p.energy(v, 4001) + sum(0.5 * spring * o[f"dx_{e}"] ** 2 for e in ("left", "right"))
+
+    assert potential(landed, w) < potential(before, u)
+    assert not landed.rolling_ends and landed.is_mirror_symmetric(w, 1e-6)
+    assert all(g > 0 for g in landed.contact_gaps(w).values())
+    assert max(r.points["residual"]) <= TOL
