@@ -506,22 +506,20 @@ class ContactRules:
         frictionless substrate; a friction end's arm is found too): (full arch, its
         point, {end: arc length from the load point}), the half arch handing over
         to the full with both arms touching; else None."""
-        where = prob.contact_where(u, "substrate")
+        s = float(prob.contact_where(u, "substrate")["s"])
         if prob.symmetric:
             if (isinstance(prob, HalfArchEndsTouching) or getattr(prob, "at_axis", False)
                     or any(getattr(prob, g, False) for g in ("rolling", "pressed", "lying"))):
                 return None
             full, v = FullArch.from_half(prob, u)
-            s = abs(float(where["s"]))
-            spots = {"right": s, "left": -s}
         else:
             full, v = prob, u
-            spots = {"right" if where["s"] > prob.s_e else "left": float(where["s"])}
-            if (not prob.substrate_contacts
-                    and prob.is_mirror_symmetric(u, max(1e-6, 100 * prob.tol))):
-                # a symmetric state: its mirror point touches too, as on the half arch
-                s = abs(float(where["s"]))
-                spots = {"right": s, "left": -s}
+        if prob.symmetric or (not prob.substrate_contacts
+                              and prob.is_mirror_symmetric(u, max(1e-6, 100 * prob.tol))):
+            # a symmetric state: the mirror point touches too (the half arch's -s)
+            spots = {"right": abs(s), "left": -abs(s)}
+        else:
+            spots = {"right" if s > prob.s_e else "left": s}
         touches = {}
         for end, s in spots.items():
             if FullArchRodOnSubstrate.touching_end(full, {"s": s}) != end:
@@ -567,11 +565,8 @@ class ContactRules:
                                    "arch would jump).", followed=False)
                 return prob, u, None, True
             *_, held, ts, changes = min(options, key=lambda o: o[:2])
-        ev = self._event("substrate_contact", held, w, end=None if len(ends) > 1 else ends[0],
-                         where=held.contact_point(w, ends[0]), ends="rod on substrate",
-                         followed=True)
-        if len(ends) > 1:
-            ev["end"] = "both"
+        self._ends_event("substrate_contact", held, w, ends, where=held.contact_point(w, ends[0]),
+                         ends="rod on substrate", followed=True)
         self._record_changes(held, w, changes, "contact onset")
         return held, w, ts, False
 
@@ -594,6 +589,14 @@ class ContactRules:
                            f"the substrate already, and {why}; the model follows neither.",
                            end=end)
         return prob, u, None, True
+
+    def _ends_event(self, kind, prob, u, which, **extra):
+        """An event of one end, or of a symmetric full arch's two at once (``"end":
+        "both"``, as the half arch's events name them; its forces the right end's)."""
+        ev = self._event(kind, prob, u, end=which[0] if len(which) == 1 else None, **extra)
+        if len(which) > 1:
+            ev["end"] = "both"
+        return ev
 
     @staticmethod
     def _gap_opens(free, v, t) -> bool:
@@ -618,10 +621,7 @@ class ContactRules:
                 free, v = free.released(v, e)
             free, t, _ = self._settle(free, v, d)
             if self._gap_opens(free, v, t):
-                ev = self._event("substrate_release", free, v,
-                                 end=end if len(both) == 1 else None)
-                if len(both) > 1:
-                    ev["end"] = "both"
+                self._ends_event("substrate_release", free, v, both)
                 return free, v, t, False
             why = "its push returns to zero, and released the rod would cross the substrate"
         else:
@@ -759,10 +759,7 @@ class ContactRules:
                and self.events[-1].get("end") in ends
                and abs(self.events[-1]["dy"] - here) <= 1e-6 * prob.a):
             self.events.pop()
-        ev = self._event("fold", released, v, end=ends[0] if len(ends) == 1 else None, at=at,
-                         obeys_friction=bool(back))
-        if len(ends) > 1:
-            ev["end"] = "both"
+        self._ends_event("fold", released, v, ends, at=at, obeys_friction=bool(back))
         self._record_changes(released, v, changes, "fold")
         return self._snap(released, v, t, d, cause="fold")
 
