@@ -138,8 +138,10 @@ class FullArchSpringTail(FullArch):
 
     # -- shapes, gaps, energy ----------------------------------------------------------
     def _kappa_contact(self, end, u) -> float:
-        tail, _ = self._tail_shots(end, jets.variables(u), self.rtol, None)
-        return float(tail[1])
+        """The curvature at the contact: the tail's, one shot of it alone (no jets:
+        the gaps and the shapes need no gradient, nor the loaded segment's shot)."""
+        seg, q, _ = self._tail_piece(end, [float(v) for v in u])
+        return float(self._shoot(seg, q, self.rtol).y0[1])
 
     def _segment_for(self, end, u):
         if end not in self.spring_tails:
