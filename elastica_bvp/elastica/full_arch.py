@@ -580,15 +580,18 @@ class FullArch(ArchModel):
 
     def energy(self, u, n: int = 401) -> float:
         """Bending energy, the sum over both segments of int (kappa - phi)^2 / 2 ds."""
+        rtol = max(self.rtol, 1e-12)
+        return float(sum(self._arm_energy(end, u, n, rtol) for end in ("right", "left")))
+
+    def _arm_energy(self, end, u, n, rtol) -> float:
+        """One arm's bending energy: its loaded rod's (a rolling end's tail is
+        stress-free), and a lying rod's flat stretch (kappa = 0)."""
         from .half_arch import _simpson
-        e = 0.0
-        for end in ("right", "left"):
-            # a rolling end's tail is stress-free
-            s, th, ka, x, z = self._loaded_shape(end, u, max(self.rtol, 1e-12), n)
-            e += 0.5 * _simpson((ka - self.phi) ** 2, s)
-            if end in self.lying_ends:           # the flat rod: kappa = 0
-                e += 0.5 * self.phi ** 2 * (self.seg[end].length - s[-1])
-        return float(e)
+        s, th, ka, x, z = self._loaded_shape(end, u, rtol, n)
+        e = 0.5 * _simpson((ka - self.phi) ** 2, s)
+        if end in self.lying_ends:
+            e += 0.5 * self.phi ** 2 * (self.seg[end].length - s[-1])
+        return e
 
     def shape(self, u, n: int = 101):
         seg = self._segments(u, n)

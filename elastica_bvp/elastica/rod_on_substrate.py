@@ -44,7 +44,7 @@ import numpy as np
 
 from . import jets
 from .arch import Segment, recast
-from .full_arch import ENDS, FullArch
+from .full_arch import FullArch
 from .half_arch import _simpson
 from .tip_on_tail import IDX
 # The supports whose substrate this model can hold the rod on (frictionless there)
@@ -304,19 +304,12 @@ class FullArchRodOnSubstrate(FullArch):
                                     z / den))
         return gap, np.ones(len(s), dtype=bool)
 
-    def energy(self, u, n: int = 401) -> float:
-        e = 0.0
-        rtol = max(self.rtol, 1e-12)
-        for end in ENDS:
-            if end not in self.substrate_contacts:
-                s, _, ka, _, _ = super()._loaded_shape(end, u, rtol, n)
-                e += 0.5 * _simpson((ka - self.phi) ** 2, s)
-                if end in self.lying_ends:           # the flat rod: kappa = 0
-                    e += 0.5 * self.phi ** 2 * (self.seg[end].length - s[-1])
-                continue
-            for s, _, ka, _, _ in self._piece_shapes(end, u, rtol, n):
-                e += 0.5 * _simpson((ka - self.phi) ** 2, s)
-        return float(e)
+    def _arm_energy(self, end, u, n, rtol) -> float:
+        """A held arm's: each piece on its own (uniform) samples, for Simpson's rule."""
+        if end not in self.substrate_contacts:
+            return super()._arm_energy(end, u, n, rtol)
+        return sum(0.5 * _simpson((ka - self.phi) ** 2, s)
+                   for s, _, ka, _, _ in self._piece_shapes(end, u, rtol, n))
 
     def as_collocation(self, u):   # pragma: no cover - guarded by the protocol
         raise ValueError("collocation does not follow a rod held on the substrate")
