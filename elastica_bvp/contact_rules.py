@@ -39,12 +39,14 @@ mechanics of each geometry.
 """
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 
 from .elastica.ends_touching import HalfArchEndsTouching
 from .elastica.full_arch import ENDS, FullArch
+from .elastica.supports import slip_sign
 from .elastica.rod_on_substrate import FullArchRodOnSubstrate
 from .elastica.spring_tail import FullArchSpringTipsTouching
 from .elastica.spring_tip_on_arm import FullArchSpringTipOnArm
@@ -159,12 +161,20 @@ class ContactRules:
                 ev.append(Event(f"held_{name}:{prob.toucher}",
                                 lambda u, t, k=name: prob.contact_margins(u)[k], -1))
         if isinstance(prob, FullArchRodOnSubstrate):
-            # a held rod's push, and its contact point's room toward the load point
-            # and toward the end
+            # a held rod's push, its contact point's room toward the load point and
+            # toward the end, a stuck contact's friction margins; a slipping one
+            # sticks again where its slide reverses
             for end in prob._contacts():
-                for name in ("release", "load", "end"):
+                for name in prob.margin_names(end):
                     ev.append(Event(f"rod_{name}:{end}", lambda u, t, e=end, k=name:
                                     prob.contact_margins(u)[f"{k}:{e}"], -1))
+                sgn = slip_sign(prob.contact_mode(end))
+                if sgn:
+                    slide = f"slide_substrate_{end}"
+                    ev.append(Event(f"rod_stick:{end}", lambda u, t, k=slide, sgn=sgn:
+                                    sgn * self._rate(prob, u, t, k), -1,
+                                    of=lambda u, k=slide, sgn=sgn: sgn * prob.observe(u)[k],
+                                    noise=10 * self.tol))
         up = getattr(prob, "lifted_end", None)
         if up is not None:
             # the lifted tip comes down to the substrate again
@@ -502,8 +512,7 @@ class ContactRules:
     @staticmethod
     def _rod_touches(prob, u):
         """Where a located substrate contact is the touch of an arm's rod between
-        an end and the load point, as FullArchRodOnSubstrate holds it (on a
-        frictionless substrate; a friction end's arm is found too): (full arch, its
+        an end and the load point, as FullArchRodOnSubstrate holds it: (full arch, its
         point, {end: arc length from the load point}), the half arch handing over
         to the full with both arms touching; else None."""
         s = float(prob.contact_where(u, "substrate")["s"])
@@ -530,22 +539,19 @@ class ContactRules:
     def _hold_rod(self, prob, u, d, during_snap=False):
         """At a located touch of an arm's rod on the substrate: held there
         (FullArchRodOnSubstrate, followed) where in a mode set the friction law
-        allows the push grows with the loading; where none does, held it would
-        have to pull and released the rod would cross the substrate, and the run
-        stops. On a snap's search the held geometry is entered as it is (N = 0),
-        the search orienting its branch, and a touch it cannot hold is left to the
-        search's own stop. (problem, point, tangent, stopped), or None where the
-        touch is none this model holds."""
+        allows the push grows with the loading; a friction end's contact sticks,
+        or slips either way, as the law allows (sticking first). Where nothing
+        does, held it would have to pull or slip against its friction, and
+        released the rod would cross the substrate: the run stops. On a snap's
+        search the held geometry is entered as it is (N = T = 0, a friction end's
+        contact stuck, its cone's events then making it slip), the search
+        orienting its branch, and a touch it cannot hold is left to the search's
+        own stop. (problem, point, tangent, stopped), or None where the touch is
+        none this model holds."""
         found = self._rod_touches(prob, u)
         if found is None:
             return None if during_snap else self._held_rod_touches(prob, u)
-        if any(found[0].supports[e].has_friction for e in found[2]):
-            if during_snap:
-                return None
-            self._contact_stop("substrate_contact", prob, u, " Its end is a friction end: the "
-                               "model holds no rod on a frictional substrate away from the "
-                               "ends (the contact would need a friction law of its own).")
-            return prob, u, None, True
+        rough = [e for e in found[2] if found[0].supports[e].has_friction]
         started = FullArchRodOnSubstrate.start(*found)
         if started is None:
             return None
@@ -553,22 +559,52 @@ class ContactRules:
         ends = held._contacts() if prob.symmetric else list(found[2])
         ts, changes = None, {}
         if not during_snap:
+            # a friction end's contact sticks where it touched, or slips either way
             options = []
-            for p, t, ch in self._mode_sets(held, w, d):
-                if t[-1] * d > 0 and all(self._rate(p, w, t, f"N_substrate_{e}")
-                                         > RATE_EPS * p.fh for e in ends):
-                    options.append((len(ch), len(options), p, t, ch))
+            for laws in itertools.product(*[[(e, m) for m in ("stuck", "slip_out", "slip_in")]
+                                            for e in rough]):
+                h = held.with_contact_modes(dict(laws)) if laws else held
+                slips = sum(m != "stuck" for _, m in laws)
+                for p, t, ch in self._mode_sets(h, w, d):
+                    if t[-1] * d > 0 and all(self._rate(p, w, t, f"N_substrate_{e}")
+                                             > RATE_EPS * p.fh for e in ends) \
+                            and self._contact_law_holds(p, w, t, rough):
+                        options.append((len(ch) + slips, len(options), p, t, ch))
             if not options:
                 self._contact_stop("substrate_contact", prob, u, " Held there, the rod's "
-                                   "contact would have to pull, and released the rod would "
-                                   "cross the substrate: no quasi-static path goes on (the "
-                                   "arch would jump).", followed=False)
+                                   "contact would have to pull, or slip against its friction, "
+                                   "and released the rod would cross the substrate: no "
+                                   "quasi-static path goes on (the arch would jump).",
+                                   followed=False)
                 return prob, u, None, True
             *_, held, ts, changes = min(options, key=lambda o: o[:2])
+        law = {"contact_mode": held.contact_mode(ends[0])} if rough else {}
         self._ends_event("substrate_contact", held, w, ends, where=held.contact_point(w, ends[0]),
-                         ends="rod on substrate", followed=True)
+                         ends="rod on substrate", followed=True, **law)
         self._record_changes(held, w, changes, "contact onset")
         return held, w, ts, False
+
+    def _contact_law_holds(self, prob, u, t, ends) -> bool:
+        """Whether motion along t obeys the friction law at the held contacts of
+        ``ends``: a stuck one on its cone's edge moves into it (at its touch, where
+        N = T = 0, both edges meet), a slipping one the way it slips."""
+        margins = prob.contact_margins(u)
+        for end in ends:
+            mode = prob.contact_mode(end)
+            sgn = slip_sign(mode)
+            if sgn:
+                if sgn * self._rate(prob, u, t, f"slide_substrate_{end}") <= RATE_EPS:
+                    return False
+                continue
+            for slip in ("slip_out", "slip_in"):
+                if margins[f"{slip}:{end}"] <= 1e-3 * self.tol * prob.f:
+                    sup = prob.supports[end]
+                    rate = sup.friction_margin({
+                        "fx": self._rate(prob, u, t, f"T_substrate_{end}"),
+                        "fy": self._rate(prob, u, t, f"N_substrate_{end}")})[slip]
+                    if rate < -RATE_EPS * prob.f:
+                        return False
+        return True
 
     def _held_rod_touches(self, prob, u):
         """A located substrate contact on an arm whose rod is held already: at its
@@ -607,11 +643,42 @@ class ContactRules:
         return (free.contact_gaps(v + eps * t)["substrate"]
                 > free.contact_gaps(v - eps * t)["substrate"])
 
-    def _rod_transition(self, kind, end, prob, u, d):
+    def _rod_transition(self, kind, end, prob, u, d, during_snap=False):
         """The transitions of a rod held on the substrate: released where its push
-        returns to zero, if the rod then lifts; else, and where the contact point
-        reaches the load point or the end, a stop that says where and why."""
+        returns to zero, if the rod then lifts; a friction end's contact slipping
+        at its cone's edge, if it then moves the way it slips, and sticking where
+        its slide reverses; else, and where the contact point reaches the load
+        point or the end, a stop that says where and why. On a snap's search
+        (``during_snap``) the new geometry is entered along its own branch: a
+        slipping contact's tangent is oriented the way it slips, the others' by
+        the search (``_entering``)."""
         name = kind[len("rod_"):]
+        if name in ("slip_out", "slip_in"):
+            # a stuck contact at its friction cone's edge: it slips the way T pushes
+            # it, if then it moves that way along the loading
+            slipping = prob.with_contact_modes({end: name})
+            if during_snap:
+                t = tangent(slipping, u, np.eye(len(u))[-1] * d / slipping.scale)
+                if slip_sign(name) * self._rate(slipping, u, t, f"slide_substrate_{end}") < 0:
+                    t = -t
+                self._event("substrate_slip", slipping, u, end=end, direction=name,
+                            where=slipping.contact_point(u, end))
+                return slipping, u, t, False
+            slipping, t, stable = self._settle(slipping, u, d)
+            if stable and self._contact_law_holds(slipping, u, t, [end]):
+                self._event("substrate_slip", slipping, u, end=end, direction=name,
+                            where=slipping.contact_point(u, end))
+                return slipping, u, t, False
+            why = ("its contact reaches the edge of its friction cone, and slipping there "
+                   "it would move against its friction: an unstable slip, from which the "
+                   "model does not follow a snap")
+            return self._rod_stop(prob, u, end, why)
+        if name == "stick":
+            # the slipping contact's slide reverses: it sticks where it is
+            stuck = prob.with_contact_modes(
+                {end: "stuck"}, {end: prob.observe(u)[f"slide_substrate_{end}"]})
+            self._event("substrate_stick", stuck, u, end=end, reason="slip velocity reversed")
+            return stuck, u, None, False
         if name == "release":
             # a symmetric pair's pushes return to zero together: both rods released
             both = [e for e in prob._contacts() if e == end or abs(
@@ -619,6 +686,9 @@ class ContactRules:
             free, v = prob, u
             for e in both:
                 free, v = free.released(v, e)
+            if during_snap:          # the search enters the free arch where its gap opens
+                self._ends_event("substrate_release", free, v, both)
+                return free, v, None, False
             free, t, _ = self._settle(free, v, d)
             if self._gap_opens(free, v, t):
                 self._ends_event("substrate_release", free, v, both)
@@ -627,6 +697,10 @@ class ContactRules:
         else:
             why = {"load": "the contact point rolls along the arm to the load point",
                    "end": "the contact point rolls along the arm to its end"}[name]
+        return self._rod_stop(prob, u, end, why)
+
+    def _rod_stop(self, prob, u, end, why):
+        """Stop at a held rod's transition the model does not follow, saying why."""
         self._event("substrate_contact", prob, u, end=end, where=prob.contact_point(u, end),
                     ends="rod on substrate", followed=False,
                     N_substrate=float(prob.observe(u)[f"N_substrate_{end}"]))
@@ -794,7 +868,7 @@ class ContactRules:
             if held is not None:
                 return held
         if isinstance(prob, FullArchRodOnSubstrate) and kind.startswith("rod_"):
-            return self._rod_transition(kind, end, prob, u, d)
+            return self._rod_transition(kind, end, prob, u, d, during_snap)
         releases = {"unpress": ("switch_pressed", "end_released"),
                     "unlie": ("switch_lying", "lying_released")}
         if kind in releases:

@@ -117,9 +117,11 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
         row["state"] = row["state_right"]
         for key in ("s_contact", "s_contact_left", "s_contact_right", "N_tips", "N_contact",
                     "s_substrate_left", "s_substrate_right", "N_substrate_left",
-                    "N_substrate_right"):
+                    "N_substrate_right", "T_substrate_left", "T_substrate_right"):
             if key in obs:          # only where the geometry has them (rolling, touching)
                 row[key] = obs[key]
+        for end in getattr(prob, "substrate_contacts", ()):    # a rod held on the substrate
+            row[f"state_substrate_{end}"] = prob.contact_mode(end)
         if info:
             row.update(info)
         if t is not None:
@@ -273,6 +275,11 @@ class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
             if slip_sign(prob.modes[end]):
                 prob = prob.with_modes({end: "stuck"}, {end: obs[f"dx_{end}"]})
                 self._event("slip_to_stick", prob, u, end=end, reason=reason)
+        for end in getattr(prob, "substrate_contacts", ()):    # a held rod's contact too
+            if slip_sign(prob.contact_mode(end)):
+                prob = prob.with_contact_modes(
+                    {end: "stuck"}, {end: obs[f"slide_substrate_{end}"]})
+                self._event("substrate_stick", prob, u, end=end, reason=reason)
         return prob
 
     def _segment(self, prob, u, d, target):

@@ -32,7 +32,8 @@ COLUMNS = ("branch", "dy", "P", "fx", "fy", "dx", "fx_over_fy", "state", "theta_
            "stiffness", "model", "residual", "method", "newton_iters", "mesh_rms", "nodes", "landing",
            "ke", "settled", "s_contact", "s_contact_left", "s_contact_right", "N_tips", "N_contact",
            "lift_left", "lift_right", "s_substrate_left", "s_substrate_right",
-           "N_substrate_left", "N_substrate_right")
+           "N_substrate_left", "N_substrate_right", "T_substrate_left", "T_substrate_right",
+           "state_substrate_left", "state_substrate_right")
 
 
 class Points:

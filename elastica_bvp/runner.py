@@ -160,11 +160,14 @@ def build_model(scene):
                         "(full arch): held there as a rolled friction tip is (self_contact "
                         "with ends 'tip on arm'), the spring pulling it, until the push "
                         "returns to zero")
-    end_geometry(("clamped", "pinned", "frictionless", "spring"), "rod on substrate",
+    end_geometry(("clamped", "pinned", "frictionless", "spring", "friction"), "rod on substrate",
                  "an arm's rod that touches the substrate between its end and the load point "
-                 "is held there by a frictionless point force (full arch: substrate_contact "
-                 "with ends 'rod on substrate', N_substrate_<end>) until it returns to zero "
-                 "(substrate_release); a friction end's arm is not held", "arm's")
+                 "is held there by a point force (full arch: substrate_contact with ends "
+                 "'rod on substrate', N_substrate_<end>, T_substrate_<end>) until its push "
+                 "returns to zero (substrate_release); frictionless beside a clamp, a hinge, "
+                 "a frictionless or a spring end; under a friction end's arm with that end's "
+                 "mu, sticking and slipping (state_substrate_<end>, substrate_slip, "
+                 "substrate_stick)", "arm's")
     if feet_held_down:
         excluded.append("one foot after a lift-off: not under solver.method = 'collocation' on "
                         "the full arch (its conditions have both feet down); the run ends at "

@@ -338,6 +338,23 @@ class SnapSearch:
                     t = tangent(prob, v, st.point.tangent)
                     u, switched = v, True
                     break
+                if kind.startswith("rod_"):
+                    # a rod held on the substrate: released, its contact slipping or
+                    # sticking on the way; or its contact point at an end of its
+                    # span, which stops the search
+                    n_ev = len(self.events)
+                    moved = self._contact_transition(kind, end, prob, v, d, during_snap=True)
+                    for e in self.events[n_ev:]:
+                        e["during"] = "snap"
+                    if moved[3]:
+                        self.message += (f" The jump from control {lam_star:.6g} reaches it "
+                                         "before any landing.")
+                        return moved[0], moved[1], acted
+                    prob, u = moved[0], moved[1]
+                    t = (moved[2] if moved[2] is not None
+                         else self._entering(prob, u, st.point.tangent[-1]))
+                    switched = True
+                    break
                 if kind in GEOMETRY_SWITCHES or (kind == "self_contact"
                                                  and self._tips_meet(prob, v)):
                     # an end's own contact changes on the way (a hinge pressed or let go,

@@ -185,15 +185,6 @@ def test_the_swayed_arm_lies_toward_the_centre():
     assert -p.x0 < x < 0.0
 
 
-def test_a_friction_ends_arm_is_not_held_and_the_stop_says_why():
-    r = run({"arch": {"phi_deg": 114.0}, "ends": {"left": {"support": "pinned"},
-                                                   "right": {"support": "friction", "mu": 0.3}},
-             "load": {"path": [0.0, 0.62], "offset": -0.43}, "solver": {"tol": TOL}})
-    assert r.status == 2
-    assert "Its end is a friction end" in r.message
-    assert r.events[-1]["kind"] == "substrate_contact"
-
-
 @pytest.mark.parametrize("s, said", [(0.5, "it touches the substrate a second time"),
                                      (None, "a line contact")])
 def test_a_held_arm_that_touches_again_stops_and_says_which(s, said):
@@ -239,21 +230,30 @@ def test_half_and_full_arch_hold_the_same_rods():
         assert other.points.rows[-1]["P"] == pytest.approx(P, abs=100 * max(tol, TOL))
 
 
-def test_a_snaps_search_that_meets_an_arm_it_cannot_hold_records_the_contact_once():
+def test_a_snaps_search_holds_a_friction_ends_arm_and_lands():
     """Deep-hinged sweep seed 4: 131.1 deg, hinge and friction end (mu = 0.3). The
-    snap's search reaches the friction end's rod on the substrate; the search
-    stops there (status 2) with one substrate_contact event, marked as met during
-    the snap (the contact rules leave the stop to the search, which used to
-    record it twice)."""
+    snap's search reaches the friction end's rod on the substrate and holds it
+    (one substrate_contact, met during the snap, followed), the contact slipping
+    outward at once; the snap lands there. (It used to stop the search; before
+    that, the contact was recorded twice.) At the turning waypoint the re-stuck
+    contact would leave its cone, and slipping it would move against its
+    friction: the run stops (status 2) and says so."""
     r = run({"arch": {"phi_deg": 131.0659619984952},
              "ends": {"left": {"support": "pinned"},
                       "right": {"support": "friction", "mu": 0.3}},
              "load": {"path": [0.0, 0.66500513193379, 0.10349032570736018]},
              "solver": {"tol": 1e-6}})
-    assert r.status == 2 and "reaches this contact before any landing" in r.message
     touches = [e for e in r.events if e["kind"] == "substrate_contact"]
-    assert len(touches) == 1 and touches[0]["during"] == "snap"
+    assert touches[0]["during"] == "snap" and touches[0]["followed"]
     assert touches[0]["where"]["s"] > 0        # the friction end's (right) arm
+    assert len([e for e in touches if e.get("during") == "snap"]) == 1
+    kinds = [e["kind"] for e in r.events]
+    assert kinds.index("substrate_contact") < kinds.index("snap")
+    slip = r.events[kinds.index("substrate_slip")]
+    assert slip["during"] == "snap" and slip["direction"] == "slip_out"
+    assert r.status == 2 and "slipping there it would move against its friction" in r.message
+    assert not r.events[-1]["followed"]
+    assert max(r.points["residual"]) <= 1e-6
 
 
 @pytest.mark.parametrize("kind, said", [("rod_load", "rolls along the arm to the load point"),

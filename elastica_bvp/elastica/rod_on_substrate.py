@@ -2,41 +2,51 @@
 
 A clamped arch pushed hard bends the rod beside its clamp down to the
 substrate, outside the clamp; a hinged arch that sways sideways lays one arm
-down on it. The first touch of a smooth rod with the flat substrate, away from
-its ends and the load point, is tangential: there theta = pi in the end's frame
-and z = 0. This model holds the rod there with a frictionless point force
-N >= 0, vertical, and lets the contact point roll along the rod. The substrate
-beside an end is taken frictionless: a clamp or a hinge has no friction
-coefficient of its own, and a frictionless or spring end's substrate has none.
-(A friction end's arm is not held here: its contact would need a friction law
-of its own.) Two pieces of rod carry force on the touching arm:
+down on it; an arch pushed near one end lays the other arm's rod down. The
+first touch of a smooth rod with the flat substrate, away from its ends and
+the load point, is tangential: there theta = pi in the end's frame and z = 0.
+This model holds the rod there with a point force (T, N), N >= 0, and lets
+the contact point roll along the rod. Two pieces of rod carry force on the
+touching arm:
 
 * the *end piece*, from the end (under the end's own support: a clamp's angle
   fixed and its curvature the unknown, a moment-free end's angle the unknown)
   under the end's reaction (f_x, f_y), to the contact at arc length s_c from
-  the load point, where theta = theta_c and z = 0 (two equations, ``cut_<i>``);
+  the load point, where theta = theta_c and z = 0 (two equations);
 * the *loaded segment*, from the contact (theta = theta_c, the end piece's
   curvature there, continuous: a point force carries no moment) under
-  (f_x, f_y + N), to the load point.
+  (f_x + T, f_y + N), to the load point.
 
 theta_c is the multiple of pi the rod's angle has at the touch (``touch_angles``):
 pi where the rod runs outward along the substrate (beside a clamp), 0 or 2 pi
 where it runs inward (a swayed arm laid down toward the centre). The rod rises
 on both sides as z'' = -kappa cos(theta_c).
 
-Unknowns: the full arch's (full_arch.py, one piece per end), with (s_c, N) of
+The contact's law on the substrate (``contact_modes``), one equation: beside a
+clamp, a hinge, a frictionless or a spring end the substrate is taken
+frictionless (T = 0: a clamp or a hinge has no friction coefficient of its own,
+and a frictionless or spring end's substrate has none). Under a friction end's
+arm it is that end's substrate, with its mu, and the contact obeys
+Amontons-Coulomb as an end does (supports.Support.condition): stuck, the rod
+rolls on the substrate without slipping, so the material point in contact
+stands still and the *slide coordinate* x_c - cos(theta_c) s_c (the end's
+frame) keeps its anchor; slipping, T = -+ mu N the way the slide goes.
+
+Unknowns: the full arch's (full_arch.py, one piece per end), with (s_c, N, T) of
 each touching end before the control (the right end's first). f_y stays the
 end's own reaction, so the end's support condition and its friction cone (for
 the other end) read what they read on the free arch; the load P is the sum of
-the ends' reactions and the contacts' pushes. The end's dx is its own (the
-end piece is shot from it). The Jacobian is the chain rule through the two
-shots (jets.py).
+the ends' reactions and the contacts' pushes, and the indenter's Q takes the
+contacts' T with the ends' f_x. The end's dx is its own (the end piece is shot
+from it). The Jacobian is the chain rule through the two shots (jets.py).
 
-Observables per touching end: ``N_substrate_<end>``, the push, and
-``s_substrate_<end>``, the contact's arc position from the centre (positive
-toward the right end, as the events' ``where``). ``contact_margins`` are what
-must stay positive: the push (its zero releases the rod, ``substrate_release``),
-and the contact's room on the rod toward the load point and toward the end.
+Observables per touching end: ``N_substrate_<end>`` and ``T_substrate_<end>``,
+the push (T outward positive, in the end's frame, as f_x), ``s_substrate_<end>``,
+the contact's arc position from the centre (positive toward the right end, as
+the events' ``where``), and ``slide_substrate_<end>``. ``contact_margins`` are
+what must stay positive: the push (its zero releases the rod,
+``substrate_release``), the contact's room on the rod toward the load point and
+toward the end, and a stuck contact's friction margins mu N +- T.
 """
 from __future__ import annotations
 
@@ -47,41 +57,63 @@ from .arch import Segment, recast
 from .full_arch import FullArch
 from .half_arch import _simpson
 from .tip_on_tail import IDX
-# The supports whose substrate this model can hold the rod on (frictionless there)
-HOLDS_ON = ("clamped", "pinned", "frictionless", "spring")
-# and the arms it finds touching: a friction end's too, which it does not hold
-TOUCHING = HOLDS_ON + ("friction",)
+# The supports whose arm this model can hold on the substrate (a friction end's
+# with the end's mu at the contact, the others' frictionless)
+TOUCHING = ("clamped", "pinned", "frictionless", "spring", "friction")
 # Newton on the touch (N = 0 held): at most this many iterations, to a scaled
 # residual of tol (the first continuation step corrects to tol/10 from there)
 TOUCH_ITERATIONS = 30
 
 
+# the unknowns of each held contact: s_c, N and the horizontal push T
+WIDTH = 3
+
+
 class FullArchRodOnSubstrate(FullArch):
     substrate_contacts = frozenset()
     touch_angles = {}       # end -> theta_c, the rod's angle at its contact (a multiple of pi)
+    # end -> the contact's mode on the substrate: "free" (frictionless), or on a friction
+    # end's substrate "stuck", "slip_out", "slip_in" (supports.Support.condition), and a
+    # stuck contact's slide coordinate (``slide_substrate_<end>``) where it sticks
+    contact_modes = {}
+    contact_anchor = {}
 
     # -- the unknowns ------------------------------------------------------------------
     def _contacts(self):
-        """The touching ends in the order of their (s_c, N) unknowns."""
+        """The touching ends in the order of their (s_c, N, T) unknowns."""
         return [e for e in ("right", "left") if e in self.substrate_contacts]
 
     def _contact_index(self, end) -> int:
-        return 7 + 2 * self._contacts().index(end)
+        return 7 + WIDTH * self._contacts().index(end)
+
+    def contact_mode(self, end) -> str:
+        return self.contact_modes.get(end, "free")
 
     def _rescale(self):
         super()._rescale()
-        self._extra_scales(self.substrate_contacts, [self.ang, max(self.f, self.force_scale)],
-                           [self.ang, self.a])
+        fw = max(self.f, self.force_scale)
+        self._extra_scales(self.substrate_contacts, [self.ang, fw, fw], [])
+        # the law's equation: a stuck contact's is a length, the others' a force
+        self.residual_scale = np.concatenate([self.residual_scale] + [
+            [self.ang, self.a, self.a if self.contact_mode(e) == "stuck" else self.fh]
+            for e in self._contacts()])
+
+    def with_contact_modes(self, modes, anchors=None):
+        """The same geometry with these held contacts' modes (and stuck anchors)."""
+        return recast(self, type(self), contact_modes={**self.contact_modes, **modes},
+                      contact_anchor={**self.contact_anchor, **(anchors or {})})
 
     def for_large_forces(self, u):
         return None      # each of its pieces of rod is shot whole
 
     def _cut_slices(self):
         """The paired unknowns beyond the ends' own: both contacts' (s_c, N)."""
-        return self._paired_slices(self.substrate_contacts, 2)
+        return self._paired_slices(self.substrate_contacts, WIDTH)
 
     def is_mirror_symmetric(self, u, eps: float) -> bool:
-        return len(self.substrate_contacts) != 1 and super().is_mirror_symmetric(u, eps)
+        return (len(self.substrate_contacts) != 1
+                and self.contact_mode("left") == self.contact_mode("right")
+                and super().is_mirror_symmetric(u, eps))
 
     # -- what it may do besides ----------------------------------------------------------
     def can_roll(self, end) -> bool:
@@ -105,8 +137,7 @@ class FullArchRodOnSubstrate(FullArch):
         """The end whose arm the located substrate contact ``where`` is on, if it
         touches there as this model holds it: strictly between the load point and
         the end, the end standing on its own support (not rolled, pressed, lying or
-        lifted). Else None. (Only a frictionless substrate is held, HOLDS_ON: a
-        friction end's arm is found, and refused by the contact rules.)"""
+        lifted). Else None."""
         if full.symmetric or full.spring_tails:
             return None
         s = float(where["s"])
@@ -125,9 +156,10 @@ class FullArchRodOnSubstrate(FullArch):
     def start(cls, full, u, touches):
         """The arch ``full`` (a full arch, or this model) with its rod held on the
         substrate at the located contacts ``touches`` {end: arc length from the
-        load point}, at their touch (N = 0): the model and its unknowns, corrected
-        onto the touch itself (the sampled contact is located between samples), or
-        None where Newton does not reach it."""
+        load point}, at their touch (N = T = 0): the model and its unknowns,
+        corrected onto the touch itself (the sampled contact is located between
+        samples), or None where Newton does not reach it. A friction end's contact
+        starts stuck where it touched (the contact rules may make it slip)."""
         if full.pieces > 1:            # this model shoots each piece of rod whole
             full, u = full.with_pieces(u, 1)
         ends = set(full.substrate_contacts) | set(touches)
@@ -135,29 +167,40 @@ class FullArchRodOnSubstrate(FullArch):
         for end, sigma in touches.items():
             s, th = full._segments(u, 241)[end][:2]
             angles[end] = np.pi * round(float(np.interp(sigma, s, th)) / np.pi)
-        new = recast(full, cls, substrate_contacts=frozenset(ends), touch_angles=angles)
-        old = {e: u[full._contact_index(e):full._contact_index(e) + 2]
+        modes = {e: m for e, m in getattr(full, "contact_modes", {}).items() if e not in touches}
+        new = recast(full, cls, substrate_contacts=frozenset(ends), touch_angles=angles,
+                     contact_modes=modes,
+                     contact_anchor=dict(getattr(full, "contact_anchor", {})))
+        old = {e: u[full._contact_index(e):full._contact_index(e) + WIDTH]
                for e in full.substrate_contacts}
         extra = [v for e in new._contacts()
-                 for v in (old[e] if e in old else (touches[e], 0.0))]
+                 for v in (old[e] if e in old else (touches[e], 0.0, 0.0))]
         v = np.concatenate([np.asarray(u[:7], dtype=float), extra, [float(u[-1])]])
         v = new._touch(v, list(touches))
-        return None if v is None else (new, v)
+        if v is None:
+            return None
+        rough = [e for e in touches if new.supports[e].has_friction]
+        if rough:
+            obs = new.observe(v)
+            new = new.with_contact_modes({e: "stuck" for e in rough},
+                                         {e: obs[f"slide_substrate_{e}"] for e in rough})
+        return new, v
 
     def _touch(self, v, ends):
         """Newton onto the touch of ``ends`` (their pushes held at 0), from v: the
         touch's own point, or None. The contacts' two equations each fix s_c and,
         with the control free, where the touch is; a symmetric pair touches at
-        once, so the system is consistent but not square (least squares)."""
-        fixed = [self._contact_index(e) + 1 for e in ends]
+        once, so the system is consistent but not square (least squares). Their
+        horizontal pushes T are held at 0 too, their law's equation (frictionless)
+        then holding of itself."""
+        fixed = [self._contact_index(e) + i for e in ends for i in (1, 2)]
         free = [i for i in range(len(v)) if i not in fixed]
         w = np.array(v, dtype=float)
-        for e in ends:
-            w[self._contact_index(e) + 1] = 0.0
+        w[fixed] = 0.0
         worst = np.inf
         for _ in range(TOUCH_ITERATIONS):
             if not all(0.0 < m for k, m in self.contact_margins(w).items()
-                       if not k.startswith("release")):
+                       if k.startswith(("load", "end"))):
                 return None         # the contact point left the rod's span
             try:
                 G, J = self.residual_jacobian(w)
@@ -180,22 +223,26 @@ class FullArchRodOnSubstrate(FullArch):
     def released(self, u, end):
         """At the end's push N = 0: its rod free of the substrate again, the same state."""
         rest = self.substrate_contacts - {end}
-        keep = [i for e in self._contacts() if e != end
-                for i in (self._contact_index(e), self._contact_index(e) + 1)]
+        keep = [self._contact_index(e) + i for e in self._contacts() if e != end
+                for i in range(WIDTH)]
         v = np.concatenate([np.asarray(u[:7], dtype=float), np.asarray(u, dtype=float)[keep],
                             [float(u[-1])]])
         if rest:
             return recast(self, type(self), substrate_contacts=rest,
-                          touch_angles={e: self.touch_angles[e] for e in rest}), v
+                          touch_angles={e: self.touch_angles[e] for e in rest},
+                          contact_modes={e: m for e, m in self.contact_modes.items() if e != end},
+                          contact_anchor={e: a for e, a in self.contact_anchor.items()
+                                          if e != end}), v
         new = recast(self, FullArch)
-        new.__dict__.pop("substrate_contacts", None)
-        new.__dict__.pop("touch_angles", None)
+        for name in ("substrate_contacts", "touch_angles", "contact_modes", "contact_anchor"):
+            new.__dict__.pop(name, None)
         return new, v
 
     def contact_margins(self, u) -> dict:
         """What must stay > 0 while each rod is held: ``release:<end>`` its push,
         ``load:<end>`` the contact's room toward the load point, ``end:<end>`` toward
-        the end."""
+        the end; and a stuck contact's friction margins on a friction end's
+        substrate, ``slip_out:<end>`` and ``slip_in:<end>`` (mu N +- T)."""
         out = {}
         for end in self._contacts():
             j = self._contact_index(end)
@@ -203,7 +250,16 @@ class FullArchRodOnSubstrate(FullArch):
             out[f"release:{end}"] = float(u[j + 1])
             out[f"load:{end}"] = s_c
             out[f"end:{end}"] = self.seg[end].length - s_c
+            if self.contact_mode(end) == "stuck":
+                margin = self.supports[end].friction_margin({"fx": float(u[j + 2]),
+                                                             "fy": float(u[j + 1])})
+                out.update({f"{k}:{end}": m for k, m in margin.items()})
         return out
+
+    def margin_names(self, end):
+        """The names of ``contact_margins``' entries for this end (before the ':')."""
+        names = ["release", "load", "end"]
+        return names + (["slip_out", "slip_in"] if self.contact_mode(end) == "stuck" else [])
 
     def contact_point(self, u, end) -> dict:
         """The held contact: its arc position from the centre and its abscissa."""
@@ -228,11 +284,18 @@ class FullArchRodOnSubstrate(FullArch):
         k, j = IDX[end], self._contact_index(end)
         return (Segment(self.phi, float(s_c), self.seg[end].support, free="kappa",
                         theta_end=self.touch_angles[end]),
-                [kappa_c, U[k + 1], U[k + 2] + U[j + 1]])
+                [kappa_c, U[k + 1] + U[j + 2], U[k + 2] + U[j + 1]])
 
     def _end_shot(self, end, u, rtol, method):
         """As the full arch's: the state at the load point relative to the end, its
-        gradient, and the conditions theta = pi and z = 0 at the contact."""
+        gradient, and at the contact the conditions theta = theta_c and z = 0, and
+        then its slide coordinate (``slide_substrate_<end>``, not a condition).
+
+        The slide coordinate is x_c - cos(theta_c) s_c in the end's frame: where the
+        rod, unrolled from the contact, would put its load point. A rod that rolls
+        on the substrate without slipping keeps it (the material point touching it
+        stands still, and the contact moves by ds_c along the flat rod), so it is a
+        stuck contact's anchor, as dx is a stuck end's."""
         if end not in self.substrate_contacts:
             return super()._end_shot(end, u, rtol, method)
         U = jets.variables(u)
@@ -241,24 +304,52 @@ class FullArchRodOnSubstrate(FullArch):
         seg_b, q_b = self._loaded_piece(end, s_c, a[1], U)
         b = jets.shoot(self, seg_b, q_b, rtol, method, length=s_c)
         y = [b[0], b[1], a[2] + b[2], a[3] + b[3]]
+        sign = 1.0 if end == "right" else -1.0
+        cos_c, j = np.cos(self.touch_angles[end]), self._contact_index(end)
+        slide = sign * float(u[6]) - float(b[2]) - cos_c * float(u[j])
+        g_slide = -b[2].g
+        g_slide[6] += sign
+        g_slide[j] -= cos_c
         return (np.array([float(j) for j in y]), np.vstack([j.g for j in y]),
-                [(float(a[0]) - self.touch_angles[end], a[0].g), (float(a[3]), a[3].g)], 0.0)
+                [(float(a[0]) - self.touch_angles[end], a[0].g), (float(a[3]), a[3].g),
+                 (slide, g_slide)], 0.0)
 
     def _evaluate(self, u, rtol, method=None):
         obs, g = super()._evaluate(u, rtol, method)
         e = np.eye(len(u))
-        for end in self._contacts():
+        for i, end in enumerate(self._contacts()):
             j = self._contact_index(end)
             sign = 1.0 if end == "right" else -1.0
             obs[f"N_substrate_{end}"], g[f"N_substrate_{end}"] = float(u[j + 1]), e[j + 1]
+            obs[f"T_substrate_{end}"], g[f"T_substrate_{end}"] = float(u[j + 2]), e[j + 2]
             obs[f"s_substrate_{end}"] = float(self.s_e + sign * u[j])
+            # the contact's conditions, then its slide coordinate (_end_shot)
+            for name, c in ((f"theta_substrate_{end}", 3 * i), (f"z_substrate_{end}", 3 * i + 1),
+                            (f"slide_substrate_{end}", 3 * i + 2)):
+                obs[name], g[name] = obs.pop(f"cut_{c}"), g.pop(f"cut_{c}")
             obs["P"] = obs["P"] + float(u[j + 1])
             g["P"] = g["P"] + e[j + 1]
+            # the contact's horizontal push reaches the load point with the end's
+            # (end frames: outward positive; Q = fx_left - fx_right on the free arch)
+            obs["Q"] = obs["Q"] - sign * float(u[j + 2])
+            g["Q"] = g["Q"] - sign * e[j + 2]
         return obs, g
 
     def _equations(self, obs, g):
-        return super()._equations(obs, g) + [
-            (obs[f"cut_{i}"], g[f"cut_{i}"]) for i in range(2 * len(self.substrate_contacts))]
+        """The full arch's, then per held contact theta = theta_c, z = 0 and its
+        law on the substrate: frictionless (T = 0), stuck where it touched
+        (``contact_anchor``), or slipping (T = -+ mu N), as an end's
+        (supports.Support.condition)."""
+        out = super()._equations(obs, g)
+        for end in self._contacts():
+            out += [(obs[f"theta_substrate_{end}"], g[f"theta_substrate_{end}"]),
+                    (obs[f"z_substrate_{end}"], g[f"z_substrate_{end}"])]
+            names = {"dx": f"slide_substrate_{end}", "fx": f"T_substrate_{end}",
+                     "fy": f"N_substrate_{end}"}
+            out.append(self.supports[end].condition(
+                self.contact_mode(end), {k: obs[n] for k, n in names.items()},
+                {k: g[n] for k, n in names.items()}, self.contact_anchor.get(end, 0.0)))
+        return out
 
     # -- shapes, gaps, energy ----------------------------------------------------------
     def _piece_shapes(self, end, u, rtol, n):
