@@ -565,10 +565,10 @@ class ContactRules:
                                             for e in rough]):
                 h = held.with_contact_modes(dict(laws)) if laws else held
                 slips = sum(m != "stuck" for _, m in laws)
+                # (the mode sets obey the law at the contacts too: _consistent)
                 for p, t, ch in self._mode_sets(h, w, d):
                     if t[-1] * d > 0 and all(self._rate(p, w, t, f"N_substrate_{e}")
-                                             > RATE_EPS * p.fh for e in ends) \
-                            and self._contact_law_holds(p, w, t, rough):
+                                             > RATE_EPS * p.fh for e in ends):
                         options.append((len(ch) + slips, len(options), p, t, ch))
             if not options:
                 self._contact_stop("substrate_contact", prob, u, " Held there, the rod's "
@@ -583,28 +583,6 @@ class ContactRules:
                          ends="rod on substrate", followed=True, **law)
         self._record_changes(held, w, changes, "contact onset")
         return held, w, ts, False
-
-    def _contact_law_holds(self, prob, u, t, ends) -> bool:
-        """Whether motion along t obeys the friction law at the held contacts of
-        ``ends``: a stuck one on its cone's edge moves into it (at its touch, where
-        N = T = 0, both edges meet), a slipping one the way it slips."""
-        margins = prob.contact_margins(u)
-        for end in ends:
-            mode = prob.contact_mode(end)
-            sgn = slip_sign(mode)
-            if sgn:
-                if sgn * self._rate(prob, u, t, f"slide_substrate_{end}") <= RATE_EPS:
-                    return False
-                continue
-            for slip in ("slip_out", "slip_in"):
-                if margins[f"{slip}:{end}"] <= 1e-3 * self.tol * prob.f:
-                    sup = prob.supports[end]
-                    rate = sup.friction_margin({
-                        "fx": self._rate(prob, u, t, f"T_substrate_{end}"),
-                        "fy": self._rate(prob, u, t, f"N_substrate_{end}")})[slip]
-                    if rate < -RATE_EPS * prob.f:
-                        return False
-        return True
 
     def _held_rod_touches(self, prob, u):
         """A located substrate contact on an arm whose rod is held already: at its
@@ -665,7 +643,7 @@ class ContactRules:
                             where=slipping.contact_point(u, end))
                 return slipping, u, t, False
             slipping, t, stable = self._settle(slipping, u, d)
-            if stable and self._contact_law_holds(slipping, u, t, [end]):
+            if stable and self._consistent(slipping, u, t):
                 self._event("substrate_slip", slipping, u, end=end, direction=name,
                             where=slipping.contact_point(u, end))
                 return slipping, u, t, False

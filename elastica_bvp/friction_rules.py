@@ -164,7 +164,10 @@ class FrictionRules:
 
     def _consistent(self, prob, u, t) -> bool:
         """Whether motion along t obeys the friction law at every end: a stuck end
-        on its cone's edge moves into the cone, a slipping end the way it slips."""
+        on its cone's edge moves into the cone, a slipping end the way it slips.
+        And so at a rod's contact held on a friction end's substrate
+        (rod_on_substrate.py): its slide for dx, its push (T, N) for (f_x, f_y);
+        at its touch, where N = T = 0, it is on both edges of its cone."""
         obs = prob.observe(u)
         for end in prob.ends:
             sup, mode = prob.supports[end], prob.modes[end]
@@ -176,6 +179,21 @@ class FrictionRules:
             if mode == "stuck":
                 rate = self._margin_rate(prob, t, end)
                 if any(rate[s] < -RATE_EPS * prob.f for s in self._on_edge(prob, obs, end)):
+                    return False
+        for end in getattr(prob, "substrate_contacts", ()):
+            sup, mode = prob.supports[end], prob.contact_mode(end)
+            if not sup.has_friction:
+                continue
+            sgn = slip_sign(mode)
+            if sgn and sgn * self._rate(prob, u, t, f"slide_substrate_{end}") < -RATE_EPS:
+                return False
+            if mode == "stuck":
+                rate = sup.friction_margin({"fx": self._rate(prob, u, t, f"T_substrate_{end}"),
+                                            "fy": self._rate(prob, u, t, f"N_substrate_{end}")})
+                margin = sup.friction_margin({"fx": obs[f"T_substrate_{end}"],
+                                              "fy": obs[f"N_substrate_{end}"]})
+                if any(rate[s] < -RATE_EPS * prob.f for s in self._slips(prob)
+                       if margin[s] <= 1e-3 * self.tol * prob.f):
                     return False
         return True
 

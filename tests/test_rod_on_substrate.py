@@ -235,9 +235,10 @@ def test_a_snaps_search_holds_a_friction_ends_arm_and_lands():
     snap's search reaches the friction end's rod on the substrate and holds it
     (one substrate_contact, met during the snap, followed), the contact slipping
     outward at once; the snap lands there. (It used to stop the search; before
-    that, the contact was recorded twice.) At the turning waypoint the re-stuck
-    contact would leave its cone, and slipping it would move against its
-    friction: the run stops (status 2) and says so."""
+    that, the contact was recorded twice.) On the way back from the turning
+    waypoint the contact re-sticks and slips again, and where its push returns to
+    zero the released rod would cross the substrate: the run stops (status 2)
+    and says so."""
     r = run({"arch": {"phi_deg": 131.0659619984952},
              "ends": {"left": {"support": "pinned"},
                       "right": {"support": "friction", "mu": 0.3}},
@@ -251,7 +252,8 @@ def test_a_snaps_search_holds_a_friction_ends_arm_and_lands():
     assert kinds.index("substrate_contact") < kinds.index("snap")
     slip = r.events[kinds.index("substrate_slip")]
     assert slip["during"] == "snap" and slip["direction"] == "slip_out"
-    assert r.status == 2 and "slipping there it would move against its friction" in r.message
+    assert r.status == 2 and "released the rod would cross the substrate" in r.message
+    assert "substrate_stick" in kinds[kinds.index("snap"):]
     assert not r.events[-1]["followed"]
     assert max(r.points["residual"]) <= 1e-6
 
