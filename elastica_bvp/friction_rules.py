@@ -155,45 +155,46 @@ class FrictionRules:
                                                    "fy": t[i_fy] * prob.scale[i_fy]})
 
     def _on_edge(self, prob, obs, end):
-        """The slip directions whose friction limit a stuck end is at: exactly (the
-        stress-free start) or just past it (a located event). A margin that is
-        merely small is no edge: the friction event catches the crossing, located,
-        if it comes."""
-        margin = prob.supports[end].friction_margin(self._end_forces(obs, end))
+        """The slip directions whose friction limit a stuck end is at (``_edges``)."""
+        return self._edges(prob, prob.supports[end], self._end_forces(obs, end))
+
+    def _edges(self, prob, sup, forces):
+        """The slip directions whose friction limit a stuck point under ``forces``
+        (f_x, f_y) is at: exactly (the stress-free start, a held contact's touch) or
+        just past it (a located event). A margin that is merely small is no edge:
+        the friction event catches the crossing, located, if it comes."""
+        margin = sup.friction_margin(forces)
         return [s for s in self._slips(prob) if margin[s] <= 1e-3 * self.tol * prob.f]
 
+    def _friction_points(self, prob, u, t, obs):
+        """Where friction acts, each as (support, mode, its dx's name, its forces
+        (f_x, f_y), and a function giving the rates of its friction margins along
+        t): the ends, and the contacts of a rod held on a friction end's substrate
+        (rod_on_substrate.py), whose slide stands for dx and push (T, N) for
+        (f_x, f_y)."""
+        out = [(prob.supports[e], prob.modes[e], f"dx_{e}", self._end_forces(obs, e),
+                lambda e=e: self._margin_rate(prob, t, e)) for e in prob.ends]
+        for e in getattr(prob, "substrate_contacts", ()):
+            T, N = f"T_substrate_{e}", f"N_substrate_{e}"
+            out.append((prob.supports[e], prob.contact_mode(e), f"slide_substrate_{e}",
+                        {"fx": obs[T], "fy": obs[N]},
+                        lambda sup=prob.supports[e], T=T, N=N: sup.friction_margin(
+                            {"fx": self._rate(prob, u, t, T), "fy": self._rate(prob, u, t, N)})))
+        return [p for p in out if p[0].has_friction]
+
     def _consistent(self, prob, u, t) -> bool:
-        """Whether motion along t obeys the friction law at every end: a stuck end
-        on its cone's edge moves into the cone, a slipping end the way it slips.
-        And so at a rod's contact held on a friction end's substrate
-        (rod_on_substrate.py): its slide for dx, its push (T, N) for (f_x, f_y);
-        at its touch, where N = T = 0, it is on both edges of its cone."""
+        """Whether motion along t obeys the friction law at every friction point
+        (``_friction_points``): a stuck one on its cone's edge moves into the cone
+        (a held contact at its touch, where N = T = 0, is on both edges), a
+        slipping one the way it slips."""
         obs = prob.observe(u)
-        for end in prob.ends:
-            sup, mode = prob.supports[end], prob.modes[end]
-            if not sup.has_friction:
-                continue
+        for sup, mode, dx, forces, margin_rate in self._friction_points(prob, u, t, obs):
             sgn = slip_sign(mode)
-            if sgn and sgn * self._rate(prob, u, t, f"dx_{end}") < -RATE_EPS:
+            if sgn and sgn * self._rate(prob, u, t, dx) < -RATE_EPS:
                 return False
             if mode == "stuck":
-                rate = self._margin_rate(prob, t, end)
-                if any(rate[s] < -RATE_EPS * prob.f for s in self._on_edge(prob, obs, end)):
-                    return False
-        for end in getattr(prob, "substrate_contacts", ()):
-            sup, mode = prob.supports[end], prob.contact_mode(end)
-            if not sup.has_friction:
-                continue
-            sgn = slip_sign(mode)
-            if sgn and sgn * self._rate(prob, u, t, f"slide_substrate_{end}") < -RATE_EPS:
-                return False
-            if mode == "stuck":
-                rate = sup.friction_margin({"fx": self._rate(prob, u, t, f"T_substrate_{end}"),
-                                            "fy": self._rate(prob, u, t, f"N_substrate_{end}")})
-                margin = sup.friction_margin({"fx": obs[f"T_substrate_{end}"],
-                                              "fy": obs[f"N_substrate_{end}"]})
-                if any(rate[s] < -RATE_EPS * prob.f for s in self._slips(prob)
-                       if margin[s] <= 1e-3 * self.tol * prob.f):
+                edges = self._edges(prob, sup, forces)
+                if edges and any(margin_rate()[s] < -RATE_EPS * prob.f for s in edges):
                     return False
         return True
 
