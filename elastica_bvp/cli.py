@@ -215,6 +215,9 @@ def cmd_sweep(args) -> int:
     if "agree_with_linear_theory" in summary:
         print(f"  exact-solver phase = linear-theory phase at "
               f"{summary['agree_with_linear_theory']}/{summary['done']} points")
+    if summary.get("statuses"):
+        print(f"  statuses {summary['statuses']} (status 0: the whole path); max residual "
+              f"{summary['max_residual']:.2e}")
     print(f"  wrote {args.out}/: results.jsonl results.csv summary.json"
           + (" map.png" if sweep["plot"].get("x") else ""))
     return 0 if summary["failed"] == 0 else 1

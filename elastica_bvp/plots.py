@@ -274,32 +274,53 @@ def phase_boundaries(ax, phi_max_deg=180.0, mu_max=1.2):
     p2 = np.linspace(phic + 1e-6, min(phi_max_deg, 180.0), 200)
     ax.plot(p1, linear.mu_unfold_pin(np.radians(p1)), "k-", lw=1.5,
             label=r"$\mu = C_{xy}/C_{xx}$")
-    ax.plot(p2, linear.mu_fold_pin(np.radians(p2)), "k--", lw=1.5,
-            label=r"$\mu = -C_{xy}/C_{xx}$")
-    ax.axvline(phic, color="0.4", lw=0.8, ls=":")
+    if phi_max_deg > phic:
+        ax.plot(p2, linear.mu_fold_pin(np.radians(p2)), "k--", lw=1.5,
+                label=r"$\mu = -C_{xy}/C_{xx}$")
+    if phic <= phi_max_deg:         # a map that stops short of Phi_c does not show it
+        ax.axvline(phic, color="0.4", lw=0.8, ls=":")
+        ax.text(phic, mu_max * 0.98, rf" $\Phi_c$ = {phic:.2f}°", fontsize=8, va="top")
     ax.axhline(linear.MU_C, color="0.4", lw=0.8, ls=":")
-    ax.text(phic, mu_max * 0.98, rf" $\Phi_c$ = {phic:.2f}°", fontsize=8, va="top")
     ax.text(phi_max_deg, linear.MU_C, r"$\mu_c = 4/3\pi$ ", fontsize=8, ha="right",
             va="bottom")
 
 
+# the scene keys a map is most often drawn over, in the paper's symbols
+_AXIS_LABELS = {"arch.phi_deg": r"$\Phi$ [deg]", "ends.mu": r"$\mu$",
+                "load.offset": r"$e/R$", "ends.k": r"$k L^3/B$"}
+
+
 def sweep_map(sweep, recs):
-    """Map of a sweep's results over its plot.x and plot.y grid keys."""
+    """Map of a sweep's results over its plot.x and plot.y grid keys: a category per
+    colour for names and counts (phase, status, snaps, ...), a colour scale for the
+    other numbers."""
+    from .sweep import CATEGORIES
     xk, yk = sweep["plot"]["x"], sweep["plot"]["y"]
     ck = sweep["plot"].get("color", "phase" if sweep["kind"] == "phase" else None)
     fig, ax = plt.subplots(figsize=(7.6, 4.6), constrained_layout=True)
     ok = [r for r in recs if r.get("ok")]
     x = np.array([r["params"][xk] for r in ok], dtype=float)
     y = np.array([r["params"][yk] for r in ok], dtype=float)
-    if ck == "phase":
-        for ph, c in PHASE_COLORS.items():
-            m = np.array([r.get("phase") == ph for r in ok], dtype=bool)
-            if m.any():
-                ax.scatter(x[m], y[m], s=12, color=c, label=ph, edgecolors="none")
-    else:
+    size = float(np.clip(6000.0 / max(len(recs), 1), 12.0, 60.0))   # a coarse grid's dots show
+    if ck in CATEGORIES:
+        values = [r.get(ck) for r in ok]
+        seen = sorted(set(values), key=lambda v: (v is None, type(v).__name__,
+                                                  0 if v is None else v))
+        for i, val in enumerate(seen):
+            m = np.array([v == val for v in values], dtype=bool)
+            c = PHASE_COLORS.get(val, f"C{i % 10}") if val is not None else "0.7"
+            label = f"{ck} = {val}" if val is not None else f"no {ck}"
+            ax.scatter(x[m], y[m], s=size, color=c, label=label, edgecolors="none")
+    elif ck is not None:
         v = np.array([np.nan if r.get(ck) is None else float(r[ck]) for r in ok])
-        sc = ax.scatter(x, y, c=v, s=18, cmap="viridis", edgecolors="none")
+        # a point without this output (no snap there): grey
+        cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.8")
+        sc = ax.scatter(x, y, c=v, s=size, cmap=cmap, edgecolors="none", plotnonfinite=True)
         fig.colorbar(sc, ax=ax, label=ck)
+        if np.isnan(v).any():
+            ax.scatter([], [], s=size, color="0.8", label=f"no {ck}")
+    else:
+        ax.scatter(x, y, s=size, color="k", edgecolors="none")
     bad = [r for r in recs if not r.get("ok")]
     if bad:
         ax.scatter([r["params"][xk] for r in bad], [r["params"][yk] for r in bad], marker="x",
@@ -307,15 +328,13 @@ def sweep_map(sweep, recs):
     if xk == "arch.phi_deg" and yk == "ends.mu":
         phase_boundaries(ax, float(np.max(x)) if len(x) else 180.0,
                          float(np.max(y)) if len(y) else 1.2)
-        ax.set_xlabel(r"$\Phi$ [deg]")
-        ax.set_ylabel(r"$\mu$")
         ax.set_ylim(0, float(np.max(y)) * 1.02 if len(y) else 1.2)
         if len(x):
             pad = 0.02 * (np.max(x) - np.min(x) + 1.0)
             ax.set_xlim(np.min(x) - pad, np.max(x) + pad)
-    else:
-        ax.set_xlabel(xk)
-        ax.set_ylabel(yk)
+    ax.set_xlabel(_AXIS_LABELS.get(xk, xk))
+    ax.set_ylabel(_AXIS_LABELS.get(yk, yk))
     ax.set_title(sweep.get("name") or f"sweep: {sweep['kind']}", fontsize=10)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
     return fig

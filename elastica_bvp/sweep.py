@@ -48,9 +48,11 @@ EXECUTORS = ("process", "serial", "dask")
 OUTPUTS = {
     "phase": ("phase", "linear_phase", "fx_over_fy_stuck", "dx", "residual"),
     "snap": ("snap", "dy_snap", "P_before", "P_after", "force_drop", "dx_after", "residual"),
-    "run": ("status", "points", "max_residual", "snaps", "dy_snap", "P_before", "P_after",
-            "force_drop", "P_end", "dx_end"),
+    "run": ("status", "points", "max_residual", "snaps", "first_snap_ends", "dy_snap",
+            "P_before", "P_after", "force_drop", "P_end", "dx_end", "model"),
 }
+# outputs that are names, not numbers: a map colours them by category
+CATEGORIES = {"phase", "linear_phase", "snap", "status", "snaps", "first_snap_ends", "model"}
 SWEEP_KEYS = {"kind", "base", "grid", "plot", "name", "description", "tol"}
 
 
@@ -198,18 +200,28 @@ def evaluate(kind: str, scene: dict) -> dict:
             from .runner import run
             res = run(scene)
             snaps = [e for e in res.events if e["kind"] == "snap"]
+            # the exact rows' residual (against tol); a chain row's is its out-of-balance
+            # force, a different measure (Result.summary)
             out = {"status": res.status, "points": len(res.points),
-                   "max_residual": float(np.max(res.points["residual"])), "snaps": len(snaps),
+                   "max_residual": res.summary()["max_residual"], "snaps": len(snaps),
                    "P_end": float(res.points["P"][-1]), "dx_end": float(res.points["dx"][-1]),
-                   "message": res.message}
+                   "model": res.model, "message": res.message}
             if snaps:
                 out.update({k: snaps[0][k] for k in ("dy_snap", "P_before", "P_after",
                                                       "force_drop")})
+                out["first_snap_ends"] = _snap_ends(snaps[0])
         out["ok"] = True
     except (FloatingPointError, ValueError, RuntimeError) as exc:
         out = {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
     out["seconds"] = time.perf_counter() - t0
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in out.items()}
+
+
+def _snap_ends(snap) -> str:
+    """Which ends a snap sets slipping: "left", "right" or "both" (a half arch's two
+    ends snap together)."""
+    ends = snap.get("ends_slipping", ["left", "right"])
+    return ends[0] if len(ends) == 1 else "both"
 
 
 def _evaluate_chunk(kind, items):
@@ -331,7 +343,7 @@ def finish(sweep, out, done, seconds, computed, executor, workers) -> dict:
     order = [k for k, _ in points(sweep)]
     recs = [done[k] for k in order if k in done]
     axes = list(sweep["axes"])
-    cols = axes + list(OUTPUTS[sweep["kind"]]) + ["ok", "error", "seconds"]
+    cols = axes + list(OUTPUTS[sweep["kind"]]) + ["ok", "error", "seconds", "message"]
     tmp = out / ".results.csv.tmp"
     with open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
@@ -347,6 +359,14 @@ def finish(sweep, out, done, seconds, computed, executor, workers) -> dict:
     if sweep["kind"] == "phase":
         agree = [r for r in recs if r.get("ok") and r.get("phase") == r.get("linear_phase")]
         summary["agree_with_linear_theory"] = len(agree)
+    if sweep["kind"] == "run":
+        # each run's status says how far its path went (README: statuses); the residual
+        # is the evidence for every number in the table
+        ran = [r for r in recs if r.get("ok")]
+        summary["statuses"] = {str(k): sum(r["status"] == k for r in ran)
+                               for k in sorted({r["status"] for r in ran})}
+        res = [r["max_residual"] for r in ran if r.get("max_residual") is not None]
+        summary["max_residual"] = float(np.max(res)) if res else None
     if sweep["plot"].get("x") and sweep["plot"].get("y"):
         from .plots import sweep_map
         fig = sweep_map(sweep, recs)

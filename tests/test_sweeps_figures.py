@@ -96,6 +96,55 @@ def test_dask_executor_on_a_local_cluster(tmp_path):
         assert ra[r["key"]]["fx_over_fy_stuck"] == pytest.approx(r["fx_over_fy_stuck"], rel=1e-12)
 
 
+def test_a_run_sweep_reports_each_scene_with_its_evidence(tmp_path):
+    """kind = "run": whole runs per grid point, each with its status and residual, the
+    snap count and which ends the first snap sets slipping. Checked against what the
+    sweep does not compute: the linear theory's phase, and the pinned (hinge-hinge)
+    branch, on which the end that snaps first is the one that reaches |f_x/f_y| = mu."""
+    tol = 1e-8
+    sw = load_sweep({"kind": "run", "tol": tol,
+                     "base": {"arch": {"phi_deg": 110},
+                              "ends": {"support": "friction", "mu": 0.4},
+                              "load": {"path": [0.0, 0.4], "indenter": "held"}},
+                     "grid": {"load.offset": [0.0, 0.128], "ends.mu": [0.3, 0.4]},
+                     "plot": {"x": "load.offset", "y": "ends.mu",
+                              "color": "first_snap_ends"}})
+    s = run_sweep(sw, tmp_path / "sw", executor="serial", progress=False)
+    assert s["failed"] == 0 and s["statuses"] == {"0": 4} and s["max_residual"] <= tol
+    recs = {(r["params"]["load.offset"], r["params"]["ends.mu"]): r
+            for r in records(tmp_path / "sw")}
+    # mu = 0.3 is below the unfolding boundary (0.36 at 110 deg): the ends slip
+    # outward from the start, and nothing snaps, centred or not
+    assert linear.phase(math.radians(110), 0.3) == "unfolding"
+    for e in (0.0, 0.128):
+        assert recs[e, 0.3]["snaps"] == 0 and recs[e, 0.3]["dx_end"] > 0.1
+    # centred, mu = 0.4: the half arch; one snap, both ends at once, where the pinned
+    # branch reaches the cone
+    c = recs[0.0, 0.4]
+    assert c["model"].startswith("half_arch") and c["snaps"] == 1
+    assert c["first_snap_ends"] == "both"
+    hh = run({"arch": {"phi_deg": 110}, "ends": {"support": "pinned"},
+              "load": {"path": [0, c["dy_snap"]]}, "solver": {"tol": tol}})
+    assert abs(hh.points["fx"][-1] / hh.points["fy"][-1]) == pytest.approx(0.4, rel=100 * tol)
+    assert hh.points["P"][-1] == pytest.approx(c["P_before"], rel=100 * tol)
+    # e/R = 0.128: two snaps, the far (left) end alone first; on the pinned full arch
+    # the left end is the one at |f_x/f_y| = mu there, the right end inside its cone
+    o = recs[0.128, 0.4]
+    assert o["model"].startswith("full_arch") and o["snaps"] == 2
+    assert o["first_snap_ends"] == "left"
+    hh = run({"arch": {"phi_deg": 110}, "ends": {"support": "pinned"},
+              "load": {"path": [0, o["dy_snap"]], "offset": 0.128, "indenter": "held"},
+              "solver": {"tol": tol}})
+    last = hh.points.rows[-1]
+    assert abs(last["fx_left"] / last["fy_left"]) == pytest.approx(0.4, rel=100 * tol)
+    assert abs(last["fx_right"] / last["fy_right"]) < 0.35
+    assert last["P"] == pytest.approx(o["P_before"], rel=100 * tol)
+    # the table carries each run's message; the map is drawn
+    header = (tmp_path / "sw" / "results.csv").read_text().splitlines()[0].split(",")
+    assert header[:3] == ["load.offset", "ends.mu", "status"] and header[-1] == "message"
+    assert (tmp_path / "sw" / "map.png").stat().st_size > 10_000
+
+
 def test_snap_prediction_matches_the_hinge_hinge_branch():
     p = subprocess.run([sys.executable, "-m", "elastica_bvp.cli", "snap", "--phi-deg", "110",
                         "--mu", "0.4", "--json"], cwd=ROOT, capture_output=True, text=True)
