@@ -192,23 +192,45 @@ class ContactRules:
             held = f"pulled sideways by its spring{'s' if n > 1 else ''}" if n else "stress-free"
             return None, (" Its other end is lifted already: the arch hangs from the held "
                           f"indenter, {held}, and the model follows it no further."), None
+        # the half arch has no one-foot geometry: its two ends lift together, at P = 0
+        why = getattr(prob, "why_not_lift", lambda e: "The model does not follow an end "
+                      "off the substrate.")(end)
         if prob.observe(u)["P"] <= 100 * self.tol * prob.f:
             # no load (the start of a push, or its end, or both ends of a symmetric
             # arch at once): a foot slipping or free carries no force off its cone's
             # line, and at zero force the arch can turn about the indenter as a rigid
             # body, which fixes nothing
+            beyond = self._beyond_the_feet(prob, u)
+            if beyond:          # the push lifts an end as it begins: say why
+                return None, " " + beyond + " " + (why or (
+                    "At no load the arch on one foot could turn about the held indenter "
+                    "as a rigid body, its foot sliding with no force: the model does not "
+                    "start a push on one foot.")), None
             return None, (" There is no load on the arch (P = 0): nothing holds it on "
                           "the substrate, and it could turn about the indenter as a rigid "
                           "body, stress-free."), None
-        # the half arch has no one-foot geometry: its two ends lift together, at P = 0
-        why = getattr(prob, "why_not_lift", lambda e: "The model does not follow an end "
-                      "off the substrate.")(end)
         if why is not None:
             return None, " " + why, None
         lifted, v = prob.switch_lifted(u, end)
         t = self._entering(lifted, v, lam_sign)
         self._event("lift_off", lifted, v, end=end, followed=True)
         return lifted, v, t
+
+    @staticmethod
+    def _beyond_the_feet(prob, u) -> str:
+        """Where the load point lies beyond a foot, as a sentence: the first push then
+        turns the arch about that foot and lifts the other end at once."""
+        o = prob.observe(u)
+        if "x_p" not in o:
+            return ""
+        x0 = np.sin(prob.phi) / prob.phi
+        feet = {"right": x0 + o["dx_right"], "left": -(x0 + o["dx_left"])}
+        for foot, other, side in (("right", "left", 1.0), ("left", "right", -1.0)):
+            if side * (o["x_p"] - feet[foot]) > 0:
+                return (f"The load point (x = {o['x_p']:.4g}) lies beyond the {foot} foot "
+                        f"(x = {feet[foot]:.4g}): the push turns the arch about that foot "
+                        f"and lifts the {other} end at once.")
+        return ""
 
     def _tip_lands(self, prob, u):
         """The end whose tip itself meets the substrate (theta_end = pi), if it can

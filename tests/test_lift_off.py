@@ -323,3 +323,29 @@ def test_a_soft_spring_end_s_lift_off_is_a_fold_and_the_snap_lands_on_one_foot()
     for p, w in landed:
         assert _virtual_work_gap(p, w) <= 1e-6
         assert p.observe(w)["lift_left"] > 0
+
+
+@pytest.mark.parametrize("offset", [0.53, -0.53, 0.515])
+def test_a_load_beyond_a_foot_lifts_the_far_end_as_the_push_begins(offset):
+    """Under a free indenter (Q = 0) the arch's balance of moments about its near foot
+    needs the far end to pull once the load point lies beyond that foot: at 150 deg
+    the feet stand at x = +-R sin(Phi) = +-R/2, and the load point at R sin(e/R),
+    beyond them from e/R = pi/6 = 0.5236. There the far end lifts at dy = 0 and the
+    run says why, in the scene's own numbers; just inside, the arch is pushed first."""
+    phi = np.radians(150.0)
+    r = run({"arch": {"phi_deg": 150.0}, "ends": {"support": "friction", "mu": 0.3},
+             "load": {"path": [0.0, 0.1], "offset": offset, "indenter": "free"},
+             "solver": {"tol": TOL}})
+    R = 1.0 / phi
+    near, far = ("right", "left") if offset > 0 else ("left", "right")
+    lift = next(e for e in r.events if e["kind"] == "lift_off")
+    assert r.status == 1 and lift["end"] == far
+    assert max(r.points["residual"]) <= TOL
+    if abs(np.sin(offset)) > np.sin(phi):           # beyond the near foot
+        assert lift["dy"] == pytest.approx(0.0, abs=TOL) and lift["P"] <= 100 * TOL
+        x_p, foot = R * np.sin(offset), np.sign(offset) * R * np.sin(phi)
+        assert (f"The load point (x = {x_p:.4g}) lies beyond the {near} foot "
+                f"(x = {foot:.4g})") in r.message
+        assert f"lifts the {far} end at once" in r.message
+    else:                                           # inside: pushed, then it lifts
+        assert lift["dy"] > 1e-4 and lift["P"] > 0.01 and "beyond" not in r.message
