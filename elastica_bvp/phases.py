@@ -96,6 +96,19 @@ def predict_snap(phi_deg: float, mu: float, tol: float = 1e-8) -> dict:
     elif first and first[0]["kind"] == "stick_to_slip" and first[0]["dy"] < 1e-9:
         out["message"] = (f"no snap: the ends slip ({first[0]['direction']}) from the start; "
                           "the arch is not in the pinning phase")
+    elif drv.status == 0 and not first:
+        # the whole push, to the load point's height, stuck: say how near the cone's
+        # edge it came, and what else happened on the way
+        ratio = max((abs(r["fx"] / r["fy"]) for r in drv.points if r["fy"] > 0), default=0.0)
+        seen = "".join(f"; {e['kind']} at dy = {e['dy']:.4g}" for e in drv.events)
+        out["message"] = (f"no snap: pushed down to the load point's height (dy = {h:.4g}), "
+                          f"the ends stay stuck (largest |fx/fy| = {ratio:.4g} < mu = {mu:g})"
+                          f"{seen}")
+        out["largest_fx_over_fy"] = ratio
+    elif first:
+        out["message"] = (f"no snap: the ends start to slip ({first[0]['direction']}) at "
+                          f"dy = {first[0]['dy']:.4g} and the path goes on without a jump; "
+                          f"then: {drv.message}")
     else:
         out["message"] = f"no snap found before the run ended: {drv.message}"
     return out

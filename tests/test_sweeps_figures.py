@@ -162,6 +162,25 @@ def test_snap_prediction_matches_the_hinge_hinge_branch():
     assert q.returncode == 0 and "no snap" in q.stdout
 
 
+def test_no_snap_where_the_pinned_branch_stays_inside_the_cone():
+    """At 110 deg the hinge-hinge branch's |fx/fy| rises to 0.961 as the load point
+    comes down to the substrate: an arch with mu above that is pushed flat without a
+    snap, and the prediction says so, with that ratio; just below it, it snaps."""
+    from elastica_bvp.phases import predict_snap
+    tol = 1e-8
+    h = (1.0 - math.cos(math.radians(110))) / math.radians(110)
+    hh = run({"arch": {"phi_deg": 110}, "ends": {"support": "pinned"},
+              "load": {"path": [0, h * (1 - 1e-6)]}, "solver": {"tol": tol}})
+    rows = [r for r in hh.points.rows if r["fy"] > 0]
+    largest = max(abs(r["fx"] / r["fy"]) for r in rows)
+    assert hh.status == 0 and 0.95 < largest < 0.97
+    out = predict_snap(110, 0.97, tol=tol)
+    assert not out["snap"] and out["largest_fx_over_fy"] == pytest.approx(largest, rel=100 * tol)
+    assert out["message"].startswith(f"no snap: pushed down to the load point's height "
+                                     f"(dy = {h:.4g})")
+    assert predict_snap(110, 0.95, tol=tol)["dy_snap"] < h
+
+
 @pytest.mark.parametrize("args,needle", [
     (["snap", "--phi-deg", "200", "--mu", "0.4"], "--phi-deg"),
     (["snap", "--phi-deg", "100", "--mu", "nan"], "--mu"),
