@@ -349,3 +349,43 @@ def test_a_load_beyond_a_foot_lifts_the_far_end_as_the_push_begins(offset):
         assert f"lifts the {far} end at once" in r.message
     else:                                           # inside: pushed, then it lifts
         assert lift["dy"] > 1e-4 and lift["P"] > 0.01 and "beyond" not in r.message
+
+
+# a snap's search that lifts an end on the way: 152 deg, the load nearer the left end,
+# held. The left end slips in unstably at dy ~ 0.095; along the jump's search the
+# right end slips out, then its contact force returns to zero and the search goes
+# on on the left foot, until that foot's force returns to zero too (the arch would
+# hang from the indenter: -2)
+LIFT_IN_SEARCH = {"arch": {"phi_deg": 152.0}, "ends": {"support": "friction", "mu": 0.28},
+                  "load": {"path": [0.0, 0.3], "offset": -0.4, "indenter": "held"},
+                  "solver": {"tol": TOL}}
+
+
+def test_a_snap_s_search_lifts_an_end_and_goes_on_on_one_foot():
+    r = run(LIFT_IN_SEARCH)
+    kinds = [(e["kind"], e.get("end"), e.get("during"), e.get("followed")) for e in r.events]
+    assert ("lift_off", "right", "snap", True) in kinds
+    assert kinds[-1][:3] == ("lift_off", "left", "snap")
+    assert r.status == -2 and "hangs from the held indenter" in r.message
+    search = next(b for b in r.unstable if any(row["state_right"] == "lifted" for row in b.rows))
+    rows = search.rows
+    assert max(row["residual"] for row in rows) <= TOL
+    k = next(i for i, row in enumerate(rows) if row["state_right"] == "lifted")
+    assert k > 0 and rows[k - 1]["fy_right"] == pytest.approx(0.0, abs=100 * TOL * rows[k - 1]["P"])
+    one_foot = rows[k:]
+    assert all(row["state_right"] == "lifted" for row in one_foot) and len(one_foot) >= 3
+    phi = np.radians(152.0)
+    x0, z_p0 = np.sin(phi) / phi, (np.cos(-0.4) - np.cos(phi)) / phi
+    for row in one_foot:
+        # the lifted tip stays above the substrate; the foot carries the whole load
+        assert row["lift_right"] >= -TOL
+        assert row["fy_left"] == pytest.approx(row["P"], abs=100 * TOL * max(row["P"], 1.0))
+        # statics the shooting does not impose: the lifted rod carries nothing, so
+        # the loaded rod has no moment at either end, and the foot's force lies along
+        # the chord from the foot to the load point
+        chord = np.array([row["x_p"] + x0 + row["dx_left"], z_p0 - row["dy"]])
+        f = np.array([-row["fx_left"], row["fy_left"]])       # f_x is outward: -x at the left
+        assert abs(chord[0] * f[1] - chord[1] * f[0]) <= 1e-6 * np.linalg.norm(chord) * \
+            max(np.linalg.norm(f), 1.0)
+    # the search ends where the foot's force returns to zero as well
+    assert one_foot[-1]["P"] == pytest.approx(0.0, abs=1e-6 * rows[0]["P"])
