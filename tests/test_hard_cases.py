@@ -3,6 +3,7 @@ every point, or stops with an explicit status and an event that says why. Plus
 property-based checks (hypothesis) of mirror symmetry, work balance and the
 linear stiffnesses."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -252,6 +253,31 @@ def test_large_forces_collocation_takes_over():
     assert np.max(auto.points["residual"]) <= 1e-8
     assert np.max(coll.points["residual"]) <= 1e-8
     assert np.nanmax(coll.points["mesh_rms"]) <= 1e-8
+
+
+def test_integrated_shots_that_cannot_reach_tol_stop_the_run_and_say_why():
+    """The hanging clamped arch at tol 1e-10 under solver.method = "shooting" (no
+    hand-over) with every shot integrated: near P ~ 78 a shot's error, amplified some
+    2e3-fold along the rod, stays above 0.1 tol even at DOP853's floor (rtol 3e-14).
+    The run stops there (-1) and says why, and every point it kept is within tol.
+    Closed-form shots, which carry no integration error, reach the same state (dy to
+    10 tol at the same P) and go on to P = 100."""
+    tol = 1e-10
+    sc = _hanging("shooting", [0, 100])
+    sc["solver"].update(tol=tol, shots="integrate")
+    a = run(sc)
+    assert a.status == -1 and "Why: the shooting cannot reach tol here" in a.message
+    amp = float(re.search(r"amplify it ([0-9.e+]+)-fold", a.message).group(1))
+    assert amp > 100          # beyond tol / rtol: the tight re-shot is asked for
+    assert np.max(a.points["residual"]) <= tol
+    P_last, dy_last = a.points["P"][-1], a.points["dy"][-1]
+    assert 50 < P_last < 100
+    sc = _hanging("shooting", [0, P_last, 100])
+    sc["solver"]["tol"] = tol
+    b = run(sc)
+    assert b.status == 0 and np.max(b.points["residual"]) <= tol
+    (dy,) = [r["dy"] for r in b.points.rows if r["P"] == P_last]
+    assert dy == pytest.approx(dy_last, abs=10 * tol)
 
 
 @pytest.mark.parametrize("tol", [1e-6, pytest.param(1e-8, marks=pytest.mark.slow)])
