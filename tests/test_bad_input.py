@@ -185,3 +185,29 @@ def test_scenes_that_are_well_typed_but_impossible(sections, needle):
     with pytest.raises(ValueError, match=needle) as exc:
         load_scene(sc)
     assert "\n" not in str(exc.value)
+
+
+def test_a_write_that_fails_part_way_leaves_the_old_output_untouched(tmp_path, monkeypatch):
+    """Outputs go to a temporary sibling folder that replaces --out only once all of
+    them are written: a failure in the middle (here the force figure) leaves the
+    previous run's folder as it was, and no temporary folder behind."""
+    from elastica_bvp import plots, run
+    from elastica_bvp.result import write_outputs
+    r = run({"arch": {"phi_deg": 110.0}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.05]}})
+    out = tmp_path / "out"
+    write_outputs(r, out, figures=False)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def broken(result):
+        raise RuntimeError("the figure failed")
+    monkeypatch.setattr(plots, "force_figure", broken)
+    with pytest.raises(RuntimeError, match="the figure failed"):
+        write_outputs(r, out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]
+    # and a write that completes replaces the folder whole
+    monkeypatch.undo()
+    write_outputs(r, out)
+    assert {"force.png", "shapes.png"} <= {p.name for p in out.iterdir()}
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]
