@@ -30,8 +30,9 @@ arch, whose one end stands for two):
   event's ``where`` gives the arc lengths and the point (contact_rules.py).
 
 Which modes the ends take at a point, and so whether a snap is due, is decided
-in friction_rules.py; contact transitions in contact_rules.py; a snap's search
-for its landing in snap_search.py.
+in friction_rules.py; contact transitions in contact_rules.py (a rod held on the
+substrate: rod_contact_rules.py); a snap's search for its landing in
+snap_search.py.
 """
 from __future__ import annotations
 
@@ -43,6 +44,7 @@ import numpy as np
 
 from .branch_rules import BranchRules
 from .contact_rules import ContactRules
+from .rod_contact_rules import RodContactRules
 from .friction_rules import FrictionRules
 from .snap_search import SnapSearch
 from .elastica.arch import verifies_in_batch, verify_many
@@ -55,7 +57,7 @@ DS_START, DS_MAX = 0.02, 0.15
 DS_MIN = 1e-10
 
 
-class Driver(SnapSearch, FrictionRules, ContactRules, BranchRules):
+class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRules):
     """Follow an arch model along waypoints; collects points and events."""
 
     stop_message = TERMINATION_MESSAGES[2]
