@@ -48,11 +48,13 @@ EXECUTORS = ("process", "serial", "dask")
 OUTPUTS = {
     "phase": ("phase", "linear_phase", "fx_over_fy_stuck", "dx", "residual"),
     "snap": ("snap", "dy_snap", "P_before", "P_after", "force_drop", "dx_after", "residual"),
-    "run": ("status", "points", "max_residual", "snaps", "first_snap_ends", "dy_snap",
-            "P_before", "P_after", "force_drop", "P_end", "dx_end", "model"),
+    "run": ("status", "points", "max_residual", "first_slip_end", "first_slip_dy", "snaps",
+            "first_snap_ends", "dy_snap", "P_before", "P_after", "force_drop", "P_end",
+            "dx_end", "model"),
 }
 # outputs that are names, not numbers: a map colours them by category
-CATEGORIES = {"phase", "linear_phase", "snap", "status", "snaps", "first_snap_ends", "model"}
+CATEGORIES = {"phase", "linear_phase", "snap", "status", "snaps", "first_slip_end",
+              "first_snap_ends", "model"}
 SWEEP_KEYS = {"kind", "base", "grid", "plot", "name", "description", "tol"}
 
 
@@ -210,6 +212,7 @@ def evaluate(kind: str, scene: dict) -> dict:
                 out.update({k: snaps[0][k] for k in ("dy_snap", "P_before", "P_after",
                                                       "force_drop")})
                 out["first_snap_ends"] = _snap_ends(snaps[0])
+            out.update(_first_slip(res.events, res.solver["tol"]))
         out["ok"] = True
     except (FloatingPointError, ValueError, RuntimeError) as exc:
         out = {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
@@ -222,6 +225,19 @@ def _snap_ends(snap) -> str:
     ends snap together)."""
     ends = snap.get("ends_slipping", ["left", "right"])
     return ends[0] if len(ends) == 1 else "both"
+
+
+def _first_slip(events, tol) -> dict:
+    """The end that starts to slip first on the loading path (not on a snap's jump):
+    "left", "right", or "both" where the two start together (a half arch's ends,
+    or both at the start of the push); and the dy where it does. Empty if none slips."""
+    slips = [e for e in events if e["kind"] == "stick_to_slip" and e.get("during") is None]
+    if not slips:
+        return {}
+    first = slips[0]
+    together = {e["end"] for e in slips if abs(e["dy"] - first["dy"]) <= tol}
+    end = first["end"] if len(together) == 1 else "both"
+    return {"first_slip_end": end, "first_slip_dy": first["dy"]}
 
 
 def _evaluate_chunk(kind, items):

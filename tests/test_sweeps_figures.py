@@ -97,8 +97,8 @@ def test_dask_executor_on_a_local_cluster(tmp_path):
 
 
 def test_a_run_sweep_reports_each_scene_with_its_evidence(tmp_path):
-    """kind = "run": whole runs per grid point, each with its status and residual, the
-    snap count and which ends the first snap sets slipping. Checked against what the
+    """kind = "run": whole runs per grid point, each with its status and residual,
+    which end slips first, the snap count and which ends the first snap sets slipping. Checked against what the
     sweep does not compute: the linear theory's phase, and the pinned (hinge-hinge)
     branch, on which the end that snaps first is the one that reaches |f_x/f_y| = mu."""
     tol = 1e-8
@@ -118,11 +118,13 @@ def test_a_run_sweep_reports_each_scene_with_its_evidence(tmp_path):
     assert linear.phase(math.radians(110), 0.3) == "unfolding"
     for e in (0.0, 0.128):
         assert recs[e, 0.3]["snaps"] == 0 and recs[e, 0.3]["dx_end"] > 0.1
+        assert recs[e, 0.3]["first_slip_dy"] == pytest.approx(0.0, abs=tol)
     # centred, mu = 0.4: the half arch; one snap, both ends at once, where the pinned
     # branch reaches the cone
     c = recs[0.0, 0.4]
     assert c["model"].startswith("half_arch") and c["snaps"] == 1
-    assert c["first_snap_ends"] == "both"
+    assert c["first_snap_ends"] == c["first_slip_end"] == "both"
+    assert c["first_slip_dy"] == pytest.approx(c["dy_snap"], abs=tol)
     hh = run({"arch": {"phi_deg": 110}, "ends": {"support": "pinned"},
               "load": {"path": [0, c["dy_snap"]]}, "solver": {"tol": tol}})
     assert abs(hh.points["fx"][-1] / hh.points["fy"][-1]) == pytest.approx(0.4, rel=100 * tol)
@@ -131,7 +133,8 @@ def test_a_run_sweep_reports_each_scene_with_its_evidence(tmp_path):
     # the left end is the one at |f_x/f_y| = mu there, the right end inside its cone
     o = recs[0.128, 0.4]
     assert o["model"].startswith("full_arch") and o["snaps"] == 2
-    assert o["first_snap_ends"] == "left"
+    assert o["first_snap_ends"] == o["first_slip_end"] == "left"
+    assert o["first_slip_dy"] == pytest.approx(o["dy_snap"], abs=tol)   # its slip is the snap
     hh = run({"arch": {"phi_deg": 110}, "ends": {"support": "pinned"},
               "load": {"path": [0, o["dy_snap"]], "offset": 0.128, "indenter": "held"},
               "solver": {"tol": tol}})
