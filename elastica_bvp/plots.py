@@ -271,13 +271,12 @@ def phase_boundaries(ax, phi_max_deg=180.0, mu_max=1.2):
     """The linear theory's phase boundaries (paper Eqs. 24-25), Phi_c and mu_c."""
     phic = float(np.degrees(linear.phi_c()))
     p1 = np.linspace(1.0, phic - 1e-6, 400)
-    p2 = np.linspace(phic + 1e-6, min(phi_max_deg, 180.0), 200)
     ax.plot(p1, linear.mu_unfold_pin(np.radians(p1)), "k-", lw=1.5,
             label=r"$\mu = C_{xy}/C_{xx}$")
-    if phi_max_deg > phic:
+    if phi_max_deg > phic:          # a map that stops short of Phi_c does not show it
+        p2 = np.linspace(phic + 1e-6, min(phi_max_deg, 180.0), 200)
         ax.plot(p2, linear.mu_fold_pin(np.radians(p2)), "k--", lw=1.5,
                 label=r"$\mu = -C_{xy}/C_{xx}$")
-    if phic <= phi_max_deg:         # a map that stops short of Phi_c does not show it
         ax.axvline(phic, color="0.4", lw=0.8, ls=":")
         ax.text(phic, mu_max * 0.98, rf" $\Phi_c$ = {phic:.2f}°", fontsize=8, va="top")
     ax.axhline(linear.MU_C, color="0.4", lw=0.8, ls=":")
