@@ -15,7 +15,7 @@ import tomllib
 import numpy as np
 
 from . import linear
-from .plots import force_curve, plt
+from .plots import force_curve, subplots
 from .runner import run
 
 
@@ -87,7 +87,7 @@ def fig2b(p, tol, out_dir):
     mu = float(p.get("mu", 0.2))
     cases = [("(i) unfolding", 90.0, "tab:blue"), ("(ii) folding", 170.0, "tab:green"),
              ("(iii) pinning", 150.0, "tab:red")]
-    fig, ax = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
+    fig, ax = subplots(figsize=(6.4, 4.6))
     ins = ax.inset_axes([0.12, 0.52, 0.38, 0.42])
     runs, top = {}, 0.0
     for name, phi_deg, c in cases:
@@ -126,7 +126,7 @@ def fig2b(p, tol, out_dir):
 
 def fig2c(p, tol, out_dir):
     mu = float(p.get("mu", 0.2))
-    fig, axs = plt.subplots(1, 3, figsize=(10, 3.4), constrained_layout=True)
+    fig, axs = subplots(1, 3, figsize=(10, 3.4))
     for ax, (name, phi_deg, c) in zip(axs, [("(i) unfolding", 90.0, "tab:blue"),
                                            ("(ii) folding", 170.0, "tab:green"),
                                            ("(iii) pinning", 150.0, "tab:red")]):
@@ -149,7 +149,7 @@ def _fig3(kind):
     def make(p, tol, out_dir):
         ks = [0.0, 1.0, 10.0, 100.0, np.inf]
         phi = np.radians(np.linspace(1, 179.5, 500))
-        fig, ax = plt.subplots(figsize=(6.0, 4.2), constrained_layout=True)
+        fig, ax = subplots(figsize=(6.0, 4.2))
         for k in ks:
             y = (linear.K_el(phi, k) / linear.K_pin(phi) if kind == "a"
                  else linear.dx_over_dy(phi, k))
@@ -189,7 +189,7 @@ def _fig4_runs(p, tol):
 
 def fig4a(p, tol, out_dir):
     r02, r04, hh = _fig4_runs(p, tol)
-    fig, ax = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
+    fig, ax = subplots(figsize=(6.4, 4.6))
     _curve(ax, hh, color="0.3", ls="--", lw=1.2, label="hinge-hinge")
     _curve(ax, r02, color="tab:red", lw=1.8, label="μ = 0.2 (unfolding)")
     _curve(ax, r04, color="tab:blue", lw=1.8, label="μ = 0.4 (pinning, then snap)")
@@ -200,7 +200,7 @@ def fig4a(p, tol, out_dir):
 
 def fig4b(p, tol, out_dir):
     r02, r04, hh = _fig4_runs(p, tol)
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
+    fig, ax = subplots(figsize=(6.4, 4.2))
     for r, c, lab in ((r02, "tab:red", "μ = 0.2"), (r04, "tab:blue", "μ = 0.4")):
         ok = r.points["fy"] > 0
         ax.plot(r.points["dy"][ok], np.abs(r.points["fx_over_fy"][ok]), color=c, lw=1.8,
@@ -226,7 +226,7 @@ def _fig5(mu):
         top = float(p.get("dy_max", 0.3 if mu < 0.3 else 0.45))
         r = run(_scene(110, [0, top, 0], tol, support="friction", mu=mu))
         phi = math.radians(110)
-        fig, ax = plt.subplots(figsize=(6.0, 4.4), constrained_layout=True)
+        fig, ax = subplots(figsize=(6.0, 4.4))
         _curve(ax, r, color="tab:blue", lw=1.8, label=f"exact elastica, μ = {mu:g}")
         x = np.array([0, 0.06])
         if linear.phase(phi, mu) == "unfolding":
@@ -289,7 +289,7 @@ def fig5d(p, tol, out_dir):
         return run({**s, "load": {**s["load"], "offset": e}} if e else s)
 
     cen, r, r2 = at(0.0), at(off), at(off2)
-    fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(15.0, 4.6), constrained_layout=True,
+    fig, (ax, bx, cx) = subplots(1, 3, figsize=(15.0, 4.6),
                                      gridspec_kw={"width_ratios": [1.25, 1, 0.8]})
     _curve(ax, cen, color="0.5", lw=1.2, ls="--", label="e/R = 0")
     _curve(ax, r, color="tab:purple", lw=1.8, label=f"e/R = {off:g} (one snap)")
@@ -388,6 +388,5 @@ def render(spec, out=None, fmt="png", coarse=False):
     file.parent.mkdir(parents=True, exist_ok=True)
     tmp = file.with_name(f".{file.stem}.tmp{file.suffix}")
     fig.savefig(tmp, dpi=140)
-    plt.close(fig)
     tmp.replace(file)
     return [file]

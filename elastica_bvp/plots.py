@@ -1,15 +1,15 @@
-"""Figures of a run: force-displacement with events, and shapes. Matplotlib, no screen."""
+"""Figures of a run and of a sweep: force-displacement with events, shapes, maps. Matplotlib
+figures made without pyplot (no backend, no screen)."""
 from __future__ import annotations
 
 import math
 
 import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from . import linear  # noqa: E402
+from . import linear
 
 _EVENT_STYLE = {"stick_to_slip": ("o", "tab:orange"), "slip_to_stick": ("s", "tab:green"),
                 "fold": ("D", "tab:purple"), "limit_point": ("^", "tab:brown"),
@@ -22,6 +22,14 @@ _EVENT_STYLE = {"stick_to_slip": ("o", "tab:orange"), "slip_to_stick": ("s", "ta
                 "end_released": ("p", "tab:cyan"), "lying_contact": ("H", "tab:olive"),
                 "lying_released": ("H", "tab:cyan"), "max_force": ("_", "k"),
                 "indenter_lift_off": ("v", "tab:purple"), "touch_down": ("^", "tab:gray")}
+
+
+def subplots(*args, figsize=None, **kw):
+    """A figure and its axes, made without pyplot: no backend is chosen (a notebook
+    keeps its own, and shows a returned figure), and nothing stays registered, so
+    the figures of a long sweep of runs do not pile up in memory."""
+    fig = Figure(figsize=figsize, layout="constrained")
+    return fig, fig.subplots(*args, **kw)
 
 
 def _linear_slope(scene):
@@ -103,7 +111,7 @@ def force_curve(result, start: int = 0, stop: int | None = None):
 
 def force_figure(result):
     sc = result.scene
-    fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+    fig, ax = subplots(figsize=(6.4, 4.4))
     pts = result.points
     dy, P = pts["dy"], pts["P"]
     xl, yl = r"$\Delta_y/L$", r"$PL^2/B$"   # the paper's axes, either control
@@ -207,13 +215,13 @@ def _first_touch(result):
 def shapes_figure(result, count: int = 6):
     touch = _first_touch(result)
     if touch is None:
-        fig, ax = plt.subplots(figsize=(8.4, 3.8), constrained_layout=True)
+        fig, ax = subplots(figsize=(8.4, 3.8))
         zoom = None
     else:
-        fig, (ax, zoom) = plt.subplots(1, 2, figsize=(10.0, 3.8), constrained_layout=True,
+        fig, (ax, zoom) = subplots(1, 2, figsize=(10.0, 3.8),
                                        gridspec_kw={"width_ratios": [1.6, 1.0]})
     dy = result.points["dy"]
-    cmap = plt.get_cmap("viridis")
+    cmap = matplotlib.colormaps["viridis"]
     # after a dead end handed to the chain (solver.dead_end), some shapes are the chain's
     handed = result.scene.model != "chain" and any(
         row.get("model") == "chain" for row in result.points.rows)
@@ -253,7 +261,7 @@ def shapes_figure(result, count: int = 6):
         zoom.set_aspect("equal")
         zoom.set_xlabel("x / L")
         zoom.set_title(f"{touch[2]}, ({touch[0]:.3g}, {touch[1]:.3g})", fontsize=9)
-        ax.add_patch(plt.Rectangle((x0 - h, y0 - h), 2 * h, 2 * h, fill=False, ls=":",
+        ax.add_patch(Rectangle((x0 - h, y0 - h), 2 * h, 2 * h, fill=False, ls=":",
                                    color="tab:red"))
     # (constrained layout makes room for it, between the panels)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
@@ -296,7 +304,7 @@ def sweep_map(sweep, recs):
     from .sweep import CATEGORIES
     xk, yk = sweep["plot"]["x"], sweep["plot"]["y"]
     ck = sweep["plot"].get("color", "phase" if sweep["kind"] == "phase" else None)
-    fig, ax = plt.subplots(figsize=(7.6, 4.6), constrained_layout=True)
+    fig, ax = subplots(figsize=(7.6, 4.6))
     ok = [r for r in recs if r.get("ok")]
     x = np.array([r["params"][xk] for r in ok], dtype=float)
     y = np.array([r["params"][yk] for r in ok], dtype=float)

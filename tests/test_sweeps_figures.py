@@ -401,3 +401,22 @@ def test_the_shapes_figure_zooms_on_a_rod_held_on_the_substrate():
     (x0, x1), (y0, y1) = zoom.get_xlim(), zoom.get_ylim()
     assert x0 < touch["where"]["x"] < x1 and y0 < 0.0 < y1
     assert zoom.get_title().startswith("a rod held on the substrate")
+
+
+def test_figures_are_made_without_pyplot():
+    """A run's figures and a sweep's map are plain matplotlib Figures: nothing is
+    registered with pyplot (a loop of runs used to keep every figure alive), and
+    no backend is forced on the user's session (a notebook keeps its own)."""
+    import matplotlib
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+    from elastica_bvp import plots
+    backend = matplotlib.get_backend()
+    open_before = plt.get_fignums()
+    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+             "load": {"path": [0.0, 0.4]}})
+    figs = [plots.force_figure(r), plots.shapes_figure(r)]
+    assert all(isinstance(f, Figure) for f in figs)
+    assert plt.get_fignums() == open_before and matplotlib.get_backend() == backend
+    # and they draw: the force curve has its snap
+    assert any("snap" in t.get_text() for t in figs[0].axes[0].texts)
