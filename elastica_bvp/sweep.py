@@ -48,9 +48,9 @@ EXECUTORS = ("process", "serial", "dask")
 OUTPUTS = {
     "phase": ("phase", "linear_phase", "fx_over_fy_stuck", "dx", "residual"),
     "snap": ("snap", "dy_snap", "P_before", "P_after", "force_drop", "dx_after", "residual"),
-    "run": ("status", "points", "max_residual", "first_slip_end", "first_slip_dy", "snaps",
-            "first_snap_ends", "dy_snap", "P_before", "P_after", "force_drop", "P_end",
-            "dx_end", "model"),
+    "run": ("status", "points", "max_residual", "tol", "first_slip_end", "first_slip_dy",
+            "snaps", "first_snap_ends", "dy_snap", "P_before", "P_after", "force_drop",
+            "P_end", "dx_end", "model"),
 }
 # outputs that are names, not numbers: a map colours them by category
 CATEGORIES = {"phase", "linear_phase", "snap", "status", "snaps", "first_slip_end",
@@ -205,7 +205,8 @@ def evaluate(kind: str, scene: dict) -> dict:
             # the exact rows' residual (against tol); a chain row's is its out-of-balance
             # force, a different measure (Result.summary)
             out = {"status": res.status, "points": len(res.points),
-                   "max_residual": res.summary()["max_residual"], "snaps": len(snaps),
+                   "max_residual": res.summary()["max_residual"], "tol": res.solver["tol"],
+                   "snaps": len(snaps),
                    "P_end": float(res.points["P"][-1]), "dx_end": float(res.points["dx"][-1]),
                    "model": res.model, "message": res.message}
             if snaps:

@@ -111,6 +111,7 @@ def test_a_run_sweep_reports_each_scene_with_its_evidence(tmp_path):
                               "color": "first_snap_ends"}})
     s = run_sweep(sw, tmp_path / "sw", executor="serial", progress=False)
     assert s["failed"] == 0 and s["statuses"] == {"0": 4} and s["max_residual"] <= tol
+    assert all(r["tol"] == tol and r["max_residual"] <= r["tol"] for r in records(tmp_path / "sw"))
     recs = {(r["params"]["load.offset"], r["params"]["ends.mu"]): r
             for r in records(tmp_path / "sw")}
     # mu = 0.3 is below the unfolding boundary (0.36 at 110 deg): the ends slip
