@@ -286,6 +286,10 @@ def run(scene, progress=None) -> Result:
             scene, drv, states, contacts, progress, name, effects, solver)
     elif scene.dead_end == "chain":
         effects["excluded"].append("the chain (solver.dead_end = 'chain'): no dead end met")
+    elif dead_end(status, events):
+        # say what can go on from here: the user need not know the option exists
+        message += (" Only dynamics can say what happens next: solver.dead_end = 'chain' "
+                    "follows it on with the discrete chain.")
     return Result(scene=scene, points=Points(rows), events=events,
                   status=status, message=message, model=name,
                   effects=effects, solver=solver, wall_time=wall,

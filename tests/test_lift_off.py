@@ -78,6 +78,9 @@ def test_the_lift_off_is_a_fold_and_the_arch_jumps(lifted):
     # the jump's search went along the one-foot branch, whose force falls to zero
     # before any landing: the arch would hang from the indenter and swing about it
     assert r.status == -2 and "hangs from the held indenter" in r.message
+    # and it says what can follow it (solver.dead_end = "chain": test_handoff)
+    assert r.message.endswith("solver.dead_end = 'chain' follows it on with the discrete "
+                              "chain.")
     # the run says it included the rule (runner.py's effects)
     assert sum("then on one foot" in x for x in r.effects["included"]) == 2
     search = r.unstable[-1].rows
