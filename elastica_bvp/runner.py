@@ -288,13 +288,17 @@ def run(scene, progress=None) -> Result:
         effects["excluded"].append("the chain (solver.dead_end = 'chain'): no dead end met")
     elif dead_end(status, events):
         # say what can go on from here: the user need not know the option exists
-        message += (" Only dynamics can say what happens next: solver.dead_end = 'chain' "
-                    "follows it on with the discrete chain.")
+        message += DEAD_END_ADVICE
     return Result(scene=scene, points=Points(rows), events=events,
                   status=status, message=message, model=name,
                   effects=effects, solver=solver, wall_time=wall,
                   unstable=[Points(b) for b in unstable if b],
                   _states=states, _shape_fn=_shape)
+
+
+# the end of a dead end's message under solver.dead_end = "stop"
+DEAD_END_ADVICE = (" Only dynamics can say what happens next: solver.dead_end = 'chain' "
+                   "follows it on with the discrete chain.")
 
 
 def _detach(drv) -> list:

@@ -14,6 +14,7 @@ import pytest
 from elastica_bvp import load_scene, run
 from elastica_bvp.chain.dynamics import ChainRun, Options
 from elastica_bvp.handoff import _standing
+from elastica_bvp.runner import DEAD_END_ADVICE
 
 PHI = 110.0
 # the seed-1 free-indenter dead end: the near end slips first (mu below its peak
@@ -94,7 +95,10 @@ def test_a_dead_end_is_handed_to_the_chain_and_the_path_completes(handed):
     assert stop.status == -2
     r = handed
     assert r.status == 0 and r.solver["exact_status"] == -2
-    assert "solver.dead_end = 'chain'" in r.message and stop.message in r.message
+    # the stop names the option; the hand-off's message carries the stop's reason
+    assert stop.message.endswith(DEAD_END_ADVICE)
+    assert "solver.dead_end = 'chain'" in r.message
+    assert stop.message.removesuffix(DEAD_END_ADVICE) in r.message
     rows = r.points.rows
     k = len(stop.points)
     # the exact part is the stopped run's, row for row; everything after is the chain's
