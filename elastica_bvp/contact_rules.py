@@ -208,8 +208,7 @@ class ContactRules:
         o = prob.observe(u)
         if "x_p" not in o:
             return ""
-        x0 = np.sin(prob.phi) / prob.phi
-        feet = {"right": x0 + o["dx_right"], "left": -(x0 + o["dx_left"])}
+        feet = {"right": prob.x0 + o["dx_right"], "left": -(prob.x0 + o["dx_left"])}
         for foot, other, side in (("right", "left", 1.0), ("left", "right", -1.0)):
             if side * (o["x_p"] - feet[foot]) > 0:
                 return (f"The load point (x = {o['x_p']:.4g}) lies beyond the {foot} foot "
