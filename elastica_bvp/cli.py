@@ -260,7 +260,9 @@ def main(argv=None) -> int:
     wp = sub.add_parser("sweep", help="a grid of scenes, streamed to a folder, resumable")
     wp.add_argument("sweep", help="sweep TOML file")
     wp.add_argument("--out", required=True, help="output folder (resumed if it holds this sweep)")
-    wp.add_argument("--executor", choices=("process", "serial", "dask"), default="process")
+    wp.add_argument("--executor", choices=("process", "serial", "dask"), default="process",
+                    help="where the points run: worker processes (default), this process, "
+                         "or dask.distributed")
     wp.add_argument("--workers", type=int, help="worker count (default: all cores)")
     wp.add_argument("--scheduler", help="dask scheduler address (default: a LocalCluster)")
     wp.add_argument("--quiet", action="store_true", help="no progress bar")
