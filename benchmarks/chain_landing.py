@@ -1,7 +1,7 @@
 """Where the chain's dynamic snap lands, against the exact solver's quasi-static rule.
 
 The scene of Fig. 4a (110 deg, mu = 0.4): the exact solver jumps at fixed dy to
-the first admissible equilibrium on the continued branch (README, "snap rule").
+the first admissible equilibrium on the continued branch (docs/rules.md, "Landing").
 The chain snaps by its own dynamics: the ends slide outward with inertia and
 stick where friction has eaten their kinetic energy. Light damping lets them
 slide further. This script runs the chain at several damping values and prints
