@@ -50,7 +50,8 @@ OUTPUTS = {
     "snap": ("snap", "dy_snap", "P_before", "P_after", "force_drop", "dx_after", "residual"),
     "run": ("status", "points", "max_residual", "tol", "first_slip_end", "first_slip_dy",
             "snaps", "first_snap_ends", "dy_snap", "P_before", "P_after", "force_drop",
-            "P_end", "dx_end", "model"),
+            "dy_snap_2", "P_before_2", "P_after_2", "force_drop_2", "P_end", "dx_end",
+            "model"),
 }
 # outputs that are names, not numbers: a map colours them by category
 CATEGORIES = {"phase", "linear_phase", "snap", "status", "snaps", "first_slip_end",
@@ -213,6 +214,9 @@ def evaluate(kind: str, scene: dict) -> dict:
                 out.update({k: snaps[0][k] for k in ("dy_snap", "P_before", "P_after",
                                                       "force_drop")})
                 out["first_snap_ends"] = _snap_ends(snaps[0])
+            if len(snaps) > 1:      # an off-centre push's second snap, the other end's
+                out.update({f"{k}_2": snaps[1][k] for k in ("dy_snap", "P_before", "P_after",
+                                                             "force_drop")})
             out.update(_first_slip(res.events, res.solver["tol"]))
         out["ok"] = True
     except (FloatingPointError, ValueError, RuntimeError) as exc:

@@ -143,6 +143,11 @@ def test_a_run_sweep_reports_each_scene_with_its_evidence(tmp_path):
     assert abs(last["fx_left"] / last["fy_left"]) == pytest.approx(0.4, rel=100 * tol)
     assert abs(last["fx_right"] / last["fy_right"]) < 0.35
     assert last["P"] == pytest.approx(o["P_before"], rel=100 * tol)
+    # the second snap, later, with its own drop, lands near the centred landing force
+    # (the paper: "to a value comparable to that for e/R = 0")
+    assert o["dy_snap_2"] > o["dy_snap"] and o["force_drop_2"] > 0 and o["force_drop"] > 0
+    assert o["P_after_2"] == pytest.approx(c["P_after"], rel=0.05)
+    assert "dy_snap_2" not in c
     # the table carries each run's message; the map is drawn
     header = (tmp_path / "sw" / "results.csv").read_text().splitlines()[0].split(",")
     assert header[:3] == ["load.offset", "ends.mu", "status"] and header[-1] == "message"
