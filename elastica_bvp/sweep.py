@@ -53,6 +53,8 @@ OUTPUTS = {
             "dy_snap_2", "P_before_2", "P_after_2", "force_drop_2", "P_end", "dx_end",
             "model"),
 }
+# a run's snap, as a run sweep reports its first two (the second's with "_2")
+SNAP_FIELDS = ("dy_snap", "P_before", "P_after", "force_drop")
 # outputs that are names, not numbers: a map colours them by category
 CATEGORIES = {"phase", "linear_phase", "snap", "status", "snaps", "first_slip_end",
               "first_snap_ends", "model"}
@@ -210,13 +212,10 @@ def evaluate(kind: str, scene: dict) -> dict:
                    "snaps": len(snaps),
                    "P_end": float(res.points["P"][-1]), "dx_end": float(res.points["dx"][-1]),
                    "model": res.model, "message": res.message}
+            for n, snap in enumerate(snaps[:2]):   # an off-centre push's second: the other end's
+                out.update({k + ("_2" if n else ""): snap[k] for k in SNAP_FIELDS})
             if snaps:
-                out.update({k: snaps[0][k] for k in ("dy_snap", "P_before", "P_after",
-                                                      "force_drop")})
                 out["first_snap_ends"] = _snap_ends(snaps[0])
-            if len(snaps) > 1:      # an off-centre push's second snap, the other end's
-                out.update({f"{k}_2": snaps[1][k] for k in ("dy_snap", "P_before", "P_after",
-                                                             "force_drop")})
             out.update(_first_slip(res.events, res.solver["tol"]))
         out["ok"] = True
     except (FloatingPointError, ValueError, RuntimeError) as exc:
