@@ -20,7 +20,8 @@ Per point, ``kind`` computes:
   (``phases.small_indentation_phase``), with the linear theory's phase beside it;
 * ``snap``: the snap prediction (``phases.predict_snap``): dy_snap, P_before,
   P_after, force_drop, dx_after;
-* ``run``: the whole scene (``run``): status, points, the first snap, end force.
+* ``run``: the whole scene (``run``): status, points, the exact rows' largest
+  residual and tol, the end that slips first, the first two snaps, end force.
 
 Results stream to ``DIR/results.jsonl``, one line per finished point, flushed
 to disk as it comes: a killed sweep loses nothing, and a rerun of the same sweep
