@@ -9,6 +9,7 @@ takes angles in radians (``linear``) or degrees (scene ``arch.phi_deg``).
 0.4244
 """
 from . import linear
+from .plan import plan
 from .phases import predict_snap, small_indentation_phase
 from .result import Result, write_outputs
 from .runner import build_model, run
@@ -16,5 +17,5 @@ from .scene import Scene, load_scene
 from .sweep import load_sweep, run_sweep
 
 __all__ = ["linear", "load_scene", "run", "build_model", "Scene", "Result", "write_outputs",
-           "predict_snap", "small_indentation_phase", "load_sweep", "run_sweep"]
+           "predict_snap", "small_indentation_phase", "load_sweep", "run_sweep", "plan"]
 __version__ = "0.1.0"

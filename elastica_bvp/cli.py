@@ -170,6 +170,17 @@ def cmd_run(args) -> int:
     return 0 if result.success else 1
 
 
+def cmd_plan(args) -> int:
+    from .plan import describe, plan
+    from .result import to_json
+    try:
+        p = plan(args.scene)
+    except ValueError as exc:
+        return _fail(str(exc))
+    print(to_json(p) if args.json else describe(p))
+    return 0
+
+
 def cmd_snap(args) -> int:
     from .phases import predict_snap
     from .result import to_json
@@ -237,7 +248,8 @@ def cmd_figure(args) -> int:
 def main(argv=None) -> int:
     ap = _Parser(prog="elastica-bvp", description="Exact elastica continuation of arches "
                  "in frictional contact (units L = B = 1, angles in degrees).")
-    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=_Parser,
+                            metavar="{linear,run,plan,snap,sweep,figure}")
     lp = sub.add_parser("linear", help="linear theory: compliance, stiffnesses, phase")
     lp.add_argument("--phi-deg", type=float, required=True, help="half-opening angle, (0, 180]")
     lp.add_argument("--mu", type=float, help="friction coefficient, >= 0")
@@ -251,6 +263,10 @@ def main(argv=None) -> int:
     rp.add_argument("--quiet", action="store_true", help="no progress line")
     rp.add_argument("--no-figures", action="store_true", help="skip force.png and shapes.png")
     rp.set_defaults(fn=cmd_run)
+    pp = sub.add_parser("plan", help="what a run of a scene would simulate, without solving")
+    pp.add_argument("scene", help="scene TOML file")
+    pp.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    pp.set_defaults(fn=cmd_plan)
     sp = sub.add_parser("snap", help="predict where a pinned arch snaps and what it lands on")
     sp.add_argument("--phi-deg", type=float, required=True, help="half-opening angle, (0, 180)")
     sp.add_argument("--mu", type=float, required=True, help="friction coefficient, >= 0")

@@ -164,6 +164,22 @@ def test_unreadable_scene(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+def assert_the_plan_said_what_ran(raw, r):
+    """``plan`` (nothing solved) names the model and the effects the run reports,
+    but for what only the run can know: where the full arch or the chain took over
+    (the model name's tail), and whether a dead end came (solver.dead_end = 'chain')."""
+    from elastica_bvp.plan import DEAD_END_PLAN, HAND_BACK_PLAN, plan
+    p = plan(raw)
+    assert r.model.startswith(p["model"]), (r.model, p["model"])
+    ran_in = [e for e in r.effects["included"]
+              if not e.startswith(("at the dead end, the discrete chain", "the hand-back"))]
+    ran_out = [e for e in r.effects["excluded"] if not e.startswith(
+        ("on the chain: ", "the chain (solver.dead_end = 'chain'): no dead end met"))]
+    assert ran_in == [e for e in p["included"] if e not in (DEAD_END_PLAN, HAND_BACK_PLAN)]
+    assert ran_out == p["excluded"]
+    assert p["contacts"] == r.effects["contacts"]
+
+
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
 def test_examples_run_coarse(path):
     import tomllib
@@ -176,6 +192,7 @@ def test_examples_run_coarse(path):
         assert r.success, r.message
         settled = r.points["settled"] == True       # noqa: E712 (an object column)
         assert settled.any() and max(r.points["residual"][settled]) <= 1e-5
+        assert_the_plan_said_what_ran(raw, r)
         return
     raw.setdefault("solver", {})["tol"] = 1e-5      # coarse: the examples must run, fast
     if raw["solver"].get("dead_end") == "chain":
@@ -187,6 +204,7 @@ def test_examples_run_coarse(path):
     assert r.summary()["max_residual"] <= 1e-5
     if raw["solver"].get("dead_end") == "chain":
         assert r.solver["exact_status"] < 0 and r.points.rows[-1]["settled"]
+    assert_the_plan_said_what_ran(raw, r)
 
 
 def test_max_force_stops_where_P_reaches_it(tmp_path):

@@ -1,0 +1,98 @@
+"""plan(scene): what a run of the scene would simulate, before anything is solved.
+
+A long run (a deep arch pushed far, a sweep's scene on the chain) should not be
+the first place a user learns that the scene ran on the full arch, or that the
+self-contact check was left out. ``plan`` checks the scene, assembles the model
+``run`` would assemble (``runner.build_model``, the same code, so the two cannot
+drift apart) and says what it includes and leaves out, with the loading path
+and the solver's settings. Nothing is solved and nothing is written.
+"""
+from __future__ import annotations
+
+from . import linear
+from .handoff import DYNAMICS_ONLY
+from .runner import _chain_effects, build_model
+from .scene import load_scene
+
+# what runner.run adds to a scene's effects under solver.dead_end = "chain", said
+# before the run, when it cannot yet know whether a dead end comes
+DEAD_END_PLAN = ("at a dead end (where quasi-statics has no answer: status "
+                 + ", ".join(str(s) for s in DYNAMICS_ONLY) + ", or a snap's search that "
+                 "reaches a contact along a path that breaks friction), the discrete chain "
+                 "follows the dynamics (solver.dead_end = 'chain')")
+HAND_BACK_PLAN = ("the hand-back (solver.hand_back): the exact elastica resumes where the "
+                  "chain has landed from its jump")
+
+
+def plan(scene) -> dict:
+    """What ``run(scene)`` would simulate: the model, its included and excluded
+    effects, the loading path and the solver's settings. Raises ValueError, naming
+    the key, for a scene ``run`` would refuse.
+
+    For a symmetric scene on friction ends, the linear theory's small-indentation
+    phase (``linear.phase``) is given as a preview; the run's own answer is the
+    exact one.
+
+    Examples
+    --------
+    >>> from elastica_bvp.plan import plan
+    >>> p = plan({"arch": {"phi_deg": 110}, "ends": {"mu": 0.4}})
+    >>> p["model"]
+    'half_arch (symmetric scene: centred load, identical ends)'
+    >>> p["linear_phase"]
+    'pinning'
+    """
+    scene = load_scene(scene)
+    if scene.model == "chain":
+        from .chain.dynamics import ChainRun, Options
+        sim = ChainRun(scene, Options(**scene.chain))   # sets the chain up, runs nothing
+        model = f"chain ({sim.chain.n} nodes, damped explicit dynamics)"
+        effects = _chain_effects(scene, sim)
+        solver = {"model": "chain", **scene.chain, "dt": sim.dt}
+    else:
+        _, model, effects, _ = build_model(scene)
+        solver = {"model": scene.model, "method": scene.method, "tol": scene.tol,
+                  "shots": scene.shots, "follow": scene.follow, "dead_end": scene.dead_end,
+                  "hand_back": scene.hand_back, "max_force": scene.max_force}
+        if scene.dead_end == "chain":
+            effects["included"].append(DEAD_END_PLAN)
+            if scene.hand_back:
+                effects["included"].append(HAND_BACK_PLAN)
+    out = {"scene": scene.source, "name": scene.name, "model": model,
+           "included": effects["included"], "excluded": effects["excluded"],
+           "contacts": effects["contacts"],
+           "path": {"control": scene.control, "waypoints": list(scene.path),
+                    "protocol": scene.protocol, "indenter": scene.indenter,
+                    "offset": scene.offset, "height": scene.height},
+           "solver": solver}
+    if scene.symmetric and scene.support == "friction" and scene.mu is not None:
+        out["linear_phase"] = linear.phase(scene.phi, scene.mu)
+    else:
+        out["linear_phase"] = None
+    return out
+
+
+def describe(p: dict) -> str:
+    """The plan as the CLI prints it: a few lines, the effects one per line."""
+    path = p["path"]
+    unit = "P" if path["control"] == "force" else "dy"
+    lines = [f"{p['scene']}: would run on {p['model']}",
+             f"  path: {path['control']} control, {unit} through "
+             + ", ".join(f"{w:g}" for w in path["waypoints"])
+             + f" ({path['protocol']}); indenter {path['indenter']}"
+             + (f" at e/R = {path['offset']:g}" if path["offset"] else "")
+             + f"; the load point stands {path['height']:.6g} above the substrate"]
+    s = p["solver"]
+    if s["model"] == "chain":
+        lines.append(f"  solver: the discrete chain, dt = {s['dt']:.4g}")
+    else:
+        lines.append(f"  solver: method {s['method']}, tol {s['tol']:g}, shots {s['shots']}, "
+                     f"follow {s['follow']}, dead_end {s['dead_end']}"
+                     + ("" if s["max_force"] is None else f", max_force {s['max_force']:g}"))
+    if p["linear_phase"]:
+        lines.append(f"  linear theory (small indentation): {p['linear_phase']}")
+    lines.append("  includes:")
+    lines += [f"    - {e}" for e in p["included"]]
+    lines.append("  leaves out:")
+    lines += [f"    - {e}" for e in p["excluded"]] or ["    (nothing)"]
+    return "\n".join(lines)
