@@ -171,13 +171,21 @@ def cmd_run(args) -> int:
 
 
 def cmd_plan(args) -> int:
-    from .plan import describe, plan
+    import pathlib
+    import tomllib
+
+    from .plan import describe, describe_sweep, plan, plan_sweep
     from .result import to_json
     try:
-        p = plan(args.scene)
+        raw = tomllib.loads(pathlib.Path(args.file).read_text())
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        raw = None          # the scene reader says what is wrong with it
+    sweep = isinstance(raw, dict) and "grid" in raw
+    try:
+        p = plan_sweep(args.file) if sweep else plan(args.file)
     except ValueError as exc:
         return _fail(str(exc))
-    print(to_json(p) if args.json else describe(p))
+    print(to_json(p) if args.json else (describe_sweep if sweep else describe)(p))
     return 0
 
 
@@ -263,8 +271,9 @@ def main(argv=None) -> int:
     rp.add_argument("--quiet", action="store_true", help="no progress line")
     rp.add_argument("--no-figures", action="store_true", help="skip force.png and shapes.png")
     rp.set_defaults(fn=cmd_run)
-    pp = sub.add_parser("plan", help="what a run of a scene would simulate, without solving")
-    pp.add_argument("scene", help="scene TOML file")
+    pp = sub.add_parser("plan", help="what a run of a scene (or a sweep) would simulate, "
+                        "without solving")
+    pp.add_argument("file", help="scene or sweep TOML file")
     pp.add_argument("--json", action="store_true", help="one JSON object on stdout")
     pp.set_defaults(fn=cmd_plan)
     sp = sub.add_parser("snap", help="predict where a pinned arch snaps and what it lands on")

@@ -6,8 +6,16 @@ self-contact check was left out. ``plan`` checks the scene, assembles the model
 ``run`` would assemble (``runner.build_model``, the same code, so the two cannot
 drift apart) and says what it includes and leaves out, with the loading path
 and the solver's settings. Nothing is solved and nothing is written.
+
+``plan_sweep`` does the same over a sweep's grid: every point's scene checked,
+the models counted, and the effects that only some points include said with
+their count, so that a grid that crosses Phi = 90 deg (the self-contact check) or
+mixes centred and off-centre loads (half and full arch) says so before it runs.
 """
 from __future__ import annotations
+
+import collections
+import re
 
 from . import linear
 from .handoff import DYNAMICS_ONLY
@@ -95,4 +103,77 @@ def describe(p: dict) -> str:
     lines += [f"    - {e}" for e in p["included"]]
     lines.append("  leaves out:")
     lines += [f"    - {e}" for e in p["excluded"]] or ["    (nothing)"]
+    return "\n".join(lines)
+
+
+# what a sweep of kind phase or snap computes at each point (sweep.evaluate)
+KIND_PLAN = {
+    "phase": "the exact half arch at one small indentation, stuck and then slipping the "
+             "way f_x pushes (phases.small_indentation_phase), beside the linear theory's "
+             "phase",
+    "snap": "the exact half arch's pinned branch until |f_x/f_y| = mu, then the landing "
+            "rule (phases.predict_snap)",
+    "run": "the whole scene, as `elastica-bvp run` follows it",
+}
+
+
+def _shape_of(effect: str) -> str:
+    """An effect with its numbers taken out ("mu = 0.4" -> "mu = ..."): the points
+    of a grid that differ only in them share it."""
+    return re.sub(r"(?<== )[-+]?[0-9.]+(?:e[-+]?[0-9]+)?", "...", effect)
+
+
+def plan_sweep(src) -> dict:
+    """What a sweep would compute: its points (each point's scene checked, as
+    ``load_sweep`` does), and for kind "run" the models the points run on and the
+    effects, each with the number of points that include it (or leave it out).
+    Raises ValueError, naming the grid point and key, for a sweep that would be
+    refused."""
+    from .sweep import load_sweep, points, scene_of
+    sweep = load_sweep(src)
+    keys = [k for k, _ in points(sweep)]
+    out = {"sweep": sweep["source"], "name": sweep["name"], "kind": sweep["kind"],
+           "points": len(keys), "axes": {k: len(v) for k, v in sweep["axes"].items()},
+           "computes": KIND_PLAN[sweep["kind"]]}
+    if sweep["kind"] != "run":
+        return out
+    models, included, excluded = (collections.Counter() for _ in range(3))
+    texts = collections.defaultdict(set)     # an effect's shape -> its texts on the grid
+    for _, params in points(sweep):
+        p = plan(scene_of(sweep, params))
+        models[p["model"]] += 1
+        for counter, effects in ((included, p["included"]), (excluded, p["excluded"])):
+            for e in effects:
+                texts[_shape_of(e)].add(e)
+            for k in dict.fromkeys(_shape_of(e) for e in effects):   # in the plan's order
+                counter[k] += 1
+
+    def named(counter):
+        # an effect whose numbers are the same at every point keeps them
+        return {next(iter(texts[k])) if len(texts[k]) == 1 else k: c
+                for k, c in counter.items()}
+    out.update(models=dict(models.most_common()), included=named(included),
+               excluded=named(excluded))
+    return out
+
+
+def describe_sweep(p: dict) -> str:
+    """The sweep's plan as the CLI prints it: the effects every point shares, then
+    those only some points have, with their count."""
+    n = p["points"]
+    lines = [f"{p['sweep']}: {n} points ("
+             + " x ".join(f"{k} {c}" for k, c in p["axes"].items()) + f"), kind {p['kind']}",
+             f"  each point: {p['computes']}"]
+    if p["kind"] != "run":
+        return "\n".join(lines)
+    lines.append("  models:")
+    lines += [f"    {c:>5} x {m}" for m, c in p["models"].items()]
+    for title, effects in (("includes", p["included"]), ("leaves out", p["excluded"])):
+        every = [e for e, c in effects.items() if c == n]
+        some = [(e, c) for e, c in effects.items() if c < n]
+        lines.append(f"  {title}, at every point:")
+        lines += [f"    - {e}" for e in every] or ["    (nothing)"]
+        if some:
+            lines.append(f"  {title}, at some points:")
+            lines += [f"    - ({c} of {n}) {e}" for e, c in some]
     return "\n".join(lines)

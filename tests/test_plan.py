@@ -96,3 +96,42 @@ def test_the_plan_of_a_bad_scene_exits_2_naming_the_key(tmp_path, text, key):
     assert p.returncode == 2 and p.stdout == ""
     assert len(p.stderr.strip().splitlines()) == 1 and key in p.stderr
     assert sorted(x.name for x in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_a_sweeps_plan_counts_the_models_and_the_effects_only_some_points_have():
+    """A grid across Phi = 90 deg and from a centred to an off-centre load: the
+    centred points run on the half arch, the others on the full arch; only the
+    arches deeper than a semicircle get the self-contact check (their halves can
+    meet). Friction with each point's own mu is one effect, said with '...'."""
+    from elastica_bvp.plan import plan_sweep
+    p = plan_sweep({"kind": "run", "base": {"ends": {"mu": 0.4}},
+                    "grid": {"arch.phi_deg": [80.0, 100.0, 120.0], "load.offset": [0.0, 0.1],
+                             "ends.mu": [0.3, 0.5]}})
+    assert p["points"] == 12 and p["axes"] == {"arch.phi_deg": 3, "load.offset": 2,
+                                               "ends.mu": 2}
+    assert p["models"] == {"half_arch (symmetric scene: centred load, identical ends)": 6,
+                           "full_arch (off-centre load)": 6}
+    shallow = ("self-contact check: the arc is shallower than a semicircle (phi <= 90 deg), "
+               "its two halves cannot meet")
+    assert p["excluded"][shallow] == 4
+    assert p["included"]["contact checks (substrate, self), located to tol, where the arch "
+                         "would touch the substrate or itself"] == 8
+    assert p["included"]["Amontons-Coulomb friction at both ends (mu = ...): stick/slip "
+                         "events"] == 6
+    # the numbers the points share are kept
+    assert any("f_y = 0" in e for e in p["included"])
+
+
+def test_the_plan_command_takes_a_sweep_file(tmp_path):
+    sweep = ROOT / "examples" / "sweeps" / "offcentre_snaps.toml"
+    p = cli("plan", str(sweep), cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith(f"{sweep}: 42 points (load.offset 7 x ends.mu 6), kind run")
+    assert "36 x full_arch (off-centre load)" in p.stdout
+    assert list(tmp_path.iterdir()) == []
+    f = tmp_path / "bad.toml"
+    f.write_text('kind = "run"\n[base]\narch.phi_deg = 110\n[grid]\n"ends.mu" = [0.4, -1]\n')
+    bad = cli("plan", str(f), cwd=tmp_path)
+    assert bad.returncode == 2 and bad.stdout == ""
+    assert "grid point" in bad.stderr and "ends.mu" in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1
