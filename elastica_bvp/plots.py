@@ -141,15 +141,18 @@ def force_figure(result):
             ax.annotate("", xy=(e.get("dy_landing", xs), e["P_after"]),
                         xytext=(xs, e["P_before"]),
                         arrowprops=dict(arrowstyle="->", color="tab:red", lw=1.5))
-            ax.plot([xs], [e["P_before"]], "o", color="tab:red", ms=5)
+            ax.plot([xs], [e["P_before"]], "o", color="tab:red", ms=5, zorder=3)
             ax.text(xs, e["P_before"], f"  snap, ΔP={e['force_drop']:.3g}", color="tab:red",
                     va="bottom", fontsize=8)
         elif e["kind"] in _EVENT_STYLE:
             m, c = _EVENT_STYLE[e["kind"]]
-            ax.plot([e["dy"]], [e["P"]], m, color=c, ms=6, mfc="none")
+            # above the curves and ringing a snap's dot: a slip that sets off a snap
+            # sits where the snap starts
+            ax.plot([e["dy"]], [e["P"]], m, color=c, ms=9, mfc="none", mew=1.5, zorder=4)
     for kind, (m, c) in _EVENT_STYLE.items():
         if any(e["kind"] == kind for e in result.events):
-            ax.plot([], [], m, color=c, mfc="none", label=kind.replace("_", " "))
+            ax.plot([], [], m, color=c, ms=9, mfc="none", mew=1.5,
+                    label=kind.replace("_", " "))
     K, name = _linear_slope(sc)
     if K is not None:
         xm = 0.25 * float(np.nanmax(dy)) if len(dy) else 0.0
