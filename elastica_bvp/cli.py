@@ -78,6 +78,8 @@ def cmd_run(args) -> int:
     from .elastica.supports import state_name
     from .runner import run
     from .scene import load_scene
+    if args.out is None:     # beside the others of its kind, named for the scene
+        args.out = os.path.join("out", os.path.splitext(os.path.basename(args.scene))[0])
     try:
         scene = load_scene(args.scene)
         check_out_dir(args.out)
@@ -266,7 +268,8 @@ def main(argv=None) -> int:
     lp.set_defaults(fn=cmd_linear)
     rp = sub.add_parser("run", help="follow a scene's loading path")
     rp.add_argument("scene", help="scene TOML file")
-    rp.add_argument("--out", required=True, help="output folder (written atomically)")
+    rp.add_argument("--out", help="output folder, written atomically (default: "
+                    "out/<scene file's name>)")
     rp.add_argument("--json", action="store_true", help="print summary and events as JSON")
     rp.add_argument("--quiet", action="store_true", help="no progress line")
     rp.add_argument("--no-figures", action="store_true", help="skip force.png and shapes.png")

@@ -164,6 +164,27 @@ def test_unreadable_scene(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+def test_without_out_a_run_writes_to_out_named_for_its_scene(tmp_path):
+    """--out defaults to out/<the scene file's name>, under the working folder; a
+    scene that is refused creates nothing there."""
+    scene = tmp_path / "short push.toml"
+    scene.write_text('[arch]\nphi_deg = 110\n[ends]\nmu = 0.4\n[load]\npath = [0.0, 0.01]\n')
+    work = tmp_path / "work"
+    work.mkdir()
+    p = subprocess.run([sys.executable, "-m", "elastica_bvp.cli", "run", str(scene),
+                        "--no-figures"], capture_output=True, text=True, cwd=work)
+    assert p.returncode == 0, p.stderr
+    out = work / "out" / "short push"
+    assert json.loads((out / "summary.json").read_text())["status"] == 0
+    assert f"wrote {pathlib.Path('out') / 'short push'}/" in p.stdout
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[arch]\nphi_deg = 200\n")
+    p = subprocess.run([sys.executable, "-m", "elastica_bvp.cli", "run", str(bad)],
+                       capture_output=True, text=True, cwd=work)
+    assert p.returncode == 2 and sorted(x.name for x in (work / "out").iterdir()) == [
+        "short push"]
+
+
 def assert_the_plan_said_what_ran(raw, r):
     """``plan`` (nothing solved) names the model and the effects the run reports,
     but for what only the run can know: where the full arch or the chain took over
