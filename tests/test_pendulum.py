@@ -163,6 +163,35 @@ def test_runs_agree_with_integrated_shots(support, mu, path):
     assert a.points["dx"][-1] == pytest.approx(b.points["dx"][-1], abs=10 * tol)
 
 
+@pytest.mark.parametrize("phi,ends,load,tol", [
+    # a spring end's tail rolls onto the substrate
+    (141.53883956526494, {"support": "spring", "k": 35.03307124710972},
+     {"path": [0.0, 0.4467754277054891]}, 1e-8),
+    # frictionless ends roll and their tips meet on the axis at once: the tails
+    # beyond the contacts have no length when it starts
+    (143.67032978425553, {"support": "frictionless"},
+     {"path": [0.0, 0.28495630318175524], "indenter": "free"}, 1e-6),
+])
+def test_rolled_ends_agree_with_integrated_shots(phi, ends, load, tol):
+    """Rolled tails and touching tips, every shot and shape integrated (a random
+    sweep's scenes: under shots = "integrate" the zero-length tail of a roll that
+    starts at the tip crashed the shape's integration). The two shot methods give
+    the same events and the same path to tol."""
+    scene = {"arch": {"phi_deg": phi}, "ends": ends, "load": load, "solver": {"tol": tol}}
+    a = run(scene)
+    b = run({**scene, "solver": {**scene["solver"], "shots": "integrate"}})
+    assert a.status == b.status == 0, b.message
+    assert b.solver["shot_counts"]["closed"] == 0
+    assert max(a.points["residual"]) <= tol and max(b.points["residual"]) <= tol
+    assert [e["kind"] for e in a.events] == [e["kind"] for e in b.events]
+    assert "rolling_contact" in [e["kind"] for e in b.events]
+    for ea, eb in zip(a.events, b.events):
+        assert ea["dy"] == pytest.approx(eb["dy"], abs=10 * tol), (ea, eb)
+        assert ea["P"] == pytest.approx(eb["P"], abs=10 * tol * max(1.0, abs(ea["P"])))
+    assert a.points["P"][-1] == pytest.approx(b.points["P"][-1], rel=10 * tol)
+    assert a.points["dx"][-1] == pytest.approx(b.points["dx"][-1], abs=10 * tol)
+
+
 def test_straight_unloaded_rod_is_refused_quietly():
     """kappa = 0 and F = 0 (w = 0): the closed form divides by its rate and refuses,
     without a floating-point warning; the integrator gives the straight rod."""

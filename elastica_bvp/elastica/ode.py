@@ -238,7 +238,13 @@ def shape(phi: float, q, rtol: float = 1e-10, n: int = 201, length: float = 1.0,
         th, ka, x, z, ok = pendulum.flow(Y1[0], Y1[1], fx, fy, s[::-1] - length)
         if np.all(ok):
             return s[::-1].copy(), th, ka, x, z
+    if length == 0.0:
+        # a segment of no length (a rolled tail at the moment its contact is at the
+        # tip): its end state, n times. solve_ivp over an empty span returns no array
+        return s.copy(), *(np.full(n, float(v)) for v in Y1)
     sol = solve_ivp(rhs, (length, 0.0), Y1, method=_METHOD, rtol=rtol,
                     atol=rtol, args=(fx, fy), t_eval=s)
+    if sol.status != 0:
+        raise FloatingPointError(f"shape integration failed: {sol.message}")
     y = sol.y[:, ::-1]
     return sol.t[::-1], y[0], y[1], y[2], y[3]
