@@ -6,14 +6,18 @@ a NaN anywhere in the points, a point whose residual exceeds tol, a missing mess
 Prints a table and appends a row to benchmarks/RESULTS.md.
 
     python benchmarks/random_scenes.py [--n 200] [--seed 1] [--workers N]
-                                       [--focus all|offcentre|pinned] [--timeout 120]
+                                       [--focus all|offcentre|pinned|variants]
+                                       [--timeout 120]
 
 ``--focus offcentre`` draws friction ends only (60-175 deg, mu 0.1-0.8), every load
 off-centre (|e/R| < 0.3 Phi) under a free or a held indenter: where the stick/slip
 rules meet rolling contacts and sidesway. ``--focus pinned`` draws deep hinged
 arches on the substrate (110-179 deg; a fifth with one unlike end), centred or
 off-centre, under either indenter, pushed up to 0.95 of their height and often
-released: where hinges are pressed and the rod beside them lies down. A scene that takes longer than
+released: where hinges are pressed and the rod beside them lies down.
+``--focus variants`` draws as ``all`` and runs each scene another way: force
+control, the arclength protocol, collocation, or integrated shots (a quarter
+each, at random). A scene that takes longer than
 ``--timeout`` seconds counts as unexplained (a run must never loop without end).
 ``--dead-end chain`` runs every scene with ``solver.dead_end = "chain"``: the dead
 ends (-2, -4, -5) go on through the chain and, where it lands, back on the exact
@@ -87,6 +91,27 @@ def pinned_scene(rng):
             "solver": {"tol": float(rng.choice([1e-6, 1e-8]))}}
 
 
+VARIANTS = ("force control", "arclength protocol", "collocation", "integrated shots")
+
+
+def variant_scene(rng):
+    """A random scene (``random_scene``) run another way than the default: under
+    force control (to P = 2-60), the arclength protocol, collocation, or every shot
+    integrated. Each option is a path of its own through the solver."""
+    sc = random_scene(rng)
+    v = VARIANTS[int(rng.integers(len(VARIANTS)))]
+    if v == "force control":
+        sc["load"]["control"] = "force"
+        sc["load"]["path"] = [0.0, float(rng.uniform(2, 60))]
+    elif v == "arclength protocol":
+        sc["load"]["protocol"] = "arclength"
+    elif v == "collocation":
+        sc["solver"]["method"] = "collocation"
+    else:
+        sc["solver"]["shots"] = "integrate"
+    return sc
+
+
 def one(scene):
     from elastica_bvp import load_scene, run
     t0 = time.perf_counter()
@@ -122,12 +147,14 @@ def main():
     ap.add_argument("--n", type=int, default=200)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--workers", type=int, default=os.cpu_count())
-    ap.add_argument("--focus", choices=("all", "offcentre", "pinned"), default="all")
+    ap.add_argument("--focus", choices=("all", "offcentre", "pinned", "variants"),
+                    default="all")
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--dead-end", choices=("stop", "chain"), default="stop")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
-    draw = {"all": random_scene, "offcentre": offcentre_scene, "pinned": pinned_scene}[args.focus]
+    draw = {"all": random_scene, "offcentre": offcentre_scene, "pinned": pinned_scene,
+            "variants": variant_scene}[args.focus]
     scenes = [draw(rng) for _ in range(args.n)]
     if args.dead_end == "chain":        # drawn first: the same scenes as without it
         for sc in scenes:
@@ -156,7 +183,7 @@ def main():
         print(f"| {s} | {n} | {meaning} |")
     slowest = max(out, key=lambda o: o.get("seconds", 0.0))
     label = {"all": "random scenes", "offcentre": "off-centre friction scenes",
-             "pinned": "deep pinned scenes"}[args.focus]
+             "pinned": "deep pinned scenes", "variants": "random scenes, run other ways"}[args.focus]
     if args.dead_end == "chain":
         label += " (dead_end = chain)"
         print(f"\nhand-offs to the chain: {sum(o.get('handoffs', 0) for o in out)}, "
