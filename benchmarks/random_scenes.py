@@ -192,6 +192,7 @@ def main():
     print(f"\n{args.n} {label} (seed {args.seed}) in {wall:.0f} s on {args.workers} "
           f"processes: {len(bad)} unexplained failures; slowest scene "
           f"{slowest.get('seconds', 0.0):.1f} s")
+    print("slowest scene:", slowest["scene"])
     for o in bad:
         print("UNEXPLAINED:", o["why"], o["scene"])
     append_row(f"{label} {args.n} (seed {args.seed})", f"{args.workers} processes",

@@ -254,6 +254,24 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
         self.wall_time = time.perf_counter() - t0
         return self
 
+    def _going_round(self) -> str:
+        """Where a run that used up its steps went round a loop: the last event met
+        before, at the same dy and P (to 1e-6), says so, with the events of one
+        round ('' if there is none)."""
+        def key(e):
+            return (e["kind"], e.get("end"), round(e["dy"], 6), round(e["P"], 6))
+        if not self.events:
+            return ""
+        last = key(self.events[-1])
+        before = [i for i, e in enumerate(self.events[:-1]) if key(e) == last]
+        if not before:
+            return ""
+        one = self.events[before[-1] + 1:]
+        names = [e["kind"] + (f" ({e['end']})" if e.get("end") else "") for e in one]
+        return (f" The path went round a loop: it passed dy = {self.events[-1]['dy']:.6g}, "
+                f"P = {self.events[-1]['P']:.6g} {len(before) + 1} times, each round "
+                f"meeting {' -> '.join(names)}; its rows repeat.")
+
     @staticmethod
     def _no_horizontal_hold(p) -> str:
         """Why a free indenter with both ends slipping has no path ('' otherwise)."""
@@ -304,6 +322,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
             while True:
                 if self.steps >= MAX_STEPS:
                     self.status = -3
+                    self.message = TERMINATION_MESSAGES[-3] + self._going_round()
                     return prob, u
                 before = eng.point
                 t_before = before.tangent
@@ -371,6 +390,14 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                         t_keep = None
                         if self.status is not None:
                             return prob, u
+                    elif (t_keep is None and not self.jumps
+                          and st.point.tangent[-1] * d < 0):
+                        # the arclength protocol follows the curve, not the control:
+                        # past a fold it moves against the loading, and the new
+                        # geometry's branch goes on into that geometry, the way the
+                        # curve was going. Oriented by the loading, it would turn
+                        # back at once into the old geometry and retrace the curve.
+                        t_keep = self._entering(prob, u, -d)
                     break
                 if kind.endswith("_contact"):
                     self._contact_stop(kind, prob, u)

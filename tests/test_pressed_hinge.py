@@ -312,3 +312,64 @@ def test_a_snap_s_search_follows_the_contact_transitions_on_its_way():
     # each transition lies between the fold's dy and below it: the unstable branch
     # turns back in dy, then comes forward again to land at the fold's dy
     assert all(e["dy"] < fold["dy"] for e in r.events[i + 1:j])
+
+
+def test_the_arclength_protocol_follows_a_lying_rods_release_on_past_the_fold():
+    """A 161.7 deg hinged arch under a free indenter (a random sweep's scene, run
+    with load.protocol = "arclength"): it sways, its right hinge is pressed and the
+    rod beside it lies down; past the fold in dy the curve comes back down until
+    the lying rod peels back to the hinge (lying_released). The curve goes on there
+    in the pressed geometry, still against the loading. It used to be turned back
+    by the loading's direction into the lying geometry and retrace the curve, round
+    and round between the two releases, until the step limit (-3, after 20,000
+    steps). Checked: the path is the quasi-static one up to its fold; no state is
+    passed twice; the curve goes on down past the release; the run ends at its
+    waypoint, every row within tol."""
+    tol = 1e-6
+    scene = {"arch": {"phi_deg": 161.68644732038697}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.6034230442416381], "indenter": "free",
+                      "protocol": "arclength"}, "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == 0, r.message
+    assert r.points["residual"].max() <= tol
+    seen = [(e["kind"], e.get("end"), round(e["dy"], 6), round(e["P"], 4)) for e in r.events]
+    assert len(set(seen)) == len(seen), "a state passed twice: the curve was retraced"
+    fold = next(e for e in r.events if e["kind"] == "fold")
+    release = next(e for e in r.events if e["kind"] == "lying_released")
+    assert release["dy"] < fold["dy"]
+    k = next(i for i, row in enumerate(r.points.rows)
+             if abs(row["dy"] - release["dy"]) <= 10 * tol and row["P"] == pytest.approx(
+                 release["P"], abs=1e-6 * release["P"]) and i > 0)
+    assert r.points["dy"][k + 1] < r.points["dy"][k]     # on down, against the loading
+    # up to its fold the curve is the quasi-static path's: the same events, at the
+    # same dy and P (a fold ends the quasi-static path: it snaps there)
+    q = run({**scene, "load": {**scene["load"], "protocol": "quasistatic"}})
+    qfold = next(e for e in q.events if e["kind"] == "fold")
+    upto = r.events[:r.events.index(fold) + 1]
+    assert [e["kind"] for e in upto] == [e["kind"] for e in q.events[:len(upto)]]
+    for a, b in zip(upto, q.events):
+        assert a["dy"] == pytest.approx(b["dy"], abs=10 * tol)
+        assert a["P"] == pytest.approx(b["P"], abs=10 * tol * max(1.0, a["P"]))
+    assert qfold["dy"] == pytest.approx(fold["dy"], abs=10 * tol)
+
+
+def test_a_run_that_goes_round_a_loop_until_its_steps_run_out_says_so(monkeypatch):
+    """The same scene with the old orientation put back (the new geometry's branch
+    oriented by the loading, which retraced the curve) and a step limit of 1500:
+    the run stops (-3) and its message says it went round a loop, naming one
+    round's events. On a path that does not loop, the same limit adds no such
+    note."""
+    import elastica_bvp.protocol as protocol
+    monkeypatch.setattr(protocol, "MAX_STEPS", 1500)
+    scene = {"arch": {"phi_deg": 161.68644732038697}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.6034230442416381], "indenter": "free",
+                      "protocol": "arclength"}, "solver": {"tol": 1e-6}}
+    with monkeypatch.context() as m:
+        m.setattr(protocol.Driver, "_entering", lambda self, prob, u, lam_sign: None)
+        r = run(scene)
+    assert r.status == -3
+    assert "The path went round a loop" in r.message
+    assert "lying_released (right)" in r.message and "fold" in r.message
+    monkeypatch.setattr(protocol, "MAX_STEPS", 40)
+    r = run(scene)
+    assert r.status == -3 and "loop" not in r.message
