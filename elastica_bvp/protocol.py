@@ -328,7 +328,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                 t_before = before.tangent
                 try:
                     st = eng.step()
-                except ContinuationError:
+                except ContinuationError as exc:
                     if not (self.fallback and prob.method == "shooting"
                             and hasattr(prob, "as_collocation")
                             and not any(self._ends_in(prob, g)
@@ -336,7 +336,14 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                         raise
                     # solver.method = "auto": collocation takes over where the
                     # shooting corrector stalls (large forces: ill-conditioned IVP)
-                    prob = prob.as_collocation(u)
+                    try:
+                        prob = prob.as_collocation(u)
+                    except ValueError as why:
+                        # a geometry with no collocation form (a rod held on the
+                        # substrate, a held tip, a rolled spring end): the stall stands
+                        raise ContinuationError(
+                            f"{exc}; solver.method = 'auto' cannot hand it to collocation "
+                            f"there: {why}") from None
                     self._event("method_switch", prob, u, to=prob.method_used)
                     break
                 self.steps += 1

@@ -1174,3 +1174,26 @@ def test_a_nan_on_a_snap_s_unstable_branch_shows_in_the_summary():
     assert len(rows) >= 3 and not math.isnan(rows[0]["residual"])
     rows[1]["residual"] = math.nan
     assert math.isnan(r.summary()["unstable_max_residual"])
+
+
+def test_a_stall_where_collocation_cannot_take_over_stops_and_says_why():
+    """A 19.9 deg arch pushed off-centre under force control (a random sweep's
+    scene, solver.method = "auto"): its right arm comes down onto the substrate and
+    is held there; pushed on, the load point nears the substrate and the force
+    climbs at nearly fixed dy until the shooting corrector stalls. Under "auto"
+    collocation takes over a stall, but it has no form for a rod held on the
+    substrate: that used to escape as a ValueError (a traceback). The run now stops
+    (-1) and says both: the stall and why collocation could not take it."""
+    tol = 1e-8
+    r = run({"arch": {"phi_deg": 19.90308070572483},
+             "ends": {"support": "friction", "mu": 0.9338292527848034},
+             "load": {"path": [0.0, 23.672964826592192], "offset": 0.13004222197045506,
+                      "control": "force"}, "solver": {"tol": tol}})
+    assert r.status == -1
+    assert r.message.startswith(TERMINATION_MESSAGES[-1])
+    assert ("solver.method = 'auto' cannot hand it to collocation there: collocation "
+            "does not follow a rod held on the substrate") in r.message
+    held = [e for e in r.events if e["kind"] == "substrate_contact"]
+    assert held and held[0]["ends"] == "rod on substrate" and held[0]["followed"]
+    assert r.points["residual"].max() <= tol and not np.isnan(r.points["P"]).any()
+    assert "method_switch" not in [e["kind"] for e in r.events]

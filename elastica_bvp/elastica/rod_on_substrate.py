@@ -402,5 +402,5 @@ class FullArchRodOnSubstrate(FullArch):
         return sum(0.5 * _simpson((ka - self.phi) ** 2, s)
                    for s, _, ka, _, _ in self._piece_shapes(end, u, rtol, n))
 
-    def as_collocation(self, u):   # pragma: no cover - guarded by the protocol
+    def as_collocation(self, u):   # the protocol says so where a stall asks for it
         raise ValueError("collocation does not follow a rod held on the substrate")
