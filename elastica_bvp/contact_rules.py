@@ -32,7 +32,8 @@ turns into what (COCO's "one segment per mode"):
 A transition that repeats one made at the same point is a dead end (no
 geometry's path leads on); the run stops with status -5 (``_transition_cycle``),
 unless the two geometries join there as a fold's halves do (a hinge's release
-and press, a contact's unroll and roll; ``_contact_fold``), and the arch snaps.
+and press, a contact's unroll and roll; ``_contact_fold``), and the arch snaps
+(under the arclength protocol, the curve goes on through the fold instead).
 
 An arm's rod held on the substrate has its own rules (rod_contact_rules.py).
 See half_arch.py, ends_touching.py, tip_on_tail.py and tip_on_arm.py for the
@@ -117,6 +118,7 @@ class ContactRules:
 
     _transitions = ()    # recent transitions: (kind, end, scaled point, events after it)
     _cycle = ()          # the last cycle of transitions found: (kind, end) each
+    _fold_tangent = None  # arclength: the released branch's tangent past a contact fold
 
     # -- which ends do what ------------------------------------------------------------
     @staticmethod
@@ -608,7 +610,7 @@ class ContactRules:
         both are released."""
         kinds = frozenset(k for k, _ in self._cycle)
         ends = sorted({e for _, e in self._cycle})
-        if not self.jumps or kinds not in FOLD_CYCLES or not ends:
+        if kinds not in FOLD_CYCLES or not ends:
             return None
         geometry, at = FOLD_CYCLES[kinds]
         released, v = prob, u
@@ -648,6 +650,11 @@ class ContactRules:
             self.events.pop()
         self._ends_event("fold", released, v, ends, at=at, obeys_friction=bool(back))
         self._record_changes(released, v, changes, "fold")
+        if not self.jumps:
+            # the arclength protocol follows the curve through the fold: on along the
+            # released branch, the loading undone (the driver takes this tangent)
+            self._fold_tangent = t
+            return released, v
         return self._snap(released, v, t, d, cause="fold")
 
     def _contact_transition(self, kind, end, prob, u, d, during_snap=False):

@@ -394,7 +394,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                         if folded is None:
                             return prob, u
                         prob, u = folded
-                        t_keep = None
+                        t_keep, self._fold_tangent = self._fold_tangent, None
                         if self.status is not None:
                             return prob, u
                     elif (t_keep is None and not self.jumps

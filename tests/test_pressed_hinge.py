@@ -373,3 +373,43 @@ def test_a_run_that_goes_round_a_loop_until_its_steps_run_out_says_so(monkeypatc
     monkeypatch.setattr(protocol, "MAX_STEPS", 40)
     r = run(scene)
     assert r.status == -3 and "loop" not in r.message
+
+
+def test_the_arclength_protocol_passes_a_hinges_release_fold():
+    """A 169.6 deg hinged arch under a free indenter (a random sweep's scene): its
+    left hinge, pressed, is let go where the push cannot pass (the released hinge
+    would turn below the substrate), a fold of the path whose two halves are the
+    pressed and the released branch. The quasi-static protocol snaps there. The
+    arclength protocol used to stop (-5, a dead end); it follows the curve through
+    the fold, on the released branch with the loading undone, to its waypoint."""
+    tol = 1e-8
+    scene = {"arch": {"phi_deg": 169.56837612669173}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.4261701062865892], "indenter": "free",
+                      "protocol": "arclength"}, "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == 0, r.message
+    assert r.points["residual"].max() <= tol
+    fold = next(e for e in r.events if e["kind"] == "fold")
+    assert fold["at"] == "pressed hinge's release" and fold["end"] == "left"
+    k = max(i for i, row in enumerate(r.points.rows) if abs(row["dy"] - fold["dy"]) <= 10 * tol)
+    assert r.points["dy"][k + 1] < r.points["dy"][k] - 1e-4     # the loading undone
+    seen = [(e["kind"], e.get("end"), round(e["dy"], 6), round(e["P"], 4)) for e in r.events]
+    assert len(set(seen)) == len(seen)
+    # the same fold, where the quasi-static push snaps from it
+    q = run({**scene, "load": {**scene["load"], "protocol": "quasistatic"}})
+    qfold = next(e for e in q.events if e["kind"] == "fold")
+    assert qfold["at"] == fold["at"]
+    assert qfold["dy"] == pytest.approx(fold["dy"], abs=10 * tol)
+    assert qfold["P"] == pytest.approx(fold["P"], abs=10 * tol * fold["P"])
+    snap = next(e for e in q.events if e["kind"] == "snap")
+    assert snap["cause"] == "fold" and snap["dy_snap"] == pytest.approx(fold["dy"], abs=10 * tol)
+    # past the fold the curve is the snap's unstable branch: its search meets the
+    # same transitions, at the same dy and P
+    on_search = [e for e in q.events if e.get("during") == "snap"]
+    after = [e for e in r.events[r.events.index(fold) + 1:]
+             if e["kind"] not in ("fold", "limit_point")][:len(on_search)]
+    assert on_search and [(e["kind"], e["end"]) for e in after] == [
+        (e["kind"], e["end"]) for e in on_search]
+    for a, b in zip(after, on_search):
+        assert a["dy"] == pytest.approx(b["dy"], abs=10 * tol)
+        assert a["P"] == pytest.approx(b["P"], abs=10 * tol * b["P"])
