@@ -314,6 +314,22 @@ def test_a_snap_s_search_follows_the_contact_transitions_on_its_way():
     assert all(e["dy"] < fold["dy"] for e in r.events[i + 1:j])
 
 
+def _arclength_to_its_waypoint(phi_deg, top, tol):
+    """A deep hinged arch under a free indenter, pushed to dy = top under the
+    arclength protocol (random sweep scenes): (scene, run), the run checked to end
+    at its waypoint, every row within tol, no event state passed twice (a curve
+    retraced would pass them again)."""
+    scene = {"arch": {"phi_deg": phi_deg}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, top], "indenter": "free", "protocol": "arclength"},
+             "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == 0, r.message
+    assert r.points["residual"].max() <= tol
+    seen = [(e["kind"], e.get("end"), round(e["dy"], 6), round(e["P"], 4)) for e in r.events]
+    assert len(set(seen)) == len(seen), "a state passed twice: the curve was retraced"
+    return scene, r
+
+
 def test_the_arclength_protocol_follows_a_lying_rods_release_on_past_the_fold():
     """A 161.7 deg hinged arch under a free indenter (a random sweep's scene, run
     with load.protocol = "arclength"): it sways, its right hinge is pressed and the
@@ -326,14 +342,7 @@ def test_the_arclength_protocol_follows_a_lying_rods_release_on_past_the_fold():
     passed twice; the curve goes on down past the release; the run ends at its
     waypoint, every row within tol."""
     tol = 1e-6
-    scene = {"arch": {"phi_deg": 161.68644732038697}, "ends": {"support": "pinned"},
-             "load": {"path": [0.0, 0.6034230442416381], "indenter": "free",
-                      "protocol": "arclength"}, "solver": {"tol": tol}}
-    r = run(scene)
-    assert r.status == 0, r.message
-    assert r.points["residual"].max() <= tol
-    seen = [(e["kind"], e.get("end"), round(e["dy"], 6), round(e["P"], 4)) for e in r.events]
-    assert len(set(seen)) == len(seen), "a state passed twice: the curve was retraced"
+    scene, r = _arclength_to_its_waypoint(161.68644732038697, 0.6034230442416381, tol)
     fold = next(e for e in r.events if e["kind"] == "fold")
     release = next(e for e in r.events if e["kind"] == "lying_released")
     assert release["dy"] < fold["dy"]
@@ -383,18 +392,11 @@ def test_the_arclength_protocol_passes_a_hinges_release_fold():
     arclength protocol used to stop (-5, a dead end); it follows the curve through
     the fold, on the released branch with the loading undone, to its waypoint."""
     tol = 1e-8
-    scene = {"arch": {"phi_deg": 169.56837612669173}, "ends": {"support": "pinned"},
-             "load": {"path": [0.0, 0.4261701062865892], "indenter": "free",
-                      "protocol": "arclength"}, "solver": {"tol": tol}}
-    r = run(scene)
-    assert r.status == 0, r.message
-    assert r.points["residual"].max() <= tol
+    scene, r = _arclength_to_its_waypoint(169.56837612669173, 0.4261701062865892, tol)
     fold = next(e for e in r.events if e["kind"] == "fold")
     assert fold["at"] == "pressed hinge's release" and fold["end"] == "left"
     k = max(i for i, row in enumerate(r.points.rows) if abs(row["dy"] - fold["dy"]) <= 10 * tol)
     assert r.points["dy"][k + 1] < r.points["dy"][k] - 1e-4     # the loading undone
-    seen = [(e["kind"], e.get("end"), round(e["dy"], 6), round(e["P"], 4)) for e in r.events]
-    assert len(set(seen)) == len(seen)
     # the same fold, where the quasi-static push snaps from it
     q = run({**scene, "load": {**scene["load"], "protocol": "quasistatic"}})
     qfold = next(e for e in q.events if e["kind"] == "fold")
