@@ -118,7 +118,6 @@ class ContactRules:
 
     _transitions = ()    # recent transitions: (kind, end, scaled point, events after it)
     _cycle = ()          # the last cycle of transitions found: (kind, end) each
-    _fold_tangent = None  # arclength: the released branch's tangent past a contact fold
 
     # -- which ends do what ------------------------------------------------------------
     @staticmethod
@@ -587,7 +586,9 @@ class ContactRules:
 
     def _contact_fold(self, prob, u, d):
         """At a cycle of two transitions of one end at one point (``_transition_cycle``):
-        whether it is a fold of the path, and if so its snap. (problem, point) or None.
+        whether it is a fold of the path, and if so its snap. (problem, point,
+        tangent) or None: the point the snap landed on (tangent None), or under the
+        arclength protocol the fold itself, with the released branch's tangent.
 
         A hinge's release and press (``end_released``, ``end_pressed``): there the
         hinge is at theta = pi with no moment, and both geometries meet. Pressed,
@@ -652,10 +653,9 @@ class ContactRules:
         self._record_changes(released, v, changes, "fold")
         if not self.jumps:
             # the arclength protocol follows the curve through the fold: on along the
-            # released branch, the loading undone (the driver takes this tangent)
-            self._fold_tangent = t
-            return released, v
-        return self._snap(released, v, t, d, cause="fold")
+            # released branch, the loading undone
+            return released, v, t
+        return (*self._snap(released, v, t, d, cause="fold"), None)
 
     def _contact_transition(self, kind, end, prob, u, d, during_snap=False):
         """The transition an event calls for: (problem, point, tangent or None,

@@ -393,8 +393,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                         folded = self._contact_fold(prob, u, d)
                         if folded is None:
                             return prob, u
-                        prob, u = folded
-                        t_keep, self._fold_tangent = self._fold_tangent, None
+                        prob, u, t_keep = folded
                         if self.status is not None:
                             return prob, u
                     elif (t_keep is None and not self.jumps
