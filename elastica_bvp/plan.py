@@ -15,11 +15,12 @@ mixes centred and off-centre loads (half and full arch) says so before it runs.
 from __future__ import annotations
 
 import collections
+import math
 import re
 
 from . import linear
 from .handoff import DYNAMICS_ONLY
-from .runner import _chain_effects, build_model
+from .runner import _chain_effects, build_model, chain_name, solver_settings
 from .scene import load_scene
 
 # what runner.run adds to a scene's effects under solver.dead_end = "chain", said
@@ -54,14 +55,12 @@ def plan(scene) -> dict:
     if scene.model == "chain":
         from .chain.dynamics import ChainRun, Options
         sim = ChainRun(scene, Options(**scene.chain))   # sets the chain up, runs nothing
-        model = f"chain ({sim.chain.n} nodes, damped explicit dynamics)"
+        model = chain_name(sim)
         effects = _chain_effects(scene, sim)
         solver = {"model": "chain", **scene.chain, "dt": sim.dt}
     else:
         _, model, effects, _ = build_model(scene)
-        solver = {"model": scene.model, "method": scene.method, "tol": scene.tol,
-                  "shots": scene.shots, "follow": scene.follow, "dead_end": scene.dead_end,
-                  "hand_back": scene.hand_back, "max_force": scene.max_force}
+        solver = {**solver_settings(scene), "hand_back": scene.hand_back}
         if scene.dead_end == "chain":
             effects["included"].append(DEAD_END_PLAN)
             if scene.hand_back:
@@ -131,9 +130,9 @@ def plan_sweep(src) -> dict:
     refused."""
     from .sweep import load_sweep, points, scene_of
     sweep = load_sweep(src)
-    keys = [k for k, _ in points(sweep)]
     out = {"sweep": sweep["source"], "name": sweep["name"], "kind": sweep["kind"],
-           "points": len(keys), "axes": {k: len(v) for k, v in sweep["axes"].items()},
+           "points": math.prod(len(v) for v in sweep["axes"].values()),
+           "axes": {k: len(v) for k, v in sweep["axes"].items()},
            "computes": KIND_PLAN[sweep["kind"]]}
     if sweep["kind"] != "run":
         return out

@@ -218,6 +218,19 @@ def _chain_effects(scene, sim) -> dict:
             + (["self"] if ch.self_contact else [])}
 
 
+def chain_name(sim) -> str:
+    """The model's name for a scene run on the chain (``solver.model = "chain"``)."""
+    return f"chain ({sim.chain.n} nodes, damped explicit dynamics)"
+
+
+def solver_settings(scene) -> dict:
+    """The scene's solver settings, as a run's ``solver`` table reports them before
+    what the run used (methods, steps, shot counts) is added."""
+    return {"method": scene.method, "tol": scene.tol, "model": scene.model,
+            "follow": scene.follow, "dead_end": scene.dead_end,
+            "max_force": scene.max_force, "shots": scene.shots}
+
+
 def run_chain(scene, progress=None) -> Result:
     """The scene on the paper's discrete chain (``solver.model = "chain"``)."""
     from .chain.dynamics import ChainRun, Options
@@ -226,8 +239,7 @@ def run_chain(scene, progress=None) -> Result:
     solver = {"model": "chain", **scene.chain, "dt_used": sim.dt, "steps": sim.steps,
               "simulated_time": sim.steps * sim.dt, "methods_used": ["chain"]}
     return Result(scene=scene, points=Points(sim.rows), events=sim.events,
-                  status=sim.status, message=sim.message,
-                  model=f"chain ({sim.chain.n} nodes, damped explicit dynamics)",
+                  status=sim.status, message=sim.message, model=chain_name(sim),
                   effects=_chain_effects(scene, sim), solver=solver,
                   wall_time=sim.wall_time,
                   _states=[(sim.chain, z) for z in sim.states], _shape_fn=_shape)
@@ -273,12 +285,10 @@ def run(scene, progress=None) -> Result:
     states = _detach(drv)
     if isinstance(model, HalfArch):
         name += _taken_over(drv)
-    solver = {"method": scene.method, "tol": scene.tol, "model": scene.model,
-              "follow": scene.follow, "dead_end": scene.dead_end,
-              "max_force": scene.max_force,
+    solver = {**solver_settings(scene),
               "methods_used": sorted({r["method"] for r in drv.points}),
               "integrator_rtol": model.rtol, "steps": drv.steps,
-              "shots": scene.shots, "shot_counts": dict(model.shot_counts)}
+              "shot_counts": dict(model.shot_counts)}
     rows, events, status, message = drv.points, drv.events, drv.status, drv.message
     wall, unstable = drv.wall_time, drv.unstable
     if scene.dead_end == "chain" and dead_end(status, events):
