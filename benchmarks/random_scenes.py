@@ -6,7 +6,7 @@ a NaN anywhere in the points, a point whose residual exceeds tol, a missing mess
 Prints a table and appends a row to benchmarks/RESULTS.md.
 
     python benchmarks/random_scenes.py [--n 200] [--seed 1] [--workers N]
-                                       [--focus all|offcentre|pinned|variants]
+                                       [--focus all|offcentre|pinned|variants|tolerance]
                                        [--timeout 120]
 
 ``--focus offcentre`` draws friction ends only (60-175 deg, mu 0.1-0.8), every load
@@ -17,7 +17,10 @@ off-centre, under either indenter, pushed up to 0.95 of their height and often
 released: where hinges are pressed and the rod beside them lies down.
 ``--focus variants`` draws as ``all`` and runs each scene another way: force
 control, the arclength protocol, collocation, or integrated shots (a quarter
-each, at random). A scene that takes longer than
+each, at random). ``--focus tolerance`` draws as ``all`` and runs each scene at
+tol 1e-6 and at 1e-9: unexplained too where the two disagree (status, the events
+and their order, or an event's dy or P by more than 100 times the looser tol).
+A scene that takes longer than
 ``--timeout`` seconds counts as unexplained (a run must never loop without end).
 ``--dead-end chain`` runs every scene with ``solver.dead_end = "chain"``: the dead
 ends (-2, -4, -5) go on through the chain and, where it lands, back on the exact
@@ -112,6 +115,60 @@ def variant_scene(rng):
     return sc
 
 
+# --focus tolerance: each scene at these two tolerances, and how far apart the two
+# runs' events may lie, in units of the looser tol (dy; P relative to max(1, |P|)).
+# Events are located to tol in scaled arclength; a snap's landing carries its own
+# location error into the events after it. A jumped branch or a lost event moves
+# them by 1e-3 and more, or changes the list.
+TOLERANCES = (1e-6, 1e-9)
+SAME_TO = 100.0
+NOT_LOCATED = ("method_switch",)     # at a step's end, not located: no position to compare
+
+
+def _by_point(events, tol):
+    """The events, those at one point (dy and P within SAME_TO tol) in a fixed order:
+    coinciding transitions may be located in either order."""
+    groups = []
+    for e in events:
+        if e[0] in NOT_LOCATED:
+            continue
+        g = groups[-1] if groups else None
+        if g and abs(e[2] - g[-1][2]) <= SAME_TO * tol and \
+                abs(e[3] - g[-1][3]) <= SAME_TO * tol * max(1.0, abs(e[3])):
+            g.append(e)
+        else:
+            groups.append([e])
+    return [e for g in groups for e in sorted(g, key=lambda e: (e[0], e[1]))]
+
+
+def one_at_two_tols(scene):
+    """``--focus tolerance``: the scene at tol 1e-6 and at 1e-9. Explained when each
+    run is (``one``) and they agree: the same status, the same events in the same
+    order (up to the order at one point), each event's dy and P within SAME_TO times
+    the looser tol."""
+    runs = [one({**scene, "solver": {**scene["solver"], "tol": t}}) for t in TOLERANCES]
+    loose, tight = runs
+    for o in runs:
+        if o["verdict"] != "explained" or o["status"] == "rejected":
+            return {**o, "scene": scene}
+    tol = TOLERANCES[0]
+    a, b = _by_point(loose["events"], tol), _by_point(tight["events"], tol)
+    why = ""
+    if loose["status"] != tight["status"]:
+        why = f"status {loose['status']} at tol {tol:g}, {tight['status']} at {TOLERANCES[1]:g}"
+    elif [e[:2] for e in a] != [e[:2] for e in b]:
+        why = f"events {[e[:2] for e in a]} at tol {tol:g}, {[e[:2] for e in b]} at " \
+              f"{TOLERANCES[1]:g}"
+    else:
+        far = [(ea[0], ea[2], eb[2], ea[3], eb[3]) for ea, eb in zip(a, b)
+               if abs(ea[2] - eb[2]) > SAME_TO * tol
+               or abs(ea[3] - eb[3]) > SAME_TO * tol * max(1.0, abs(eb[3]))]
+        if far:
+            why = "events apart by more than {:g} tol: {}".format(SAME_TO, far[:2])
+    return {**tight, "verdict": "unexplained" if why else "explained", "why": why,
+            "seconds": loose["seconds"] + tight["seconds"], "scene": scene}
+
+
 def one(scene):
     from elastica_bvp import load_scene, run
     t0 = time.perf_counter()
@@ -138,6 +195,7 @@ def one(scene):
             "status": r.status, "message": r.message[:100], "seconds": time.perf_counter() - t0,
             "last_event": kinds[-1] if kinds else "", "handoffs": kinds.count("handoff"),
             "handbacks": kinds.count("handback"),
+            "events": [(e["kind"], e.get("end", ""), e["dy"], e["P"]) for e in r.events],
             "declined": [e["reason"] for e in r.events if e["kind"] == "handback_declined"],
             "scene": scene}
 
@@ -147,21 +205,22 @@ def main():
     ap.add_argument("--n", type=int, default=200)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--workers", type=int, default=os.cpu_count())
-    ap.add_argument("--focus", choices=("all", "offcentre", "pinned", "variants"),
+    ap.add_argument("--focus", choices=("all", "offcentre", "pinned", "variants", "tolerance"),
                     default="all")
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--dead-end", choices=("stop", "chain"), default="stop")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     draw = {"all": random_scene, "offcentre": offcentre_scene, "pinned": pinned_scene,
-            "variants": variant_scene}[args.focus]
+            "variants": variant_scene, "tolerance": random_scene}[args.focus]
+    job_of = one_at_two_tols if args.focus == "tolerance" else one
     scenes = [draw(rng) for _ in range(args.n)]
     if args.dead_end == "chain":        # drawn first: the same scenes as without it
         for sc in scenes:
             sc["solver"]["dead_end"] = "chain"
     t0 = time.perf_counter()
     pool = multiprocessing.Pool(args.workers)
-    jobs = [pool.apply_async(one, (sc,)) for sc in scenes]
+    jobs = [pool.apply_async(job_of, (sc,)) for sc in scenes]
     out = []
     for sc, job in zip(scenes, jobs):
         try:
@@ -183,7 +242,8 @@ def main():
         print(f"| {s} | {n} | {meaning} |")
     slowest = max(out, key=lambda o: o.get("seconds", 0.0))
     label = {"all": "random scenes", "offcentre": "off-centre friction scenes",
-             "pinned": "deep pinned scenes", "variants": "random scenes, run other ways"}[args.focus]
+             "pinned": "deep pinned scenes", "variants": "random scenes, run other ways",
+             "tolerance": "random scenes at tol 1e-6 and 1e-9"}[args.focus]
     if args.dead_end == "chain":
         label += " (dead_end = chain)"
         print(f"\nhand-offs to the chain: {sum(o.get('handoffs', 0) for o in out)}, "

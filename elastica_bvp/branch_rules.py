@@ -23,7 +23,10 @@ from .elastica.supports import slip_sign
 from .friction_rules import RATE_EPS
 from .numerics.continuation import newton, tangent
 
-BRANCH_OFFSET = 1e-3    # scaled distance along the new direction, off the branch point
+# scaled distances along the new direction, off the branch point: the first that
+# Newton converges from
+BRANCH_OFFSETS = (1e-3, 4e-3, 1.6e-2)
+VERTEX_EPS = 1e-2       # scaled sway amplitude below which a sway branch is at its branch point
 SINGULAR = 1e-5         # smallest / largest singular value of the scaled J at a branch
                         # point, or 100 tol (observed: 1.6e-7 at tol 1e-8; a jump, 1e-3)
 JUMP_RETRIES = 40       # steps taken back for branch jumps, per run
@@ -37,17 +40,23 @@ class BranchRules:
 
     _jumps = 0           # branch jumps taken back so far in this run
 
-    def _step_off(self, prob, u, w, failure):
+    def _step_off(self, prob, u, w, failure, branch="stable"):
         """One corrector step from the branch point u along the scaled unit direction
         w: (problem, point, tangent there), or the point itself and no tangent with
-        status -1 when Newton fails."""
-        out = newton(prob, u + BRANCH_OFFSET * w * prob.scale, w, self.tol)
+        status -1 when Newton fails. The point is recorded on ``branch`` (a snap's
+        search records its path as ``unstable``)."""
+        for offset in BRANCH_OFFSETS:
+            # near the branch point J is singular, and at a tight tol Newton can
+            # fail there (noise amplified along the kernel): a step further off
+            out = newton(prob, u + offset * w * prob.scale, w, self.tol)
+            if out is not None:
+                break
         if out is None:
             self.status = -1
             self.message = f"{self.stall_message} {failure}"
             return prob, u, None
         u1 = out[0]
-        self._record(prob, u1, info={"newton_iters": out[1]})
+        self._record(prob, u1, branch=branch, info={"newton_iters": out[1]})
         return prob, u1, tangent(prob, u1, w)
 
     def _jumped(self, prob, u, eng, before, st) -> bool:
@@ -163,25 +172,51 @@ class BranchRules:
             self._event("slip_to_stick", stuck, u, end=e, reason="would reverse in the sway")
         return out
 
-    def _rejoin_symmetric(self, prob, u, d, t_before):
-        """At a fold reached along a sidesway branch: step back onto the symmetric
-        branch through the same point.
+    def _at_sway_vertex(self, prob, u, t_before) -> bool:
+        """Whether u, reached along t_before, is a sidesway branch back at its
+        branch point: a mirror-symmetric state met along the sway mode."""
+        # The point sits off the symmetric states by the error of its location:
+        # the full arch's halves are shot separately, and their integration error
+        # unfolds the pitchfork by O(sqrt(error)) (7e-6 at tol 1e-8); near the
+        # point J is singular, and at a tight tol Newton fails there, so the
+        # located point can be as far as that failure's width (5e-4 at tol 1e-9).
+        # A fold of a sidesway branch of its own would be O(1) away.
+        return (not prob.symmetric and hasattr(prob, "is_mirror_symmetric")
+                and prob.is_mirror_symmetric(u, VERTEX_EPS)
+                and prob.antisymmetric_part(t_before) >= 0.5)
+
+    def _rejoin_symmetric(self, prob, u, d, t_before, during=None):
+        """At a fold reached along a sidesway branch: step onto the symmetric
+        branch through the same point, the way the control d goes.
 
         Returns (problem, point, tangent) on the symmetric branch, or None when the
         fold is not such a point: a fold of the symmetric branch itself (a snap-back)
         is reached along a symmetric tangent, a sidesway pitchfork along the mode.
+        ``during = "snap"``: met by a snap's search, whose path it records as such.
         """
-        # The full arch's halves are shot separately: their integration error
-        # unfolds the pitchfork by O(sqrt(error)), so the located fold sits that far
-        # off the symmetric states (7e-6 at tol 1e-8); a fold of a sidesway branch
-        # of its own would be O(1) away.
-        eps = min(1e-2, 10 * np.sqrt(self.tol))
-        if prob.symmetric or not hasattr(prob, "is_mirror_symmetric") or \
-                not prob.is_mirror_symmetric(u, eps) or prob.antisymmetric_part(t_before) < 0.5:
+        if not self._at_sway_vertex(prob, u, t_before):
             return None
         w = prob.symmetric_mode(u)
         w = w if w[-1] * d > 0 else -w
         self._event("branch_point", prob, u, symmetry="antisymmetric", followed="symmetric",
-                    rejoined=True)
-        return self._step_off(prob, u, w, "Could not step back onto the symmetric branch "
-                                          "at the branch point.")
+                    rejoined=True, **({"during": during} if during else {}))
+        prob, u, t = self._step_off(prob, u, w, "Could not step back onto the symmetric "
+                                                "branch at the branch point.",
+                                    branch="unstable" if during else "stable")
+        back = prob.to_half(u, t, VERTEX_EPS) \
+            if t is not None and self.models_used[0] == "HalfArch" else None
+        if back is not None:
+            # the half arch's own state: the step's point is symmetric only to
+            # the accuracy of the branch point's location
+            half, uh, th = back
+            out = newton(half, uh, th, self.tol)
+            back = None if out is None else (half, out[0], tangent(half, out[0], th))
+        if back is None:
+            return prob, u, t
+        # A run that began on the half arch goes on there: on the full arch the
+        # symmetric branch's Jacobian is singular at each branch point, and near
+        # one Newton cannot reach a tight tol (noise amplified along the sway),
+        # so the next branch point would be located only to that zone's width;
+        # the half arch's is regular, and its antisymmetric test locates it to tol.
+        self.models_used.append("HalfArch")
+        return back

@@ -329,6 +329,15 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                 try:
                     st = eng.step()
                 except ContinuationError as exc:
+                    if self._at_sway_vertex(prob, before.u, t_before):
+                        # a sidesway branch stalled at its branch point: at a tight
+                        # tol Newton fails near it (J singular). The sway has ended
+                        back = self._rejoin_symmetric(prob, before.u, d, t_before)
+                        if back is not None:
+                            prob, u, t_keep = back
+                            if self.status is not None:
+                                return prob, u
+                            break
                     if not (self.fallback and prob.method == "shooting"
                             and hasattr(prob, "as_collocation")
                             and not any(self._ends_in(prob, g)
@@ -437,6 +446,11 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                     self.status = 4
                     return prob, u
                 if kind == "limit_point":
+                    if self._at_sway_vertex(prob, u, t_before):
+                        # a sidesway branch back at its branch point: it is even in
+                        # the sway's amplitude, so P and dy are stationary there
+                        # together. No limit point: the branch point follows
+                        continue
                     self._event("limit_point", prob, u,
                                 of="P" if prob.control == "displacement" else "dy")
                     continue

@@ -253,14 +253,27 @@ TAKEOVER = {"branch_point": "the branch point", "rolling_contact": "the spring e
 
 def _taken_over(drv) -> str:
     """Where the full arch took over from the half arch (a branch point, a spring
-    end's roll, touching tips sliding onto a tail), for the model's name; or ''."""
-    first = next((r for r in drv.points if r.get("model") == "full"), None)
-    if first is None:
+    end's roll, touching tips sliding onto a tail), for the model's name, and
+    where the half arch came back (a sway that rejoined the symmetric branch);
+    or ''."""
+    models = [r.get("model") for r in drv.points]
+    if "full" not in models:
         return ""
+    i = models.index("full")
+    first = drv.points[i]
     before = [e for e in drv.events if e["dy"] <= first["dy"] + 1e-9 and e["kind"] in TAKEOVER]
-    if not before:
-        return "; full_arch later on"
-    return f"; full_arch from {TAKEOVER[before[-1]['kind']]} (dy = {before[-1]['dy']:.6g}) on"
+    out = (f"; full_arch from {TAKEOVER[before[-1]['kind']]} (dy = {before[-1]['dy']:.6g})"
+           if before else "; full_arch later")
+    changes = [(m, r["dy"]) for j, (m, r) in enumerate(zip(models, drv.points))
+               if j > i and m in ("half", "full") and m != models[j - 1]]
+    # the half arch's first row is one step past the rejoin: named by the rejoin's dy
+    rejoins = [e["dy"] for e in drv.events if e.get("rejoined")]
+    changes = [(m, min(rejoins, key=lambda r: abs(r - dy)) if m == "half" and rejoins else dy)
+               for m, dy in changes]
+    for m, dy in changes:
+        out += (f", half_arch again from dy = {dy:.6g} (the sway rejoined the symmetric "
+                f"branch)" if m == "half" else f", full_arch again from dy = {dy:.6g}")
+    return out if changes else out + " on"
 
 
 def run(scene, progress=None) -> Result:

@@ -33,6 +33,10 @@ GEOMETRY_EVENTS = ("end_pressed", "end_released", "lying_contact", "lying_releas
 # slides first: a second route to the same landing, which the tests compare.
 SLIDE_FIRST = False
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
+# A search back at a sway's branch point goes on along the symmetric branch there.
+# False: on through the point into the sway's mirror image (the rule before), for
+# the tests that show where that led.
+ONTO_SYMMETRIC = True
 
 
 class SnapSearch:
@@ -293,10 +297,24 @@ class SnapSearch:
             eng = self._engine(prob, u, t, events)
             switched = False
             while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
+                t_prev = eng.point.tangent
                 st = self._search_step(eng, prob)
                 length += st.arclength
                 v = st.point.u
                 kind, _, end = (st.event or "").partition(":")
+                if kind == "fold" and ONTO_SYMMETRIC and self._at_sway_vertex(prob, v, t_prev):
+                    # the continued branch is a sway, back at a branch point of the
+                    # symmetric branch: the search goes on along that, toward the
+                    # control it left. Through the point the sway goes on into its
+                    # own mirror image, and round to the mirror of the fold the
+                    # snap left from: the same P, a landing with no drop
+                    toward = 1 if lam_star > v[-1] else -1
+                    prob, u, t = self._rejoin_symmetric(prob, v, toward, t_prev,
+                                                        during="snap")
+                    if t is None:
+                        return prob, u, acted
+                    switched = True
+                    break
                 if kind == "landing" and st.point.tangent[-1] * d > 0:
                     why = self._inadmissible(prob, v, st.point.tangent)
                     if why:

@@ -383,3 +383,75 @@ def test_a_step_across_the_neck_between_two_branches_is_shortened(guarded):
         assert min(xs) > 0.0 and len(xs) > 2
     else:
         assert xs[0] < 0.0                  # the first step landed on the other branch
+
+
+@pytest.mark.parametrize("offset", [-1e-13, 0.0, 1e-13])
+def test_events_whose_roots_coincide_fire_one_after_the_other(offset):
+    """The engine on the unit circle, from (1, 0) with the control y rising, and a
+    user event x = offset: its root is the fold's, (0, 1), to round-off. The
+    located point lies past the earliest root by up to tol, so the other event
+    has changed sign there too; taken at that point, its change was lost (at a
+    sidesway branch's return to its branch point the fold went unseen, and the
+    path went on round the mirror image against the loading). Both must fire,
+    one step after the other, at (0, 1) to tol, whichever is located first."""
+    from elastica_bvp.numerics.continuation import Continuation, Event
+
+    class Circle:
+        scale = np.ones(2)
+        residual_scale = np.ones(1)
+
+        def residual_jacobian(self, u):
+            return np.array([u @ u - 1.0]), 2.0 * u[None, :]
+
+    tol = 1e-10
+    eng = Continuation(Circle(), np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=tol,
+                       ds=0.1, ds_min=1e-8, ds_max=0.2,
+                       events=[Event("x_zero", lambda u, t: u[0] - offset, 0)])
+    fired = []
+    for _ in range(100):
+        st = eng.step()
+        if st.event:
+            fired.append((st.event, st.point.u.copy(), st.also))
+        if len(fired) == 2 or st.point.u[0] < -0.5:
+            break
+    assert sorted(name for name, _, _ in fired) == ["fold", "x_zero"]
+    for _, u, _ in fired:
+        assert np.allclose(u, [0.0, 1.0], atol=1e-4)     # tol in arclength: sqrt at a fold
+        assert abs(u[0]) <= 10 * tol                        # the arclength is x there
+
+
+def test_an_event_located_where_the_corrector_fails_near_its_root_closes_on_that_zone():
+    """Near a branch point J is singular, and at a tight tol Newton fails within a
+    small zone around it. The event's location used to stop where a point and
+    the bracket's midpoint both failed, and return the far end of the bracket,
+    often the step's own (a branch point reported 3.6e-5 in dy past the true
+    one at tol 1e-9). The engine on the unit circle, with an event at y = 0.7
+    and a problem that refuses converged points with y in (0.699, 0.703): the
+    location must close on that zone (it ended 0.009-0.018 past the root)."""
+    from elastica_bvp.numerics.continuation import Continuation, Event
+
+    root, below, above = 0.7, 1e-3, 3e-3
+
+    class Circle:
+        scale = np.ones(2)
+        residual_scale = np.ones(1)
+
+        def residual_jacobian(self, u):
+            G = u @ u - 1.0
+            if root - below < u[1] < root + above and abs(G) < 1e-13:
+                raise FloatingPointError("refused")
+            return np.array([G]), 2.0 * u[None, :]
+
+    found = []
+    for ds in (0.05, 0.1, 0.2, 0.3):      # the steps fall on the root in different places
+        eng = Continuation(Circle(), np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=1e-12,
+                           ds=ds, ds_min=1e-9, ds_max=ds,
+                           events=[Event("y_root", lambda u, t: u[1] - root, 1)])
+        for _ in range(200):
+            st = eng.step()
+            if st.event == "y_root":
+                found.append(st.point.u[1])
+                break
+    assert len(found) == 4
+    for y in found:
+        assert root + above <= y <= root + 2 * above     # past the root, just beyond the zone

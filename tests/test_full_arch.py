@@ -724,3 +724,132 @@ def test_a_released_sidesway_rejoins_whichever_of_its_events_is_found_first(
     fs = 0.1 * float(linear.K_pin(math.radians(phi)))
     assert abs(a["P"] - P_held) <= 10 * tol * max(fs, b["P"])
     assert abs(a["x_p"]) <= 10 * tol
+
+
+SWAY_PAIR = {"arch": {"phi_deg": 135.8268889931665}, "ends": {"support": "clamped"},
+             "load": {"path": [0.0, 0.5267636232605818, 0.05202717440743053],
+                      "indenter": "free"}}
+
+
+def _run_at(scene, tol):
+    return run({**scene, "solver": {"tol": tol}})
+
+
+def test_a_sway_between_two_branch_points_is_the_same_at_every_tol():
+    """A clamped 135.8 deg arch under a free indenter (a random sweep's scene, run
+    at two tolerances): it sways at dy = 0.378 and the sway rejoins the symmetric
+    branch at 0.4727, a second branch point; pushed to 0.527 and released, the
+    path sways again at 0.4727 and rejoins at 0.378. At tol 1e-9 the release's
+    branch point was located 3.6e-5 off on the full arch (its symmetric branch's
+    J is singular there, and Newton cannot reach a tight tol near it); the sway's
+    return to 0.378 was read as a limit point, the fold there was lost, and the
+    path went round the mirror image against the release, with a snap of zero
+    force drop. At 1e-6 the return to 0.4727 was read as a limit point.
+
+    Independent checks: the branch point at 0.4727 is found twice, by two
+    methods (on the push as the sway's fold back to the symmetric states, on the
+    full arch; on the release as a root of the half arch's antisymmetric
+    determinant), and both agree to tol; so does the one at 0.378 (the half
+    arch's root on the push, the sway's return on the release). The two
+    tolerances give the same events, at the same points to the looser tol, and
+    the release never moves against its loading."""
+    loose, tight = _run_at(SWAY_PAIR, 1e-6), _run_at(SWAY_PAIR, 1e-9)
+    for r in (loose, tight):
+        assert r.status == 0, r.message
+        kinds = [(e["kind"], e.get("followed")) for e in r.events]
+        assert kinds == [("branch_point", "bifurcating"), ("limit_point", None),
+                         ("branch_point", "symmetric"), ("branch_point", "bifurcating"),
+                         ("limit_point", None), ("branch_point", "symmetric")]
+        bp = [e for e in r.events if e["kind"] == "branch_point"]
+        tol = r.summary()["solver"]["tol"]
+        for a, b in ((bp[1], bp[2]), (bp[0], bp[3])):
+            assert a["dy"] == pytest.approx(b["dy"], abs=10 * tol)
+            assert a["P"] == pytest.approx(b["P"], abs=10 * tol * a["P"])
+        # the limit points are the sway's own maximum of P, once each way
+        lp = [e for e in r.events if e["kind"] == "limit_point"]
+        assert lp[0]["P"] > bp[1]["P"] and lp[0]["dy"] < bp[1]["dy"] - 1e-3
+        assert lp[1]["dy"] == pytest.approx(lp[0]["dy"], abs=10 * tol)
+        dy = np.array(r.points["dy"])
+        top = int(np.argmax(dy))
+        assert np.all(np.diff(dy[top:]) <= 10 * tol)        # the release goes one way
+        assert "half_arch again from dy = 0.472731" in r.model
+    for a, b in zip(loose.events, tight.events):
+        assert a["dy"] == pytest.approx(b["dy"], abs=10 * 1e-6)
+        assert a["P"] == pytest.approx(b["P"], abs=10 * 1e-6 * b["P"])
+
+
+def test_a_sway_that_falls_in_P_returns_to_its_branch_point_without_a_limit_point():
+    """A shallow pinned arch (55.9 deg, a random sweep's scene) under a free
+    indenter sways at dy = 0.1217 on a branch whose P falls as dy grows, and is
+    released below it. The branch is even in the sway's amplitude, so at its
+    return to the branch point both P and dy are stationary: at tol 1e-6 the
+    rates' round-off turned that point into 16 limit points, over 25 rows that
+    crawled onto the mirror image without moving. Independent check: a held
+    indenter follows the symmetric branch, and below the branch point both give
+    the same P."""
+    ends, path = {"support": "pinned"}, [0.0, 0.24061614993807487, 0.05739906665460354]
+    tol = 1e-6
+    free = run(sc(55.88861627286361, ends, path, indenter="free", tol=tol))
+    held = run(sc(55.88861627286361, ends, path, indenter="held", tol=tol))
+    assert free.status == held.status == 0, free.message
+    assert [(e["kind"], e.get("followed")) for e in free.events] == [
+        ("branch_point", "bifurcating"), ("branch_point", "symmetric")]
+    bp = free.events
+    assert bp[1]["dy"] == pytest.approx(bp[0]["dy"], abs=10 * tol)
+    # the release comes back along the same sway, not onto its mirror image
+    sway = [q["fy_left"] - q["fy_right"] for q in free.points.rows if q["model"] == "full"]
+    assert len({np.sign(v) for v in sway if abs(v) > 10 * tol * bp[0]["P"]}) == 1
+    a, b = free.points.rows[-1], held.points.rows[-1]
+    assert a["dy"] == pytest.approx(b["dy"], abs=10 * tol)
+    assert a["P"] == pytest.approx(b["P"] + b["stiffness"] * (a["dy"] - b["dy"]),
+                                   abs=10 * tol * b["P"])
+    assert free.points.rows[-1]["model"] == "half"
+
+
+def test_a_sway_back_at_its_branch_point_at_tol_1e_10_rejoins():
+    """The clamped sway pair at tol 1e-10: Newton cannot reach that tol near the
+    branch points on the full arch. Stepping off onto the sway used to fail there
+    (-1); now the step goes further off (up to 1.6e-2 scaled) until it converges,
+    and a stall of the sway right at its return is the rejoin. Independent check:
+    the same branch points as at tol 1e-6, to that tol."""
+    r, ref = _run_at(SWAY_PAIR, 1e-10), _run_at(SWAY_PAIR, 1e-6)
+    assert r.status == 0, r.message
+    bp = [(e["dy"], e["P"]) for e in r.events if e["kind"] == "branch_point"]
+    bp_ref = [(e["dy"], e["P"]) for e in ref.events if e["kind"] == "branch_point"]
+    assert len(bp) == len(bp_ref) == 4
+    for (dy, P), (dy0, P0) in zip(bp, bp_ref):
+        assert dy == pytest.approx(dy0, abs=1e-5) and P == pytest.approx(P0, rel=1e-5)
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_snap_whose_search_meets_a_branch_point_lands_on_the_symmetric_branch(tol):
+    """A clamped 136.3 deg arch under a free indenter (a random sweep's scene)
+    sways at dy = 0.360; the sway's P peaks and its dy folds at 0.5005, and the
+    arch snaps there. The continued branch goes back down in dy to a second
+    branch point of the symmetric branch (0.4939), past which the symmetric
+    branch is stable again: the landing is on it, at the fold's dy. The search
+    used to go on along the sway through that point into its mirror image, and
+    round to the mirror of the fold: at tol 1e-6 it "landed" there, with no force
+    drop (the same P), at 1e-9 it searched its whole length (-2).
+
+    Independent check: a held indenter follows the symmetric branch; its P at the
+    snap's dy is the landing's, and at the push's end the free indenter's."""
+    scene = {"arch": {"phi_deg": 136.33407039479252}, "ends": {"support": "clamped"},
+             "load": {"path": [0.0, 0.5621713287670489], "indenter": "free"}}
+    r = _run_at(scene, tol)
+    assert r.status == 0, r.message
+    assert [(e["kind"], e.get("followed")) for e in r.events] == [
+        ("branch_point", "bifurcating"), ("limit_point", None), ("fold", None),
+        ("branch_point", "symmetric"), ("snap", None), ("limit_point", None)]
+    fold, bp, snap = r.events[2], r.events[3], r.events[4]
+    assert bp["rejoined"] and bp["during"] == "snap" and bp["dy"] < fold["dy"]
+    assert snap["dy_snap"] == pytest.approx(fold["dy"], abs=10 * tol)
+    assert snap["P_before"] == pytest.approx(fold["P"], abs=10 * tol * fold["P"])
+    assert snap["force_drop"] > 0.5
+    held = run({**scene, "load": {"path": [0.0, snap["dy_snap"]], "indenter": "held"},
+                "solver": {"tol": tol}})
+    assert held.status == 0 and not held.events
+    assert snap["P_after"] == pytest.approx(held.points.rows[-1]["P"], abs=10 * tol * snap["P_after"])
+    end = _run_at({**scene, "load": {**scene["load"], "indenter": "held"}}, tol).points.rows[-1]
+    assert r.points.rows[-1]["P"] == pytest.approx(end["P"], abs=10 * tol * end["P"])
+    assert r.points.rows[-1]["x_p"] == 0.0 and r.points.rows[-1]["model"] == "half"

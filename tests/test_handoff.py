@@ -467,17 +467,37 @@ def test_the_cli_prints_a_hand_back_s_geometry_and_shape_distance(lands_lying, m
     assert f"nodes within {hb['shape_distance']:.2g} of the exact shape" in line
 
 
-def test_a_search_that_meets_a_contact_on_a_path_breaking_friction_is_a_dead_end():
+def test_a_search_that_meets_a_contact_on_a_path_breaking_friction_is_a_dead_end(monkeypatch):
     """134.2 deg, mu = 0.0637, centred: past its sway point the left end is stuck
     and the right one slips; at dy = 0.106 the left end reaches its limit too,
-    where no mode set obeys friction. The snap's search moves the right end back
-    and ends where the arms touch (status 2, its last event path_obeys_friction
-    false). No slow motion follows that path, so solver.dead_end = 'chain' takes
-    it as it takes a -2: the chain starts at the search's start, snaps, and
-    hands the path back, the exact P within the chain's error (~2 %) of its own."""
+    where no mode set obeys friction, and the arch snaps. The snap's search goes
+    back along the sway, both ends slipping, to a branch point of the symmetric
+    branch (dy = 0.048), and on along that to a landing at 0.106, symmetric with
+    both ends slipping (``snap_search.ONTO_SYMMETRIC``).
+
+    Before it did so, the search went on through that point into the sway's
+    mirror image, moving the right end back, and ended where the arms touch
+    (status 2, its last event path_obeys_friction false); solver.dead_end =
+    'chain' takes such a stop as it takes a -2: the chain starts at the search's
+    start, snaps, and hands the path back, the exact P within the chain's error
+    (~2 %) of its own. That route stands in here for one (the rule put back).
+
+    Independent check of the landing: the chain's dynamics lands with both ends
+    stuck after the jump, reloads them to their limits, and from dy = 0.13 on
+    the path it hands back is the exact landing's: the same symmetric branch,
+    both ends slipping, and the same P at dy = 0.2, to tol."""
+    from elastica_bvp import snap_search
+
     sc = {"arch": {"phi_deg": 134.17588078262088},
           "ends": {"support": "friction", "mu": 0.0637160422451035},
           "load": {"path": [0, 0.2]}, "solver": {"tol": 1e-8}}
+    landed = run(sc)
+    assert landed.status == 0, landed.message
+    bp = [e for e in landed.events if e["kind"] == "branch_point"]
+    assert bp[-1]["during"] == "snap" and bp[-1]["rejoined"]
+    (snap,) = [e for e in landed.events if e["kind"] == "snap"]
+    assert snap["force_drop"] > 2 and sorted(snap["ends_slipping"]) == ["left", "right"]
+    monkeypatch.setattr(snap_search, "ONTO_SYMMETRIC", False)
     stop = run(sc)
     assert stop.status == 2 and stop.events[-1]["path_obeys_friction"] is False
     assert "does not obey friction" in stop.message
@@ -491,3 +511,8 @@ def test_a_search_that_meets_a_contact_on_a_path_breaking_friction_is_a_dead_end
     (back,) = [e for e in r.events if e["kind"] == "handback"]
     assert back["P"] == pytest.approx(back["P_chain"], rel=0.03)
     assert r.points.rows[-1]["dy"] == pytest.approx(0.2) and r.points.rows[-1]["model"] != "chain"
+    for q in (q for q in r.points.rows if q["dy"] > 0.135):
+        assert q["state_left"] == q["state_right"] == "slip_out" and q["model"] != "chain"
+    a, b = r.points.rows[-1], landed.points.rows[-1]
+    assert a["dy"] == pytest.approx(b["dy"], abs=1e-12)
+    assert a["P"] == pytest.approx(b["P"], abs=10 * 1e-8 * b["P"])

@@ -4,7 +4,10 @@ index) and no other test took: where the strict search finds no landing and the
 sequential route does; where the branches a search follows close in a loop;
 where a search walks its whole length without a landing; where touching tips'
 push returns to zero with the tails overlapping. Each run must end honestly: a
-landing that obeys statics, or a stop that says why, with no jumped branch."""
+landing that obeys statics, or a stop that says why, with no jumped branch. The
+two scenes of the loop and the length now land (their searches go on along the
+symmetric branch at a sway's branch point); with that rule put back they still
+take the old routes, which test the two stops."""
 import re
 
 import numpy as np
@@ -99,15 +102,42 @@ def _ends_at_the_fold_without_a_jump(r, fold, tol):
     assert not np.isnan(r.points["P"]).any()
 
 
-def test_a_search_whose_branches_close_in_a_loop_stops_and_says_so():
+def _lands_where_a_held_indenter_is(scene, tol):
+    """With the search going on along the symmetric branch at a sway's branch
+    point (``snap_search.ONTO_SYMMETRIC``): the run completes, and the snap whose
+    search met that point lands on the branch a held indenter follows (its P at
+    that dy, to tol)."""
+    r = run(scene)
+    assert r.status == 0, r.message
+    i = next(i for i, e in enumerate(r.events) if e["kind"] == "branch_point"
+             and e.get("during") == "snap" and e["rejoined"])
+    snap = next(e for e in r.events[i:] if e["kind"] == "snap")
+    assert snap["cause"] == "fold"
+    held = run({**scene, "load": {"path": [0.0, snap["dy_snap"]], "indenter": "held"},
+                "solver": {"tol": tol}})
+    assert held.status == 0 and held.points.rows[-1]["x_p"] == 0.0
+    assert snap["P_after"] == pytest.approx(held.points.rows[-1]["P"],
+                                            abs=10 * tol * snap["P_after"])
+
+
+def test_a_search_whose_branches_close_in_a_loop_stops_and_says_so(monkeypatch):
     """pinned, seed 6, scene 46: a 165.6 deg hinged arch under a free indenter sways
-    and lies down on one side; pushed on, its branch folds in dy. Beyond the fold the
-    search passes to the mirror image (the other rod lying) and back, and returns to
-    a state it had passed: no landing exists along these branches, and the run
-    stops (-2) instead of circling."""
+    and lies down on one side; pushed on, its branch folds in dy. The search from
+    the fold meets the other rod lying down, and then a branch point of the
+    symmetric branch (both rods lying), past which that branch is stable: it lands
+    there, where a held indenter's run is.
+
+    Through that point the search used to go on into the mirror image (the other
+    rod lying) and back, and return to a state it had passed: no landing along
+    those branches, and the loop detector stopped the run (-2) instead of
+    circling. That route, with the rule put back, still tests the detector."""
+    from elastica_bvp import snap_search
+
     scene = {"arch": {"phi_deg": 165.64792868648638}, "ends": {"support": "pinned"},
              "load": {"path": [0.0, 0.48254443340605935, 0.23184049665242756],
                       "indenter": "free"}, "solver": {"tol": 1e-8}}
+    _lands_where_a_held_indenter_is(scene, 1e-8)
+    monkeypatch.setattr(snap_search, "ONTO_SYMMETRIC", False)
     r = run(scene)
     fold = next(e for e in r.events if e["kind"] == "fold")
     _ends_at_the_fold_without_a_jump(r, fold, 1e-8)
@@ -126,14 +156,23 @@ def test_a_search_whose_branches_close_in_a_loop_stops_and_says_so():
     assert min(np.abs(s - last).max() for s in seen) <= 1e-6 * max(1.0, abs(last[1]))
 
 
-def test_a_search_without_a_landing_within_its_length_stops_and_says_so():
+def test_a_search_without_a_landing_within_its_length_stops_and_says_so(monkeypatch):
     """pinned, seed 6, scene 52: a 174.9 deg hinged arch, pushed past a snap and
-    released; on the way back its branch folds, and the search from the fold walks
-    its whole length (MAX_SNAP_LENGTH of scaled arclength) without crossing the
-    control again: the run stops (-2) and says how far it looked."""
+    released; on the way back its branch folds, and the search from the fold goes
+    back along the sway to a branch point of the symmetric branch and lands on
+    that, where a held indenter's run is.
+
+    Through that point the search used to walk its whole length (MAX_SNAP_LENGTH
+    of scaled arclength) without crossing the control again, and the run stopped
+    (-2), saying how far it looked. That route, with the rule put back, still
+    tests the length's limit."""
+    from elastica_bvp import snap_search
+
     scene = {"arch": {"phi_deg": 174.92137185139478}, "ends": {"support": "pinned"},
              "load": {"path": [0.0, 0.21466065636236795, 0.09241677038078734],
                       "indenter": "free"}, "solver": {"tol": 1e-6}}
+    _lands_where_a_held_indenter_is(scene, 1e-6)
+    monkeypatch.setattr(snap_search, "ONTO_SYMMETRIC", False)
     r = run(scene)
     fold = [e for e in r.events if e["kind"] == "fold" and not e.get("during")][-1]
     _ends_at_the_fold_without_a_jump(r, fold, 1e-6)

@@ -133,6 +133,32 @@ class FullArch(ArchModel):
         q = np.asarray(u_half[:3], dtype=float)
         return full, np.concatenate([q, q, [0.0, u_half[3]]])
 
+    def to_half(self, u, t, eps):
+        """The half-arch model, unknowns and (scaled) tangent of a state u, tangent
+        t, of a plain full arch, mirror-symmetric to eps (scaled): the way back
+        from ``from_half``, taken where a sway rejoins the symmetric branch; the
+        right end's unknowns stand for both. None for a geometry the half arch
+        has no form for (multiple shooting, rolled spring tails, held rods and
+        tips, collocation) or a state that is not symmetric."""
+        if type(self) is not FullArch or self.pieces != 1 or self.force_scale \
+                or self.spring_tails or self.substrate_contacts \
+                or not self.is_mirror_symmetric(u, eps) \
+                or abs(self.dx_stick["left"] - self.dx_stick["right"]) > self.tol * self.a:
+            return None
+        from .half_arch import HalfArch
+        half = HalfArch(self.phi, self.supports["right"], self.control, self.tol,
+                        self.modes["right"], self.dx_stick["right"], self.indenter)
+        half.shots, half.shot_counts = self.shots, self.shot_counts
+        half.rolling = bool(self.rolling_ends)
+        if self.pressed_ends:
+            half.pressed = True
+            half.seg = along_substrate(self.phi, 1.0, half.support)
+        half.lying = bool(self.lying_ends)
+        keep = [0, 1, 2, len(u) - 1]           # the right end's unknowns and the control
+        uh = np.asarray(u, dtype=float)[keep]
+        th = np.asarray(t, dtype=float)[keep] * self.scale[keep] / half.scale
+        return half, uh, th / np.linalg.norm(th)
+
     @staticmethod
     def antisymmetric_tangent(v):
         """Full-arch direction of a half-arch antisymmetric mode (dq, dfx, dfy, dx_p)."""

@@ -81,6 +81,7 @@ class StepResult:
     point: Point
     event: str | None = None     # name of the located event, None for a plain step
     arclength: float = 0.0       # scaled arclength of this step
+    also: tuple = ()             # other events whose roots coincide with it; they fire next
 
 
 def tangent(problem, u, t_prev):
@@ -332,13 +333,24 @@ class Continuation:
                 best = (sig, pt, i)
         sig, pt, i = best
         g_at = [self._eval(e, pt) for e in self.events]
+        # An event already past its root at the located point has its root there
+        # too, within the location's tol (the earliest root wins): at a pitchfork's
+        # vertex the control's rate, the force's rate and det [J; t] vanish
+        # together. It keeps its value from before the step, so that it fires in
+        # the next step, from this point: taken at the point, its sign change would
+        # be lost. The caller hears of it (``also``).
+        also = []
+        for j in hits:
+            if j != i and self._triggered(self.events[j], self._g[j], g_at[j]):
+                g_at[j] = self._g[j]
+                also.append(self.events[j].name)
         # The located event is set to the sign it takes past the point, so it
         # does not fire again; others keep their value at the located point.
         g_at[i] = np.sign(g1[i]) * 1e-300 if g1[i] != 0 else 0.0
         self._g = g_at
         self.point = pt
         self._last_rates = None      # a rate just changed sign here: no trend across it
-        return StepResult(pt, self.events[i].name, sig)
+        return StepResult(pt, self.events[i].name, sig, tuple(also))
 
     def _locate(self, ev, base, ds, g0, g1, new):
         """Illinois regula falsi (or bisection) on the arclength sigma in (0, ds), to tol."""
@@ -352,9 +364,16 @@ class Continuation:
                 m = 0.5 * (a + b)
             pm = self._point_at(base, m)
             if pm is None:
-                m = 0.5 * (a + b)
-                pm = self._point_at(base, m)
-                if pm is None:
+                # The corrector can fail near the root itself: at a branch point
+                # the bordered Jacobian is singular, and near one Newton cannot
+                # reach a tight tol. Bisect, then try the quarter points, so that
+                # the bracket closes on the failure's width instead of stopping
+                # at the step's end.
+                for m in (0.5 * (a + b), a + 0.25 * (b - a), a + 0.75 * (b - a)):
+                    pm = self._point_at(base, m)
+                    if pm is not None:
+                        break
+                else:
                     break
             gm = self._eval(ev, pm)
             if gm == 0.0:
