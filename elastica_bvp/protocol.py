@@ -46,6 +46,7 @@ from .branch_rules import BranchRules
 from .contact_rules import ContactRules
 from .rod_contact_rules import RodContactRules
 from .friction_rules import FrictionRules
+from . import snap_search
 from .snap_search import SnapSearch
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
@@ -54,6 +55,9 @@ from .status import MAX_STEPS, TERMINATION_MESSAGES   # status codes, scipy styl
 
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
 DS_START, DS_MAX = 0.02, 0.15
+# the path's own events, against an end's transitions (friction, contact) met at
+# the same point, which go first
+PATH_EVENTS = ("branch_point", "fold", "limit_point")
 DS_MIN = 1e-10
 
 
@@ -376,6 +380,12 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                                         to=prob.method_used)
                         break
                     continue
+                if ev in PATH_EVENTS and st.also:
+                    # an end's own transition at the same point goes first: the
+                    # modes or the geometry change there, and whether the path
+                    # folds or branches on is the new model's to say (located
+                    # first by round-off, a branch point hid a friction limit)
+                    ev = next((a for a in st.also if a not in PATH_EVENTS), ev)
                 kind, _, end = ev.partition(":")
                 if kind == "waypoint":
                     return prob, u
@@ -398,6 +408,14 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                     prob, u, t_keep, stopped = moved
                     if stopped:
                         return prob, u
+                    if kind in ("unpress", "substrate_contact") and t_keep is None \
+                            and snap_search.ONTO_SYMMETRIC:
+                        # a sway with one hinge pressed back at the symmetric state
+                        # where the other touches: on along the symmetric branch
+                        # the loading's way, whichever transition was located first
+                        p1, u1, t1 = self._hinges_symmetric(prob, u, None, d)
+                        if t1 is not None:
+                            prob, u, t_keep = p1, u1, t1
                     if self._transition_cycle(kind, end, prob, u):
                         folded = self._contact_fold(prob, u, d)
                         if folded is None:

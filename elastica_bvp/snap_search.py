@@ -15,6 +15,7 @@ equilibrium path.
 """
 from __future__ import annotations
 
+import math
 import numpy as np
 
 from .elastica.supports import slip_sign
@@ -33,9 +34,10 @@ GEOMETRY_EVENTS = ("end_pressed", "end_released", "lying_contact", "lying_releas
 # slides first: a second route to the same landing, which the tests compare.
 SLIDE_FIRST = False
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
-# A search back at a sway's branch point goes on along the symmetric branch there.
-# False: on through the point into the sway's mirror image (the rule before), for
-# the tests that show where that led.
+# A search back at a sway's branch point goes on along the symmetric branch there,
+# and so does a search or a path whose sway on one pressed hinge comes back to the
+# state where both hinges touch. False: the rules before (on through the point into
+# the sway's mirror image), for the tests that show where those led.
 ONTO_SYMMETRIC = True
 
 
@@ -382,10 +384,13 @@ class SnapSearch:
                     n_ev = len(self.events)
                     moved = self._contact_transition(kind, end, prob, v, d, during_snap=True)
                     if moved is not None and not moved[3]:
-                        for e in self.events[n_ev:]:
-                            e["during"] = "snap"
                         prob, u = moved[0], moved[1]
                         t = self._entering(prob, u, st.point.tangent[-1])
+                        if kind in ("unpress", "substrate_contact") and ONTO_SYMMETRIC:
+                            prob, u, t = self._hinges_symmetric(
+                                prob, u, t, 1 if lam_star > v[-1] else -1)
+                        for e in self.events[n_ev:]:
+                            e["during"] = "snap"
                         switched = True
                         break
                 if kind == "separate":
@@ -436,6 +441,50 @@ class SnapSearch:
                                else "")
                             + self._no_horizontal_hold(prob))
             return prob, u, acted
+
+    def _hinges_symmetric(self, prob, u, t, toward):
+        """At a hinge's press or release on a search: where the other hinge is at its
+        own (both at theta = pi, neither with a moment, the state mirror-symmetric),
+        the search has come back along a sway to the symmetric branch, as at a
+        sway's branch point (``ONTO_SYMMETRIC``); which of the two transitions is
+        located first is round-off's choice. It goes on along the symmetric branch
+        toward the control it left: both hinges pressed (the branch that goes
+        deeper) or both released, whichever's branch goes that way. Returns the
+        problem, point and tangent to go on from (as given, elsewhere)."""
+        if prob.symmetric or not getattr(prob, "symmetric_scene", False) \
+                or not all(hasattr(prob, a) for a in ("press_margin", "switch_pressed")):
+            return prob, u, t
+        eps = max(1e-6, 100 * self.tol)
+        obs = prob.observe(u)
+        for end in prob.ends:
+            if end in prob.pressed_ends:
+                at = abs(prob.press_margin(u, end)) <= eps * prob.phi
+            else:
+                th = obs[f"theta_end_{end}"]
+                at = prob.can_press(end) and abs(math.sin(th)) <= eps and math.cos(th) < 0
+            if not at or end in getattr(prob, "lying_ends", ()):
+                return prob, u, t
+        if abs(obs["x_p"]) > eps * prob.a:        # not the mirror-symmetric state
+            return prob, u, t
+        for press in (True, False):
+            p, v, switched = prob, u, []
+            for end in prob.ends:
+                if (end in p.pressed_ends) != press:
+                    p, v = p.switch_pressed(v, end)
+                    switched.append(end)
+            tp = self._entering(p, v, toward)
+            if tp[-1] * toward > 0:
+                last = self.events[-1] if self.events else {}
+                for end in switched:
+                    if last.get("kind") in ("end_pressed", "end_released") and \
+                            last.get("end") == self._end_label(p, end):
+                        # the transition just made, undone
+                        del self.events[next(i for i in range(len(self.events) - 1, -1, -1)
+                                             if self.events[i] is last)]
+                    else:
+                        self._event("end_pressed" if press else "end_released", p, v, end=end)
+                return p, v, tp
+        return prob, u, t
 
     def _no_landing(self, why):
         """Stop the run: a snap found no landing (-2), and why."""

@@ -853,3 +853,37 @@ def test_a_snap_whose_search_meets_a_branch_point_lands_on_the_symmetric_branch(
     end = _run_at({**scene, "load": {**scene["load"], "indenter": "held"}}, tol).points.rows[-1]
     assert r.points.rows[-1]["P"] == pytest.approx(end["P"], abs=10 * tol * end["P"])
     assert r.points.rows[-1]["x_p"] == 0.0 and r.points.rows[-1]["model"] == "half"
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_sway_on_one_pressed_hinge_back_where_both_hinges_touch(tol):
+    """Deep hinged arches under a free indenter (random sweeps' scenes) sway with
+    one hinge pressed on the substrate; the sway comes back to the symmetric state
+    where the other hinge touches too, both at theta = pi with no moment. There
+    the one's release and the other's press coincide, and which was located first
+    was round-off's choice, by tol: on a snap's search (147.6 deg) the release
+    sent the search down the symmetric branch to P = 0 (-2 at tol 1e-9), the press
+    on along the symmetric branch to a landing (tol 1e-6); on the path (176.8 deg)
+    a release, a press and a press again at one point, or one press. Both now go
+    on along the symmetric branch, both hinges pressed, the way the search or the
+    loading goes. Independent check: the snap lands where a held indenter's run
+    is (the symmetric branch), to tol."""
+    def scene(phi, path):
+        return {"arch": {"phi_deg": phi}, "ends": {"support": "pinned"},
+                "load": {"path": path, "indenter": "free"}, "solver": {"tol": tol}}
+    sc = scene(147.5935959612239, [0.0, 0.6429598095083672])
+    r = run(sc)
+    assert r.status == 0, r.message
+    assert [(e["kind"], e.get("end")) for e in r.events] == [
+        ("branch_point", None), ("end_pressed", "right"), ("lying_contact", "right"),
+        ("limit_point", None), ("fold", None), ("lying_released", "right"),
+        ("end_pressed", "left"), ("lying_contact", "left"), ("lying_contact", "right"),
+        ("snap", None)]
+    snap = r.events[-1]
+    held = run({**sc, "load": {"path": [0.0, snap["dy_snap"]], "indenter": "held"}})
+    assert held.status == 0 and held.points.rows[-1]["x_p"] == 0.0
+    assert snap["P_after"] == pytest.approx(held.points.rows[-1]["P"], abs=10 * tol * snap["P_after"])
+    r = run(scene(176.835395701432, [0.0, 0.24325562893489]))
+    assert r.status == 0, r.message
+    assert [(e["kind"], e.get("end")) for e in r.events][:3] == [
+        ("branch_point", None), ("end_pressed", "right"), ("end_pressed", "left")]

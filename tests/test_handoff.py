@@ -387,19 +387,52 @@ LYING_EXAMPLE = pathlib.Path(__file__).resolve().parents[1] / "examples" / \
 LYING_DYS = (0.600, 0.601, 0.602)
 
 
-@pytest.fixture(scope="module")
-def lands_lying():
-    """examples/deep_snap_lands_lying.toml, its path ending on three waypoints."""
+def _lying_scene():
     import tomllib
     sc = tomllib.loads(LYING_EXAMPLE.read_text())
     sc["load"]["path"] = [0.0, *LYING_DYS]
-    return run(sc)
+    return sc
+
+
+@pytest.fixture(scope="module")
+def lands_lying():
+    """examples/deep_snap_lands_lying.toml, its path ending on three waypoints, with
+    the search's rule before ``snap_search.ONTO_SYMMETRIC`` put back: its snap was
+    then a dead end (-2), which the chain took (the hand-back tests' scene)."""
+    from elastica_bvp import snap_search
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(snap_search, "ONTO_SYMMETRIC", False)
+        return run(_lying_scene())
+
+
+def test_the_deep_snap_lands_on_the_exact_elastica_where_the_chain_lands(lands_lying):
+    """The same scene as it runs now: the snap's search comes back along the sway
+    to the state where both hinges touch, goes on along the symmetric branch, and
+    lands itself, with the rod lying beside both hinges; no dead end, no chain.
+    (Its search used to release the one hinge there, go down the symmetric branch
+    to P = 0 and stop, -2.) Independent check: the discrete chain, which took that
+    dead end, lands on the same branch: at each waypoint after the landing the
+    exact P is the chain's hand-back path's, to tol."""
+    r = run(_lying_scene())
+    assert r.status == 0 and "exact_status" not in r.solver, r.message
+    kinds = [e["kind"] for e in r.events]
+    assert "handoff" not in kinds and kinds.count("snap") == 1
+    snap = r.events[kinds.index("snap")]
+    on_search = {(e["kind"], e.get("end")) for e in r.events if e.get("during") == "snap"}
+    assert {("lying_contact", "left"), ("lying_contact", "right")} <= on_search
+    assert snap["force_drop"] > 100
+    for w in LYING_DYS:
+        a = next(q for q in r.points.rows if abs(q["dy"] - w) < 1e-9)
+        b = next(q for q in lands_lying.points.rows if abs(q["dy"] - w) < 1e-9)
+        assert b["model"] != "chain" and a["x_p"] == pytest.approx(0.0, abs=1e-9)
+        assert a["P"] == pytest.approx(b["P"], abs=10 * r.scene.tol * b["P"])
 
 
 def test_a_deep_snap_lands_on_lying_hinges_and_the_exact_elastica_takes_it_back(lands_lying):
-    """The deep-hinge sweep's dead end (seed 4; examples/deep_snap_lands_lying.toml):
-    162.6 deg, hinged, free indenter, pushed past its force maximum (P ~ 220), where
-    the snap finds no landing (-2). The chain snaps and lands with the rod lying on
+    """The deep-hinge sweep's dead end (seed 4; examples/deep_snap_lands_lying.toml,
+    with the search's rule before ONTO_SYMMETRIC: see the fixture): 162.6 deg,
+    hinged, free indenter, pushed past its force maximum (P ~ 220), where the
+    snap found no landing (-2). The chain snaps and lands with the rod lying on
     the substrate beside both hinges, which the exact elastica then takes back,
     lying. Checked independently of the hand-back's own guards: the landing is
     symmetric (the full arch is not told so), where the exact rod leaves the

@@ -364,6 +364,29 @@ def test_free_indenter_with_both_ends_slipping_is_a_rigid_mode():
         assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=100 * 1e-8 * f)
 
 
+@pytest.mark.parametrize("tol", [1e-6, 1e-8, 1e-9])
+def test_a_friction_limit_met_at_a_branch_point_is_taken_first(tol):
+    """97.3 deg, mu = 0.543, centred, free indenter (the "all" sweep's seed 31): the
+    arch sways, its left end slips, and the right end reaches its friction limit
+    where the bordered determinant changes sign too: with both ends slipping
+    under a free indenter the path has no regular continuation. Which event was
+    located first was round-off's choice: the friction limit (the run stops, -4,
+    and says why) or a branch point (a snap whose search ends in a rigid slide,
+    -2), by tol. The end's own transition now goes first at one point, at every
+    tol. Checked from statics: at the stop both ends are on their cones."""
+    mu = 0.5430253368238964
+    r = run({"arch": {"phi_deg": 97.30319414993893}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": [0.0, 0.17512957541486218, 0.07071824839377841],
+                      "indenter": "free"}, "solver": {"tol": tol}})
+    assert r.status == -4 and "holds nothing horizontally" in r.message, r.message
+    assert [(e["kind"], e.get("end")) for e in r.events] == [
+        ("branch_point", None), ("stick_to_slip", "left"), ("stick_to_slip", "right")]
+    stop = r.points.rows[-1]
+    f = max(stop["fy_left"], stop["fy_right"])
+    for end in ("left", "right"):
+        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=100 * tol * f)
+
+
 def _rate(p, v, t, name):
     """The rate of an observable of p at v along the tangent t (scaled)."""
     return float(p.gradient(v, name) @ (t * p.scale))
