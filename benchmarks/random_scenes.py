@@ -125,6 +125,17 @@ SAME_TO = 100.0
 NOT_LOCATED = ("method_switch",)     # at a step's end, not located: no position to compare
 
 
+DEAD_END = "Only dynamics can say what happens next"
+
+
+def _before_last_search(events):
+    """The events before the last snap search's own (``during = "snap"``) ones."""
+    n = len(events)
+    while n and events[n - 1][4] == "snap":
+        n -= 1
+    return events[:n]
+
+
 def _by_point(events, tol):
     """The events, those at one point (dy and P within SAME_TO tol) in a fixed order:
     coinciding transitions may be located in either order."""
@@ -153,6 +164,10 @@ def one_at_two_tols(scene):
             return {**o, "scene": scene}
     tol = TOLERANCES[0]
     a, b = _by_point(loose["events"], tol), _by_point(tight["events"], tol)
+    if loose["status"] == tight["status"] and all(o["dead_end"] for o in runs):
+        # both stop where a snap's search has no route on that statics fixes (a dead
+        # end for the chain): the search's own path is no answer, only where it began
+        a, b = _before_last_search(a), _before_last_search(b)
     why = ""
     if loose["status"] != tight["status"]:
         why = f"status {loose['status']} at tol {tol:g}, {tight['status']} at {TOLERANCES[1]:g}"
@@ -195,7 +210,9 @@ def one(scene):
             "status": r.status, "message": r.message[:100], "seconds": time.perf_counter() - t0,
             "last_event": kinds[-1] if kinds else "", "handoffs": kinds.count("handoff"),
             "handbacks": kinds.count("handback"),
-            "events": [(e["kind"], e.get("end", ""), e["dy"], e["P"]) for e in r.events],
+            "dead_end": DEAD_END in r.message,
+            "events": [(e["kind"], e.get("end", ""), e["dy"], e["P"], e.get("during", ""))
+                       for e in r.events],
             "declined": [e["reason"] for e in r.events if e["kind"] == "handback_declined"],
             "scene": scene}
 

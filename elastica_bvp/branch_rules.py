@@ -26,6 +26,7 @@ from .numerics.continuation import newton, tangent
 # scaled distances along the new direction, off the branch point: the first that
 # Newton converges from
 BRANCH_OFFSETS = (1e-3, 4e-3, 1.6e-2)
+MIRROR_KEY = 1e-6       # a mode's load-point component below this (unit mode) is round-off
 VERTEX_EPS = 1e-2       # scaled sway amplitude below which a sway branch is at its branch point
 SINGULAR = 1e-5         # smallest / largest singular value of the scaled J at a branch
                         # point, or 100 tol (observed: 1.6e-7 at tol 1e-8; a jump, 1e-3)
@@ -90,7 +91,9 @@ class BranchRules:
             v = prob.antisymmetric_mode(u)
             # deterministic choice between the two mirror-image branches:
             # the one whose load point moves toward +x (or right end outward)
-            key = v[3] if abs(v[3]) > 1e-12 * np.linalg.norm(v) else -v[0]
+            # (a held indenter's load point does not move: there v[3] is round-off,
+            # which must not choose; a sway that moves it does so at O(1))
+            key = v[3] if abs(v[3]) > MIRROR_KEY * np.linalg.norm(v) else -v[0]
             v = v if key >= 0 else -v
             self._event("branch_point", prob, u, symmetry="antisymmetric",
                         followed=self.follow)
@@ -103,7 +106,7 @@ class BranchRules:
             w = FullArch.antisymmetric_tangent(v) / full.scale
         else:
             w, sym = prob.bifurcation_mode(u, t_before)
-            key = w[6] if abs(w[6]) > 1e-9 else w[0]
+            key = w[6] if abs(w[6]) > MIRROR_KEY else w[0]
             w = w if key >= 0 else -w
             self._event("branch_point", prob, u, symmetry=sym, followed=self.follow)
             if self.follow == "symmetric":

@@ -887,3 +887,28 @@ def test_a_sway_on_one_pressed_hinge_back_where_both_hinges_touch(tol):
     assert r.status == 0, r.message
     assert [(e["kind"], e.get("end")) for e in r.events][:3] == [
         ("branch_point", None), ("end_pressed", "right"), ("end_pressed", "left")]
+
+
+def test_the_mirror_image_a_held_sway_takes_does_not_hang_on_round_off():
+    """A 147.3 deg arch on springs (k = 12.3) under a held indenter (a random
+    sweep's scene): released after a snap, it sways at dy = 0.344. Of the sway's
+    two mirror images the run takes, by convention, the one whose load point
+    moves to +x, or where it cannot move (a held indenter), the one whose right
+    end's angle grows. The load point's component of the mode is round-off here
+    (6e-10 at tol 1e-6, -3e-8 at 1e-9), and above 1e-9 it chose: the right end
+    rolled at one tol, the left at the other. Independent check: the two
+    tolerances give the same events, ends and all, up to the roll, at the same
+    points to the looser tol."""
+    scene = {"arch": {"phi_deg": 147.30000312134516},
+             "ends": {"support": "spring", "k": 12.348567748455071},
+             "load": {"path": [0.0, 0.5242631351036712, 0.22270075665592928]}}
+    loose, tight = _run_at(scene, 1e-6), _run_at(scene, 1e-9)
+    head = lambda r: r.events[:r.events.index(next(e for e in r.events
+                                                   if e.get("end") in ("left", "right"))) + 1]
+    a, b = head(loose), head(tight)
+    assert [(e["kind"], e.get("end")) for e in a] == [(e["kind"], e.get("end")) for e in b]
+    assert a[-1]["kind"] == "rolling_contact" and a[-1]["end"] == "right"
+    assert any(e["kind"] == "branch_point" and e["followed"] == "bifurcating" for e in a)
+    for e, f in zip(a, b):
+        assert e["dy"] == pytest.approx(f["dy"], abs=10 * 1e-6)
+        assert e["P"] == pytest.approx(f["P"], abs=10 * 1e-6 * max(1.0, f["P"]))
