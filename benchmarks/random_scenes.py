@@ -19,7 +19,9 @@ released: where hinges are pressed and the rod beside them lies down.
 control, the arclength protocol, collocation, or integrated shots (a quarter
 each, at random). ``--focus tolerance`` draws as ``all`` and runs each scene at
 tol 1e-6 and at 1e-9: unexplained too where the two disagree (status, the events
-and their order, or an event's dy or P by more than 100 times the looser tol).
+and their order, or an event's dy or P by more than 100 times the looser tol;
+events at one point in any order, a transition undone there not counted, and a
+dead end's own search not compared).
 A scene that takes longer than
 ``--timeout`` seconds counts as unexplained (a run must never loop without end).
 ``--dead-end chain`` runs every scene with ``solver.dead_end = "chain"``: the dead
@@ -129,9 +131,10 @@ DEAD_END = "Only dynamics can say what happens next"
 
 
 def _before_last_search(events):
-    """The events before the last snap search's own (``during = "snap"``) ones."""
+    """The events before the last snap search's own (``during = "snap"``, and the
+    crossings it rejected) ones."""
     n = len(events)
-    while n and events[n - 1][4] == "snap":
+    while n and (events[n - 1][4] == "snap" or events[n - 1][0] == "landing_rejected"):
         n -= 1
     return events[:n]
 
@@ -149,7 +152,30 @@ def _by_point(events, tol):
             g.append(e)
         else:
             groups.append([e])
-    return [e for g in groups for e in sorted(g, key=lambda e: (e[0], e[1]))]
+    return [e for g in groups for e in sorted(_cancelled(g), key=lambda e: (e[0], e[1]))]
+
+
+# a contact transition and its reversal; where both meet one end at one point, the
+# path's geometry there has not changed (which transition of two that coincide at a
+# symmetric state is located first, round-off chooses: the other may then be taken
+# and undone in turn)
+REVERSAL = {"rolling_contact": "unroll", "end_pressed": "end_released",
+            "lying_contact": "lying_released"}
+REVERSAL.update({v: k for k, v in REVERSAL.items()})
+
+
+def _cancelled(group):
+    """The events of one point without the pairs of a transition and its reversal
+    at one end."""
+    out = list(group)
+    for i, e in enumerate(out):
+        if e is None or e[0] not in REVERSAL:
+            continue
+        j = next((j for j in range(i + 1, len(out)) if out[j] is not None
+                  and out[j][0] == REVERSAL[e[0]] and out[j][1] == e[1]), None)
+        if j is not None:
+            out[i] = out[j] = None
+    return [e for e in out if e is not None]
 
 
 def one_at_two_tols(scene):
