@@ -239,10 +239,56 @@ class ContactRules:
         for end in prob.ends:
             if end in self._ends_in(prob, "pressed") or not prob.can_press(end):
                 continue
-            th = obs[f"theta_end_{end}"]
-            if abs(math.sin(th)) <= max(1e-6, 100 * self.tol) and math.cos(th) < 0:
+            if self._comes_down(obs, end):
                 return end
         return None
+
+    def _comes_down(self, obs, end) -> bool:
+        """Whether an end's tangent is down on the substrate, turned inward
+        (theta_end = pi), to 100 tol."""
+        th = obs[f"theta_end_{end}"]
+        return abs(math.sin(th)) <= max(1e-6, 100 * self.tol) and math.cos(th) < 0
+
+    def _hinges_symmetric(self, prob, u, t, toward):
+        """At a hinge's press or release, on a path or a snap's search: where the
+        other hinge is at its own (both at theta = pi, neither with a moment, the
+        state mirror-symmetric), a sway on one pressed hinge has come back to the
+        symmetric branch, as at a sway's branch point; which of the two
+        transitions is located first is round-off's choice. The path or search
+        goes on along the symmetric branch the way ``toward`` (the loading's, or
+        toward the control a search left): both hinges pressed (the branch that
+        goes deeper) or both released, whichever's branch goes that way
+        (``snap_search.ONTO_SYMMETRIC``). Returns the problem, point and tangent to
+        go on from: as given where the state is not that one."""
+        if prob.symmetric or not getattr(prob, "symmetric_scene", False) \
+                or not all(hasattr(prob, a) for a in ("press_margin", "switch_pressed")):
+            return prob, u, t
+        eps = max(1e-6, 100 * self.tol)
+        obs = prob.observe(u)
+        for end in prob.ends:
+            at = (abs(prob.press_margin(u, end)) <= eps * prob.phi if end in prob.pressed_ends
+                  else prob.can_press(end) and self._comes_down(obs, end))
+            if not at or end in getattr(prob, "lying_ends", ()):
+                return prob, u, t
+        if abs(obs["x_p"]) > eps * prob.a:        # not the mirror-symmetric state
+            return prob, u, t
+        for press in (True, False):
+            p, v, switched = prob, u, []
+            for end in prob.ends:
+                if (end in p.pressed_ends) != press:
+                    p, v = p.switch_pressed(v, end)
+                    switched.append(end)
+            tp = self._entering(p, v, toward)
+            if tp[-1] * toward > 0:
+                last = self.events[-1] if self.events else {}
+                undone = last.get("kind") in ("end_pressed", "end_released")
+                for end in switched:
+                    if undone and last.get("end") == self._end_label(p, end):
+                        self.events.remove(last)        # the transition just made, undone
+                    else:
+                        self._event("end_pressed" if press else "end_released", p, v, end=end)
+                return p, v, tp
+        return prob, u, t
 
     def _end_lies(self, prob, u):
         """The pressed end whose neighbouring rod comes down onto the substrate

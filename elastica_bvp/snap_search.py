@@ -15,7 +15,6 @@ equilibrium path.
 """
 from __future__ import annotations
 
-import math
 import numpy as np
 
 from .elastica.supports import slip_sign
@@ -49,7 +48,9 @@ class SnapSearch:
     ``_path_obeys_friction``, ``_friction_offence``, ``_end_forces``, ``_rate`` and
     ``_fallback``; from the contact rules ``_contact_transition``, ``_entering``,
     ``_lift``, ``_contact_stop``, ``_overlap_stop``, ``_margins``,
-    ``_geometry_key``, ``_tips_meet`` and ``_tails_would_overlap``."""
+    ``_geometry_key``, ``_tips_meet``, ``_tails_would_overlap`` and
+    ``_hinges_symmetric``; from the branch rules ``_at_sway_vertex`` and
+    ``_rejoin_symmetric``."""
 
     def _snap(self, prob, u, t, d, cause, lam_star=None, route=None):
         """Jump at fixed control from u to the next admissible equilibrium on the
@@ -441,50 +442,6 @@ class SnapSearch:
                                else "")
                             + self._no_horizontal_hold(prob))
             return prob, u, acted
-
-    def _hinges_symmetric(self, prob, u, t, toward):
-        """At a hinge's press or release on a search: where the other hinge is at its
-        own (both at theta = pi, neither with a moment, the state mirror-symmetric),
-        the search has come back along a sway to the symmetric branch, as at a
-        sway's branch point (``ONTO_SYMMETRIC``); which of the two transitions is
-        located first is round-off's choice. It goes on along the symmetric branch
-        toward the control it left: both hinges pressed (the branch that goes
-        deeper) or both released, whichever's branch goes that way. Returns the
-        problem, point and tangent to go on from (as given, elsewhere)."""
-        if prob.symmetric or not getattr(prob, "symmetric_scene", False) \
-                or not all(hasattr(prob, a) for a in ("press_margin", "switch_pressed")):
-            return prob, u, t
-        eps = max(1e-6, 100 * self.tol)
-        obs = prob.observe(u)
-        for end in prob.ends:
-            if end in prob.pressed_ends:
-                at = abs(prob.press_margin(u, end)) <= eps * prob.phi
-            else:
-                th = obs[f"theta_end_{end}"]
-                at = prob.can_press(end) and abs(math.sin(th)) <= eps and math.cos(th) < 0
-            if not at or end in getattr(prob, "lying_ends", ()):
-                return prob, u, t
-        if abs(obs["x_p"]) > eps * prob.a:        # not the mirror-symmetric state
-            return prob, u, t
-        for press in (True, False):
-            p, v, switched = prob, u, []
-            for end in prob.ends:
-                if (end in p.pressed_ends) != press:
-                    p, v = p.switch_pressed(v, end)
-                    switched.append(end)
-            tp = self._entering(p, v, toward)
-            if tp[-1] * toward > 0:
-                last = self.events[-1] if self.events else {}
-                for end in switched:
-                    if last.get("kind") in ("end_pressed", "end_released") and \
-                            last.get("end") == self._end_label(p, end):
-                        # the transition just made, undone
-                        del self.events[next(i for i in range(len(self.events) - 1, -1, -1)
-                                             if self.events[i] is last)]
-                    else:
-                        self._event("end_pressed" if press else "end_released", p, v, end=end)
-                return p, v, tp
-        return prob, u, t
 
     def _no_landing(self, why):
         """Stop the run: a snap found no landing (-2), and why."""
