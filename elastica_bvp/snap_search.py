@@ -324,6 +324,15 @@ class SnapSearch:
                         self._event("landing_rejected", prob, v, reason=why)
                         rejected.append(f"dy = {prob.observe(v)['dy']:.6g}: {why}")
                         continue
+                    if self._back_at_start(prob, prob.observe(v), before):
+                        # the branches it followed lead back to the state the snap
+                        # left, or its mirror image: no landing (it is why the arch
+                        # snaps)
+                        self._no_landing(f"The search from control {lam_star:.6g} came "
+                                         "back to the state the snap started from (or "
+                                         "its mirror image): the branches it follows "
+                                         "lead to no other landing.")
+                        return prob, v, acted
                     return prob, self._landed(prob, v, st, before, cause, route), acted
                 if kind in ("slip_out", "slip_in"):
                     prob = self._depart(prob, v, end, kind, during="snap")
@@ -442,6 +451,15 @@ class SnapSearch:
                                else "")
                             + self._no_horizontal_hold(prob))
             return prob, u, acted
+
+    def _back_at_start(self, prob, obs, before) -> bool:
+        """Whether a crossing of the control is where the snap started in the other
+        load coordinate too (P under displacement control, dy under force
+        control), to 100 tol: no jump. Such a crossing is the search's own start
+        (off it by the step onto the sway) or its mirror image; another state
+        there would be a coincidence."""
+        q = "P" if prob.control == "displacement" else "dy"
+        return abs(obs[q] - before[q]) <= 100 * self.tol * max(1.0, abs(before[q]))
 
     def _no_landing(self, why):
         """Stop the run: a snap found no landing (-2), and why."""

@@ -205,3 +205,31 @@ def test_touching_tips_whose_push_returns_to_zero_over_overlapping_tails_stop():
     roots = [x.real for x in np.roots(c) if abs(x.imag) < 1e-12 and x.real > dy[-2]]
     assert min(roots) == pytest.approx(dy[-1], abs=2e-3)
     assert r.points["residual"].max() <= 1e-8
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_search_back_at_the_state_it_started_from_is_no_landing(tol):
+    """pinned, seed 114 (a tolerance sweep's scene): a 167.1 deg hinged arch under a
+    free indenter, pushed and released nearly to rest; on the way down its
+    symmetric branch meets the sway point of the push (dy = 0.0034) and snaps. The
+    search follows the sway up, comes back down to the state where both hinges
+    touch, and along the symmetric branch to the control it left: the crossing
+    there is the snap's own start (P the same to 6e-6 at tol 1e-6, to 0 at 1e-9),
+    which it "landed" on, a snap with no force drop. A crossing with the force
+    the snap started with is its start or the start's mirror image, no landing:
+    the run stops (-2) and says so, at both tolerances alike."""
+    scene = {"arch": {"phi_deg": 167.10455491042094}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.3179077412755096, 0.0024163863469313616],
+                      "indenter": "free"}, "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == -2 and "came back to the state the snap started from" in r.message
+    path = [e for e in r.events if not e.get("during")]
+    bp = path[-1]
+    assert bp["kind"] == "branch_point" and bp["followed"] == "bifurcating"
+    assert bp["dy"] == pytest.approx(r.events[0]["dy"], abs=10 * tol)    # the push's
+    # the table ends where the search began: one step off the branch point along
+    # the sway (1e-3 scaled), which moves dy at second order
+    assert r.points["dy"][-1] == pytest.approx(bp["dy"], abs=1e-6)
+    assert r.points["residual"].max() <= tol
+    snaps = [e for e in r.events if e["kind"] == "snap"]
+    assert all(abs(e["force_drop"]) > 100 * tol * e["P_before"] for e in snaps)
