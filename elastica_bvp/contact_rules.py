@@ -52,6 +52,7 @@ from .elastica.spring_tail import FullArchSpringTipsTouching
 from .elastica.spring_tip_on_arm import FullArchSpringTipOnArm
 from .elastica.tip_on_arm import FullArchTipOnArm
 from .elastica.tip_on_tail import IDX, FullArchTipOnTail, arcs_from_load, at_tip
+from . import snap_search
 from .friction_rules import RATE_EPS
 from .numerics.continuation import Event, tangent
 from .status import DEAD_END
@@ -260,7 +261,8 @@ class ContactRules:
         goes deeper) or both released, whichever's branch goes that way
         (``snap_search.ONTO_SYMMETRIC``). Returns the problem, point and tangent to
         go on from: as given where the state is not that one."""
-        if prob.symmetric or not getattr(prob, "symmetric_scene", False) \
+        if not snap_search.ONTO_SYMMETRIC or prob.symmetric \
+                or not getattr(prob, "symmetric_scene", False) \
                 or not all(hasattr(prob, a) for a in ("press_margin", "switch_pressed")):
             return prob, u, t
         eps = max(1e-6, 100 * self.tol)

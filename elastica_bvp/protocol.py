@@ -46,7 +46,6 @@ from .branch_rules import BranchRules
 from .contact_rules import ContactRules
 from .rod_contact_rules import RodContactRules
 from .friction_rules import FrictionRules
-from . import snap_search
 from .snap_search import SnapSearch
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
@@ -408,8 +407,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                     prob, u, t_keep, stopped = moved
                     if stopped:
                         return prob, u
-                    if kind in ("unpress", "substrate_contact") and t_keep is None \
-                            and snap_search.ONTO_SYMMETRIC:
+                    if kind in ("unpress", "substrate_contact") and t_keep is None:
                         # a sway with one hinge pressed back at the symmetric state
                         # where the other touches: on along the symmetric branch
                         # the loading's way, whichever transition was located first

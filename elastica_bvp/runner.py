@@ -264,16 +264,21 @@ def _taken_over(drv) -> str:
     before = [e for e in drv.events if e["dy"] <= first["dy"] + 1e-9 and e["kind"] in TAKEOVER]
     out = (f"; full_arch from {TAKEOVER[before[-1]['kind']]} (dy = {before[-1]['dy']:.6g})"
            if before else "; full_arch later")
-    changes = [(m, r["dy"]) for j, (m, r) in enumerate(zip(models, drv.points))
-               if j > i and m in ("half", "full") and m != models[j - 1]]
-    # the half arch's first row is one step past the rejoin: named by the rejoin's dy
     rejoins = [e["dy"] for e in drv.events if e.get("rejoined")]
-    changes = [(m, min(rejoins, key=lambda r: abs(r - dy)) if m == "half" and rejoins else dy)
-               for m, dy in changes]
-    for m, dy in changes:
-        out += (f", half_arch again from dy = {dy:.6g} (the sway rejoined the symmetric "
-                f"branch)" if m == "half" else f", full_arch again from dy = {dy:.6g}")
-    return out if changes else out + " on"
+    changed = False
+    for j in range(i + 1, len(models)):
+        m, dy = models[j], drv.points[j]["dy"]
+        if m not in ("half", "full") or m == models[j - 1]:
+            continue
+        changed = True
+        if m == "half":
+            # its first row is one step past the rejoin: named by the rejoin's dy
+            dy = min(rejoins, key=lambda r: abs(r - dy)) if rejoins else dy
+            out += (f", half_arch again from dy = {dy:.6g} (the sway rejoined the "
+                    "symmetric branch)")
+        else:
+            out += f", full_arch again from dy = {dy:.6g}"
+    return out if changed else out + " on"
 
 
 def run(scene, progress=None) -> Result:

@@ -396,7 +396,7 @@ class SnapSearch:
                     if moved is not None and not moved[3]:
                         prob, u = moved[0], moved[1]
                         t = self._entering(prob, u, st.point.tangent[-1])
-                        if kind in ("unpress", "substrate_contact") and ONTO_SYMMETRIC:
+                        if kind in ("unpress", "substrate_contact"):
                             prob, u, t = self._hinges_symmetric(
                                 prob, u, t, 1 if lam_star > v[-1] else -1)
                         for e in self.events[n_ev:]:

@@ -735,6 +735,12 @@ def _run_at(scene, tol):
     return run({**scene, "solver": {"tol": tol}})
 
 
+def _held_to(scene, dy, tol):
+    """The scene under a held indenter (which follows the symmetric branch), pushed
+    to dy."""
+    return run({**scene, "load": {"path": [0.0, dy], "indenter": "held"}, "solver": {"tol": tol}})
+
+
 def test_a_sway_between_two_branch_points_is_the_same_at_every_tol():
     """A clamped 135.8 deg arch under a free indenter (a random sweep's scene, run
     at two tolerances): it sways at dy = 0.378 and the sway rejoins the symmetric
@@ -846,8 +852,7 @@ def test_a_snap_whose_search_meets_a_branch_point_lands_on_the_symmetric_branch(
     assert snap["dy_snap"] == pytest.approx(fold["dy"], abs=10 * tol)
     assert snap["P_before"] == pytest.approx(fold["P"], abs=10 * tol * fold["P"])
     assert snap["force_drop"] > 0.5
-    held = run({**scene, "load": {"path": [0.0, snap["dy_snap"]], "indenter": "held"},
-                "solver": {"tol": tol}})
+    held = _held_to(scene, snap["dy_snap"], tol)
     assert held.status == 0 and not held.events
     assert snap["P_after"] == pytest.approx(held.points.rows[-1]["P"], abs=10 * tol * snap["P_after"])
     end = _run_at({**scene, "load": {**scene["load"], "indenter": "held"}}, tol).points.rows[-1]
@@ -880,7 +885,7 @@ def test_a_sway_on_one_pressed_hinge_back_where_both_hinges_touch(tol):
         ("end_pressed", "left"), ("lying_contact", "left"), ("lying_contact", "right"),
         ("snap", None)]
     snap = r.events[-1]
-    held = run({**sc, "load": {"path": [0.0, snap["dy_snap"]], "indenter": "held"}})
+    held = _held_to(sc, snap["dy_snap"], tol)
     assert held.status == 0 and held.points.rows[-1]["x_p"] == 0.0
     assert snap["P_after"] == pytest.approx(held.points.rows[-1]["P"], abs=10 * tol * snap["P_after"])
     r = run(scene(176.835395701432, [0.0, 0.24325562893489]))
