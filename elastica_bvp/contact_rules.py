@@ -53,9 +53,15 @@ from .elastica.spring_tip_on_arm import FullArchSpringTipOnArm
 from .elastica.tip_on_arm import FullArchTipOnArm
 from .elastica.tip_on_tail import IDX, FullArchTipOnTail, arcs_from_load, at_tip
 from . import snap_search
+from .branch_rules import MIRROR_KEY
 from .friction_rules import RATE_EPS
 from .numerics.continuation import Event, tangent
 from .status import DEAD_END
+
+# a path's release of both hinges at their symmetric state onto a released branch
+# unstable to sidesway goes on along the sway (_sway_at_release); False: the old
+# rule, down the released branch (kept for the tests of the stops it led to)
+SWAY_AT_RELEASE = True
 
 # At the stop the tips meet at an angle (theta_tip ~ 200 deg on Fig. 2b(ii), not
 # the 270 deg at which a contact could slide smoothly onto the tails), so they
@@ -250,7 +256,7 @@ class ContactRules:
         th = obs[f"theta_end_{end}"]
         return abs(math.sin(th)) <= max(1e-6, 100 * self.tol) and math.cos(th) < 0
 
-    def _hinges_symmetric(self, prob, u, t, toward):
+    def _hinges_symmetric(self, prob, u, t, toward, path=True):
         """At a hinge's press or release, on a path or a snap's search: where the
         other hinge is at its own (both at theta = pi, neither with a moment, the
         state mirror-symmetric), a sway on one pressed hinge has come back to the
@@ -259,10 +265,18 @@ class ContactRules:
         goes on along the symmetric branch the way ``toward`` (the loading's, or
         toward the control a search left): both hinges pressed (the branch that
         goes deeper) or both released, whichever's branch goes that way
-        (``snap_search.ONTO_SYMMETRIC``). Returns the problem, point and tangent to
-        go on from: as given where the state is not that one."""
-        if not snap_search.ONTO_SYMMETRIC or prob.symmetric \
-                or not getattr(prob, "symmetric_scene", False) \
+        (``snap_search.ONTO_SYMMETRIC``). On a path (``path``), where that is
+        the released branch and it is unstable to sidesway, the path goes on
+        along the sway instead (``_sway_at_release``). Returns the problem, point
+        and tangent to go on from: as given where the state is not that one."""
+        if not snap_search.ONTO_SYMMETRIC:
+            return prob, u, t
+        if prob.symmetric:
+            # the half arch's hinges move together: a release is the symmetric state's
+            sway = (self._sway_at_release(prob, u, toward)
+                    if path and getattr(prob, "pressed", True) is False else None)
+            return sway or (prob, u, t)
+        if not getattr(prob, "symmetric_scene", False) \
                 or not all(hasattr(prob, a) for a in ("press_margin", "switch_pressed")):
             return prob, u, t
         eps = max(1e-6, 100 * self.tol)
@@ -282,6 +296,10 @@ class ContactRules:
                     switched.append(end)
             tp = self._entering(p, v, toward)
             if tp[-1] * toward > 0:
+                if not press and path:
+                    sway = self._sway_at_release(p, v, toward)
+                    if sway is not None:
+                        return sway
                 last = self.events[-1] if self.events else {}
                 undone = last.get("kind") in ("end_pressed", "end_released")
                 for end in switched:
@@ -291,6 +309,59 @@ class ContactRules:
                         self._event("end_pressed" if press else "end_released", p, v, end=end)
                 return p, v, tp
         return prob, u, t
+
+    def _sway_at_release(self, prob, u, toward):
+        """At the hinges' symmetric state, on a path going ``toward`` with both
+        hinges just released (prob, u: a half arch, or the full arch with neither
+        pressed): where that released symmetric branch is unstable to sidesway
+        (``HalfArch.sway_stable``), the path goes on along the sway that keeps
+        one hinge pressed, the branch that meets the symmetric state there.
+
+        Along one geometry the antisymmetric determinant's sign change is a
+        ``branch_point``; across a change of geometry its sign starts afresh, and
+        a release onto a stretch a push left at its branch point for the sway
+        would follow that unstable stretch down to the branch point (a silent
+        wrong answer, and then a snap that comes back to where it began). It is
+        a branch point too, of the piecewise-smooth kind: recorded there (with
+        ``at = "hinges"``), and followed unless ``follow = "symmetric"``.
+
+        Returns (problem, point, tangent) on the sway, or None: the released
+        branch is stable, or its stability has no reference, or it stays."""
+        half, uh = (prob, u) if prob.symmetric else (prob.to_half(
+            u, np.ones(len(u)), max(1e-6, 100 * self.tol)) or (None, None, None))[:2]
+        if not SWAY_AT_RELEASE or half is None or half.sway_stable(uh) is not False:
+            return None
+        obs = prob.observe(u)
+        last = self.events[-1] if self.events else {}
+        if self.follow == "symmetric":
+            self._event("branch_point", prob, u, symmetry="antisymmetric",
+                        followed="symmetric", at="hinges")
+            return None
+        full, v = FullArch.from_half(prob, u) if prob.symmetric else (prob, u)
+        ways = []
+        for end in full.ends:
+            p, w = full.switch_pressed(v, end)
+            tp = self._entering(p, w, toward)
+            if tp[-1] * toward > 0:
+                other = next(e for e in full.ends if e != end)
+                ways.append((p, w, tp, other))
+        if not ways:
+            return None
+        # the two are mirror images: the one whose load point moves toward +x, as
+        # at a branch point (a held indenter's does not move: the right hinge kept)
+        key = [tp[6] for _, _, tp, _ in ways]
+        pick = (int(np.argmax(key)) if max(abs(k) for k in key) > MIRROR_KEY
+                else next((i for i, way in enumerate(ways) if way[3] == "left"), 0))
+        p, w, tp, released = ways[pick]
+        if (last.get("kind") in ("end_pressed", "end_released")
+                and abs(last["dy"] - obs["dy"]) <= max(1e-6, 100 * self.tol)):
+            self.events.remove(last)        # the symmetric release, not taken
+        self._event("branch_point", prob, u, symmetry="antisymmetric",
+                    followed="bifurcating", at="hinges")
+        self._event("end_released", p, w, end=released)
+        if prob.symmetric:
+            self.models_used.append("FullArch")
+        return p, w, tp
 
     def _end_lies(self, prob, u):
         """The pressed end whose neighbouring rod comes down onto the substrate

@@ -82,6 +82,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
         self.contacts = tuple(contacts)
         self.follow = follow
         self.points, self.events, self.unstable = [], [], []
+        self.event_rows = {}           # id(event): the rows of the table before it
         self.steps = 0
         self.status, self.message = None, None
         self.models_used = [type(model).__name__]
@@ -158,6 +159,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
             ev.update(fx=obs["fx_right"], fy=obs["fy_right"], dx=obs["dx_right"])
         ev.update(extra)
         self.events.append(ev)
+        self.event_rows[id(ev)] = len(self.points)
         return ev
 
     # -- events of a model ------------------------------------------------------

@@ -255,29 +255,35 @@ def _taken_over(drv) -> str:
     """Where the full arch took over from the half arch (a branch point, a spring
     end's roll, touching tips sliding onto a tail), for the model's name, and
     where the half arch came back (a sway that rejoined the symmetric branch);
-    or ''."""
+    or ''. Each change is named by the last event before the row it begins at."""
     models = [r.get("model") for r in drv.points]
     if "full" not in models:
         return ""
+
+    def last_before(row, keep):
+        found = [e for e in drv.events
+                 if keep(e) and drv.event_rows.get(id(e), len(models)) <= row]
+        return found[-1] if found else None
+
+    def takeover(row):
+        e = last_before(row, lambda e: e["kind"] in TAKEOVER and not e.get("rejoined"))
+        return f" from {TAKEOVER[e['kind']]} (dy = {e['dy']:.6g})" if e else " later"
+
     i = models.index("full")
-    first = drv.points[i]
-    before = [e for e in drv.events if e["dy"] <= first["dy"] + 1e-9 and e["kind"] in TAKEOVER]
-    out = (f"; full_arch from {TAKEOVER[before[-1]['kind']]} (dy = {before[-1]['dy']:.6g})"
-           if before else "; full_arch later")
-    rejoins = [e["dy"] for e in drv.events if e.get("rejoined")]
+    out = "; full_arch" + takeover(i)
     changed = False
     for j in range(i + 1, len(models)):
-        m, dy = models[j], drv.points[j]["dy"]
+        m = models[j]
         if m not in ("half", "full") or m == models[j - 1]:
             continue
         changed = True
         if m == "half":
-            # its first row is one step past the rejoin: named by the rejoin's dy
-            dy = min(rejoins, key=lambda r: abs(r - dy)) if rejoins else dy
+            e = last_before(j, lambda e: e.get("rejoined"))
+            dy = e["dy"] if e else drv.points[j]["dy"]
             out += (f", half_arch again from dy = {dy:.6g} (the sway rejoined the "
                     "symmetric branch)")
         else:
-            out += f", full_arch again from dy = {dy:.6g}"
+            out += ", full_arch again" + takeover(j)
     return out if changed else out + " on"
 
 

@@ -894,6 +894,80 @@ def test_a_sway_on_one_pressed_hinge_back_where_both_hinges_touch(tol):
         ("branch_point", None), ("end_pressed", "right"), ("end_pressed", "left")]
 
 
+RELEASED_UNSTABLE = {"arch": {"phi_deg": 167.10455491042094}, "ends": {"support": "pinned"},
+                     "load": {"path": [0.0, 0.3179077412755096, 0.0024163863469313616],
+                              "indenter": "free"}}
+
+
+@pytest.mark.parametrize("tol, model", [(1e-6, "auto"), (1e-9, "auto"), (1e-6, "full")])
+def test_a_release_onto_a_stretch_unstable_to_sidesway_goes_back_along_the_sway(tol, model):
+    """A 167.1 deg hinged arch under a free indenter (seed 114 of the tolerance
+    sweep), pushed past its snap and released nearly to rest. The push leaves the
+    symmetric branch at its branch point (dy = 0.0034) for a sway with the right
+    hinge pressed; the sway comes back to the symmetric state where the left hinge
+    touches too (0.0805). The symmetric branch between, both hinges released, is
+    the stretch the push left: unstable to the sway. On the release both hinges'
+    moments return to zero together at 0.0805, and the path went down that
+    unstable stretch (a silent wrong answer, then a snap at its branch point that
+    came back to where it began, -2). Now the release goes back along the sway:
+    a branch point at the hinges (the released branch's antisymmetric determinant
+    has the sign opposite to the stress-free arch's), one hinge released there,
+    the other where the push pressed it, the rejoin at the push's branch point.
+    Independent checks: each of those is where the push had it (dy and P to tol),
+    and states on the way down are a fresh push's to the same dy (P, |x_p|). The
+    full arch asked for (where both hinges' release is the full arch's own rule,
+    ContactRules._hinges_symmetric) does the same."""
+    r = run({**RELEASED_UNSTABLE, "solver": {"tol": tol, "model": model}})
+    assert r.status == 0, r.message
+    push = [e for e in r.events if not e.get("during")
+            and e["dy"] <= 0.1 and r.events.index(e) < 3]
+    bp, right, left = push          # branch point, right pressed, left pressed
+    assert (bp["kind"], right["kind"], left["kind"]) == ("branch_point",) + ("end_pressed",) * 2
+    snap = max(i for i, e in enumerate(r.events) if e["kind"] == "snap")
+    back = [e for e in r.events[snap + 1:] if not e.get("during")]
+    assert [(e["kind"], e.get("end"), e.get("at"), e.get("followed")) for e in back] == [
+        ("branch_point", None, "hinges", "bifurcating"), ("end_released", "left", None, None),
+        ("end_released", "right", None, None), ("branch_point", None, None, "symmetric")]
+    assert back[-1].get("rejoined")
+    for ours, theirs in zip(back[1:], (left, right, bp)):
+        assert ours["dy"] == pytest.approx(theirs["dy"], abs=10 * tol)
+        assert ours["P"] == pytest.approx(theirs["P"], abs=10 * tol * max(1.0, theirs["P"]))
+    assert back[0]["dy"] == back[1]["dy"] and back[0]["P"] == back[1]["P"]
+    rows = r.points.rows
+    start = next(i for i, row in enumerate(rows) if row["dy"] < back[0]["dy"]
+                 and i > 0 and rows[i - 1]["dy"] >= back[0]["dy"] and row["x_p"] != 0.0)
+    down = [row["dy"] for row in rows[start:]]
+    assert all(b <= a for a, b in zip(down, down[1:]))      # no snap on the way down
+    for lo, hi in ((right["dy"], left["dy"]), (bp["dy"], right["dy"])):
+        row = next(row for row in rows[start:] if lo + 1e-3 < row["dy"] < hi - 1e-3)
+        fresh = run({**RELEASED_UNSTABLE, "load": {**RELEASED_UNSTABLE["load"],
+                                                   "path": [0.0, row["dy"]]},
+                     "solver": {"tol": tol}}).points.rows[-1]
+        assert fresh["dy"] == pytest.approx(row["dy"], abs=tol)       # the waypoint, to tol
+        assert row["P"] == pytest.approx(fresh["P"], abs=10 * tol * max(1.0, fresh["P"]))
+        assert abs(row["x_p"]) == pytest.approx(abs(fresh["x_p"]), abs=10 * tol)
+    if model == "auto":
+        assert rows[-1]["model"] == "half" and "half_arch again from dy = 0.00341" in r.model
+
+
+def test_a_release_that_stays_symmetric_says_where_the_hinges_branch():
+    """The same arch with ``follow = "symmetric"`` (the paper's setting): pushed
+    and released along the symmetric branch, the hinges press and release at one
+    state; the release records the branch point there (followed: symmetric), as
+    it records the branch point's crossing at 0.0034 on the way down."""
+    sc = {**RELEASED_UNSTABLE, "load": {**RELEASED_UNSTABLE["load"],
+                                        "path": [0.0, 0.1, 0.0024163863469313616]},
+          "solver": {"tol": 1e-6, "follow": "symmetric"}}
+    r = run(sc)
+    assert r.status == 0, r.message
+    assert [(e["kind"], e.get("at"), e.get("followed")) for e in r.events] == [
+        ("branch_point", None, "symmetric"), ("end_pressed", None, None),
+        ("end_released", None, None), ("branch_point", "hinges", "symmetric"),
+        ("branch_point", None, "symmetric")]
+    assert r.events[2]["dy"] == r.events[3]["dy"]
+    assert r.events[0]["dy"] == pytest.approx(r.events[4]["dy"], abs=10 * 1e-6)
+
+
 def test_the_mirror_image_a_held_sway_takes_does_not_hang_on_round_off():
     """A 147.3 deg arch on springs (k = 12.3) under a held indenter (a random
     sweep's scene): released after a snap, it sways at dy = 0.344. Of the sway's

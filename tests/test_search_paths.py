@@ -13,7 +13,7 @@ import re
 import numpy as np
 import pytest
 
-from elastica_bvp import run
+from elastica_bvp import contact_rules, run
 from elastica_bvp.snap_search import MAX_SNAP_LENGTH, SnapSearch
 
 # offcentre, seed 4, scene 20: the right (far) end slips first, unstably; on the
@@ -208,7 +208,7 @@ def test_touching_tips_whose_push_returns_to_zero_over_overlapping_tails_stop():
 
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-9])
-def test_a_search_back_at_the_state_it_started_from_is_no_landing(tol):
+def test_a_search_back_at_the_state_it_started_from_is_no_landing(tol, monkeypatch):
     """pinned, seed 114 (a tolerance sweep's scene): a 167.1 deg hinged arch under a
     free indenter, pushed and released nearly to rest; on the way down its
     symmetric branch meets the sway point of the push (dy = 0.0034) and snaps. The
@@ -217,7 +217,12 @@ def test_a_search_back_at_the_state_it_started_from_is_no_landing(tol):
     there is the snap's own start (P the same to 6e-6 at tol 1e-6, to 0 at 1e-9),
     which it "landed" on, a snap with no force drop. A crossing with the force
     the snap started with is its start or the start's mirror image, no landing:
-    the run stops (-2) and says so, at both tolerances alike."""
+    the run stops (-2) and says so, at both tolerances alike. (That release, down
+    the symmetric branch from where both hinges touch, is now taken along the
+    push's sway instead, as that stretch is unstable to it: test_full_arch's
+    test_a_release_onto_a_stretch_unstable_to_sidesway_goes_back_along_the_sway;
+    with the old rule put back, the release still takes this route.)"""
+    monkeypatch.setattr(contact_rules, "SWAY_AT_RELEASE", False)
     scene = {"arch": {"phi_deg": 167.10455491042094}, "ends": {"support": "pinned"},
              "load": {"path": [0.0, 0.3179077412755096, 0.0024163863469313616],
                       "indenter": "free"}, "solver": {"tol": tol}}
