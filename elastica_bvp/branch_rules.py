@@ -188,6 +188,21 @@ class BranchRules:
                 and prob.is_mirror_symmetric(u, VERTEX_EPS)
                 and prob.antisymmetric_part(t_before) >= 0.5)
 
+    def _sway_unstable(self, prob, u) -> bool:
+        """Whether the symmetric state u is unstable to sidesway by the released
+        hinged arch's test (``HalfArch.sway_stable``): the half arch's own state,
+        or the full arch's mirror-symmetric one (to 100 tol) as a half arch. False
+        where the test has no answer (other geometries, an asymmetric state)."""
+        if prob.symmetric:
+            half, uh = prob, u
+        else:
+            back = (prob.to_half(u, np.ones(len(u)), max(1e-6, 100 * self.tol))
+                    if hasattr(prob, "to_half") else None)
+            if back is None:
+                return False
+            half, uh = back[:2]
+        return getattr(half, "sway_stable", lambda v: None)(uh) is False
+
     def _rejoin_symmetric(self, prob, u, d, t_before, during=None):
         """At a fold reached along a sidesway branch: step onto the symmetric
         branch through the same point, the way the control d goes.

@@ -58,6 +58,11 @@ from .friction_rules import RATE_EPS
 from .numerics.continuation import Event, tangent
 from .status import DEAD_END
 
+# the end geometries two ends enter or leave together at a symmetric state
+# (_ends_symmetric): the switch, the event entering, the event leaving
+PAIRED = {"pressed": ("switch_pressed", "end_pressed", "end_released"),
+          "rolling": ("switch_rolling", "rolling_contact", "unroll")}
+
 # a path's release of both hinges at their symmetric state onto a released branch
 # unstable to sidesway goes on along the sway (_sway_at_release); False: the old
 # rule, down the released branch (kept for the tests of the stops it led to)
@@ -256,66 +261,90 @@ class ContactRules:
         th = obs[f"theta_end_{end}"]
         return abs(math.sin(th)) <= max(1e-6, 100 * self.tol) and math.cos(th) < 0
 
-    def _hinges_symmetric(self, prob, u, t, toward, path=True):
-        """At a hinge's press or release, on a path or a snap's search: where the
-        other hinge is at its own (both at theta = pi, neither with a moment, the
-        state mirror-symmetric), a sway on one pressed hinge has come back to the
-        symmetric branch, as at a sway's branch point; which of the two
+    def _ends_symmetric(self, prob, u, t, toward, path=True):
+        """At an end's contact transition, on a path or a snap's search: where the
+        other end is at the same transition's state (both hinges at theta = pi
+        with no moment, or both tips down with their contact at the tip), the
+        state mirror-symmetric, a sway on the one end's geometry has come back to
+        the symmetric branch, as at a sway's branch point; which of the two
         transitions is located first is round-off's choice. The path or search
         goes on along the symmetric branch the way ``toward`` (the loading's, or
-        toward the control a search left): both hinges pressed (the branch that
-        goes deeper) or both released, whichever's branch goes that way
-        (``snap_search.ONTO_SYMMETRIC``). On a path (``path``), where that is
-        the released branch and it is unstable to sidesway, the path goes on
-        along the sway instead (``_sway_at_release``). Returns the problem, point
-        and tangent to go on from: as given where the state is not that one."""
+        toward the control a search left): both ends in the geometry (pressed, or
+        rolled: the branch that goes deeper) or both out of it, whichever's
+        branch goes that way (``snap_search.ONTO_SYMMETRIC``). On a path
+        (``path``), where that is the hinges' released branch and it is unstable
+        to sidesway, the path goes on along the sway instead
+        (``_sway_at_release``). Returns the problem, point and tangent to go on
+        from: as given where the state is not that one, or neither goes that way."""
         if not snap_search.ONTO_SYMMETRIC:
             return prob, u, t
         if prob.symmetric:
-            # the half arch's hinges move together: a release is the symmetric state's
-            sway = (self._sway_at_release(prob, u, toward)
-                    if path and getattr(prob, "pressed", True) is False else None)
+            # the half arch's ends move together: a release (an unroll) is the
+            # symmetric state's
+            geometry = "pressed" if prob.can_press() else "rolling"
+            sway = (self._sway_at_release(prob, u, toward, geometry)
+                    if path and not self._ends_in(prob, geometry) else None)
             return sway or (prob, u, t)
-        if not getattr(prob, "symmetric_scene", False) \
-                or not all(hasattr(prob, a) for a in ("press_margin", "switch_pressed")):
+        if not getattr(prob, "symmetric_scene", False):
             return prob, u, t
         eps = max(1e-6, 100 * self.tol)
         obs = prob.observe(u)
-        for end in prob.ends:
-            at = (abs(prob.press_margin(u, end)) <= eps * prob.phi if end in prob.pressed_ends
-                  else prob.can_press(end) and self._comes_down(obs, end))
-            if not at or end in getattr(prob, "lying_ends", ()):
-                return prob, u, t
         if abs(obs["x_p"]) > eps * prob.a:        # not the mirror-symmetric state
             return prob, u, t
-        for press in (True, False):
+        for geometry, (switch, into, out) in PAIRED.items():
+            if all(self._at_switch(prob, u, obs, geometry, end, eps) for end in prob.ends):
+                break
+        else:
+            return prob, u, t
+        inside = f"{geometry}_ends"
+        for enter in (True, False):
             p, v, switched = prob, u, []
             for end in prob.ends:
-                if (end in p.pressed_ends) != press:
-                    p, v = p.switch_pressed(v, end)
+                if (end in getattr(p, inside)) != enter:
+                    p, v = getattr(p, switch)(v, end)
                     switched.append(end)
             tp = self._entering(p, v, toward)
             if tp[-1] * toward > 0:
-                if not press and path:
-                    sway = self._sway_at_release(p, v, toward)
+                if not enter and path:
+                    sway = self._sway_at_release(p, v, toward, geometry)
                     if sway is not None:
                         return sway
+                if not switched:
+                    return prob, u, t          # on as it was: both ends switched already
                 last = self.events[-1] if self.events else {}
-                undone = last.get("kind") in ("end_pressed", "end_released")
+                undone = last.get("kind") in (into, out)
                 for end in switched:
                     if undone and last.get("end") == self._end_label(p, end):
                         self.events.remove(last)        # the transition just made, undone
                     else:
-                        self._event("end_pressed" if press else "end_released", p, v, end=end)
+                        self._event(into if enter else out, p, v, end=end)
                 return p, v, tp
         return prob, u, t
 
-    def _sway_at_release(self, prob, u, toward):
-        """At the hinges' symmetric state, on a path going ``toward`` with both
-        hinges just released (prob, u: a half arch, or the full arch with neither
-        pressed): where that released symmetric branch is unstable to sidesway
+    def _at_switch(self, prob, u, obs, geometry, end, eps) -> bool:
+        """Whether an end is at the state where it enters or leaves ``geometry``
+        (PAIRED): in it, at its margin; out of it, able to enter and at the
+        entry (a hinge's or a tip's tangent down on the substrate)."""
+        if end in getattr(prob, "lying_ends", ()):
+            return False
+        if geometry == "pressed":
+            if not hasattr(prob, "press_margin"):
+                return False
+            return (abs(prob.press_margin(u, end)) <= eps * prob.phi
+                    if end in prob.pressed_ends
+                    else prob.can_press(end) and self._comes_down(obs, end))
+        if not hasattr(prob, "unroll_margin") or end in getattr(prob, "pressed_ends", ()):
+            return False
+        return (abs(prob.unroll_margin(u, end)) <= eps if end in prob.rolling_ends
+                else prob.can_roll(end) and abs(math.sin(obs[f"theta_end_{end}"])) <= eps)
+
+    def _sway_at_release(self, prob, u, toward, geometry):
+        """At the ends' symmetric state, on a path going ``toward`` with both ends
+        just out of ``geometry`` (PAIRED: both hinges released, both contacts
+        unrolled; prob, u: a half arch, or the full arch with neither end in it):
+        where that symmetric branch is unstable to sidesway
         (``HalfArch.sway_stable``), the path goes on along the sway that keeps
-        one hinge pressed, the branch that meets the symmetric state there.
+        one end in the geometry, the branch that meets the symmetric state there.
 
         Along one geometry the antisymmetric determinant's sign change is a
         ``branch_point``; across a change of geometry its sign starts afresh, and
@@ -323,24 +352,24 @@ class ContactRules:
         would follow that unstable stretch down to the branch point (a silent
         wrong answer, and then a snap that comes back to where it began). It is
         a branch point too, of the piecewise-smooth kind: recorded there (with
-        ``at = "hinges"``), and followed unless ``follow = "symmetric"``.
+        ``at`` "hinges" or "tips"), and followed unless ``follow = "symmetric"``.
 
-        Returns (problem, point, tangent) on the sway, or None: the released
-        branch is stable, or its stability has no reference, or it stays."""
-        half, uh = (prob, u) if prob.symmetric else (prob.to_half(
-            u, np.ones(len(u)), max(1e-6, 100 * self.tol)) or (None, None, None))[:2]
-        if not SWAY_AT_RELEASE or half is None or half.sway_stable(uh) is not False:
+        Returns (problem, point, tangent) on the sway, or None: the branch is
+        stable, or its stability has no reference, or it stays."""
+        if not SWAY_AT_RELEASE or not self._sway_unstable(prob, u):
             return None
+        switch, into, out = PAIRED[geometry]
+        at = {"pressed": "hinges", "rolling": "tips"}[geometry]
         obs = prob.observe(u)
         last = self.events[-1] if self.events else {}
         if self.follow == "symmetric":
             self._event("branch_point", prob, u, symmetry="antisymmetric",
-                        followed="symmetric", at="hinges")
+                        followed="symmetric", at=at)
             return None
         full, v = FullArch.from_half(prob, u) if prob.symmetric else (prob, u)
         ways = []
         for end in full.ends:
-            p, w = full.switch_pressed(v, end)
+            p, w = getattr(full, switch)(v, end)
             tp = self._entering(p, w, toward)
             if tp[-1] * toward > 0:
                 other = next(e for e in full.ends if e != end)
@@ -348,17 +377,17 @@ class ContactRules:
         if not ways:
             return None
         # the two are mirror images: the one whose load point moves toward +x, as
-        # at a branch point (a held indenter's does not move: the right hinge kept)
+        # at a branch point (a held indenter's does not move: the right end kept)
         key = [tp[6] for _, _, tp, _ in ways]
         pick = (int(np.argmax(key)) if max(abs(k) for k in key) > MIRROR_KEY
                 else next((i for i, way in enumerate(ways) if way[3] == "left"), 0))
-        p, w, tp, released = ways[pick]
-        if (last.get("kind") in ("end_pressed", "end_released")
+        p, w, tp, left_out = ways[pick]
+        if (last.get("kind") in (into, out)
                 and abs(last["dy"] - obs["dy"]) <= max(1e-6, 100 * self.tol)):
-            self.events.remove(last)        # the symmetric release, not taken
+            self.events.remove(last)        # the symmetric transition, not taken
         self._event("branch_point", prob, u, symmetry="antisymmetric",
-                    followed="bifurcating", at="hinges")
-        self._event("end_released", p, w, end=released)
+                    followed="bifurcating", at=at)
+        self._event(out, p, w, end=left_out)
         if prob.symmetric:
             self.models_used.append("FullArch")
         return p, w, tp

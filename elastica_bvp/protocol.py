@@ -409,11 +409,12 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                     prob, u, t_keep, stopped = moved
                     if stopped:
                         return prob, u
-                    if kind in ("unpress", "substrate_contact") and t_keep is None:
-                        # a sway with one hinge pressed back at the symmetric state
-                        # where the other touches: on along the symmetric branch
-                        # the loading's way, whichever transition was located first
-                        p1, u1, t1 = self._hinges_symmetric(prob, u, None, d)
+                    if kind in ("unpress", "unroll", "substrate_contact") and t_keep is None:
+                        # a sway with one hinge pressed (one end rolled) back at the
+                        # symmetric state where the other touches: on along the
+                        # symmetric branch the loading's way, whichever transition
+                        # was located first
+                        p1, u1, t1 = self._ends_symmetric(prob, u, None, d)
                         if t1 is not None:
                             prob, u, t_keep = p1, u1, t1
                     if self._transition_cycle(kind, end, prob, u):

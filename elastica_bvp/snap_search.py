@@ -34,10 +34,13 @@ GEOMETRY_EVENTS = ("end_pressed", "end_released", "lying_contact", "lying_releas
 SLIDE_FIRST = False
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
 # A search back at a sway's branch point goes on along the symmetric branch there,
-# and so does a search or a path whose sway on one pressed hinge comes back to the
-# state where both hinges touch. False: the rules before (on through the point into
+# and so does a search or a path whose sway on one pressed hinge (or one rolled
+# end) comes back to the state where both hinges touch (both tips come down). False: the rules before (on through the point into
 # the sway's mirror image), for the tests that show where those led.
 ONTO_SYMMETRIC = True
+# A crossing of the control on a symmetric state unstable to sidesway (the released
+# hinged arch's test, HalfArch.sway_stable) is no landing.
+LANDING_SWAY_TEST = True
 
 
 class SnapSearch:
@@ -49,8 +52,8 @@ class SnapSearch:
     ``_fallback``; from the contact rules ``_contact_transition``, ``_entering``,
     ``_lift``, ``_contact_stop``, ``_overlap_stop``, ``_margins``,
     ``_geometry_key``, ``_tips_meet``, ``_tails_would_overlap`` and
-    ``_hinges_symmetric``; from the branch rules ``_at_sway_vertex`` and
-    ``_rejoin_symmetric``."""
+    ``_ends_symmetric``; from the branch rules ``_at_sway_vertex``,
+    ``_rejoin_symmetric`` and ``_sway_unstable``."""
 
     def _snap(self, prob, u, t, d, cause, lam_star=None, route=None):
         """Jump at fixed control from u to the next admissible equilibrium on the
@@ -396,8 +399,8 @@ class SnapSearch:
                     if moved is not None and not moved[3]:
                         prob, u = moved[0], moved[1]
                         t = self._entering(prob, u, st.point.tangent[-1])
-                        if kind in ("unpress", "substrate_contact"):
-                            prob, u, t = self._hinges_symmetric(
+                        if kind in ("unpress", "unroll", "substrate_contact"):
+                            prob, u, t = self._ends_symmetric(
                                 prob, u, t, 1 if lam_star > v[-1] else -1)
                         for e in self.events[n_ev:]:
                             e["during"] = "snap"
@@ -528,4 +531,9 @@ class SnapSearch:
         for fn in self._margins(prob):
             if fn(u, t) < -100 * self.tol:
                 return "a contact's margin is negative (a geometry it has left)"
+        if LANDING_SWAY_TEST and self.follow != "symmetric" and self._sway_unstable(prob, u):
+            # the search does not follow branch points: past an odd number of them
+            # the symmetric branch it crosses the control on is unstable to sidesway
+            # (a scene that follows the symmetric branch asks for it all the same)
+            return "the symmetric state is unstable to sidesway"
         return ""

@@ -894,6 +894,36 @@ def test_a_sway_on_one_pressed_hinge_back_where_both_hinges_touch(tol):
         ("branch_point", None), ("end_pressed", "right"), ("end_pressed", "left")]
 
 
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_sway_on_one_rolled_end_back_where_both_tips_come_down(tol):
+    """A 147.3 deg arch on springs (k = 12.3; seed 111 of the tolerance sweep),
+    pushed past its fold (both rolled contacts back at their tips) and released:
+    it sways at dy = 0.344 and snaps. The search follows the sway, the right end
+    rolled, up to the symmetric state where the left tip comes down too (the
+    push's fold): the right's unroll and the left's roll coincide there, and
+    which was located first chose the route (at tol 1e-6 the unroll: down the
+    push's unstable branch to the indented point on the substrate, status 2; at
+    1e-9 the roll: a landing). Both ends now go on rolled, or both unrolled,
+    whichever goes the search's way (rolled first, as pressed hinges are).
+    Independent check: the snap lands where a fresh push to the same dy is, on
+    the symmetric branch both rolled, to tol."""
+    scene = {"arch": {"phi_deg": 147.30000312134516},
+             "ends": {"support": "spring", "k": 12.348567748455071},
+             "load": {"path": [0.0, 0.5242631351036712, 0.22270075665592928]}}
+    r = _run_at(scene, tol)
+    assert r.status == 0, r.message
+    search = [(e["kind"], e.get("end")) for e in r.events if e.get("during") == "snap"]
+    assert search[-2:] == [("rolling_contact", "right"), ("rolling_contact", "left")]
+    snap = r.events[-1]
+    assert snap["kind"] == "snap" and snap["force_drop"] < 0      # it lands higher
+    # the landing is at the control the search left (the snap's dy; its start,
+    # dy_snap, is one step off the branch point along the sway)
+    fresh = run({**scene, "load": {"path": [0.0, snap["dy"]]}, "solver": {"tol": tol}})
+    assert fresh.status == 0 and fresh.points.rows[-1]["x_p"] == 0.0
+    assert snap["P_after"] == pytest.approx(fresh.points.rows[-1]["P"],
+                                            abs=10 * tol * snap["P_after"])
+
+
 RELEASED_UNSTABLE = {"arch": {"phi_deg": 167.10455491042094}, "ends": {"support": "pinned"},
                      "load": {"path": [0.0, 0.3179077412755096, 0.0024163863469313616],
                               "indenter": "free"}}
@@ -916,7 +946,7 @@ def test_a_release_onto_a_stretch_unstable_to_sidesway_goes_back_along_the_sway(
     Independent checks: each of those is where the push had it (dy and P to tol),
     and states on the way down are a fresh push's to the same dy (P, |x_p|). The
     full arch asked for (where both hinges' release is the full arch's own rule,
-    ContactRules._hinges_symmetric) does the same."""
+    ContactRules._ends_symmetric) does the same."""
     r = run({**RELEASED_UNSTABLE, "solver": {"tol": tol, "model": model}})
     assert r.status == 0, r.message
     push = [e for e in r.events if not e.get("during")
@@ -948,6 +978,52 @@ def test_a_release_onto_a_stretch_unstable_to_sidesway_goes_back_along_the_sway(
         assert abs(row["x_p"]) == pytest.approx(abs(fresh["x_p"]), abs=10 * tol)
     if model == "auto":
         assert rows[-1]["model"] == "half" and "half_arch again from dy = 0.00341" in r.model
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8])
+def test_a_release_that_unrolls_both_ends_onto_an_unstable_stretch_goes_along_the_sway(tol):
+    """A 150.6 deg arch on springs (k = 5.2; seed 36 of the random scenes), pushed
+    until its rolled tails touch and part again, and released nearly to rest. The
+    push sways at dy = 0.0868 (the left end rolls on the sway) and comes back to
+    the symmetric branch where the right tip comes down (0.1186). On the release
+    both contacts come back to their tips there together; which unroll was
+    located first chose the route: on along the sway (retracing the push), or,
+    with both unrolled, down the symmetric stretch the push had left for the
+    sway (unstable: its antisymmetric determinant has the sign opposite to the
+    stress-free arch's), a snap at its branch point and a search that came back
+    to its start (-2). Now a branch point at the tips, the sway: one contact
+    unrolls there, the other where the push's sway rolled it, the rejoin at the
+    push's branch point (the sway is the push's mirror image, the same P).
+    Independent checks: those events where the push had them, to tol; states on
+    the way down a fresh push's to the same dy (P, |x_p|)."""
+    scene = {"arch": {"phi_deg": 150.55097192931004},
+             "ends": {"support": "spring", "k": 5.212779738518789},
+             "load": {"path": [0.0, 0.4387978455940805, 0.007818090343614971]}}
+    r = _run_at(scene, tol)
+    assert r.status == 0, r.message
+    kinds = [(e["kind"], e.get("end"), e.get("at")) for e in r.events]
+    push = r.events[:4]
+    assert kinds[:4] == [("branch_point", None, None), ("rolling_contact", "left", None),
+                         ("limit_point", None, None), ("rolling_contact", "right", None)]
+    i = kinds.index(("branch_point", None, "tips"))
+    back = r.events[i:]
+    assert [k[:2] for k in kinds[i:]] == [("branch_point", None), ("unroll", "left"),
+                                         ("limit_point", None), ("unroll", "right"),
+                                         ("branch_point", None)]
+    assert back[0]["followed"] == "bifurcating" and back[-1]["rejoined"]
+    for ours, theirs in zip(back[1:], push[::-1]):
+        assert ours["dy"] == pytest.approx(theirs["dy"], abs=10 * tol)
+        assert ours["P"] == pytest.approx(theirs["P"], abs=10 * tol * max(1.0, theirs["P"]))
+    assert back[0]["dy"] == pytest.approx(back[1]["dy"], abs=tol)
+    rows = r.points.rows
+    turn = int(np.argmax([row["dy"] for row in rows]))           # the release from here
+    for lo, hi in ((back[3]["dy"], back[1]["dy"]), (back[4]["dy"], back[3]["dy"])):
+        row = next(row for row in rows[turn:] if lo + 1e-3 < row["dy"] < hi - 1e-3)
+        fresh = run({**scene, "load": {"path": [0.0, row["dy"]]},
+                     "solver": {"tol": tol}}).points.rows[-1]
+        assert fresh["dy"] == pytest.approx(row["dy"], abs=tol)       # the waypoint, to tol
+        assert row["P"] == pytest.approx(fresh["P"], abs=10 * tol * max(1.0, fresh["P"]))
+        assert abs(row["x_p"]) == pytest.approx(abs(fresh["x_p"]), abs=10 * tol)
 
 
 def test_a_release_that_stays_symmetric_says_where_the_hinges_branch():

@@ -81,6 +81,10 @@ def test_the_tip_is_lifted_and_pulled_by_its_spring(tailed):
     height; and the spring's force is -k times the tip's displacement from where
     it stood, both read off the shape."""
     name, r, held = tailed
+    # rows with a tail of some length (at a roll's onset or its unroll the tip is
+    # at the contact, on the substrate)
+    held = [(p, u, row) for p, u, row in held
+            if min(p.unroll_margin(u, e) for e in p.spring_tails) > 1e-6]
     for p, u, row in (held[0], held[len(held) // 2], held[-1]):
         obs = p.observe(u)
         arms = _dense_arms(p, u)

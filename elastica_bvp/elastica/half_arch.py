@@ -265,17 +265,20 @@ class HalfArch(ArchModel):
         return float(np.linalg.det(self.antisymmetric_matrix(u)[0]))
 
     def sway_stable(self, u):
-        """Whether the symmetric state u of a released hinged arch is stable to
-        sidesway: its antisymmetric determinant has the stress-free arch's sign
-        (an even number of crossings since, none as far as the sign can tell).
-        None where the sign has no stress-free reference on the same branch: a
-        pressed, lying or rolled geometry (the stress-free arch has none of them),
-        or an end whose friction mode or stuck position the path may have changed
-        (the determinant's form changes with it). Along one geometry the
-        ``branch_point`` event tracks the sign; this is for a path that comes
-        back into the released geometry, where the sign starts afresh."""
-        if (type(self) is not HalfArch or self.support.kind != "pinned" or self.pressed
-                or self.lying or self.rolling or self.at_axis or not self.checks_sidesway):
+        """Whether the symmetric state u is stable to sidesway: its antisymmetric
+        determinant has the stress-free arch's sign (an even number of crossings
+        since, none as far as the sign can tell). None where the sign has no
+        stress-free reference on the same branch: a pressed, lying or rolled
+        geometry (the stress-free arch has none of them), or an end whose mode is
+        not the one it stands in at rest (a friction end slipping, or stuck
+        elsewhere than where it stood; a lifted end): the determinant's form
+        changes with the mode. Along one geometry the ``branch_point`` event
+        tracks the sign; this is for a path that comes back into the stress-free
+        arch's geometry, where the sign starts afresh."""
+        at_rest = (self.mode != "lifted" and (not self.support.has_friction or (
+            self.mode == "stuck" and self.dx_stick["right"] == 0.0)))
+        if (type(self) is not HalfArch or not at_rest or self.pressed or self.lying
+                or self.rolling or self.at_axis or not self.checks_sidesway):
             return None
         ref = self.antisymmetric_det(self.undeformed())
         return bool(np.sign(self.antisymmetric_det(u)) == np.sign(ref))
