@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from elastica_bvp import linear, run
+from elastica_bvp.numerics.continuation import tangent
+from elastica_bvp.protocol import Driver
 
 TOL = 1e-8
 
@@ -1024,6 +1026,38 @@ def test_a_release_that_unrolls_both_ends_onto_an_unstable_stretch_goes_along_th
         assert fresh["dy"] == pytest.approx(row["dy"], abs=tol)       # the waypoint, to tol
         assert row["P"] == pytest.approx(fresh["P"], abs=10 * tol * max(1.0, fresh["P"]))
         assert abs(row["x_p"]) == pytest.approx(abs(fresh["x_p"]), abs=10 * tol)
+
+
+def test_the_sway_test_agrees_with_the_full_arch_and_rejects_landings_past_a_branch_point():
+    """HalfArch.sway_stable, the antisymmetric determinant's sign against the
+    stress-free arch's, on the 167.1 deg hinged arch's symmetric branch (followed
+    on the half arch): stable below its branch point, unstable above it (to where
+    the hinges press). Independent check: the full arch's bordered determinant,
+    another matrix of another model, changes sign at the same dy, to tol. A snap's
+    search that crosses the control on that stretch does not land there
+    (``_inadmissible``; a search does not follow branch points), unless the scene
+    follows the symmetric branch."""
+    tol = 1e-8
+    sc = {**RELEASED_UNSTABLE, "load": {**RELEASED_UNSTABLE["load"], "path": [0.0, 0.07]},
+          "solver": {"tol": tol, "follow": "symmetric"}}
+    half = run(sc)
+    full = run({**sc, "solver": {**sc["solver"], "model": "full"}})
+    assert half.status == full.status == 0
+    assert full.model.startswith("full")
+    (bp,), (bp_full,) = ([e for e in r.events if e["kind"] == "branch_point"] for r in (half, full))
+    assert bp_full["dy"] == pytest.approx(bp["dy"], abs=10 * tol)
+    states = [(p, u, row["dy"]) for (p, u), row in zip(half._states, half.points.rows)
+              if abs(row["dy"] - bp["dy"]) > 1e-4]
+    assert {dy < bp["dy"] for _, _, dy in states} == {True, False}
+    for p, u, dy in states:
+        assert p.sway_stable(u) == (dy < bp["dy"]), dy
+    drv = Driver(half._states[0][0], [0.0, 0.07], tol)
+    for p, u, dy in (states[1], states[-1]):
+        t = tangent(p, u, np.eye(len(u))[-1] / p.scale)
+        why = drv._inadmissible(p, u, t)
+        assert why == ("" if dy < bp["dy"] else "the symmetric state is unstable to sidesway")
+    drv.follow = "symmetric"
+    assert drv._inadmissible(p, u, t) == ""
 
 
 def test_a_release_that_stays_symmetric_says_where_the_hinges_branch():
