@@ -189,10 +189,12 @@ class BranchRules:
                 and prob.antisymmetric_part(t_before) >= 0.5)
 
     def _sway_unstable(self, prob, u) -> bool:
-        """Whether the symmetric state u is unstable to sidesway by the released
-        hinged arch's test (``HalfArch.sway_stable``): the half arch's own state,
-        or the full arch's mirror-symmetric one (to 100 tol) as a half arch. False
-        where the test has no answer (other geometries, an asymmetric state)."""
+        """Whether the symmetric state u is unstable to sidesway by the sign of
+        its antisymmetric determinant against the stress-free arch's
+        (``HalfArch.sway_stable``): the half arch's own state, or the full arch's
+        mirror-symmetric one (to 100 tol) as a half arch. False where the test has
+        no answer (a geometry or mode the stress-free arch has not, an asymmetric
+        state)."""
         if prob.symmetric:
             half, uh = prob, u
         else:

@@ -35,12 +35,10 @@ SLIDE_FIRST = False
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
 # A search back at a sway's branch point goes on along the symmetric branch there,
 # and so does a search or a path whose sway on one pressed hinge (or one rolled
-# end) comes back to the state where both hinges touch (both tips come down). False: the rules before (on through the point into
-# the sway's mirror image), for the tests that show where those led.
+# end) comes back to the state where both hinges touch (both tips come down).
+# False: the rules before (on through the point into the sway's mirror image), for
+# the tests that show where those led.
 ONTO_SYMMETRIC = True
-# A crossing of the control on a symmetric state unstable to sidesway (the released
-# hinged arch's test, HalfArch.sway_stable) is no landing.
-LANDING_SWAY_TEST = True
 
 
 class SnapSearch:
@@ -531,7 +529,7 @@ class SnapSearch:
         for fn in self._margins(prob):
             if fn(u, t) < -100 * self.tol:
                 return "a contact's margin is negative (a geometry it has left)"
-        if LANDING_SWAY_TEST and self.follow != "symmetric" and self._sway_unstable(prob, u):
+        if self.follow != "symmetric" and self._sway_unstable(prob, u):
             # the search does not follow branch points: past an odd number of them
             # the symmetric branch it crosses the control on is unstable to sidesway
             # (a scene that follows the symmetric branch asks for it all the same)

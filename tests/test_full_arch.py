@@ -1028,6 +1028,38 @@ def test_a_release_that_unrolls_both_ends_onto_an_unstable_stretch_goes_along_th
         assert abs(row["x_p"]) == pytest.approx(abs(fresh["x_p"]), abs=10 * tol)
 
 
+@pytest.mark.slow
+def test_the_chain_released_through_the_hinges_state_sways_as_the_exact_release_does():
+    """A 158.3 deg hinged arch under a free indenter (seed 34 of the deep hinged
+    scenes), pushed past its snap and released to dy = 0.103. The exact release
+    comes down the symmetric branch, both hinges pressed, to where both touch
+    (dy = 0.1405); below, both released, that branch is unstable to sidesway
+    (its antisymmetric determinant's sign is not the stress-free arch's), and the
+    release goes on along the sway (a small snap onto the push's sway at 0.1336).
+    Before, it went on down the symmetric stretch to the end (x_p = 0, P = 9.43).
+    The paper's method, which has none of these rules, leaves the symmetric branch
+    by itself on the way down (its sway grows from round-off, so a little later)
+    and ends swayed as the exact release does: |x_p| at the last waypoint the
+    exact one's within 10 %, the chain's error here (N = 41; its P is within 3-8 %
+    of the exact along this path). (~60 s)"""
+    scene = {"arch": {"phi_deg": 158.33522144329714}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.5906220903356583, 0.10296267633231919],
+                      "indenter": "free"}}
+    exact = run({**scene, "solver": {"tol": 1e-6}})
+    chain = run({**scene, "solver": {"model": "chain"}, "chain": {"nodes": 41, "rate": 0.01}})
+    assert exact.status == chain.status == 0
+    assert any(e.get("at") == "hinges" for e in exact.events)
+    x_exact, x_chain = exact.points["x_p"][-1], chain.points["x_p"][-1]
+    assert abs(x_exact) > 0.2
+    assert abs(x_chain) == pytest.approx(abs(x_exact), rel=0.1)
+    dy = np.asarray(chain.points["dy"])
+    turn = int(np.argmax(dy))
+    # symmetric down to the hinges' state, as the exact release
+    above = [abs(x) for d, x in zip(dy[turn:], chain.points["x_p"][turn:]) if 0.15 < d < 0.3]
+    assert above and max(above) < 1e-3
+    assert any(e["kind"] == "snap" and e["dy"] < 0.14 for e in chain.events)
+
+
 def test_the_sway_test_agrees_with_the_full_arch_and_rejects_landings_past_a_branch_point():
     """HalfArch.sway_stable, the antisymmetric determinant's sign against the
     stress-free arch's, on the 167.1 deg hinged arch's symmetric branch (followed
