@@ -7,7 +7,7 @@ Prints a table and appends a row to benchmarks/RESULTS.md.
 
     python benchmarks/random_scenes.py [--n 200] [--seed 1] [--workers N]
                                        [--focus all|offcentre|pinned|variants|tolerance]
-                                       [--timeout 120]
+                                       [--draw all|offcentre|pinned] [--timeout 120]
 
 ``--focus offcentre`` draws friction ends only (60-175 deg, mu 0.1-0.8), every load
 off-centre (|e/R| < 0.3 Phi) under a free or a held indenter: where the stick/slip
@@ -17,8 +17,8 @@ off-centre, under either indenter, pushed up to 0.95 of their height and often
 released: where hinges are pressed and the rod beside them lies down.
 ``--focus variants`` draws as ``all`` and runs each scene another way: force
 control, the arclength protocol, collocation, or integrated shots (a quarter
-each, at random). ``--focus tolerance`` draws as ``all`` and runs each scene at
-tol 1e-6 and at 1e-9: unexplained too where the two disagree (status, the events
+each, at random). ``--focus tolerance`` draws as ``all`` (or as ``--draw`` says:
+``offcentre``, ``pinned``) and runs each scene at tol 1e-6 and at 1e-9: unexplained too where the two disagree (status, the events
 and their order, or an event's dy or P by more than 100 times the looser tol;
 events at one point in any order, a transition undone there not counted, and a
 dead end's own search not compared).
@@ -250,12 +250,16 @@ def main():
     ap.add_argument("--workers", type=int, default=os.cpu_count())
     ap.add_argument("--focus", choices=("all", "offcentre", "pinned", "variants", "tolerance"),
                     default="all")
+    ap.add_argument("--draw", choices=("all", "offcentre", "pinned"), default="all",
+                    help="the scenes --focus tolerance draws (the other foci draw their own)")
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--dead-end", choices=("stop", "chain"), default="stop")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
-    draw = {"all": random_scene, "offcentre": offcentre_scene, "pinned": pinned_scene,
-            "variants": variant_scene, "tolerance": random_scene}[args.focus]
+    draws = {"all": random_scene, "offcentre": offcentre_scene, "pinned": pinned_scene}
+    if args.draw != "all" and args.focus != "tolerance":
+        ap.error("--draw is for --focus tolerance (the other foci draw their own scenes)")
+    draw = {**draws, "variants": variant_scene, "tolerance": draws[args.draw]}[args.focus]
     job_of = one_at_two_tols if args.focus == "tolerance" else one
     scenes = [draw(rng) for _ in range(args.n)]
     if args.dead_end == "chain":        # drawn first: the same scenes as without it
@@ -286,7 +290,9 @@ def main():
     slowest = max(out, key=lambda o: o.get("seconds", 0.0))
     label = {"all": "random scenes", "offcentre": "off-centre friction scenes",
              "pinned": "deep pinned scenes", "variants": "random scenes, run other ways",
-             "tolerance": "random scenes at tol 1e-6 and 1e-9"}[args.focus]
+             "tolerance": {"all": "random scenes", "offcentre": "off-centre friction scenes",
+                           "pinned": "deep pinned scenes"}[args.draw]
+             + " at tol 1e-6 and 1e-9"}[args.focus]
     if args.dead_end == "chain":
         label += " (dead_end = chain)"
         print(f"\nhand-offs to the chain: {sum(o.get('handoffs', 0) for o in out)}, "

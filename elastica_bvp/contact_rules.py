@@ -704,9 +704,11 @@ class ContactRules:
         return False
 
     def _geometry_key(self, prob) -> tuple:
-        """The ends' contact geometries, to tell states of one point apart."""
-        return (type(prob).__name__,) + tuple(self._ends_in(prob, g)
-                                              for g in ("rolling", "pressed", "lying"))
+        """The ends' contact geometries, and the modes of rods held on the
+        substrate, to tell states of one point apart."""
+        return ((type(prob).__name__,) + tuple(self._ends_in(prob, g)
+                                               for g in ("rolling", "pressed", "lying"))
+                + (tuple(sorted(getattr(prob, "contact_modes", {}).items())),))
 
     def _margins(self, prob):
         """The functions that must stay >= 0 in prob's contact geometry: its ends'

@@ -33,6 +33,7 @@ GEOMETRY_EVENTS = ("end_pressed", "end_released", "lying_contact", "lying_releas
 # slides first: a second route to the same landing, which the tests compare.
 SLIDE_FIRST = False
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
+SAME_STATE = 100        # tol: states this close (scaled) on a search are one
 # A search back at a sway's branch point goes on along the symmetric branch there,
 # and so does a search or a path whose sway on one pressed hinge (or one rolled
 # end) comes back to the state where both hinges touch (both tips come down).
@@ -260,12 +261,17 @@ class SnapSearch:
         # the branch from where the snap starts, and the slope it leaves with
         self._record(prob, u, branch="unstable", t=t)
         length = 0.0
-        switched_at = set()     # (modes, point) of every mode switch on the way
+        switched_at = []        # (modes and geometry, point) of every switch on the way
         rejected = []           # the crossings of the control that were no landing
         while True:
-            key = (tuple(sorted(prob.modes.items())), self._geometry_key(prob),
-                   tuple(np.round(u / prob.scale, 9)))
-            if key in switched_at and self.events and self.events[-1]["kind"] in (
+            key = (tuple(sorted(prob.modes.items())), self._geometry_key(prob), u / prob.scale)
+            # the same state to 100 tol: a switch's point is located to tol, and
+            # where modes cycle at one point each round lands a little off the last
+            # (8e-6 in P at tol 1e-6, none at 1e-9: the cycle went unseen at the one)
+            passed = any(k[:2] == key[:2] and len(k[2]) == len(key[2])
+                         and np.max(np.abs(k[2] - key[2])) <= SAME_STATE * self.tol
+                         for k in switched_at)
+            if passed and self.events and self.events[-1]["kind"] in (
                     GEOMETRY_EVENTS):
                 # a state passed before, in the same geometry: the branches the search
                 # followed through the contact transitions close in a loop
@@ -274,7 +280,7 @@ class SnapSearch:
                                  f"{prob.observe(u)['dy']:.6g}): the branches it follows "
                                  "close in a loop without a landing.")
                 return prob, u, acted
-            if key in switched_at:
+            if passed:
                 # the stick/slip rules cycle at one point (an end on its cone's edge,
                 # at rest): the jump has no way on along a branch; one end alone may
                 # still slide at the fixed control (_slide)
@@ -290,7 +296,7 @@ class SnapSearch:
                     return slid[0], slid[1], acted
                 self._no_landing(why)
                 return prob, u, acted
-            switched_at.add(key)
+            switched_at.append(key)
             events = [Event("landing", lambda v, tt: d * (v[-1] - lam_star), 0)]
             events += [e for e in self._end_events(prob)
                        if not e.name.startswith("branch")]

@@ -238,3 +238,26 @@ def test_a_search_back_at_the_state_it_started_from_is_no_landing(tol, monkeypat
     assert r.points["residual"].max() <= tol
     snaps = [e for e in r.events if e["kind"] == "snap"]
     assert all(abs(e["force_drop"]) > 100 * tol * e["P_before"] for e in snaps)
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_stick_slip_cycle_is_seen_at_every_tol(tol):
+    """offcentre, seed 121 (the tolerance sweep): a 135.3 deg friction arch
+    (mu = 0.166) pushed far off centre (e/R = 0.49) under a held indenter snaps as
+    its right end slips; on the search the left end's slip velocity reverses at
+    dy = 0.1724, and stuck it is at its friction limit at once: at one point the
+    rules cycle (slip, stick, slip). A cycle was a state passed before to 9
+    digits; each round is located to tol, so at tol 1e-6 each landed 8e-6 off the
+    last in P, the cycle went unseen, and after two rounds the other end stuck
+    and the search "landed" (status 0); at 1e-9 the cycle was seen (-2). The same
+    state is now the same to 100 tol: -2 at both, at the same point, said."""
+    scene = {"arch": {"phi_deg": 135.26144755887387},
+             "ends": {"support": "friction", "mu": 0.16565434078360033},
+             "load": {"path": [0.0, 0.49822724996455137], "offset": 0.4900251481810087,
+                      "indenter": "held"}, "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == -2 and "The stick/slip rules cycle at dy = 0.17235" in r.message
+    toggles = [e for e in r.events if e.get("during") == "snap" and e.get("end") == "left"
+               and e["kind"] in ("slip_to_stick", "stick_to_slip") and e["dy"] > 0.17]
+    assert len(toggles) <= 3                 # one round, then the cycle is seen
+    assert max(e["dy"] for e in toggles) - min(e["dy"] for e in toggles) <= 10 * tol

@@ -349,3 +349,45 @@ def test_a_hold_stops_where_the_rod_behind_the_tip_comes_to_lie_along_the_arm():
     assert abs(rows[-1][0].contact_margins(rows[-1][1])["angle"]) <= 100 * TOL
     for p, u in rows:
         assert _virtual_work_gap(p, u) <= 1e-6
+
+
+def test_a_contact_s_own_sample_takes_the_clearance_s_limit():
+    """The substrate clearances are ratios that stay finite at a contact or an end
+    (z/(s - s_c)^2 -> phi/2 at a rolling contact, z/(length - s) -> sin theta at a
+    standing end, z/(s_c - s)^3 -> f_y/6 where a lying rod leaves): a sample of
+    the contact itself that is off it by round-off (an arm built as a sum of piece
+    lengths) takes the limit, not round-off over round-off."""
+    from elastica_bvp.elastica.arch import (lying_substrate_gap, rolled_substrate_gap,
+                                            substrate_gap)
+    s_c, phi = 0.9633649283969347, 2.9
+    s = np.array([0.0, 0.5, s_c + 1.1e-16])
+    z = np.array([0.07, 0.02, -1.6e-16])
+    assert rolled_substrate_gap(s, z, s_c, phi)[-1] == 0.5 * phi
+    assert substrate_gap(np.array([0.0, 0.5, s_c - 1e-16]), z, s_c, 0.3)[-1] == np.sin(0.3)
+    assert lying_substrate_gap(np.array([0.0, 0.5, s_c - 1e-16]), z, s_c, 6.0)[-1] == 1.0
+    # samples a grid step off are ratios still
+    assert rolled_substrate_gap(s[:2], z[:2], s_c, phi)[1] == pytest.approx(0.02 / (0.5 - s_c) ** 2)
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_held_tip_on_a_rolled_arm_is_no_substrate_contact_at_its_own_roll(tol):
+    """A 172.6 deg friction arch (mu = 0.54) pushed far off centre under a held
+    indenter (e/R = -0.495; the off-centre tolerance sweep, seed 121): both ends
+    roll, and the left tip lands on the right arm and is held there. At tol 1e-6
+    the run stopped at dy = 0.5458, "the arch touches the substrate at s = 0.7989"
+    (y = -1.6e-16): the right arm's own rolling contact, whose sample, a sum of
+    piece lengths, lay round-off off s_c, made a clearance of -1.3e16. At tol 1e-9
+    the run went on to its end. Now both do, with the same events, and every row's
+    clearance is positive."""
+    scene = {"arch": {"phi_deg": 172.60675676753283},
+             "ends": {"support": "friction", "mu": 0.537086430971388},
+             "load": {"path": [0.0, 0.5556922967886605], "offset": -0.4953316813998992,
+                      "indenter": "held"}, "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == 0, r.message
+    assert [(e["kind"], e.get("end")) for e in r.events] == [
+        ("rolling_contact", "left"), ("rolling_contact", "right"), ("self_contact", "left")]
+    assert r.events[-1]["followed"]
+    held = [(p, u) for p, u in r._states if isinstance(p, FullArchTipOnArm)]
+    assert len(held) > 10
+    assert all(p.contact_gaps(u)["substrate"] > 0 for p, u in held)

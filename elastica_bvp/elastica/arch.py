@@ -33,18 +33,30 @@ def integrator_rtol(tol: float) -> float:
     return max(1e-2 * tol, MIN_RTOL)
 
 
+# Samples of an arm lie ~1e-3 apart or more; one within this (relative) distance of
+# the contact or end is that point's own sample, off by the round-off of the sums of
+# piece lengths it was built from: its ratio would be round-off over round-off (a
+# gap of -1e16 was seen), so it takes the ratio's limit instead.
+AT_CONTACT = 1e-9
+
+
+def _off(s, s_c):
+    return np.abs(s - s_c) > AT_CONTACT * max(1.0, abs(s_c))
+
+
 def substrate_gap(s, z, length, theta_end):
     """Clearance of a segment whose end (at s = length) stands on the substrate:
     z/(length - s), which tends to sin(theta_end) at the end."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(s < length, z / np.where(s < length, length - s, 1.0), np.sin(theta_end))
+        off = (s < length) & _off(s, length)
+        return np.where(off, z / np.where(off, length - s, 1.0), np.sin(theta_end))
 
 
 def rolled_substrate_gap(s, z, s_c, phi):
     """Clearance of a rod tangent to the substrate at s = s_c (a rolling contact):
     z/(s - s_c)^2, which tends to the curvature's half, phi/2, at the contact."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        off = s != s_c
+        off = _off(s, s_c)
         return np.where(off, z / np.where(off, (s - s_c) ** 2, 1.0), 0.5 * phi)
 
 
@@ -102,7 +114,7 @@ def lying_substrate_gap(s, z, s_c, fy):
     kappa = 0 (a lying contact): z/(s_c - s)^3, which tends to fy/6 there (the
     curvature grows as fy (s_c - s)); it vanishes where the contact force does."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        off = s < s_c
+        off = (s < s_c) & _off(s, s_c)
         return np.where(off, z / np.where(off, (s_c - s) ** 3, 1.0), fy / 6.0)
 
 
