@@ -63,9 +63,9 @@ from .status import DEAD_END
 PAIRED = {"pressed": ("switch_pressed", "end_pressed", "end_released"),
           "rolling": ("switch_rolling", "rolling_contact", "unroll")}
 
-# a path's release of both hinges at their symmetric state onto a released branch
-# unstable to sidesway goes on along the sway (_sway_at_release); False: the old
-# rule, down the released branch (kept for the tests of the stops it led to)
+# a path's release of both hinges (unroll of both contacts) at their symmetric state
+# onto a branch unstable to sidesway goes on along the sway (_sway_at_release);
+# False: the old rule, down that branch (kept for the tests of the stops it led to)
 SWAY_AT_RELEASE = True
 
 # At the stop the tips meet at an angle (theta_tip ~ 200 deg on Fig. 2b(ii), not
@@ -238,9 +238,14 @@ class ContactRules:
         for end in prob.ends:
             if end in self._rolling_ends(prob) or not prob.can_roll(end):
                 continue
-            if abs(math.sin(obs[f"theta_end_{end}"])) <= max(1e-6, 100 * self.tol):
+            if self._tip_down(obs, end):
                 return end
         return None
+
+    def _tip_down(self, obs, end) -> bool:
+        """Whether an end's tangent at its tip is on the substrate (theta_end = pi,
+        or 0), to 100 tol: where a tip lands and rolls."""
+        return abs(math.sin(obs[f"theta_end_{end}"])) <= max(1e-6, 100 * self.tol)
 
     def _end_presses(self, prob, u):
         """The hinged end whose tangent itself comes down to the substrate, turned
@@ -272,8 +277,9 @@ class ContactRules:
         toward the control a search left): both ends in the geometry (pressed, or
         rolled: the branch that goes deeper) or both out of it, whichever's
         branch goes that way (``snap_search.ONTO_SYMMETRIC``). On a path
-        (``path``), where that is the hinges' released branch and it is unstable
-        to sidesway, the path goes on along the sway instead
+        (``path``), where that is the branch out of the geometry (hinges released,
+        contacts unrolled) and it is unstable to sidesway, the path goes on along
+        the sway instead
         (``_sway_at_release``). Returns the problem, point and tangent to go on
         from: as given where the state is not that one, or neither goes that way."""
         if not snap_search.ONTO_SYMMETRIC:
@@ -336,7 +342,7 @@ class ContactRules:
         if not hasattr(prob, "unroll_margin") or end in getattr(prob, "pressed_ends", ()):
             return False
         return (abs(prob.unroll_margin(u, end)) <= eps if end in prob.rolling_ends
-                else prob.can_roll(end) and abs(math.sin(obs[f"theta_end_{end}"])) <= eps)
+                else prob.can_roll(end) and self._tip_down(obs, end))
 
     def _sway_at_release(self, prob, u, toward, geometry):
         """At the ends' symmetric state, on a path going ``toward`` with both ends
