@@ -198,7 +198,7 @@ class BranchRules:
         if prob.symmetric:
             half, uh = prob, u
         else:
-            back = (prob.to_half(u, np.ones(len(u)), max(1e-6, 100 * self.tol))
+            back = (prob.to_half(u, None, max(1e-6, 100 * self.tol))
                     if hasattr(prob, "to_half") else None)
             if back is None:
                 return False

@@ -466,7 +466,7 @@ class SnapSearch:
         (off it by the step onto the sway) or its mirror image; another state
         there would be a coincidence."""
         q = "P" if prob.control == "displacement" else "dy"
-        return abs(obs[q] - before[q]) <= 100 * self.tol * max(1.0, abs(before[q]))
+        return abs(obs[q] - before[q]) <= SAME_STATE * self.tol * max(1.0, abs(before[q]))
 
     def _no_landing(self, why):
         """Stop the run: a snap found no landing (-2), and why."""

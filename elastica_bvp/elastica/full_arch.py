@@ -135,7 +135,8 @@ class FullArch(ArchModel):
 
     def to_half(self, u, t, eps):
         """The half-arch model, unknowns and (scaled) tangent of a state u, tangent
-        t, of a plain full arch, mirror-symmetric to eps (scaled): the way back
+        t (None: no tangent, only the state), of a plain full arch,
+        mirror-symmetric to eps (scaled): the way back
         from ``from_half``, taken where a sway rejoins the symmetric branch; the
         right end's unknowns stand for both. None for a geometry the half arch
         has no form for (multiple shooting, rolled spring tails, held rods and
@@ -156,6 +157,8 @@ class FullArch(ArchModel):
         half.lying = bool(self.lying_ends)
         keep = [0, 1, 2, len(u) - 1]           # the right end's unknowns and the control
         uh = np.asarray(u, dtype=float)[keep]
+        if t is None:
+            return half, uh, None
         th = np.asarray(t, dtype=float)[keep] * self.scale[keep] / half.scale
         return half, uh, th / np.linalg.norm(th)
 
