@@ -266,7 +266,7 @@ class ContactRules:
         th = obs[f"theta_end_{end}"]
         return abs(math.sin(th)) <= max(1e-6, 100 * self.tol) and math.cos(th) < 0
 
-    def _ends_symmetric(self, prob, u, t, toward, path=True):
+    def _ends_symmetric(self, prob, u, t, toward, search=False):
         """At an end's contact transition, on a path or a snap's search: where the
         other end is at the same transition's state (both hinges at theta = pi
         with no moment, or both tips down with their contact at the tip), the
@@ -276,20 +276,21 @@ class ContactRules:
         goes on along the symmetric branch the way ``toward`` (the loading's, or
         toward the control a search left): both ends in the geometry (pressed, or
         rolled: the branch that goes deeper) or both out of it, whichever's
-        branch goes that way (``snap_search.ONTO_SYMMETRIC``). On a path
-        (``path``), where that is the branch out of the geometry (hinges released,
-        contacts unrolled) and it is unstable to sidesway, the path goes on along
-        the sway instead
-        (``_sway_at_release``). Returns the problem, point and tangent to go on
-        from: as given where the state is not that one, or neither goes that way."""
+        branch goes that way (``snap_search.ONTO_SYMMETRIC``). Where that is the
+        branch out of the geometry (hinges released, contacts unrolled) and it is
+        unstable to sidesway, the path or search goes on along the sway instead,
+        or a path snaps where the sway turns back (``_sway_at_release``; a
+        ``search`` does not). Returns the problem, point and tangent to go on
+        from: as given where the state is not that one, or neither goes that way;
+        a snap's landing with no tangent (the status set if it found none)."""
         if not snap_search.ONTO_SYMMETRIC:
             return prob, u, t
         if prob.symmetric:
             # the half arch's ends move together: a release (an unroll) is the
             # symmetric state's
             geometry = "pressed" if prob.can_press() else "rolling"
-            sway = (self._sway_at_release(prob, u, toward, geometry)
-                    if path and not self._ends_in(prob, geometry) else None)
+            sway = (self._sway_at_release(prob, u, toward, geometry, search)
+                    if not self._ends_in(prob, geometry) else None)
             return sway or (prob, u, t)
         if not getattr(prob, "symmetric_scene", False):
             return prob, u, t
@@ -311,8 +312,8 @@ class ContactRules:
                     switched.append(end)
             tp = self._entering(p, v, toward)
             if tp[-1] * toward > 0:
-                if not enter and path:
-                    sway = self._sway_at_release(p, v, toward, geometry)
+                if not enter:
+                    sway = self._sway_at_release(p, v, toward, geometry, search)
                     if sway is not None:
                         return sway
                 if not switched:
@@ -344,7 +345,7 @@ class ContactRules:
         return (abs(prob.unroll_margin(u, end)) <= eps if end in prob.rolling_ends
                 else prob.can_roll(end) and self._tip_down(obs, end))
 
-    def _sway_at_release(self, prob, u, toward, geometry):
+    def _sway_at_release(self, prob, u, toward, geometry, search=False):
         """At the ends' symmetric state, on a path going ``toward`` with both ends
         just out of ``geometry`` (PAIRED: both hinges released, both contacts
         unrolled; prob, u: a half arch, or the full arch with neither end in it):
@@ -359,6 +360,13 @@ class ContactRules:
         wrong answer, and then a snap that comes back to where it began). It is
         a branch point too, of the piecewise-smooth kind: recorded there (with
         ``at`` "hinges" or "tips"), and followed unless ``follow = "symmetric"``.
+
+        Where neither one-sided sway goes ``toward`` (both turn back from the
+        state), the state is a dead end of the quasi-static path: as at a
+        subcritical branch point, the arch snaps, searched along the sway
+        (``snap_search``); returned is the landing, with no tangent (the path
+        settles there afresh). A snap's own search (``search``) goes on instead:
+        it does not land on such a state (``_inadmissible``).
 
         Returns (problem, point, tangent) on the sway, or None: the branch is
         stable, or its stability has no reference, or it stays."""
@@ -377,11 +385,12 @@ class ContactRules:
         for end in full.ends:
             p, w = getattr(full, switch)(v, end)
             tp = self._entering(p, w, toward)
-            if tp[-1] * toward > 0:
-                other = next(e for e in full.ends if e != end)
-                ways.append((p, w, tp, other))
-        if not ways:
+            other = next(e for e in full.ends if e != end)
+            ways.append((p, w, tp, other))
+        onward = [way for way in ways if way[2][-1] * toward > 0]
+        if not onward and search:
             return None
+        ways = onward or ways
         # the two are mirror images: the one whose load point moves toward +x, as
         # at a branch point (a held indenter's does not move: the right end kept)
         key = [tp[6] for _, _, tp, _ in ways]
@@ -392,11 +401,16 @@ class ContactRules:
                 and abs(last["dy"] - obs["dy"]) <= max(1e-6, 100 * self.tol)):
             self.events.remove(last)        # the symmetric transition, not taken
         self._event("branch_point", prob, u, symmetry="antisymmetric",
-                    followed="bifurcating", at=at)
+                    followed="bifurcating", at=at, **({} if onward else {"subcritical": True}))
         self._event(out, p, w, end=left_out)
         if prob.symmetric:
             self.models_used.append("FullArch")
-        return p, w, tp
+        if onward or not self.jumps:
+            return p, w, tp
+        # both sways turn back: the arch snaps along the one taken (its landing
+        # is the path's next state; a failed search has set the status)
+        p, w = self._snap(p, w, tp, toward, cause="branch point", lam_star=obs["lam"])
+        return p, w, None
 
     def _end_lies(self, prob, u):
         """The pressed end whose neighbouring rod comes down onto the substrate

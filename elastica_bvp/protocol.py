@@ -414,9 +414,10 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                         # symmetric state where the other touches: on along the
                         # symmetric branch the loading's way, whichever transition
                         # was located first
-                        p1, u1, t1 = self._ends_symmetric(prob, u, None, d)
-                        if t1 is not None:
-                            prob, u, t_keep = p1, u1, t1
+                        # (where the sway turns back, a snap: its landing, no tangent)
+                        prob, u, t_keep = self._ends_symmetric(prob, u, None, d)
+                        if self.status is not None:
+                            return prob, u
                     if self._transition_cycle(kind, end, prob, u):
                         folded = self._contact_fold(prob, u, d)
                         if folded is None:

@@ -324,23 +324,19 @@ class SnapSearch:
                     if t is None:
                         return prob, u, acted
                     switched = True
+                    crossed = self._crossed_stepping_off(prob, u, t, lam_star, toward, d)
+                    if crossed is not None:
+                        out = self._crossing(prob, crossed.u, crossed, lam_star, before,
+                                             cause, route, rejected)
+                        if out is not None:
+                            return (*out, acted)
                     break
                 if kind == "landing" and st.point.tangent[-1] * d > 0:
-                    why = self._inadmissible(prob, v, st.point.tangent)
-                    if why:
-                        self._event("landing_rejected", prob, v, reason=why)
-                        rejected.append(f"dy = {prob.observe(v)['dy']:.6g}: {why}")
+                    out = self._crossing(prob, v, st.point, lam_star, before, cause, route,
+                                         rejected)
+                    if out is None:
                         continue
-                    if self._back_at_start(prob, prob.observe(v), before):
-                        # the branches it followed lead back to the state the snap
-                        # left, or its mirror image: no landing (it is why the arch
-                        # snaps)
-                        self._no_landing(f"The search from control {lam_star:.6g} came "
-                                         "back to the state the snap started from (or "
-                                         "its mirror image): the branches it follows "
-                                         "lead to no other landing.")
-                        return prob, v, acted
-                    return prob, self._landed(prob, v, st, before, cause, route), acted
+                    return (*out, acted)
                 if kind in ("slip_out", "slip_in"):
                     prob = self._depart(prob, v, end, kind, during="snap")
                     try:
@@ -405,7 +401,7 @@ class SnapSearch:
                         t = self._entering(prob, u, st.point.tangent[-1])
                         if kind in ("unpress", "unroll", "substrate_contact"):
                             prob, u, t = self._ends_symmetric(
-                                prob, u, t, 1 if lam_star > v[-1] else -1)
+                                prob, u, t, 1 if lam_star > v[-1] else -1, search=True)
                         for e in self.events[n_ev:]:
                             e["during"] = "snap"
                         switched = True
@@ -458,6 +454,51 @@ class SnapSearch:
                                else "")
                             + self._no_horizontal_hold(prob))
             return prob, u, acted
+
+    def _crossing(self, prob, v, point, lam_star, before, cause, route, rejected):
+        """A crossing of the control at v (``point``: its tangent and Newton's
+        count): (problem, point) to end the search with, the landing or a stop
+        that says there is none; None where it is no landing (rejected, said in
+        ``rejected``) and the search goes on."""
+        why = self._inadmissible(prob, v, point.tangent)
+        if why:
+            self._event("landing_rejected", prob, v, reason=why)
+            rejected.append(f"dy = {prob.observe(v)['dy']:.6g}: {why}")
+            return None
+        if self._back_at_start(prob, prob.observe(v), before):
+            # the branches it followed lead back to the state the snap left, or its
+            # mirror image: no landing (it is why the arch snaps)
+            self._no_landing(f"The search from control {lam_star:.6g} came back to the "
+                             "state the snap started from (or its mirror image): the "
+                             "branches it follows lead to no other landing.")
+            return prob, v
+        return prob, self._landed(prob, v, StepResult(point, "landing"), before, cause,
+                                  route)
+
+    def _crossed_stepping_off(self, prob, u, t, lam_star, toward, d):
+        """Where a search's step off a branch point onto the symmetric branch went
+        past the control it seeks (u, t: the step's point and tangent; the branch
+        point lay short of it, ``toward`` it): the crossing in between, on the
+        symmetric branch, found by Newton at that control from u (the branch is
+        regular there), as a Point; None where the step stayed short, the crossing
+        goes against the snap's direction d (no landing), or Newton fails (the
+        search goes on from u, past it). The step is a fixed scaled offset
+        (``BRANCH_OFFSETS``), and a small snap's landing can lie within it: a
+        167 deg hinged arch's, 0.0046 below a branch point in P, against a step of
+        0.0075 (force control); the search then ran on and found none."""
+        if (u[-1] - lam_star) * toward < 0 or t[-1] * d <= 0:
+            return None
+        e = np.zeros(len(u))
+        e[-1] = 1.0
+        guess = np.array(u, dtype=float)
+        guess[-1] = lam_star
+        out = newton(prob, guess, e, self.tol)
+        if out is None:
+            return None
+        v = out[0]
+        G = prob.residual_jacobian(v)[0]
+        return Point(v, tangent(prob, v, t), out[1],
+                     float(np.max(np.abs(G / prob.residual_scale))))
 
     def _back_at_start(self, prob, obs, before) -> bool:
         """Whether a crossing of the control is where the snap started in the other

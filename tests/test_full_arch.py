@@ -1028,6 +1028,40 @@ def test_a_release_that_unrolls_both_ends_onto_an_unstable_stretch_goes_along_th
         assert abs(row["x_p"]) == pytest.approx(abs(fresh["x_p"]), abs=10 * tol)
 
 
+@pytest.mark.parametrize("tol", [1e-6, 1e-8])
+def test_a_search_back_at_a_branch_point_lands_just_past_it_on_the_symmetric_branch(tol):
+    """A 167.0 deg hinged arch under a free indenter and force control (a scan of
+    force-controlled releases), pushed to P = 8.32 and released to 0.194. The
+    release goes back along the sway from the hinges' state; the sway's P is
+    least where the right hinge lets go (P = 0.3530), a fold, and the snap's
+    search comes back along the sway to the branch point (P = 0.3576) and onto
+    the symmetric branch, stable below it, the way P falls: the landing is there,
+    0.0046 below the branch point. The step off the branch point (a fixed scaled
+    offset) went 0.0075 down in P, past it, and the search ran on down the
+    symmetric branch to P = -490 without a landing (-2 at tol 1e-6; a stall,
+    -1, at 1e-8). Now the crossing inside the step is found at the control
+    itself. Independent checks: the landing and the last waypoint are a fresh
+    push's (force control, no events: the stable symmetric branch below the
+    branch point) to P_after and to 0.194, dy to 10 tol."""
+    scene = {"arch": {"phi_deg": 166.97655612457436}, "ends": {"support": "pinned"},
+             "load": {"indenter": "free", "control": "force",
+                      "path": [0.0, 8.320043767653592, 0.19373255668131442]},
+             "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == 0, r.message
+    *_, fold, rejoin, snap = r.events
+    assert (fold["kind"], rejoin["kind"], snap["kind"]) == ("fold", "branch_point", "snap")
+    assert rejoin["rejoined"] and rejoin["during"] == "snap"
+    assert snap["P_after"] < rejoin["P"] and snap["dy"] < rejoin["dy"]
+    landing = next(row for row in r.points.rows if row["dy"] == snap["dy"])
+    assert landing["model"] == "half" and landing["residual"] <= tol
+    for P, dy in ((snap["P_after"], snap["dy"]), (scene["load"]["path"][-1],
+                                                   r.points.rows[-1]["dy"])):
+        fresh = run({**scene, "load": {**scene["load"], "path": [0.0, P]}})
+        assert fresh.status == 0 and not fresh.events
+        assert dy == pytest.approx(fresh.points.rows[-1]["dy"], abs=10 * tol)
+
+
 @pytest.mark.slow
 def test_the_chain_released_through_the_hinges_state_sways_as_the_exact_release_does():
     """A 158.3 deg hinged arch under a free indenter (seed 34 of the deep hinged

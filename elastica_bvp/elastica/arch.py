@@ -33,10 +33,12 @@ def integrator_rtol(tol: float) -> float:
     return max(1e-2 * tol, MIN_RTOL)
 
 
-# Samples of an arm lie ~1e-3 apart or more; one within this (relative) distance of
-# the contact or end is that point's own sample, off by the round-off of the sums of
-# piece lengths it was built from: its ratio would be round-off over round-off (a
-# gap of -1e16 was seen), so it takes the ratio's limit instead.
+# A sample within this (relative) distance of the contact or end is that point's own
+# sample, off by the round-off of the sums of piece lengths it was built from: its
+# ratio would be round-off over round-off (a gap of -1e16 was seen), so it takes the
+# ratio's limit instead. Any other sample that close (a shape of ~1e9 samples) would
+# differ from that limit by O(1e-9) of the gap's scale, so the cut needs no scaling
+# with the sampling.
 AT_CONTACT = 1e-9
 
 
