@@ -203,9 +203,9 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
             return []
         return [Event("max_force", lambda v, tt: prob.observe(v)["P"] - self.max_force, 1)]
 
-    def _engine(self, prob, u, t, events, ds=DS_START):
+    def _engine(self, prob, u, t, events, ds=DS_START, armed=()):
         return Continuation(prob, u, t * prob.scale, tol=self.tol, ds=ds, ds_min=DS_MIN,
-                            ds_max=DS_MAX, events=events, detect_folds=True)
+                            ds_max=DS_MAX, events=events, detect_folds=True, armed=armed)
 
     # -- the run -------------------------------------------------------------------
     def run(self, start=None):

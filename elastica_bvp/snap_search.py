@@ -257,6 +257,7 @@ class SnapSearch:
         acted = False
         before = prob.observe(u)
         lam_star = before["lam"] if lam_star is None else lam_star
+        start = np.array(u, dtype=float)
         self.unstable.append([])
         # the branch from where the snap starts, and the slope it leaves with
         self._record(prob, u, branch="unstable", t=t)
@@ -304,7 +305,14 @@ class SnapSearch:
                 # a frictionless point contact cannot pull: beyond P = 0 the arch would
                 # leave the indenter, and no state on is a landing
                 events.append(Event("indenter_lift_off", lambda v, tt: prob.observe(v)["P"], -1))
-            eng = self._engine(prob, u, t, events)
+            # The landing event is disarmed at the search's own start (there it is
+            # zero); a switch's point elsewhere was located on another event and
+            # can lie within 100 tol of the control short of it: disarmed there, a
+            # 176.7 deg hinged arch's landing 2.2e-5 in P past a hinge's press
+            # (force control, tol 1e-6) went unseen
+            at_start = np.max(np.abs((u - start) / prob.scale)) <= SAME_STATE * self.tol \
+                if len(u) == len(start) else False
+            eng = self._engine(prob, u, t, events, armed=() if at_start else ("landing",))
             switched = False
             while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
                 t_prev = eng.point.tangent

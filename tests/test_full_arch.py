@@ -1029,6 +1029,72 @@ def test_a_release_that_unrolls_both_ends_onto_an_unstable_stretch_goes_along_th
 
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-8])
+def test_a_release_onto_an_unstable_stretch_whose_sways_turn_back_snaps_onto_the_sway(tol):
+    """A 163.6 deg hinged arch under a free indenter and force control (a scan of
+    force-controlled releases), pushed to P = 31.8 and released to 3.57. On the
+    push the sway (right hinge pressed) reaches a fold in P (8.9633) just before
+    the state where the left hinge touches too (P = 8.9626): a snap onto both
+    hinges pressed. Released to that state, the symmetric branch below, both
+    hinges released, is unstable to sidesway, and the one-sided sways both go up
+    in P from it, against the release: no branch goes on. The path went down
+    the unstable stretch (x_p = 0 to the end, dy = 0.036, nothing said). Now a
+    subcritical branch point at the hinges and a snap at fixed P along the sway,
+    over its fold and down onto the push's stable sway. Independent checks: the
+    landing and the last waypoint are a fresh push's to the same P (dy, |x_p| to
+    10 tol), swayed."""
+    scene = {"arch": {"phi_deg": 163.5731792505262}, "ends": {"support": "pinned"},
+             "load": {"indenter": "free", "control": "force",
+                      "path": [0.0, 31.75743870423129, 3.573411042635774]},
+             "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == 0, r.message
+    *_, bp, released, snap = r.events
+    assert (bp["kind"], bp["at"], bp["followed"], bp.get("subcritical")) == (
+        "branch_point", "hinges", "bifurcating", True)
+    assert released["kind"] == "end_released" and released["dy"] == bp["dy"]
+    assert snap["kind"] == "snap" and snap["cause"] == "branch point"
+    assert snap["P_after"] == pytest.approx(bp["P"], abs=10 * tol * bp["P"])
+    rows = r.points.rows
+    landing = next(row for row in rows if row["dy"] == snap["dy"])
+    for row, P in ((landing, snap["P_after"]), (rows[-1], scene["load"]["path"][-1])):
+        fresh = run({**scene, "load": {**scene["load"], "path": [0.0, P]}}).points.rows[-1]
+        assert abs(fresh["x_p"]) > 0.02
+        assert row["dy"] == pytest.approx(fresh["dy"], abs=10 * tol)
+        assert abs(row["x_p"]) == pytest.approx(abs(fresh["x_p"]), abs=10 * tol)
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8])
+def test_a_landing_just_past_a_switch_on_the_search_is_seen(tol):
+    """A 176.7 deg hinged arch under a free indenter and force control (a scan of
+    force-controlled releases). Its branch point (P = 0.0214535) is subcritical:
+    the sway's P falls by 2.2e-5 to where the right hinge presses, then rises
+    steeply, so the snap lands just past the press. The search restarted at the
+    press with its landing event disarmed (within 100 tol of the control, as
+    an event the restart was located on), stepped over the crossing, and went
+    round the sway and its mirror image to no landing (-2). The landing event is
+    now armed wherever the search restarts away from its own start. Independent
+    check: the same arch under displacement control, pushed to the landing's dy
+    along the sway, has the same P (10 tol), x_p and pressed right hinge."""
+    scene = {"arch": {"phi_deg": 176.693097811799}, "ends": {"support": "pinned"},
+             "load": {"indenter": "free", "control": "force",
+                      "path": [0.0, 26.80027847696695, 0.7495949366950979]},
+             "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == 0, r.message
+    bp, pressed, snap = r.events[:3]
+    assert [e["kind"] for e in (bp, pressed, snap)] == ["branch_point", "end_pressed", "snap"]
+    assert snap["P_after"] == pytest.approx(bp["P"], abs=10 * tol)
+    landing = next(row for row in r.points.rows if row["dy"] == snap["dy"])
+    assert landing["state_right"] == "pressed" and landing["state_left"] == "pinned"
+    pushed = run({**scene, "load": {"indenter": "free", "path": [0.0, snap["dy"]]}})
+    last = pushed.points.rows[-1]
+    assert [e["kind"] for e in pushed.events] == ["branch_point", "end_pressed"]
+    assert last["state_right"] == "pressed"
+    assert last["P"] == pytest.approx(snap["P_after"], abs=10 * tol * max(1.0, last["P"]))
+    assert last["x_p"] == pytest.approx(landing["x_p"], abs=10 * tol)
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8])
 def test_a_search_back_at_a_branch_point_lands_just_past_it_on_the_symmetric_branch(tol):
     """A 167.0 deg hinged arch under a free indenter and force control (a scan of
     force-controlled releases), pushed to P = 8.32 and released to 0.194. The

@@ -160,7 +160,7 @@ class Continuation:
     def __init__(self, problem, u0, direction, *, tol: float, ds: float, ds_min: float,
                  ds_max: float, events=(), control_index: int = -1, max_angle: float = MAX_ANGLE,
                  detect_folds: bool = True, disarm_at_start: bool = True,
-                 guard_necks: bool = True):
+                 guard_necks: bool = True, armed: tuple = ()):
         self.p = problem
         self.s = np.asarray(problem.scale, dtype=float)
         self.rs = np.asarray(problem.residual_scale, dtype=float)
@@ -186,10 +186,12 @@ class Continuation:
             # located on it) must not fire on noise. A directional event is taken
             # to start on its untriggered side (the caller restarts in a state
             # that admits it), so a crossing in the very first step still counts;
-            # a two-way event is armed by the sign it takes next.
+            # a two-way event is armed by the sign it takes next. The events
+            # named in ``armed`` keep their sign: the caller knows the start was
+            # not located on them, and their root may lie within the first step.
             start = {-1: 1e-300, 1: -1e-300, 0: 0.0}
-            self._g = [start[e.direction] if abs(g) < 100 * tol else g
-                       for e, g in zip(self.events, self._g)]
+            self._g = [start[e.direction] if abs(g) < 100 * tol and e.name not in armed
+                       else g for e, g in zip(self.events, self._g)]
 
     # -- the three verbs -------------------------------------------------
     def tangent(self, u, t_prev):
