@@ -6,8 +6,8 @@ a NaN anywhere in the points, a point whose residual exceeds tol, a missing mess
 Prints a table and appends a row to benchmarks/RESULTS.md.
 
     python benchmarks/random_scenes.py [--n 200] [--seed 1] [--workers N]
-                                       [--focus all|offcentre|pinned|variants|tolerance]
-                                       [--draw all|offcentre|pinned] [--timeout 120]
+                                       [--focus all|offcentre|pinned|releases|variants|tolerance]
+                                       [--draw all|offcentre|pinned|releases] [--timeout 120]
 
 ``--focus offcentre`` draws friction ends only (60-175 deg, mu 0.1-0.8), every load
 off-centre (|e/R| < 0.3 Phi) under a free or a held indenter: where the stick/slip
@@ -15,10 +15,13 @@ rules meet rolling contacts and sidesway. ``--focus pinned`` draws deep hinged
 arches on the substrate (110-179 deg; a fifth with one unlike end), centred or
 off-centre, under either indenter, pushed up to 0.95 of their height and often
 released: where hinges are pressed and the rod beside them lies down.
+``--focus releases`` draws deep centred arches (135-179 deg) on hinges or springs,
+pushed and released, mostly under force control: where releases come back
+through the hinges' (tips') symmetric state and searches return to branch points.
 ``--focus variants`` draws as ``all`` and runs each scene another way: force
 control, the arclength protocol, collocation, or integrated shots (a quarter
 each, at random). ``--focus tolerance`` draws as ``all`` (or as ``--draw`` says:
-``offcentre``, ``pinned``) and runs each scene at tol 1e-6 and at 1e-9: unexplained too where the two disagree (status, the events
+``offcentre``, ``pinned``, ``releases``) and runs each scene at tol 1e-6 and at 1e-9: unexplained too where the two disagree (status, the events
 and their order, or an event's dy or P by more than 100 times the looser tol;
 events at one point in any order, a transition undone there not counted, and a
 dead end's own search not compared).
@@ -92,6 +95,28 @@ def pinned_scene(rng):
     load = {"path": path, "indenter": "free" if rng.random() < 0.3 else "held"}
     if offset:
         load["offset"] = offset
+    return {"arch": {"phi_deg": phi}, "ends": ends, "load": load,
+            "solver": {"tol": float(rng.choice([1e-6, 1e-8]))}}
+
+
+def release_scene(rng):
+    """A deep centred arch (135-179 deg) on hinges or on springs, under either
+    indenter, pushed and released under displacement control (to 0.3-0.9 of its
+    height) or, more often, under force control (to P = 2-80): where a release
+    comes back through the state where both hinges touch (both tips come down)
+    and where a snap's search returns along a sway to its branch point."""
+    phi = float(rng.uniform(135, 179))
+    if rng.random() < 0.5:
+        ends = {"support": "pinned"}
+    else:
+        ends = {"support": "spring", "k": float(10 ** rng.uniform(-1, 1.5))}
+    load = {"indenter": "free" if rng.random() < 0.5 else "held"}
+    if rng.random() < 0.3:
+        top = float(rng.uniform(0.3, 0.9)) * (1 - math.cos(math.radians(phi))) / math.radians(phi)
+    else:
+        load["control"] = "force"
+        top = float(rng.uniform(2, 80))
+    load["path"] = [0.0, top, float(rng.uniform(0, 0.3)) * top]
     return {"arch": {"phi_deg": phi}, "ends": ends, "load": load,
             "solver": {"tol": float(rng.choice([1e-6, 1e-8]))}}
 
@@ -248,15 +273,17 @@ def main():
     ap.add_argument("--n", type=int, default=200)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--workers", type=int, default=os.cpu_count())
-    ap.add_argument("--focus", choices=("all", "offcentre", "pinned", "variants", "tolerance"),
+    ap.add_argument("--focus", choices=("all", "offcentre", "pinned", "releases", "variants",
+                                        "tolerance"),
                     default="all")
-    ap.add_argument("--draw", choices=("all", "offcentre", "pinned"), default="all",
+    ap.add_argument("--draw", choices=("all", "offcentre", "pinned", "releases"), default="all",
                     help="the scenes --focus tolerance draws (the other foci draw their own)")
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--dead-end", choices=("stop", "chain"), default="stop")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
-    draws = {"all": random_scene, "offcentre": offcentre_scene, "pinned": pinned_scene}
+    draws = {"all": random_scene, "offcentre": offcentre_scene, "pinned": pinned_scene,
+             "releases": release_scene}
     if args.draw != "all" and args.focus != "tolerance":
         ap.error("--draw is for --focus tolerance (the other foci draw their own scenes)")
     draw = {**draws, "variants": variant_scene, "tolerance": draws[args.draw]}[args.focus]
@@ -289,9 +316,11 @@ def main():
         print(f"| {s} | {n} | {meaning} |")
     slowest = max(out, key=lambda o: o.get("seconds", 0.0))
     label = {"all": "random scenes", "offcentre": "off-centre friction scenes",
-             "pinned": "deep pinned scenes", "variants": "random scenes, run other ways",
+             "pinned": "deep pinned scenes", "releases": "deep centred releases",
+             "variants": "random scenes, run other ways",
              "tolerance": {"all": "random scenes", "offcentre": "off-centre friction scenes",
-                           "pinned": "deep pinned scenes"}[args.draw]
+                           "pinned": "deep pinned scenes",
+                           "releases": "deep centred releases"}[args.draw]
              + " at tol 1e-6 and 1e-9"}[args.focus]
     if args.dead_end == "chain":
         label += " (dead_end = chain)"

@@ -304,24 +304,36 @@ class ContactRules:
         else:
             return prob, u, t
         inside = f"{geometry}_ends"
+        last = self.events[-1] if self.events else {}
+        just = last.get("kind") in (into, out) and abs(last["dy"] - obs["dy"]) <= eps
+        arrived = False
         for enter in (True, False):
             p, v, switched = prob, u, []
             for end in prob.ends:
                 if (end in getattr(p, inside)) != enter:
                     p, v = getattr(p, switch)(v, end)
                     switched.append(end)
-            tp = self._entering(p, v, toward)
-            if tp[-1] * toward > 0:
+            if (just and len(switched) == 1
+                    and last.get("end") == self._end_label(p, switched[0])):
+                # undoing only the transition just made is the branch it arrived on,
+                # reversed: where the path or search came along the symmetric branch
+                # (both rolled, both pressed) and both ends reach the switch together,
+                # it goes on through, the other end switched too. A search goes on so
+                # whichever way the control then moves, as through any transition: it
+                # had gone back and retraced itself to its start (-2, a 155.1 deg
+                # spring arch under force control, its tips reached together)
+                arrived = True
+                continue
+            tp = self._entering(p, v, toward if t is None or not search else np.sign(t[-1]))
+            if tp[-1] * toward > 0 or (arrived and search):
                 if not enter:
                     sway = self._sway_at_release(p, v, toward, geometry, search)
                     if sway is not None:
                         return sway
                 if not switched:
                     return prob, u, t          # on as it was: both ends switched already
-                last = self.events[-1] if self.events else {}
-                undone = last.get("kind") in (into, out)
                 for end in switched:
-                    if undone and last.get("end") == self._end_label(p, end):
+                    if just and last.get("end") == self._end_label(p, end):
                         self.events.remove(last)        # the transition just made, undone
                     else:
                         self._event(into if enter else out, p, v, end=end)

@@ -1095,6 +1095,43 @@ def test_a_landing_just_past_a_switch_on_the_search_is_seen(tol):
 
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-8])
+def test_a_search_along_the_symmetric_branch_goes_through_both_unrolls(tol):
+    """A 155.1 deg arch on springs (k = 28.2) under a held indenter and force
+    control (``random_scenes --focus releases``, seed 131). Both ends roll
+    (dy = 0.134), P peaks at 45.46 (a fold: a snap), and the search follows the
+    symmetric branch, both rolled, until both contacts come back to their tips
+    together (dy = 0.666). There one unroll is located first, and the rule for
+    the ends' symmetric state took both ends rolled again, the way P must go to
+    reach the control: the branch it had come along, reversed. The search
+    retraced itself to its start (-2). It now goes on with both unrolled, as a
+    search goes on through any transition, and meets the substrate under the
+    load point before any landing (status 2, said). Independent check: the same
+    arch under displacement control, whose path (its own fold at the unroll,
+    and a snap onto this branch) reaches the search's states: P at two of its
+    dy on the last stretch, to 10 tol."""
+    scene = {"arch": {"phi_deg": 155.10250636255773},
+             "ends": {"support": "spring", "k": 28.187208892338155},
+             "load": {"indenter": "held", "control": "force",
+                      "path": [0.0, 58.77441930762883, 15.43974675683693]},
+             "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == 2, r.message
+    assert "before any landing" in r.message
+    kinds = [(e["kind"], e.get("during")) for e in r.events]
+    assert kinds == [("rolling_contact", None), ("fold", None), ("unroll", "snap"),
+                     ("unroll", "snap"), ("substrate_contact", "snap")]
+    assert r.events[2]["dy"] == pytest.approx(r.events[3]["dy"], abs=tol)
+    rows = r.unstable[-1].rows
+    low = int(np.argmin([row["dy"] for row in rows]))
+    up = [row for row in rows[low:] if 0.67 < row["dy"] < 0.70]
+    assert all(row["x_p"] == 0.0 for row in rows)
+    for row in (up[0], up[-1]):
+        pushed = run({**scene, "load": {"indenter": "held", "path": [0.0, row["dy"]]}})
+        assert [e["kind"] for e in pushed.events][-2:] == ["fold", "snap"]
+        assert pushed.points.rows[-1]["P"] == pytest.approx(row["P"], abs=10 * tol * row["P"])
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8])
 def test_a_search_back_at_a_branch_point_lands_just_past_it_on_the_symmetric_branch(tol):
     """A 167.0 deg hinged arch under a free indenter and force control (a scan of
     force-controlled releases), pushed to P = 8.32 and released to 0.194. The
