@@ -309,9 +309,12 @@ class SnapSearch:
             # zero); a switch's point elsewhere was located on another event and
             # can lie within 100 tol of the control short of it: disarmed there, a
             # 176.7 deg hinged arch's landing 2.2e-5 in P past a hinge's press
-            # (force control, tol 1e-6) went unseen
-            at_start = np.max(np.abs((u - start) / prob.scale)) <= SAME_STATE * self.tol \
-                if len(u) == len(start) else False
+            # (force control, tol 1e-6) went unseen. Still disarmed where a crossing
+            # would be the start again (_back_at_start): a switch 2e-6 in dy past
+            # a branch point (147.3 deg hinged) is the start, not a landing
+            at_start = self._back_at_start(prob, prob.observe(u), before) or (
+                len(u) == len(start)
+                and np.max(np.abs((u - start) / prob.scale)) <= SAME_STATE * self.tol)
             eng = self._engine(prob, u, t, events, armed=() if at_start else ("landing",))
             switched = False
             while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
