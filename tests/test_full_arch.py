@@ -1064,6 +1064,40 @@ def test_a_release_onto_an_unstable_stretch_whose_sways_turn_back_snaps_onto_the
 
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-8])
+def test_a_release_through_the_tips_state_whose_sways_turn_back_snaps_onto_the_sway(tol):
+    """The same at the tips' state: a 136.6 deg arch on springs (k = 19.3) under a
+    held indenter and force control (``random_scenes --focus releases``, seed
+    131). The push's sway (left end rolled) folds in P (21.4736) just before the
+    right tip comes down (21.4668): a snap onto both rolled. Released to that
+    state, both unrolled is unstable to sidesway and both one-sided sways go up
+    in P: a subcritical branch point at the tips, and a snap at fixed P along
+    the sway (left end unrolled, right rolled). Before, the path went on down
+    the unstable symmetric stretch. Independent check: the landing is the
+    push's sway, mirrored: a displacement-controlled push to the landing's dy
+    has its P (10 tol), with the left end rolled where the landing has the
+    right."""
+    scene = {"arch": {"phi_deg": 136.6240950980851},
+             "ends": {"support": "spring", "k": 19.32750028909189},
+             "load": {"indenter": "held", "control": "force",
+                      "path": [0.0, 22.32958421665802, 4.0408497279772915]},
+             "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == 0, r.message
+    i = next(i for i, e in enumerate(r.events) if e.get("at") == "tips")
+    bp, unroll, snap = r.events[i:i + 3]
+    assert bp["subcritical"] and bp["followed"] == "bifurcating"
+    assert (unroll["kind"], unroll["end"], snap["kind"]) == ("unroll", "left", "snap")
+    landing = next(row for row in r.points.rows if row["dy"] == snap["dy"])
+    assert landing["s_contact_right"] < 1.0 and landing.get("s_contact_left") is None
+    pushed = run({**scene, "load": {"indenter": "held", "path": [0.0, snap["dy"]]}})
+    last = pushed.points.rows[-1]
+    assert [(e["kind"], e.get("end")) for e in pushed.events] == [
+        ("branch_point", None), ("rolling_contact", "left")]
+    assert last["s_contact_left"] == pytest.approx(landing["s_contact_right"], abs=10 * tol)
+    assert last["P"] == pytest.approx(snap["P_after"], abs=10 * tol * last["P"])
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8])
 def test_a_landing_just_past_a_switch_on_the_search_is_seen(tol):
     """A 176.7 deg hinged arch under a free indenter and force control (a scan of
     force-controlled releases). Its branch point (P = 0.0214535) is subcritical:
