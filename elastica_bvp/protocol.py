@@ -319,10 +319,18 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                     return prob, u
                 continue
             other = "P" if prob.control == "displacement" else "dy"
+            # The engine disarms an event within 100 tol of zero at its start, as
+            # one the start was located on. The run's own start was located on
+            # none, and the branch point's function is a determinant, of no
+            # scale of its own: a deep arch on soft springs (177.6 deg, k = 0.12)
+            # has 2e-5 at rest, and its sway at dy = 2.5e-4, within the first
+            # step, went unseen at tol 1e-6 (seen at 1e-9)
+            first = len(self.points) == 1 and not self.events
             eng = self._engine(prob, u, t, [
                 Event("waypoint", lambda v, tt: d * (target - v[-1]), -1),
                 Event("limit_point", lambda v, tt: self._rate(prob, v, tt, other), 0),
-            ] + self._end_events(prob) + self._force_cap(prob))
+            ] + self._end_events(prob) + self._force_cap(prob),
+                armed=("branch_point",) if first else ())
             self._slope_at_start(prob, u, eng.point.tangent)
             while True:
                 if self.steps >= MAX_STEPS:

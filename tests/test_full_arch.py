@@ -1028,6 +1028,32 @@ def test_a_release_that_unrolls_both_ends_onto_an_unstable_stretch_goes_along_th
         assert abs(row["x_p"]) == pytest.approx(abs(fresh["x_p"]), abs=10 * tol)
 
 
+def test_a_sway_within_the_first_step_of_a_run_is_seen():
+    """A 177.6 deg arch on soft springs (k = 0.116) under a free indenter
+    (``random_scenes --focus tolerance --draw releases``, seed 132): its
+    antisymmetric determinant is 2e-5 at rest and changes sign at dy = 2.5e-4,
+    within the run's first step. The engine disarmed it there (within 100 tol
+    of zero, as an event the start was located on), and at tol 1e-6 the run
+    went on symmetric (a contact stop, 2; at 1e-9 the sway and the tip-over,
+    1). Independent check: the full arch's bordered determinant, another
+    matrix of another model, changes sign at the same dy (10 tol), and both
+    runs end at the same lift-off."""
+    tol = 1e-6
+    scene = {"arch": {"phi_deg": 177.62367905799397},
+             "ends": {"support": "spring", "k": 0.11593586308020128},
+             "load": {"indenter": "free", "path": [0.0, 0.40935175883023, 0.03489405252111105]},
+             "solver": {"tol": tol}}
+    half = run(scene)
+    full = run({**scene, "solver": {"tol": tol, "model": "full"}})
+    assert half.model.startswith("half") and full.model.startswith("full")
+    for r in (half, full):
+        assert r.status == 1, r.message
+        assert [e["kind"] for e in r.events] == ["branch_point", "lift_off"]
+    for a, b in zip(half.events, full.events):
+        assert a["dy"] == pytest.approx(b["dy"], abs=10 * tol)
+        assert a["P"] == pytest.approx(b["P"], abs=10 * tol)
+
+
 @pytest.mark.parametrize("tol", [1e-6, 1e-8])
 def test_a_release_onto_an_unstable_stretch_whose_sways_turn_back_snaps_onto_the_sway(tol):
     """A 163.6 deg hinged arch under a free indenter and force control (a scan of
