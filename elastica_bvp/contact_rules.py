@@ -400,7 +400,13 @@ class ContactRules:
             other = next(e for e in full.ends if e != end)
             ways.append((p, w, tp, other))
         onward = [way for way in ways if way[2][-1] * toward > 0]
-        if not onward and search:
+        if not onward and (search or self._transitions_here(prob, u)):
+            # a search goes on (it lands on no such state); and where the ends'
+            # transitions have gone back and forth at this point already, the
+            # point is a fold of the path at the contacts, which the cycle's rule
+            # finds (_contact_fold): a 140.4 deg spring arch under force control,
+            # its tips reached together at a fold, rolled and unrolled there at
+            # tol 1e-6 and snapped from a spurious branch point instead
             return None
         ways = onward or ways
         # the two are mirror images: the one whose load point moves toward +x, as
@@ -704,6 +710,13 @@ class ContactRules:
         return ev
 
     # -- the transitions ---------------------------------------------------------------
+    def _transitions_here(self, prob, u) -> bool:
+        """Whether a contact transition was made at this point already (the
+        state of the same model, to the cycle's 1e-6)."""
+        w = np.asarray(u, dtype=float) / prob.scale
+        return any(len(w0) == len(w) and np.linalg.norm(w - w0) <= 1e-6 * (1.0 + np.linalg.norm(w))
+                   for _, _, w0, _ in self._transitions)
+
     def _transition_cycle(self, kind, end, prob, u) -> bool:
         """Whether this contact transition repeats one made at the same point.
 

@@ -1028,6 +1028,32 @@ def test_a_release_that_unrolls_both_ends_onto_an_unstable_stretch_goes_along_th
         assert abs(row["x_p"]) == pytest.approx(abs(fresh["x_p"]), abs=10 * tol)
 
 
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_fold_where_both_tips_come_back_together_is_a_fold_not_a_branch_point(tol):
+    """A 140.4 deg arch on springs (k = 18.4) under a held indenter and force
+    control (``random_scenes --focus tolerance --draw releases``, seed 132).
+    Both ends roll; at P = 36.22 both contacts come back to their tips at a fold
+    in P. At tol 1e-6 the two unrolls were located a little apart and rolled
+    and unrolled there; the new rule for a release whose sways both turn back
+    then snapped from a branch point at the tips (and found no landing, -2),
+    where the cycle's rule finds the fold (as at 1e-9). That rule stands down
+    where the ends' transitions have gone back and forth at the point already.
+    Independent checks: the same events at both tols, and the fold's P is a
+    displacement-controlled push's at its dy (10 tol)."""
+    scene = {"arch": {"phi_deg": 140.39642820273872},
+             "ends": {"support": "spring", "k": 18.441505929340167},
+             "load": {"indenter": "held", "control": "force",
+                      "path": [0.0, 53.64255126451006, 4.846328934042068]},
+             "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == 2, r.message
+    assert [(e["kind"], e.get("end")) for e in r.events] == [
+        ("rolling_contact", "both"), ("fold", "both"), ("substrate_contact", None)]
+    fold = r.events[1]
+    pushed = run({**scene, "load": {"indenter": "held", "path": [0.0, fold["dy"]]}})
+    assert pushed.points.rows[-1]["P"] == pytest.approx(fold["P"], abs=10 * tol * fold["P"])
+
+
 def test_a_sway_within_the_first_step_of_a_run_is_seen():
     """A 177.6 deg arch on soft springs (k = 0.116) under a free indenter
     (``random_scenes --focus tolerance --draw releases``, seed 132): its
