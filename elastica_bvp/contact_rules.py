@@ -304,8 +304,8 @@ class ContactRules:
         else:
             return prob, u, t
         inside = f"{geometry}_ends"
-        last = self.events[-1] if self.events else {}
-        just = last.get("kind") in (into, out) and abs(last["dy"] - obs["dy"]) <= eps
+        last = self._just_made(obs, (into, out))
+        just = bool(last)
         arrived = False
         for enter in (True, False):
             p, v, switched = prob, u, []
@@ -339,6 +339,13 @@ class ContactRules:
                         self._event(into if enter else out, p, v, end=end)
                 return p, v, tp
         return prob, u, t
+
+    def _just_made(self, obs, kinds) -> dict:
+        """The last event where it is one of ``kinds`` made at this state (dy to
+        100 tol): the transition that brought the run here; else {}."""
+        last = self.events[-1] if self.events else {}
+        made_here = abs(last.get("dy", np.inf) - obs["dy"]) <= max(1e-6, 100 * self.tol)
+        return last if last.get("kind") in kinds and made_here else {}
 
     def _at_switch(self, prob, u, obs, geometry, end, eps) -> bool:
         """Whether an end is at the state where it enters or leaves ``geometry``
@@ -387,7 +394,6 @@ class ContactRules:
         switch, into, out = PAIRED[geometry]
         at = {"pressed": "hinges", "rolling": "tips"}[geometry]
         obs = prob.observe(u)
-        last = self.events[-1] if self.events else {}
         if self.follow == "symmetric":
             self._event("branch_point", prob, u, symmetry="antisymmetric",
                         followed="symmetric", at=at)
@@ -415,8 +421,8 @@ class ContactRules:
         pick = (int(np.argmax(key)) if max(abs(k) for k in key) > MIRROR_KEY
                 else next((i for i, way in enumerate(ways) if way[3] == "left"), 0))
         p, w, tp, left_out = ways[pick]
-        if (last.get("kind") in (into, out)
-                and abs(last["dy"] - obs["dy"]) <= max(1e-6, 100 * self.tol)):
+        last = self._just_made(obs, (into, out))
+        if last:
             self.events.remove(last)        # the symmetric transition, not taken
         self._event("branch_point", prob, u, symmetry="antisymmetric",
                     followed="bifurcating", at=at, **({} if onward else {"subcritical": True}))
@@ -710,12 +716,16 @@ class ContactRules:
         return ev
 
     # -- the transitions ---------------------------------------------------------------
+    @staticmethod
+    def _same_point(w, w0) -> bool:
+        """Two scaled states of the same model at one point, to 1e-6: where a
+        transition was made before (a cycle's repeat)."""
+        return len(w0) == len(w) and np.linalg.norm(w - w0) <= 1e-6 * (1.0 + np.linalg.norm(w))
+
     def _transitions_here(self, prob, u) -> bool:
-        """Whether a contact transition was made at this point already (the
-        state of the same model, to the cycle's 1e-6)."""
+        """Whether a contact transition was made at this point already."""
         w = np.asarray(u, dtype=float) / prob.scale
-        return any(len(w0) == len(w) and np.linalg.norm(w - w0) <= 1e-6 * (1.0 + np.linalg.norm(w))
-                   for _, _, w0, _ in self._transitions)
+        return any(self._same_point(w, w0) for _, _, w0, _ in self._transitions)
 
     def _transition_cycle(self, kind, end, prob, u) -> bool:
         """Whether this contact transition repeats one made at the same point.
@@ -733,8 +743,7 @@ class ContactRules:
         label = self.events[-1]["kind"] if self.events else kind
         w = np.asarray(u, dtype=float) / prob.scale
         for k, (kind0, end0, w0, _) in enumerate(self._transitions):
-            if (kind0, end0) == (label, end) and len(w0) == len(w) and \
-                    np.linalg.norm(w - w0) <= 1e-6 * (1.0 + np.linalg.norm(w)):
+            if (kind0, end0) == (label, end) and self._same_point(w, w0):
                 del self.events[self._transitions[-1][3]:]     # this repeat's own events
                 self._cycle = [(k0, e0) for k0, e0, _, _ in self._transitions[k:]]
                 cycle = [k0 + (f" ({e0})" if e0 else "")
