@@ -269,8 +269,7 @@ class SnapSearch:
             # the same state to 100 tol: a switch's point is located to tol, and
             # where modes cycle at one point each round lands a little off the last
             # (8e-6 in P at tol 1e-6, none at 1e-9: the cycle went unseen at the one)
-            passed = any(k[:2] == key[:2] and len(k[2]) == len(key[2])
-                         and np.max(np.abs(k[2] - key[2])) <= SAME_STATE * self.tol
+            passed = any(k[:2] == key[:2] and self._same_state(k[2], key[2])
                          for k in switched_at)
             if passed and self.events and self.events[-1]["kind"] in (
                     GEOMETRY_EVENTS):
@@ -312,9 +311,9 @@ class SnapSearch:
             # (force control, tol 1e-6) went unseen. Still disarmed where a crossing
             # would be the start again (_back_at_start): a switch 2e-6 in dy past
             # a branch point (147.3 deg hinged) is the start, not a landing
-            at_start = self._back_at_start(prob, prob.observe(u), before) or (
-                len(u) == len(start)
-                and np.max(np.abs((u - start) / prob.scale)) <= SAME_STATE * self.tol)
+            at_start = (self._back_at_start(prob, prob.observe(u), before)
+                        or len(u) == len(start)
+                        and self._same_state(u / prob.scale, start / prob.scale))
             eng = self._engine(prob, u, t, events, armed=() if at_start else ("landing",))
             switched = False
             while length < MAX_SNAP_LENGTH and self.steps < MAX_STEPS:
@@ -510,6 +509,11 @@ class SnapSearch:
         G = prob.residual_jacobian(v)[0]
         return Point(v, tangent(prob, v, t), out[1],
                      float(np.max(np.abs(G / prob.residual_scale))))
+
+    def _same_state(self, w, w0) -> bool:
+        """Two scaled states of one model the same to SAME_STATE tol: a state a
+        search passed before, or its own start."""
+        return len(w) == len(w0) and np.max(np.abs(w - w0)) <= SAME_STATE * self.tol
 
     def _back_at_start(self, prob, obs, before) -> bool:
         """Whether a crossing of the control is where the snap started in the other
