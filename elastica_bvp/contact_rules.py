@@ -433,7 +433,8 @@ class ContactRules:
             return p, w, tp
         # both sways turn back: the arch snaps along the one taken (its landing
         # is the path's next state; a failed search has set the status)
-        p, w = self._snap(p, w, tp, toward, cause="branch point", lam_star=obs["lam"])
+        p, w = self._snap(p, w, tp, toward, cause="branch point", lam_star=obs["lam"],
+                          origin=obs)
         return p, w, None
 
     def _end_lies(self, prob, u):

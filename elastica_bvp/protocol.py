@@ -504,6 +504,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                     u = before.u
                     continue
                 if kind == "branch_point":
+                    at = prob.observe(u)
                     prob, u, t_new, lead = self._branch(prob, u, t_before, d)
                     if self.status is not None:
                         return prob, u
@@ -521,7 +522,8 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                         t_keep = None
                         prob, u = self._snap(prob, u, t_new, d, cause="branch point",
                                              lam_star=self.events[-1]["dy" if prob.control
-                                                                      == "displacement" else "P"])
+                                                                      == "displacement" else "P"],
+                                             origin=at)
                         if self.status is not None:
                             return prob, u
                     break

@@ -34,6 +34,11 @@ GEOMETRY_EVENTS = ("end_pressed", "end_released", "lying_contact", "lying_releas
 SLIDE_FIRST = False
 MAX_SNAP_LENGTH = 50.0  # scaled arclength allowed to find a snap's landing
 SAME_STATE = 100        # tol: states this close (scaled) on a search are one
+# What a search compares to tell its own start (or the start's mirror image) from
+# a landing, and each one's image in the mirror (name, sign)
+MIRRORED = {"dy": ("dy", 1.0), "P": ("P", 1.0), "x_p": ("x_p", -1.0), "Q": ("Q", -1.0),
+            **{f"{q}_{a}": (f"{q}_{b}", 1.0) for q in ("fx", "fy", "dx")
+               for a, b in (("left", "right"), ("right", "left"))}}
 # A search back at a sway's branch point goes on along the symmetric branch there,
 # and so does a search or a path whose sway on one pressed hinge (or one rolled
 # end) comes back to the state where both hinges touch (both tips come down).
@@ -54,7 +59,7 @@ class SnapSearch:
     ``_ends_symmetric``; from the branch rules ``_at_sway_vertex``,
     ``_rejoin_symmetric`` and ``_sway_unstable``."""
 
-    def _snap(self, prob, u, t, d, cause, lam_star=None, route=None):
+    def _snap(self, prob, u, t, d, cause, lam_star=None, route=None, origin=None):
         """Jump at fixed control from u to the next admissible equilibrium on the
         continued branch at the same control.
 
@@ -70,6 +75,10 @@ class SnapSearch:
         is searched again without that rule, the route of the sequential rules,
         whose path need not obey friction everywhere (the snap says so). A search
         in which the rule never acted is not repeated: it would be the same.
+
+        ``origin``: the observation of the point the snap leaves from, where u is
+        a step off it (a branch point, u on its sway): a search that comes back
+        there, or to its mirror image, has found no landing (``_back_at_start``).
         """
         if isinstance(prob, FullArchTipOnTail):
             # a jump from a held contact is not searched: the search has no rules for
@@ -79,12 +88,13 @@ class SnapSearch:
             return prob, u
         n_events, n_unstable = len(self.events), len(self.unstable)
         try:
-            prob1, u1, acted = self._jump(prob, u, t, d, cause, lam_star, route, strict=True)
+            prob1, u1, acted = self._jump(prob, u, t, d, cause, lam_star, route, True,
+                                          origin)
             if self.status != -2 or not acted:
                 return self._stop_says_path(prob1, u1)
             self._rewind(n_events, n_unstable)
             return self._stop_says_path(*self._jump(prob, u, t, d, cause, lam_star, route,
-                                                    strict=False)[:2])
+                                                    False, origin)[:2])
         except np.linalg.LinAlgError as exc:
             # a singular tangent on the way: the run stops (-4, Driver.run), and its
             # message says it was on this search, and where, not only the path's end
@@ -251,11 +261,12 @@ class SnapSearch:
         del self.unstable[n_unstable:]
         self.status = self.message = None
 
-    def _jump(self, prob, u, t, d, cause, lam_star, route, strict):
+    def _jump(self, prob, u, t, d, cause, lam_star, route, strict, origin):
         """One search for the snap's landing (see ``_snap``): (problem, point,
         whether the strict rule stuck an end on the way)."""
         acted = False
         before = prob.observe(u)
+        origin = before if origin is None else origin
         lam_star = before["lam"] if lam_star is None else lam_star
         start = np.array(u, dtype=float)
         self.unstable.append([])
@@ -308,10 +319,9 @@ class SnapSearch:
             # zero); a switch's point elsewhere was located on another event and
             # can lie within 100 tol of the control short of it: disarmed there, a
             # 176.7 deg hinged arch's landing 2.2e-5 in P past a hinge's press
-            # (force control, tol 1e-6) went unseen. Still disarmed where a crossing
-            # would be the start again (_back_at_start): a switch 2e-6 in dy past
-            # a branch point (147.3 deg hinged) is the start, not a landing
-            at_start = (self._back_at_start(prob, prob.observe(u), before)
+            # (force control, tol 1e-6) went unseen. Still disarmed where the
+            # restart is the snap's start again, or its mirror image (_back_at_start)
+            at_start = (self._back_at_start(prob.observe(u), origin)
                         or len(u) == len(start)
                         and self._same_state(u / prob.scale, start / prob.scale))
             eng = self._engine(prob, u, t, events, armed=() if at_start else ("landing",))
@@ -337,13 +347,13 @@ class SnapSearch:
                     crossed = self._crossed_stepping_off(prob, u, t, lam_star, toward, d)
                     if crossed is not None:
                         out = self._crossing(prob, crossed.u, crossed, lam_star, before,
-                                             cause, route, rejected)
+                                             origin, cause, route, rejected)
                         if out is not None:
                             return (*out, acted)
                     break
                 if kind == "landing" and st.point.tangent[-1] * d > 0:
-                    out = self._crossing(prob, v, st.point, lam_star, before, cause, route,
-                                         rejected)
+                    out = self._crossing(prob, v, st.point, lam_star, before, origin, cause,
+                                         route, rejected)
                     if out is None:
                         continue
                     return (*out, acted)
@@ -465,7 +475,7 @@ class SnapSearch:
                             + self._no_horizontal_hold(prob))
             return prob, u, acted
 
-    def _crossing(self, prob, v, point, lam_star, before, cause, route, rejected):
+    def _crossing(self, prob, v, point, lam_star, before, origin, cause, route, rejected):
         """A crossing of the control at v (``point``: its tangent and Newton's
         count): (problem, point) to end the search with, the landing or a stop
         that says there is none; None where it is no landing (rejected, said in
@@ -475,7 +485,7 @@ class SnapSearch:
             self._event("landing_rejected", prob, v, reason=why)
             rejected.append(f"dy = {prob.observe(v)['dy']:.6g}: {why}")
             return None
-        if self._back_at_start(prob, prob.observe(v), before):
+        if self._back_at_start(prob.observe(v), origin):
             # the branches it followed lead back to the state the snap left, or its
             # mirror image: no landing (it is why the arch snaps)
             self._no_landing(f"The search from control {lam_star:.6g} came back to the "
@@ -515,14 +525,22 @@ class SnapSearch:
         search passed before, or its own start."""
         return len(w) == len(w0) and np.max(np.abs(w - w0)) <= SAME_STATE * self.tol
 
-    def _back_at_start(self, prob, obs, before) -> bool:
-        """Whether a crossing of the control is where the snap started in the other
-        load coordinate too (P under displacement control, dy under force
-        control), to 100 tol: no jump. Such a crossing is the search's own start
-        (off it by the step onto the sway) or its mirror image; another state
-        there would be a coincidence."""
-        q = "P" if prob.control == "displacement" else "dy"
-        return abs(obs[q] - before[q]) <= SAME_STATE * self.tol * max(1.0, abs(before[q]))
+    def _back_at_start(self, obs, origin) -> bool:
+        """Whether a crossing of the control (its observation ``obs``) is the state
+        the snap started from (``origin``), or its mirror image: no jump. Each of
+        the load, the load point's place and reaction, and each end's forces and
+        displacement, to SAME_STATE tol (of its size where that is above 1). The
+        other load coordinate alone does not tell: a small snap's landing, one end
+        rolled, lay 4e-5 in dy from its start (a 170.7 deg arch on springs, force
+        control), and another 3.6e-3 in P (a 148.0 deg hinged release, P = 43),
+        within that margin at tol 1e-6."""
+        keys = [k for k, (m, _) in MIRRORED.items() if k in origin and m in obs]
+        near = SAME_STATE * self.tol
+
+        def same(image):
+            return all(abs(image[k][1] * obs[image[k][0]] - origin[k])
+                       <= near * max(1.0, abs(origin[k])) for k in keys)
+        return same({k: (k, 1.0) for k in keys}) or same(MIRRORED)
 
     def _no_landing(self, why):
         """Stop the run: a snap found no landing (-2), and why."""

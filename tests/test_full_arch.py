@@ -1251,6 +1251,71 @@ def test_a_search_back_at_a_branch_point_lands_just_past_it_on_the_symmetric_bra
         assert dy == pytest.approx(fresh.points.rows[-1]["dy"], abs=10 * tol)
 
 
+@pytest.mark.parametrize("tol", [1e-6, 1e-8])
+def test_a_small_snap_off_a_branch_point_is_a_landing_not_its_start(tol):
+    """A 170.7 deg arch on springs (k = 1.36) under a held indenter and force
+    control (``random_scenes --focus tolerance --draw releases``, seed 132). Its
+    branch point (P = 1.71425) is subcritical, and the snap along the sway lands
+    4.3e-5 further in dy, the left end rolled. A search's crossing was taken for
+    its own start where dy alone matched to 100 tol, so at tol 1e-6 the run
+    ended (-2, "came back to the state the snap started from"); at 1e-9 it
+    landed. Now the whole state, or its mirror image, must match. Independent
+    check: the landing is a displacement-controlled push's state at its dy, with
+    the same P (10 tol), reaction Q and rolled left end."""
+    scene = {"arch": {"phi_deg": 170.6725118853414},
+             "ends": {"support": "spring", "k": 1.3580265191942291},
+             "load": {"indenter": "held", "control": "force",
+                      "path": [0.0, 18.996635380725845, 0.9730704557235673]},
+             "solver": {"tol": tol}}
+    r = run(scene)
+    assert r.status == 0, r.message
+    bp, rolled, snap = r.events[:3]
+    assert (bp["kind"], rolled["kind"], rolled["end"], snap["kind"]) == (
+        "branch_point", "rolling_contact", "left", "snap")
+    assert snap["cause"] == "branch point"
+    assert snap["dy"] - snap["dy_snap"] < 100 * 1e-6      # within the old margin
+    landing = next(row for row in r.points.rows if row["dy"] == snap["dy"])
+    pushed = run({**scene, "load": {"indenter": "held", "path": [0.0, snap["dy"]]}})
+    last = pushed.points.rows[-1]
+    assert [(e["kind"], e.get("end")) for e in pushed.events] == [
+        ("branch_point", None), ("rolling_contact", "left")]
+    assert last["P"] == pytest.approx(snap["P_after"], abs=10 * tol * last["P"])
+    assert last["Q"] == pytest.approx(landing["Q"], abs=10 * tol)
+    assert abs(landing["Q"]) > 1e4 * tol       # not the symmetric start
+    assert last["s_contact_left"] == pytest.approx(landing["s_contact_left"], abs=10 * tol)
+
+
+def test_a_small_snap_off_a_branch_point_on_release_lands_at_every_tol():
+    """A 148.0 deg hinged arch under a free indenter (``random_scenes --focus
+    pinned``, seed 34), pushed until both rods lie and released. At dy = 0.45775
+    the symmetric release meets a subcritical branch point, and the snap at that
+    dy lands on a small sway (x_p = 0.0093, the left rod lifted to a pressed
+    hinge) with P 3.5e-3 above the branch point's: inside the old test's margin
+    of 100 tol in P (4.3e-3 at P = 43, tol 1e-6), where the run ended (-2). Now
+    it lands at tol 1e-6 too. Independent check: the run at tol 1e-8, whose
+    margin (4.3e-5) is far below the jump, lands at the same P and x_p (10 tol
+    of tol 1e-6)."""
+    def released(tol):
+        scene = {"arch": {"phi_deg": 147.99173873486296}, "ends": {"support": "pinned"},
+                 "load": {"path": [0.0, 0.6140778619617135, 0.2587212018377732],
+                          "indenter": "free"}, "solver": {"tol": tol}}
+        r = run(scene)
+        assert r.status == 0, r.message
+        i = next(i for i, e in enumerate(r.events)
+                 if e["kind"] == "branch_point" and e["dy"] > 0.4)
+        snap = next(e for e in r.events[i:] if e["kind"] == "snap")
+        assert snap["cause"] == "branch point"
+        landing = next(row for row in r.points.rows if row["dy"] == snap["dy"])
+        assert (landing["state_left"], landing["state_right"]) == ("pressed", "lying")
+        return snap, landing
+
+    snap, landing = released(1e-6)
+    assert 1e3 * 1e-6 < snap["P_after"] - snap["P_before"] < 100 * 1e-6 * snap["P_before"]
+    tight, tight_landing = released(1e-8)
+    assert snap["P_after"] == pytest.approx(tight["P_after"], abs=10 * 1e-6 * snap["P_after"])
+    assert landing["x_p"] == pytest.approx(tight_landing["x_p"], abs=10 * 1e-6)
+
+
 @pytest.mark.slow
 def test_the_chain_released_through_the_hinges_state_sways_as_the_exact_release_does():
     """A 158.3 deg hinged arch under a free indenter (seed 34 of the deep hinged
