@@ -1317,6 +1317,27 @@ def test_a_small_snap_off_a_branch_point_on_release_lands_at_every_tol():
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="open: an event whose root lies where the corrector "
+                   "fails is located to that zone's edge (docs/robustness.md, session 30)")
+def test_a_branch_point_where_the_corrector_fails_about_it_is_located_to_tol():
+    """The 148.0 deg hinged release of the test above: its branch point on the
+    release (dy = 0.45775, both rods lying, the full arch) is where tols 1e-6 to
+    1e-8 agree to 3e-8; at tol 1e-9 Newton fails within 7.7e-6 (scaled arclength)
+    of it, and the event is reported at that zone's edge, 4e-7 in dy off (400
+    tol). Independent check: the location at tol 1e-9 agrees with that at 1e-8
+    to 10 tol of 1e-8. Known to fail (strict: it must be looked at when it
+    passes)."""
+    def branch_point(tol):
+        r = run({"arch": {"phi_deg": 147.99173873486296}, "ends": {"support": "pinned"},
+                 "load": {"path": [0.0, 0.6140778619617135, 0.2587212018377732],
+                          "indenter": "free"}, "solver": {"tol": tol}})
+        assert r.status == 0, r.message
+        return next(e for e in r.events if e["kind"] == "branch_point" and e["dy"] > 0.4)
+
+    assert branch_point(1e-9)["dy"] == pytest.approx(branch_point(1e-8)["dy"], abs=10 * 1e-8)
+
+
+@pytest.mark.slow
 def test_the_chain_released_through_the_hinges_state_sways_as_the_exact_release_does():
     """A 158.3 deg hinged arch under a free indenter (seed 34 of the deep hinged
     scenes), pushed past its snap and released to dy = 0.103. The exact release
