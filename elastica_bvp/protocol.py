@@ -520,9 +520,10 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                         break       # an end stuck in the sway: the friction rules go on
                     if t_new[-1] * d < 0 and self.jumps:   # subcritical: the branch turns back
                         t_keep = None
+                        # the branch point's own state: where the snap leaves from
                         prob, u = self._snap(prob, u, t_new, d, cause="branch point",
-                                             lam_star=self.events[-1]["dy" if prob.control
-                                                                      == "displacement" else "P"],
+                                             lam_star=at["dy" if prob.control
+                                                         == "displacement" else "P"],
                                              origin=at)
                         if self.status is not None:
                             return prob, u
