@@ -265,6 +265,9 @@ def one(scene):
             "events": [(e["kind"], e.get("end", ""), e["dy"], e["P"], e.get("during", ""))
                        for e in r.events],
             "declined": [e["reason"] for e in r.events if e["kind"] == "handback_declined"],
+            # located only to a bracket wider than tol (README: located_within)
+            "coarse": [(e["kind"], e["located_within"]["scaled_arclength"])
+                       for e in r.events if "located_within" in e],
             "scene": scene}
 
 
@@ -327,6 +330,13 @@ def main():
         print(f"\nhand-offs to the chain: {sum(o.get('handoffs', 0) for o in out)}, "
               f"hand-backs to the exact elastica: {sum(o.get('handbacks', 0) for o in out)}; "
               f"declined: {dict(collections.Counter(w for o in out for w in o.get('declined', [])))}")
+    coarse = [c for o in out for c in o.get("coarse", [])]
+    if coarse:      # each one said on its event: honest, but not to tol
+        kinds = collections.Counter(k for k, _ in coarse)
+        print(f"\nevents located only to a bracket wider than tol: {len(coarse)} in "
+              f"{sum(bool(o.get('coarse')) for o in out)} scenes ({dict(kinds)}; widths "
+              f"{min(w for _, w in coarse):.2g} to {max(w for _, w in coarse):.2g} "
+              "in scaled arclength)")
     print(f"\n{args.n} {label} (seed {args.seed}) in {wall:.0f} s on {args.workers} "
           f"processes: {len(bad)} unexplained failures; slowest scene "
           f"{slowest.get('seconds', 0.0):.1f} s")

@@ -164,7 +164,11 @@ def cmd_run(args) -> int:
                     f"at the {e['at']}" if e.get("at") else "",
                     "no friction mode set obeys the law past it"
                     if e.get("obeys_friction") is False else "",
-                    "on the snap's search" if e.get("during") == "snap" else "") if x)
+                    "on the snap's search" if e.get("during") == "snap" else "",
+                    # its own evidence: the bracket the corrector could not close
+                    "located only to dy in [{:.8g}, {:.8g}]: the corrector fails nearer "
+                    "its root".format(*e["located_within"]["dy"])
+                    if "located_within" in e else "") if x)
                 print(f"  {e['kind']}{end}{to} at dy = {e['dy']:.8g}, P = {e['P']:.8g}"
                       f"{note}{tag}")
         # what is there, read back: the list cannot drift from the writer

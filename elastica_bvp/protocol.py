@@ -88,6 +88,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
         self.models_used = [type(model).__name__]
         self.leg = 1                   # the waypoint being loaded toward
         self._current = None           # the problem last being settled (for messages)
+        self._located = None           # the last step's event bracket, if wider than tol
         self._last_model = None
 
     # -- recording -----------------------------------------------------------
@@ -158,6 +159,12 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
         else:
             ev.update(fx=obs["fx_right"], fy=obs["fy_right"], dx=obs["dx_right"])
         ev.update(extra)
+        loc = self._located
+        if loc is not None and np.isclose(obs["dy"], loc["at"][0], rtol=1e-12, atol=0.0) \
+                and np.isclose(obs["P"], loc["at"][1], rtol=1e-12, atol=0.0):
+            # recorded at the point the step located: it carries its bracket
+            ev["located_within"] = loc["within"]
+            self._located = None
         self.events.append(ev)
         self.event_rows[id(ev)] = len(self.points)
         return ev
@@ -375,6 +382,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                 if self.progress:
                     self.progress(float(u[-1]), len(self.points))
                 ev = st.event
+                self._located = self._bracket(prob, st)
                 if ev is None:
                     # the path moved on: earlier contact transitions are no cycle
                     # (a cycle repeats one at a point without a step between)
@@ -528,6 +536,22 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                         if self.status is not None:
                             return prob, u
                     break
+
+    @staticmethod
+    def _bracket(prob, st):
+        """A located event's bracket where the engine could not close it to tol
+        (StepResult.within: the corrector fails between its ends, as it does
+        next to a branch point of the full arch at a tight tol), in the run's
+        units, for the event recorded at the located point: its dy and P lie
+        within these ranges, not within tol."""
+        if st.within is None:
+            return None
+        pa, pb, width = st.within
+        a, b = prob.observe(pa.u), prob.observe(pb.u)
+        at = prob.observe(st.point.u)
+        return {"at": (at["dy"], at["P"]),
+                "within": {"dy": sorted([a["dy"], b["dy"]]), "P": sorted([a["P"], b["P"]]),
+                           "scaled_arclength": width}}
 
     @staticmethod
     def _at_waypoint(prob, u, target) -> bool:

@@ -131,6 +131,9 @@ class Result:
             "success": self.success,
             "message": self.message,
         }
+        coarse = [e for e in self.events if "located_within" in e]
+        if coarse:      # events whose root the corrector could not reach to tol
+            out["events_not_located_to_tol"] = len(coarse)
         unstable = [r["residual"] for br in self.unstable for r in br.rows]
         if unstable:    # the snaps' searches (unstable.csv), with their own evidence
             out.update(unstable_branches=len(self.unstable), unstable_points=len(unstable),

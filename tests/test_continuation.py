@@ -450,8 +450,46 @@ def test_an_event_located_where_the_corrector_fails_near_its_root_closes_on_that
         for _ in range(200):
             st = eng.step()
             if st.event == "y_root":
-                found.append(st.point.u[1])
+                found.append(st)
                 break
     assert len(found) == 4
-    for y in found:
+    for st in found:
+        y = st.point.u[1]
         assert root + above <= y <= root + 2 * above     # past the root, just beyond the zone
+        # and it says so: the bracket it could not close, its ends corrected points
+        # on either side of the zone, the root between them
+        pa, pb, width = st.within
+        assert pb is st.point
+        # (closed on the zone from each side to within its width)
+        assert root - (below + above) <= pa.u[1] <= root - below < root + above <= pb.u[1]
+        for p in (pa, pb):
+            assert abs(p.u @ p.u - 1.0) <= 1e-12
+        # the width is in the step's own arclength (along its base's tangent): at
+        # most the arc between them, and near their chord on a step this short
+        arc = np.arcsin(pb.u[1]) - np.arcsin(pa.u[1])
+        assert 0.99 * np.linalg.norm(pb.u - pa.u) <= width <= arc * (1 + 1e-12)
+
+
+def test_an_event_located_to_tol_has_no_bracket():
+    """The engine on the unit circle from (1, 0), an event at y = 0.7 and no zone
+    where the corrector fails: located to tol, with no bracket reported (the
+    test above's counterpart), at asin(0.7) in arclength to tol."""
+    from elastica_bvp.numerics.continuation import Continuation, Event
+
+    class Circle:
+        scale = np.ones(2)
+        residual_scale = np.ones(1)
+
+        def residual_jacobian(self, u):
+            return np.array([u @ u - 1.0]), 2.0 * u[None, :]
+
+    tol = 1e-10
+    eng = Continuation(Circle(), np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=tol,
+                       ds=0.1, ds_min=1e-9, ds_max=0.1,
+                       events=[Event("y_root", lambda u, t: u[1] - 0.7, 1)])
+    for _ in range(200):
+        st = eng.step()
+        if st.event == "y_root":
+            break
+    assert st.event == "y_root" and st.within is None
+    assert np.arctan2(*st.point.u[::-1]) == pytest.approx(np.arcsin(0.7), abs=2 * tol)

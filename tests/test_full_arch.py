@@ -1,6 +1,9 @@
 """The full arch: equals the half arch on symmetric scenes, sidesway branch points,
 off-centre loading, push-release cycles, clamped supports."""
+import json
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -1335,6 +1338,51 @@ def test_a_branch_point_where_the_corrector_fails_about_it_is_located_to_tol():
         return next(e for e in r.events if e["kind"] == "branch_point" and e["dy"] > 0.4)
 
     assert branch_point(1e-9)["dy"] == pytest.approx(branch_point(1e-8)["dy"], abs=10 * 1e-8)
+
+
+def test_a_branch_point_the_corrector_cannot_close_on_carries_its_bracket(tmp_path):
+    """The 148.0 deg release of the test above, whose branch point at tol 1e-9 is
+    reported at the edge of the zone where Newton fails about it, 4e-7 in dy
+    (400 tol) from tol 1e-8's. It must say so: the event carries the bracket the
+    corrector could not close (``located_within``), summary.json counts it, and
+    the CLI prints it. Independent check: the root lies in each run's range (a
+    located-to-tol event's range is its point +- 10 tol), so the ranges of tols
+    1e-8 and 1e-9 overlap; without the bracket they do not."""
+    scene = {"arch": {"phi_deg": 147.99173873486296}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.6140778619617135, 0.2587212018377732],
+                      "indenter": "free"}}
+
+    def bracket(tol):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 0, r.message
+        bp = next(e for e in r.events if e["kind"] == "branch_point" and e["dy"] > 0.44)
+        lo, hi = bp["located_within"]["dy"] if "located_within" in bp else [bp["dy"]] * 2
+        assert lo <= bp["dy"] <= hi
+        assert r.summary().get("events_not_located_to_tol", 0) == sum(
+            "located_within" in e for e in r.events)
+        return r, bp, (lo - 10 * tol, hi + 10 * tol)
+
+    tight, bp, (lo, hi) = bracket(1e-9)
+    _, _, (lo8, hi8) = bracket(1e-8)
+    assert lo <= hi8 and lo8 <= hi
+    # the bracket is the corrector's failure zone, not the step: well below 1e-4
+    w = bp["located_within"]
+    assert 1e-9 < w["scaled_arclength"] < 1e-4 and hi - lo < 1e-5
+    assert w["P"][0] <= bp["P"] <= w["P"][1]
+    # the CLI says it on the event's line
+    path = tmp_path / "s.toml"
+    path.write_text('[arch]\nphi_deg = 147.99173873486296\n[ends]\nsupport = "pinned"\n'
+                    '[load]\npath = [0.0, 0.6140778619617135, 0.2587212018377732]\n'
+                    'indenter = "free"\n[solver]\ntol = 1e-9\n')
+    p = subprocess.run([sys.executable, "-m", "elastica_bvp.cli", "run", str(path), "--out",
+                        str(tmp_path / "out"), "--no-figures"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    line = next(ln for ln in p.stdout.splitlines()
+                if ln.strip().startswith("branch_point") and f"{bp['dy']:.8g}" in ln)
+    assert line.endswith("located only to dy in [{:.8g}, {:.8g}]: the corrector fails "
+                         "nearer its root)".format(*w["dy"]))
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["events_not_located_to_tol"] == tight.summary()["events_not_located_to_tol"]
 
 
 @pytest.mark.slow

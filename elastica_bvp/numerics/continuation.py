@@ -82,6 +82,10 @@ class StepResult:
     event: str | None = None     # name of the located event, None for a plain step
     arclength: float = 0.0       # scaled arclength of this step
     also: tuple = ()             # other events whose roots coincide with it; they fire next
+    # the located event's bracket, where it could not be closed to tol: its two
+    # corrected ends (Points), the root between them, and its width in the
+    # step's scaled arclength (along its base's tangent). None: located to tol.
+    within: tuple | None = None
 
 
 def tangent(problem, u, t_prev):
@@ -330,10 +334,10 @@ class Continuation:
         # Locate each hit; the earliest one along the arc wins.
         best = None
         for i in hits:
-            sig, pt = self._locate(self.events[i], base, used, self._g[i], g1[i], new)
+            sig, pt, within = self._locate(self.events[i], base, used, self._g[i], g1[i], new)
             if best is None or sig < best[0]:
-                best = (sig, pt, i)
-        sig, pt, i = best
+                best = (sig, pt, i, within)
+        sig, pt, i, within = best
         g_at = [self._eval(e, pt) for e in self.events]
         # An event already past its root at the located point has its root there
         # too, within the location's tol (the earliest root wins): at a pitchfork's
@@ -352,12 +356,17 @@ class Continuation:
         self._g = g_at
         self.point = pt
         self._last_rates = None      # a rate just changed sign here: no trend across it
-        return StepResult(pt, self.events[i].name, sig, tuple(also))
+        return StepResult(pt, self.events[i].name, sig, tuple(also), within)
 
     def _locate(self, ev, base, ds, g0, g1, new):
-        """Illinois regula falsi (or bisection) on the arclength sigma in (0, ds), to tol."""
+        """Illinois regula falsi (or bisection) on the arclength sigma in (0, ds), to tol.
+
+        Returns (sigma, point, within): the point at the bracket's far end, and
+        None where the bracket closed to tol, else its two ends' points and its
+        width (the corrector failed inside it: the root is known only that well).
+        """
         a, b, ga, gb = 0.0, ds, g0, g1
-        pb, side = new, 0
+        pa, pb, side = base, new, 0
         for _ in range(60):
             if b - a <= self.tol:
                 break
@@ -379,15 +388,15 @@ class Continuation:
                     break
             gm = self._eval(ev, pm)
             if gm == 0.0:
-                return m, pm
+                return m, pm, None
             if np.sign(gm) == np.sign(gb):
                 b, gb, pb = m, gm, pm
                 if side == -1:
                     ga *= 0.5
                 side = -1
             else:
-                a, ga = m, gm
+                a, ga, pa = m, gm, pm
                 if side == 1:
                     gb *= 0.5
                 side = 1
-        return b, pb
+        return b, pb, (None if b - a <= self.tol else (pa, pb, b - a))
