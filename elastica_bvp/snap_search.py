@@ -226,6 +226,7 @@ class SnapSearch:
         """One step of a search, counted and recorded on its unstable stretch."""
         st = eng.step()
         self.steps += 1
+        self._located = self._bracket(prob, st)     # for an event recorded at its point
         self._record(prob, st.point.u, branch="unstable", t=st.point.tangent,
                      info={"newton_iters": st.point.newton_iters, **st.point.info, **info})
         return st
