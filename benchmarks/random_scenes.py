@@ -345,7 +345,8 @@ def main():
         print("UNEXPLAINED:", o["why"], o["scene"])
     append_row(f"{label} {args.n} (seed {args.seed})", f"{args.workers} processes",
                f"{wall:.0f} s", f"{args.n / wall:.2f} scenes/s",
-               f"unexplained failures: {len(bad)}; statuses {dict(by_status)}")
+               f"unexplained failures: {len(bad)}; statuses {dict(by_status)}"
+               + (f"; located only to a bracket: {len(coarse)}" if coarse else ""))
 
 
 if __name__ == "__main__":

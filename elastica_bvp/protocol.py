@@ -546,10 +546,9 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
         within these ranges, not within tol."""
         if st.within is None:
             return None
-        pa, pb, width = st.within
+        pa, pb, width = st.within           # pb is the located point itself
         a, b = prob.observe(pa.u), prob.observe(pb.u)
-        at = prob.observe(st.point.u)
-        return {"at": (at["dy"], at["P"]),
+        return {"at": (b["dy"], b["P"]),
                 "within": {"dy": sorted([a["dy"], b["dy"]]), "P": sorted([a["P"], b["P"]]),
                            "scaled_arclength": width}}
 
