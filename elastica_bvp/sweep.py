@@ -49,7 +49,8 @@ EXECUTORS = ("process", "serial", "dask")
 OUTPUTS = {
     "phase": ("phase", "linear_phase", "fx_over_fy_stuck", "dx", "residual"),
     "snap": ("snap", "dy_snap", "P_before", "P_after", "force_drop", "dx_after", "residual"),
-    "run": ("status", "points", "max_residual", "tol", "first_slip_end", "first_slip_dy",
+    "run": ("status", "points", "max_residual", "tol", "events_not_located_to_tol",
+            "first_slip_end", "first_slip_dy",
             "snaps", "first_snap_ends", "dy_snap", "P_before", "P_after", "force_drop",
             "dy_snap_2", "P_before_2", "P_after_2", "force_drop_2", "P_end", "dx_end",
             "model"),
@@ -205,11 +206,14 @@ def evaluate(kind: str, scene: dict) -> dict:
         else:
             from .runner import run
             res = run(scene)
+            summary = res.summary()
             snaps = [e for e in res.events if e["kind"] == "snap"]
             # the exact rows' residual (against tol); a chain row's is its out-of-balance
             # force, a different measure (Result.summary)
             out = {"status": res.status, "points": len(res.points),
-                   "max_residual": res.summary()["max_residual"], "tol": res.solver["tol"],
+                   "max_residual": summary["max_residual"], "tol": res.solver["tol"],
+                   # events whose root is known only to a bracket (README: located_within)
+                   "events_not_located_to_tol": summary.get("events_not_located_to_tol", 0),
                    "snaps": len(snaps),
                    "P_end": float(res.points["P"][-1]), "dx_end": float(res.points["dx"][-1]),
                    "model": res.model, "message": res.message}

@@ -1382,7 +1382,15 @@ def test_a_branch_point_the_corrector_cannot_close_on_carries_its_bracket(tmp_pa
     assert line.endswith("located only to dy in [{:.8g}, {:.8g}]: the corrector fails "
                          "nearer its root)".format(*w["dy"]))
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert summary["events_not_located_to_tol"] == tight.summary()["events_not_located_to_tol"]
+    n = tight.summary()["events_not_located_to_tol"]
+    assert summary["events_not_located_to_tol"] == n >= 1
+    # and a run sweep's row
+    from elastica_bvp.sweep import load_sweep, run_sweep
+    sw = load_sweep({"kind": "run", "tol": 1e-9, "base": scene,
+                     "grid": {"arch.phi_deg": [scene["arch"]["phi_deg"]]}})
+    run_sweep(sw, tmp_path / "sw", executor="serial", progress=False)
+    rec = json.loads((tmp_path / "sw" / "results.jsonl").read_text())   # its one point
+    assert rec["tol"] == 1e-9 and rec["events_not_located_to_tol"] == n
 
 
 @pytest.mark.slow
