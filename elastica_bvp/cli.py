@@ -166,14 +166,21 @@ def cmd_run(args) -> int:
                     if e.get("obeys_friction") is False else "",
                     "on the snap's search" if e.get("during") == "snap" else "",
                     # its own evidence: the bracket the corrector could not close
-                    "located only to dy in [{:.8g}, {:.8g}]: the corrector fails nearer "
-                    "its root".format(*e["located_within"]["dy"])
-                    if "located_within" in e else "") if x)
+                    _bracket_note(e["located_within"]) if "located_within" in e else "")
+                    if x)
                 print(f"  {e['kind']}{end}{to} at dy = {e['dy']:.8g}, P = {e['P']:.8g}"
                       f"{note}{tag}")
         # what is there, read back: the list cannot drift from the writer
         print(f"  wrote {out}/: " + " ".join(sorted(p.name for p in out.iterdir())))
     return 0 if result.success else 1
+
+
+def _bracket_note(within) -> str:
+    """An event located only to a bracket (README: located_within), said on its line."""
+    secant = (f", dy = {within['secant']['dy']:.8g} on the secant" if "secant" in within
+              else "")
+    return ("located only to dy in [{:.8g}, {:.8g}]{}: the corrector fails nearer its "
+            "root".format(*within["dy"], secant))
 
 
 def cmd_plan(args) -> int:

@@ -546,11 +546,14 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
         within these ranges, not within tol."""
         if st.within is None:
             return None
-        pa, pb, width = st.within           # pb is the located point itself
-        a, b = prob.observe(pa.u), prob.observe(pb.u)
-        return {"at": (b["dy"], b["P"]),
-                "within": {"dy": sorted([a["dy"], b["dy"]]), "P": sorted([a["P"], b["P"]]),
-                           "scaled_arclength": width}}
+        w = st.within
+        a, b = prob.observe(w.a.u), prob.observe(w.b.u)     # b: the located point itself
+        within = {"dy": sorted([a["dy"], b["dy"]]), "P": sorted([a["P"], b["P"]]),
+                  "scaled_arclength": w.width}
+        if w.secant is not None:
+            # the root on the secant of the event's function: a second-order estimate
+            within["secant"] = {k: a[k] + w.secant * (b[k] - a[k]) for k in ("dy", "P")}
+        return {"at": (b["dy"], b["P"]), "within": within}
 
     @staticmethod
     def _at_waypoint(prob, u, target) -> bool:

@@ -458,7 +458,7 @@ def test_an_event_located_where_the_corrector_fails_near_its_root_closes_on_that
         assert root + above <= y <= root + 2 * above     # past the root, just beyond the zone
         # and it says so: the bracket it could not close, its ends corrected points
         # on either side of the zone, the root between them
-        pa, pb, width = st.within
+        pa, pb, width, secant = st.within
         assert pb is st.point
         # (closed on the zone from each side to within its width)
         assert root - (below + above) <= pa.u[1] <= root - below < root + above <= pb.u[1]
@@ -468,6 +468,9 @@ def test_an_event_located_where_the_corrector_fails_near_its_root_closes_on_that
         # most the arc between them, and near their chord on a step this short
         arc = np.arcsin(pb.u[1]) - np.arcsin(pa.u[1])
         assert 0.99 * np.linalg.norm(pb.u - pa.u) <= width <= arc * (1 + 1e-12)
+        # the event's function is y itself, linear along the chord: the secant
+        # puts the root at y = 0.7 (to round-off)
+        assert pa.u[1] + secant * (pb.u[1] - pa.u[1]) == pytest.approx(root, abs=1e-12)
 
 
 def test_an_event_located_to_tol_has_no_bracket():

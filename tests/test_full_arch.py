@@ -1345,9 +1345,10 @@ def test_a_branch_point_the_corrector_cannot_close_on_carries_its_bracket(tmp_pa
     reported at the edge of the zone where Newton fails about it, 4e-7 in dy
     (400 tol) from tol 1e-8's. It must say so: the event carries the bracket the
     corrector could not close (``located_within``), summary.json counts it, and
-    the CLI prints it. Independent check: the root lies in each run's range (a
+    the CLI prints it. Independent checks: the root lies in each run's range (a
     located-to-tol event's range is its point +- 10 tol), so the ranges of tols
-    1e-8 and 1e-9 overlap; without the bracket they do not."""
+    1e-8 and 1e-9 overlap (without the bracket they do not); and the bracket's
+    secant estimate of the root at 1e-9 is tol 1e-8's."""
     scene = {"arch": {"phi_deg": 147.99173873486296}, "ends": {"support": "pinned"},
              "load": {"path": [0.0, 0.6140778619617135, 0.2587212018377732],
                       "indenter": "free"}}
@@ -1363,8 +1364,16 @@ def test_a_branch_point_the_corrector_cannot_close_on_carries_its_bracket(tmp_pa
         return r, bp, (lo - 10 * tol, hi + 10 * tol)
 
     tight, bp, (lo, hi) = bracket(1e-9)
-    _, _, (lo8, hi8) = bracket(1e-8)
+    _, bp8, (lo8, hi8) = bracket(1e-8)
     assert lo <= hi8 and lo8 <= hi
+    # the root on the secant of det [J; t] between the bracket's ends (second order
+    # in its width) is where tol 1e-8 puts it, to 10 tol of 1e-8 (the reported
+    # point, the bracket's far end, is 4e-7 off)
+    secant = bp["located_within"]["secant"]
+    assert lo <= secant["dy"] <= hi
+    at8 = bp8.get("located_within", {}).get("secant", bp8)
+    assert secant["dy"] == pytest.approx(at8["dy"], abs=10 * 1e-8)
+    assert secant["P"] == pytest.approx(at8["P"], abs=10 * 1e-8 * at8["P"])
     # the bracket is the corrector's failure zone, not the step: well below 1e-4
     w = bp["located_within"]
     assert 1e-9 < w["scaled_arclength"] < 1e-4 and hi - lo < 1e-5
@@ -1379,8 +1388,9 @@ def test_a_branch_point_the_corrector_cannot_close_on_carries_its_bracket(tmp_pa
     assert p.returncode == 0, p.stderr
     line = next(ln for ln in p.stdout.splitlines()
                 if ln.strip().startswith("branch_point") and f"{bp['dy']:.8g}" in ln)
-    assert line.endswith("located only to dy in [{:.8g}, {:.8g}]: the corrector fails "
-                         "nearer its root)".format(*w["dy"]))
+    assert line.endswith("located only to dy in [{:.8g}, {:.8g}], dy = {:.8g} on the secant: "
+                         "the corrector fails nearer its root)".format(*w["dy"],
+                                                                      secant["dy"]))
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     n = tight.summary()["events_not_located_to_tol"]
     assert summary["events_not_located_to_tol"] == n >= 1

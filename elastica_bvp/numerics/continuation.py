@@ -22,7 +22,7 @@ what an event means.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -76,16 +76,27 @@ class Point:
     info: dict = field(default_factory=dict)
 
 
+class Bracket(NamedTuple):
+    """Where a located event's root lies when the engine could not close its
+    bracket to tol: between the corrected points ``a`` and ``b`` (b is the point
+    reported), ``width`` apart in the step's scaled arclength (along its base's
+    tangent). ``secant``: the root's fraction of the way from a to b on the
+    secant of the event's function between them, where that changes sign
+    between them (None where not: a base whose value was set, not evaluated);
+    its error is second order in the width."""
+    a: Point
+    b: Point
+    width: float
+    secant: float | None
+
+
 @dataclass
 class StepResult:
     point: Point
     event: str | None = None     # name of the located event, None for a plain step
     arclength: float = 0.0       # scaled arclength of this step
     also: tuple = ()             # other events whose roots coincide with it; they fire next
-    # the located event's bracket, where it could not be closed to tol: its two
-    # corrected ends (Points), the root between them, and its width in the
-    # step's scaled arclength (along its base's tangent). None: located to tol.
-    within: tuple | None = None
+    within: Bracket | None = None  # the root's bracket, where it is wider than tol
 
 
 def tangent(problem, u, t_prev):
@@ -362,8 +373,8 @@ class Continuation:
         """Illinois regula falsi (or bisection) on the arclength sigma in (0, ds), to tol.
 
         Returns (sigma, point, within): the point at the bracket's far end, and
-        None where the bracket closed to tol, else its two ends' points and its
-        width (the corrector failed inside it: the root is known only that well).
+        None where the bracket closed to tol, else the Bracket (the corrector
+        failed inside it: the root is known only that well).
         """
         a, b, ga, gb = 0.0, ds, g0, g1
         pa, pb, side = base, new, 0
@@ -399,4 +410,10 @@ class Continuation:
                 if side == 1:
                     gb *= 0.5
                 side = 1
-        return b, pb, (None if b - a <= self.tol else (pa, pb, b - a))
+        if b - a <= self.tol:
+            return b, pb, None
+        # the bracket's own values were halved (Illinois) or set (a disarmed start):
+        # the secant takes the function at its two corrected ends
+        g_a, g_b = self._eval(ev, pa), self._eval(ev, pb)
+        secant = g_a / (g_a - g_b) if g_a * g_b < 0 else None
+        return b, pb, Bracket(pa, pb, b - a, secant)
