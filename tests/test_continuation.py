@@ -11,6 +11,15 @@ DY_SMALL = 1e-5   # nonlinear correction there < 4e-4 at 20 deg (issue 3)
 TOL = 1e-10
 
 
+class UnitCircle:
+    """G(u) = |u|^2 - 1 in two unknowns, unscaled: the engine's tests' curve."""
+    scale = np.ones(2)
+    residual_scale = np.ones(1)
+
+    def residual_jacobian(self, u):
+        return np.array([u @ u - 1.0]), 2.0 * u[None, :]
+
+
 def scene(phi_deg, support, path, tol=TOL, method="shooting", **ends):
     return {"arch": {"phi_deg": phi_deg}, "ends": {"support": support, **ends},
             "load": {"path": list(path)}, "solver": {"method": method, "tol": tol}}
@@ -195,9 +204,7 @@ def test_a_point_the_problem_refuses_shrinks_the_step_instead_of_crashing(own_co
     problem's exception."""
     from elastica_bvp.numerics.continuation import Continuation
 
-    class Circle:
-        scale = np.ones(2)
-        residual_scale = np.ones(1)
+    class Circle(UnitCircle):
         refuse_after = 0.5          # refuse every point with y > this
 
         def residual_jacobian(self, u):
@@ -396,15 +403,8 @@ def test_events_whose_roots_coincide_fire_one_after_the_other(offset):
     one step after the other, at (0, 1) to tol, whichever is located first."""
     from elastica_bvp.numerics.continuation import Continuation, Event
 
-    class Circle:
-        scale = np.ones(2)
-        residual_scale = np.ones(1)
-
-        def residual_jacobian(self, u):
-            return np.array([u @ u - 1.0]), 2.0 * u[None, :]
-
     tol = 1e-10
-    eng = Continuation(Circle(), np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=tol,
+    eng = Continuation(UnitCircle(), np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=tol,
                        ds=0.1, ds_min=1e-8, ds_max=0.2,
                        events=[Event("x_zero", lambda u, t: u[0] - offset, 0)])
     fired = []
@@ -432,10 +432,7 @@ def test_an_event_located_where_the_corrector_fails_near_its_root_closes_on_that
 
     root, below, above = 0.7, 1e-3, 3e-3
 
-    class Circle:
-        scale = np.ones(2)
-        residual_scale = np.ones(1)
-
+    class Circle(UnitCircle):
         def residual_jacobian(self, u):
             G = u @ u - 1.0
             if root - below < u[1] < root + above and abs(G) < 1e-13:
@@ -479,15 +476,8 @@ def test_an_event_located_to_tol_has_no_bracket():
     test above's counterpart), at asin(0.7) in arclength to tol."""
     from elastica_bvp.numerics.continuation import Continuation, Event
 
-    class Circle:
-        scale = np.ones(2)
-        residual_scale = np.ones(1)
-
-        def residual_jacobian(self, u):
-            return np.array([u @ u - 1.0]), 2.0 * u[None, :]
-
     tol = 1e-10
-    eng = Continuation(Circle(), np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=tol,
+    eng = Continuation(UnitCircle(), np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=tol,
                        ds=0.1, ds_min=1e-9, ds_max=0.1,
                        events=[Event("y_root", lambda u, t: u[1] - 0.7, 1)])
     for _ in range(200):
