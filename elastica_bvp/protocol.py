@@ -211,8 +211,14 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
         return [Event("max_force", lambda v, tt: prob.observe(v)["P"] - self.max_force, 1)]
 
     def _engine(self, prob, u, t, events, ds=DS_START, armed=()):
+        # a contact gap already negative where a model starts is an overlap, not a
+        # state to go on from: the contact fires at once (a tip's roll put the full
+        # arch's self gap at -1.4e-5, 170.4 deg at tol 1e-9, and the snap's search
+        # went on through the overlap)
+        gaps = tuple(f"{kind}_contact" for kind in self.contacts)
         return Continuation(prob, u, t * prob.scale, tol=self.tol, ds=ds, ds_min=DS_MIN,
-                            ds_max=DS_MAX, events=events, detect_folds=True, armed=armed)
+                            ds_max=DS_MAX, events=events, detect_folds=True, armed=armed,
+                            crossed_at_start=gaps)
 
     # -- the run -------------------------------------------------------------------
     def run(self, start=None):

@@ -486,3 +486,24 @@ def test_an_event_located_to_tol_has_no_bracket():
             break
     assert st.event == "y_root" and st.within is None
     assert np.arctan2(*st.point.u[::-1]) == pytest.approx(np.arcsin(0.7), abs=2 * tol)
+
+
+@pytest.mark.parametrize("crossed", [False, True])
+def test_an_event_already_past_at_the_start_fires_at_once_where_asked(crossed):
+    """A directional event on its triggered side at the start, beyond the disarm
+    margin (a unilateral gap already negative where a model starts: an overlap).
+    Named in ``crossed_at_start`` it fires in the first step, located at the
+    start to tol; not named, it never fires (the engine takes the start to lie
+    on its untriggered side): the unit circle from (1, 0), the gap -0.01 - y."""
+    from elastica_bvp.numerics.continuation import Continuation, Event
+
+    tol = 1e-10
+    eng = Continuation(UnitCircle(), np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=tol,
+                       ds=0.1, ds_min=1e-9, ds_max=0.1,
+                       events=[Event("gap", lambda u, t: -0.01 - u[1], -1)],
+                       crossed_at_start=("gap",) if crossed else ())
+    fired = [st for st in (eng.step() for _ in range(10)) if st.event == "gap"]
+    if not crossed:
+        assert fired == []
+        return
+    assert len(fired) == 1 and fired[0].point.u[1] == pytest.approx(0.0, abs=2 * tol)

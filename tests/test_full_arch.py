@@ -1319,6 +1319,32 @@ def test_a_small_snap_off_a_branch_point_on_release_lands_at_every_tol():
     assert landing["x_p"] == pytest.approx(tight_landing["x_p"], abs=10 * 1e-6)
 
 
+def test_a_self_gap_already_negative_where_a_roll_starts_stops_at_the_contact():
+    """A 170.4 deg friction arch (mu = 0.45) under a held indenter at e/R = 0.78
+    (off-centre tolerance sweep, seed 143): the left end slips and the arch
+    snaps; on the search the right tip rolls, then the left, and the tips touch
+    (status 2, "the arch touches itself"). At tol 1e-9 the left tip's roll put
+    the full arch's self gap at -1.4e-5 where the rolled model starts (the gap's
+    magnitude is not continuous across the models), so the contact never fired
+    and the search went on through the overlap (-2, no landing in 50 of
+    arclength). Independent check: tol 1e-6, where both are located in one
+    step; the same stop and the contact at its dy to 100 tol of 1e-6."""
+    scene = {"arch": {"phi_deg": 170.35003146262648},
+             "ends": {"support": "friction", "mu": 0.4487368194778295},
+             "load": {"path": [0.0, 0.4290430840567959], "offset": 0.7793465748514778,
+                      "indenter": "held"}}
+
+    def touch(tol):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 2 and "touches itself" in r.message, r.message
+        return r.events[-1]
+
+    loose, tight = touch(1e-6), touch(1e-9)
+    assert loose["kind"] == tight["kind"] == "self_contact"
+    assert tight["during"] == "snap"
+    assert tight["dy"] == pytest.approx(loose["dy"], abs=100 * 1e-6)
+
+
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="open: an event whose root lies where the corrector "
                    "fails is located to that zone's edge (docs/robustness.md, session 30)")

@@ -175,7 +175,7 @@ class Continuation:
     def __init__(self, problem, u0, direction, *, tol: float, ds: float, ds_min: float,
                  ds_max: float, events=(), control_index: int = -1, max_angle: float = MAX_ANGLE,
                  detect_folds: bool = True, disarm_at_start: bool = True,
-                 guard_necks: bool = True, armed: tuple = ()):
+                 guard_necks: bool = True, armed: tuple = (), crossed_at_start: tuple = ()):
         self.p = problem
         self.s = np.asarray(problem.scale, dtype=float)
         self.rs = np.asarray(problem.residual_scale, dtype=float)
@@ -207,6 +207,13 @@ class Continuation:
             start = {-1: 1e-300, 1: -1e-300, 0: 0.0}
             self._g = [start[e.direction] if abs(g) < 100 * tol and e.name not in armed
                        else g for e, g in zip(self.events, self._g)]
+        # The events named in ``crossed_at_start`` that start on their triggered side
+        # (the caller's state is past them already: a unilateral gap negative at
+        # a restart is an overlap) start just short of it instead, so that they fire
+        # in the first step, located at the start.
+        self._g = [-e.direction * 1e-300 if (e.name in crossed_at_start and e.direction
+                                             and np.sign(g) == e.direction) else g
+                   for e, g in zip(self.events, self._g)]
 
     # -- the three verbs -------------------------------------------------
     def tangent(self, u, t_prev):
