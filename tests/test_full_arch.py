@@ -2,8 +2,6 @@
 off-centre loading, push-release cycles, clamped supports."""
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -1366,7 +1364,8 @@ def test_a_branch_point_where_the_corrector_fails_about_it_is_located_to_tol():
     assert branch_point(1e-9)["dy"] == pytest.approx(branch_point(1e-8)["dy"], abs=10 * 1e-8)
 
 
-def test_a_branch_point_the_corrector_cannot_close_on_carries_its_bracket(tmp_path):
+def test_a_branch_point_the_corrector_cannot_close_on_carries_its_bracket(tmp_path, capsys,
+                                                                         monkeypatch):
     """The 148.0 deg release of the test above, whose branch point at tol 1e-9 is
     reported at the edge of the zone where Newton fails about it, 4e-7 in dy
     (400 tol) from tol 1e-8's. It must say so: the event carries the bracket the
@@ -1409,10 +1408,13 @@ def test_a_branch_point_the_corrector_cannot_close_on_carries_its_bracket(tmp_pa
     path.write_text('[arch]\nphi_deg = 147.99173873486296\n[ends]\nsupport = "pinned"\n'
                     '[load]\npath = [0.0, 0.6140778619617135, 0.2587212018377732]\n'
                     'indenter = "free"\n[solver]\ntol = 1e-9\n')
-    p = subprocess.run([sys.executable, "-m", "elastica_bvp.cli", "run", str(path), "--out",
-                        str(tmp_path / "out"), "--no-figures"], capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
-    line = next(ln for ln in p.stdout.splitlines()
+    import elastica_bvp.cli as cli
+    import elastica_bvp.runner as runner
+    # the CLI imports run when it runs: it prints the tol-1e-9 run above, not a rerun
+    monkeypatch.setattr(runner, "run", lambda scene, progress=None: tight)
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--no-figures",
+                     "--quiet"]) == 0
+    line = next(ln for ln in capsys.readouterr().out.splitlines()
                 if ln.strip().startswith("branch_point") and f"{bp['dy']:.8g}" in ln)
     assert line.endswith("located only to dy in [{:.8g}, {:.8g}], dy = {:.8g} on the secant: "
                          "the corrector fails nearer its root)".format(*w["dy"],
