@@ -203,18 +203,36 @@ def _cancelled(group):
     return [e for e in out if e is not None]
 
 
+def _unresolved_landings(events, tol):
+    """The events without each snap whose landing the path leaves again by a fold
+    within SAME_TO tol of it in dy (the fold and the snap both dropped): a stable
+    stretch that short in the control the looser tol does not resolve, and its
+    search goes on past it to the next landing. A 156.2 deg hinged arch's fold at
+    P = 108 has one 1.2e-6 in dy long at P = 91 (tol 1e-8 and 1e-9); at 1e-6 one
+    step spans it, and the snap lands at P = 57, where the two snaps of the
+    tighter tols end, 2e-6 apart in P."""
+    out = list(events)
+    for i in range(len(out) - 1):
+        e, f = out[i], out[i + 1]
+        if e and f and e[0] == "snap" and not e[4] and f[0] == "fold" \
+                and abs(f[2] - e[2]) <= SAME_TO * tol:
+            out[i] = out[i + 1] = None
+    return [e for e in out if e is not None]
+
+
 def one_at_two_tols(scene):
     """``--focus tolerance``: the scene at tol 1e-6 and at 1e-9. Explained when each
     run is (``one``) and they agree: the same status, the same events in the same
-    order (up to the order at one point), each event's dy and P within SAME_TO times
-    the looser tol."""
+    order (up to the order at one point, and without the landings the looser tol
+    cannot resolve: ``_unresolved_landings``), each event's dy and P within SAME_TO
+    times the looser tol."""
     runs = [one({**scene, "solver": {**scene["solver"], "tol": t}}) for t in TOLERANCES]
     loose, tight = runs
     for o in runs:
         if o["verdict"] != "explained" or o["status"] == "rejected":
             return {**o, "scene": scene}
     tol = TOLERANCES[0]
-    a, b = _by_point(loose["events"], tol), _by_point(tight["events"], tol)
+    a, b = (_unresolved_landings(_by_point(o["events"], tol), tol) for o in runs)
     if loose["status"] == tight["status"] and all(o["dead_end"] for o in runs):
         # both stop where a snap's search has no route on that statics fixes (a dead
         # end for the chain): the search's own path is no answer, only where it began

@@ -220,6 +220,19 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                             ds_max=DS_MAX, events=events, detect_folds=True, armed=armed,
                             crossed_at_start=gaps)
 
+    def _rate_sign_kept(self) -> bool:
+        """Whether a leg's restart keeps the sign of the other load's rate (the
+        limit_point event) where it is within the engine's disarm margin: everywhere
+        but where that rate vanishes by the restart's nature, on a limit point
+        itself or a step off a sway's branch point (P and dy are even in the sway's
+        amplitude there). Elsewhere a small rate is a real one: a 126.8 deg arch,
+        hinged and on friction (free indenter), stepped off a branch point of no
+        symmetry with P's rate within 100 tol of zero, and its P minimum 4e-4 on
+        in dy went unseen at tol 1e-6 (seen at 1e-8 and 1e-9)."""
+        last = self.events[-1] if self.events else None
+        return last is None or not (last["kind"] == "limit_point" or (
+            last["kind"] == "branch_point" and last.get("symmetry") != "none"))
+
     # -- the run -------------------------------------------------------------------
     def run(self, start=None):
         """Follow the waypoints from the stress-free arch; or, with ``start`` =
@@ -343,7 +356,8 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                 Event("waypoint", lambda v, tt: d * (target - v[-1]), -1),
                 Event("limit_point", lambda v, tt: self._rate(prob, v, tt, other), 0),
             ] + self._end_events(prob) + self._force_cap(prob),
-                armed=("branch_point",) if first else ())
+                armed=(("branch_point",) if first else ())
+                + (("limit_point",) if self._rate_sign_kept() else ()))
             self._slope_at_start(prob, u, eng.point.tangent)
             while True:
                 if self.steps >= MAX_STEPS:

@@ -205,6 +205,14 @@ class SnapSearch:
                 polished = newton(land, x, hint, self.tol)
                 if polished is not None:
                     x = polished[0]
+                if self._back_at_start(land.observe(x), obs):
+                    # friction holds the end where the slide starts: it did not move,
+                    # and a "landing" there is no jump (a 166.6 deg arch's right end,
+                    # on its cone's edge at P = 1.03, "slid" 5e-16 twice at tol 1e-9,
+                    # each a snap event with no drop)
+                    return self._slide_failed(prob, u, n_events, n_rows, (
+                        f"{why} Slid at that dy, {named} is held by friction where it "
+                        "starts: the slide does not move it."))
                 t = tangent(land, x, hint / land.scale)
                 bad = self._inadmissible(land, x, t)
                 if bad:

@@ -1343,6 +1343,62 @@ def test_a_self_gap_already_negative_where_a_roll_starts_stops_at_the_contact():
     assert tight["dy"] == pytest.approx(loose["dy"], abs=100 * 1e-6)
 
 
+def test_a_slide_that_friction_holds_where_it_starts_is_no_snap():
+    """A 166.6 deg friction arch (mu = 0.28) under a held indenter at e/R = -0.51
+    (off-centre tolerance sweep, seed 143). At dy = 0.0249 the right end reaches
+    its cone's edge while the left end's slip would reverse; the jump's search
+    ends where the left end would pull on the substrate (-2). At tol 1e-9 the
+    stick/slip rules cycled at the jump's start, the right end "slid" by 5e-16 and
+    friction held it there: each of two such slides was recorded as a snap with
+    a drop of 1e-14. Independent check: tol 1e-8, where the rules do not cycle;
+    the same events, each at its dy to 100 tol of 1e-8."""
+    scene = {"arch": {"phi_deg": 166.58779246538208},
+             "ends": {"support": "friction", "mu": 0.27521707133091333},
+             "load": {"path": [0.0, 0.3373627569695107], "offset": -0.5057483726349654,
+                      "indenter": "held"}}
+
+    def events(tol):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == -2 and "would pull on the substrate" in r.message, r.message
+        return r.events
+
+    loose, tight = events(1e-8), events(1e-9)
+    assert not [e for e in tight if e["kind"] in ("snap", "slide")]
+    assert [(e["kind"], e.get("end")) for e in tight] == \
+        [(e["kind"], e.get("end")) for e in loose]
+    for a, b in zip(tight, loose):
+        assert a["dy"] == pytest.approx(b["dy"], abs=100 * 1e-8)
+
+
+def test_a_small_force_rate_off_a_branch_point_of_no_symmetry_keeps_its_sign():
+    """A 126.8 deg arch, hinged on the left and on friction (mu = 0.3) on the
+    right, under a free indenter (pinned tolerance sweep, seed 142): the path
+    steps off a branch point of no symmetry onto the bifurcating branch, where P
+    is stationary to 1e-7 over 4e-4 in dy and has a minimum. At tol 1e-6 P's rate
+    at the step off was within the engine's disarm margin (100 tol), and the
+    limit point went unseen. Independent check: tol 1e-9, whose margin is far
+    below that rate; the same events, the limit point at its dy to 100 tol of
+    1e-6."""
+    scene = {"arch": {"phi_deg": 126.82691577809842},
+             "ends": {"left": {"support": "pinned"},
+                      "right": {"support": "friction", "mu": 0.3}},
+             "load": {"path": [0.0, 0.29248882585912434, 0.06636657688329095],
+                      "indenter": "free"}}
+
+    def events(tol):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 0, r.message
+        return r.events
+
+    loose, tight = events(1e-6), events(1e-9)
+    assert "limit_point" in [e["kind"] for e in loose]
+    assert [(e["kind"], e.get("end")) for e in tight] == \
+        [(e["kind"], e.get("end")) for e in loose]
+    for a, b in zip(tight, loose):
+        assert a["dy"] == pytest.approx(b["dy"], abs=100 * 1e-6)
+        assert a["P"] == pytest.approx(b["P"], abs=100 * 1e-6 * abs(b["P"]))
+
+
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="open: an event whose root lies where the corrector "
                    "fails is located to that zone's edge (docs/robustness.md, session 30)")
