@@ -505,7 +505,16 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                     if self._at_sway_vertex(prob, u, t_before):
                         # a sidesway branch back at its branch point: it is even in
                         # the sway's amplitude, so P and dy are stationary there
-                        # together. No limit point: the branch point follows
+                        # together. No limit point: the sway has ended, as at its
+                        # fold. (Left to the fold or the determinant to say, a
+                        # 6.7 deg arch's step from the point went on down the
+                        # symmetric branch, where neither changes sign, at tol 1e-6)
+                        back = self._rejoin_symmetric(prob, u, d, t_before)
+                        if back is not None:
+                            prob, u, t_keep = back
+                            if self.status is not None:
+                                return prob, u
+                            break
                         continue
                     self._event("limit_point", prob, u,
                                 of="P" if prob.control == "displacement" else "dy")

@@ -699,6 +699,7 @@ def test_a_located_branch_point_whose_jacobian_is_regular_is_a_jump_taken_back()
 @pytest.mark.parametrize("phi,support,path", [
     (166.84497568345142, "clamped", [0.0, 0.20388445180072018, 0.028167963702097443]),
     (42.38205657451604, "pinned", [0.0, 0.11377956920069937, 0.029105067716265726]),
+    (6.70269468908754, "pinned", [0.0, 0.04710492373419813, 0.0030658227907550614]),
 ])
 def test_a_released_sidesway_rejoins_whichever_of_its_events_is_found_first(
         phi, support, path, tol):
@@ -709,8 +710,13 @@ def test_a_released_sidesway_rejoins_whichever_of_its_events_is_found_first(
     was read as a new one: the run switched onto the sidesway branch again, as a
     subcritical one, and its snap's search ran into the substrate (status 2; at
     tol 1e-6 for the clamped arch, at 1e-8 for the pinned one). Either way it is
-    now the rejoin. Independent check: a held indenter follows the symmetric
-    branch, and at the release's end both give the same P."""
+    now the rejoin. P is stationary there too (the branch is even in the sway's
+    amplitude): a 6.7 deg arch (tolerance sweep, seed 152) found that first at
+    tol 1e-6, and the step from it went on down the symmetric branch, where
+    neither the fold nor the determinant changes sign, with no rejoin said and
+    on the full arch; it is the rejoin too. Independent check: a held indenter
+    follows the symmetric branch, and at the release's end both give the same
+    P."""
     def scene(indenter):
         return {"arch": {"phi_deg": phi}, "ends": {"support": support},
                 "load": {"path": path, "indenter": indenter}, "solver": {"tol": tol}}
