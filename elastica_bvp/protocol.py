@@ -501,34 +501,25 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                     self._event("max_force", prob, u, max_force=self.max_force)
                     self.status = 4
                     return prob, u
-                if kind == "limit_point":
-                    if self._at_sway_vertex(prob, u, t_before):
-                        # a sidesway branch back at its branch point: it is even in
-                        # the sway's amplitude, so P and dy are stationary there
-                        # together. No limit point: the sway has ended, as at its
-                        # fold. (Left to the fold or the determinant to say, a
-                        # 6.7 deg arch's step from the point went on down the
-                        # symmetric branch, where neither changes sign, at tol 1e-6)
-                        back = self._rejoin_symmetric(prob, u, d, t_before)
-                        if back is not None:
-                            prob, u, t_keep = back
-                            if self.status is not None:
-                                return prob, u
-                            break
-                        continue
-                    self._event("limit_point", prob, u,
-                                of="P" if prob.control == "displacement" else "dy")
-                    continue
-                if kind in ("fold", "branch_point"):
+                if kind in PATH_EVENTS:
                     # a sidesway branch followed back to its branch point folds there
-                    # in the control as its bordered determinant changes sign: either
-                    # event may be located first
+                    # in the control as its bordered determinant changes sign, and
+                    # the other load is stationary there too (the branch is even in
+                    # the sway's amplitude): whichever is located first, the sway
+                    # has ended. (Left to the fold or the determinant, a 6.7 deg
+                    # arch's step from its limit point there went on down the
+                    # symmetric branch, where neither changes sign, at tol 1e-6)
                     back = self._rejoin_symmetric(prob, u, d, t_before)
                     if back is not None:
                         prob, u, t_keep = back
                         if self.status is not None:
                             return prob, u
                         break
+                if kind == "limit_point":
+                    if not self._at_sway_vertex(prob, u, t_before):
+                        self._event("limit_point", prob, u,
+                                    of="P" if prob.control == "displacement" else "dy")
+                    continue
                 if kind == "fold":
                     self._event("fold", prob, u)
                     if not self.jumps:
