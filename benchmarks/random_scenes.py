@@ -7,7 +7,8 @@ Prints a table and appends a row to benchmarks/RESULTS.md.
 
     python benchmarks/random_scenes.py [--n 200] [--seed 1] [--workers N]
                                        [--focus all|offcentre|pinned|releases|variants|tolerance]
-                                       [--draw all|offcentre|pinned|releases] [--timeout 120]
+                                       [--draw all|offcentre|pinned|releases|variants]
+                                       [--timeout 120]
 
 ``--focus offcentre`` draws friction ends only (60-175 deg, mu 0.1-0.8), every load
 off-centre (|e/R| < 0.3 Phi) under a free or a held indenter: where the stick/slip
@@ -21,10 +22,12 @@ through the hinges' (tips') symmetric state and searches return to branch points
 ``--focus variants`` draws as ``all`` and runs each scene another way: force
 control, the arclength protocol, collocation, or integrated shots (a quarter
 each, at random). ``--focus tolerance`` draws as ``all`` (or as ``--draw`` says:
-``offcentre``, ``pinned``, ``releases``) and runs each scene at tol 1e-6 and at 1e-9: unexplained too where the two disagree (status, the events
+``offcentre``, ``pinned``, ``releases``, ``variants``) and runs each scene at tol
+1e-6 and at 1e-9: unexplained too where the two disagree (status, the events
 and their order, or an event's dy or P by more than 100 times the looser tol;
-events at one point in any order, a transition undone there not counted, and a
-dead end's own search not compared).
+events at one point in any order, a transition undone there not counted, a dead
+end's own search not compared, and a landing the looser tol cannot resolve not
+counted: ``_unresolved_landings``).
 A scene that takes longer than
 ``--timeout`` seconds counts as unexplained (a run must never loop without end).
 ``--dead-end chain`` runs every scene with ``solver.dead_end = "chain"``: the dead
@@ -297,17 +300,18 @@ def main():
     ap.add_argument("--focus", choices=("all", "offcentre", "pinned", "releases", "variants",
                                         "tolerance"),
                     default="all")
-    ap.add_argument("--draw", choices=("all", "offcentre", "pinned", "releases"), default="all",
+    ap.add_argument("--draw", choices=("all", "offcentre", "pinned", "releases", "variants"),
+                    default="all",
                     help="the scenes --focus tolerance draws (the other foci draw their own)")
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--dead-end", choices=("stop", "chain"), default="stop")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     draws = {"all": random_scene, "offcentre": offcentre_scene, "pinned": pinned_scene,
-             "releases": release_scene}
+             "releases": release_scene, "variants": variant_scene}
     if args.draw != "all" and args.focus != "tolerance":
         ap.error("--draw is for --focus tolerance (the other foci draw their own scenes)")
-    draw = {**draws, "variants": variant_scene, "tolerance": draws[args.draw]}[args.focus]
+    draw = {**draws, "tolerance": draws[args.draw]}[args.focus]
     job_of = one_at_two_tols if args.focus == "tolerance" else one
     scenes = [draw(rng) for _ in range(args.n)]
     if args.dead_end == "chain":        # drawn first: the same scenes as without it
@@ -341,7 +345,8 @@ def main():
              "variants": "random scenes, run other ways",
              "tolerance": {"all": "random scenes", "offcentre": "off-centre friction scenes",
                            "pinned": "deep pinned scenes",
-                           "releases": "deep centred releases"}[args.draw]
+                           "releases": "deep centred releases",
+                           "variants": "scenes run other ways"}[args.draw]
              + " at tol 1e-6 and 1e-9"}[args.focus]
     if args.dead_end == "chain":
         label += " (dead_end = chain)"

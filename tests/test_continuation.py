@@ -507,3 +507,47 @@ def test_an_event_already_past_at_the_start_fires_at_once_where_asked(crossed):
         assert fired == []
         return
     assert len(fired) == 1 and fired[0].point.u[1] == pytest.approx(0.0, abs=2 * tol)
+
+
+class NoisyPitchfork:
+    """G(y, lam) = y (lam - y^2) + noise: a pitchfork at the origin, symmetric
+    under y -> -y, whose residual carries a random 1e-13 on every call, as a
+    shot's integration error does. On the branch y = 0 near lam = 0 an
+    unrestricted Newton step in y is that noise over lam."""
+    scale = np.ones(2)
+    residual_scale = np.ones(1)
+
+    def __init__(self, fixed):
+        self.fixed, self.rng = fixed, np.random.default_rng(0)
+
+    def residual_jacobian(self, u):
+        y, lam = u
+        G = y * (lam - y * y) + 1e-13 * self.rng.standard_normal()
+        return np.array([G]), np.array([[lam - 3 * y * y, y]])
+
+    def symmetry_rows(self, u, t):
+        return np.array([[1.0, 0.0]]) if self.fixed else None
+
+    @staticmethod
+    def symmetrized(w):
+        return np.array([0.0, w[1]])
+
+
+def test_fixed_rows_keep_newton_on_the_symmetric_branch_through_its_branch_point():
+    """The symmetric branch y = 0 of a noisy pitchfork, corrected at lam = 1e-6,
+    next to its branch point, at tol 1e-9. Without fixed rows Newton's step in y
+    is the noise over lam (~1e-7, above tol/10 at every iteration) and it fails;
+    held to R w = 0 (y = 0) it converges on the branch in one step. Independent
+    check: the symmetric branch itself (y = 0 exactly, lam as the arclength
+    constraint puts it), and its tangent there, (0, 1), where J = [lam, 0]'s null
+    space is two-dimensional at the branch point."""
+    from elastica_bvp.numerics.continuation import newton, tangent
+    t = np.array([0.0, 1.0])
+    u_pred = np.array([3e-12, 1e-6])
+    assert newton(NoisyPitchfork(fixed=False), u_pred, t, 1e-9) is None
+    u, iters, _ = newton(NoisyPitchfork(fixed=True), u_pred, t, 1e-9)
+    assert u[0] == 0.0 and u[1] == pytest.approx(1e-6, abs=1e-15)
+    assert iters <= 2
+    at_branch_point = tangent(NoisyPitchfork(fixed=True), np.array([0.0, 0.0]),
+                              np.array([0.3, 1.0]) / np.hypot(0.3, 1.0))
+    assert at_branch_point == pytest.approx(t, abs=1e-15)

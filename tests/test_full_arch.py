@@ -928,7 +928,7 @@ def test_a_sway_on_one_rolled_end_back_where_both_tips_come_down(tol):
     # the landing is at the control the search left (the snap's dy; its start,
     # dy_snap, is one step off the branch point along the sway)
     fresh = run({**scene, "load": {"path": [0.0, snap["dy"]]}, "solver": {"tol": tol}})
-    assert fresh.status == 0 and fresh.points.rows[-1]["x_p"] == 0.0
+    assert fresh.status == 0 and abs(fresh.points.rows[-1]["x_p"]) <= 10 * tol
     assert snap["P_after"] == pytest.approx(fresh.points.rows[-1]["P"],
                                             abs=10 * tol * snap["P_after"])
 
@@ -1405,17 +1405,16 @@ def test_a_small_force_rate_off_a_branch_point_of_no_symmetry_keeps_its_sign():
         assert a["P"] == pytest.approx(b["P"], abs=100 * 1e-6 * abs(b["P"]))
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="open: an event whose root lies where the corrector "
-                   "fails is located to that zone's edge (docs/robustness.md, session 30)")
-def test_a_branch_point_where_the_corrector_fails_about_it_is_located_to_tol():
+def test_a_branch_point_where_the_corrector_failed_about_it_is_located_to_tol():
     """The 148.0 deg hinged release of the test above: its branch point on the
-    release (dy = 0.45775, both rods lying, the full arch) is where tols 1e-6 to
-    1e-8 agree to 3e-8; at tol 1e-9 Newton fails within 7.7e-6 (scaled arclength)
-    of it, and the event is reported at that zone's edge, 4e-7 in dy off (400
-    tol). Independent check: the location at tol 1e-9 agrees with that at 1e-8
-    to 10 tol of 1e-8. Known to fail (strict: it must be looked at when it
-    passes)."""
+    release (dy = 0.45775, both rods lying, on the full arch's symmetric branch)
+    is where tols 1e-6 to 1e-8 agree to 3e-8. At tol 1e-9 Newton failed within
+    7.7e-6 (scaled arclength) of it, the noise of the shots amplified along the
+    sway mode by J's near-singularity, and the event was reported at that
+    zone's edge, 4e-7 in dy off (400 tol). On a symmetric branch Newton and the
+    tangent now hold the mirror symmetry as equations (``symmetry_rows``),
+    where J is regular. Independent check: the location at tol 1e-9 agrees with
+    that at 1e-8 to 10 tol of 1e-8, and neither is located only to a bracket."""
     def branch_point(tol):
         r = run({"arch": {"phi_deg": 147.99173873486296}, "ends": {"support": "pinned"},
                  "load": {"path": [0.0, 0.6140778619617135, 0.2587212018377732],
@@ -1423,19 +1422,27 @@ def test_a_branch_point_where_the_corrector_fails_about_it_is_located_to_tol():
         assert r.status == 0, r.message
         return next(e for e in r.events if e["kind"] == "branch_point" and e["dy"] > 0.4)
 
-    assert branch_point(1e-9)["dy"] == pytest.approx(branch_point(1e-8)["dy"], abs=10 * 1e-8)
+    tight, loose = branch_point(1e-9), branch_point(1e-8)
+    assert "located_within" not in tight and "located_within" not in loose
+    assert tight["dy"] == pytest.approx(loose["dy"], abs=10 * 1e-8)
 
 
 def test_a_branch_point_the_corrector_cannot_close_on_carries_its_bracket(tmp_path, capsys,
                                                                          monkeypatch):
-    """The 148.0 deg release of the test above, whose branch point at tol 1e-9 is
-    reported at the edge of the zone where Newton fails about it, 4e-7 in dy
-    (400 tol) from tol 1e-8's. It must say so: the event carries the bracket the
-    corrector could not close (``located_within``), summary.json counts it, and
-    the CLI prints it. Independent checks: the root lies in each run's range (a
-    located-to-tol event's range is its point +- 10 tol), so the ranges of tols
-    1e-8 and 1e-9 overlap (without the bracket they do not); and the bracket's
-    secant estimate of the root at 1e-9 is tol 1e-8's."""
+    """The 148.0 deg release of the test above, with its symmetric branch's
+    corrector as it was before it held the mirror symmetry (``symmetry_rows``
+    off): Newton fails in a zone about the branch point at tol 1e-9, and the
+    event is reported at the zone's edge, 4e-7 in dy (400 tol) from tol 1e-8's.
+    Where that happens (today beside a sway's return to its branch point, 3 of
+    167 branch points in 300 deep releases at tol 1e-8) the run must say so:
+    the event carries the bracket the corrector could not close
+    (``located_within``), summary.json counts it, the CLI prints it, and a run
+    sweep's row counts it. Independent checks: the root lies in each run's range
+    (a located-to-tol event's range is its point +- 10 tol), so the ranges of
+    tols 1e-8 and 1e-9 overlap (without the bracket they do not); and the
+    bracket's secant estimate of the root at 1e-9 is tol 1e-8's."""
+    from elastica_bvp.elastica.full_arch import FullArch
+    monkeypatch.setattr(FullArch, "symmetry_rows", lambda self, u, t: None)
     scene = {"arch": {"phi_deg": 147.99173873486296}, "ends": {"support": "pinned"},
              "load": {"path": [0.0, 0.6140778619617135, 0.2587212018377732],
                       "indenter": "free"}}

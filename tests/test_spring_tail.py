@@ -56,7 +56,10 @@ def tailed(request, loop):
 def test_the_symmetric_arch_rolls_both_spring_ends_on_the_full_arch(loop):
     r = loop
     kinds = [(e["kind"], e.get("end")) for e in r.events]
-    assert kinds == [("rolling_contact", "both"), ("unroll", "right"), ("unroll", "left")]
+    # the two unrolls are at one point of the symmetric branch (in either order)
+    assert kinds[0] == ("rolling_contact", "both")
+    assert sorted(kinds[1:]) == [("unroll", "left"), ("unroll", "right")]
+    assert r.events[1]["dy"] == pytest.approx(r.events[2]["dy"], abs=TOL)
     assert any("rolling spring ends" in s for s in r.effects["included"])
     assert "full_arch from the spring ends' roll (dy = 0.09" in r.model
     held = _tailed(r)

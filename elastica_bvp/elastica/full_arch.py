@@ -68,6 +68,12 @@ MAX_PIECES = 32
 # the events of small loads. Newton's test of the residual keeps its own scales, so
 # the accuracy asked for is the same.
 FORCE_SCALE_FRACTION = 0.25
+# A path on a symmetric branch (``symmetry_rows``): the state mirror-symmetric to
+# this (scaled; a sway's amplitude is larger wherever its tangent is not mostly
+# antisymmetric), its direction's antisymmetric part below this (a sway's is O(1)
+# near its branch point)
+SYMMETRIC_STATE = 1e-5
+SYMMETRIC_TANGENT = 1e-3
 
 
 class FullArch(ArchModel):
@@ -219,6 +225,35 @@ class FullArch(ArchModel):
                 or len(self.lying_ends) == 1:
             return False
         return bool(np.max(np.abs(self._antisymmetric(np.asarray(u) / self.scale))) <= eps)
+
+    def symmetry_rows(self, u, t):
+        """Where the path follows a symmetric branch (u mirror-symmetric to
+        SYMMETRIC_STATE, its direction t's antisymmetric part below
+        SYMMETRIC_TANGENT): the rows R (scaled) whose null space is the symmetric
+        states, for Newton and the tangent to hold R w = 0 (``continuation``),
+        and ``symmetrized`` to put them there exactly; None elsewhere. On the full arch the symmetric branch's J is singular at
+        each sidesway point, and near one Newton's step along the sway mode is
+        noise amplified ~1/distance: at tol 1e-9 it failed within 1e-5 of a
+        148.0 deg release's branch point, which was located only to that zone.
+        Within the symmetric states the system is regular there (the singular
+        direction is antisymmetric). Shooting models only."""
+        if self.method != "shooting" or t is None or len(u) != len(self.scale) \
+                or self.antisymmetric_part(t) > SYMMETRIC_TANGENT \
+                or not self.is_mirror_symmetric(u, SYMMETRIC_STATE):
+            return None
+        return self._antisymmetric(np.eye(len(u)))
+
+    def symmetrized(self, w):
+        """The scaled vector w on the symmetric states exactly (R w = 0 for
+        ``symmetry_rows``' R): each mirrored pair its mean, the load point's
+        abscissa zero. Exact in floating point, as the half arch's states are:
+        Newton's least-squares step leaves R w at round-off."""
+        w = np.array(w, dtype=float)
+        r, l = self._cut_slices()
+        for a, b in ((slice(0, 3), slice(3, 6)), (r, l)):
+            w[a] = w[b] = 0.5 * (w[a] + w[b])
+        w[6] = 0.0
+        return w
 
     def antisymmetric_part(self, t) -> float:
         """Size of the antisymmetric part of a scaled direction t: 0 along a

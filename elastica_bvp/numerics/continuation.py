@@ -99,14 +99,36 @@ class StepResult:
     within: Bracket | None = None  # the root's bracket, where it is wider than tol
 
 
+def _fixed_rows(problem, u, t):
+    """The rows R (scaled) a problem asks its states to keep at R w = 0 here (a
+    symmetric branch's mirror symmetry, ``symmetry_rows``), or None. A problem
+    with them has ``symmetrized(w)`` too, which puts a scaled vector on R w = 0
+    exactly."""
+    rows = getattr(problem, "symmetry_rows", None)
+    return None if rows is None else rows(u, t)
+
+
+def _solve(A, b, rows):
+    """A x = b; with fixed rows appended (``_fixed_rows``) the system is
+    overdetermined and consistent: least squares."""
+    if rows is None:
+        return np.linalg.solve(A, b)
+    return np.linalg.lstsq(A, b, rcond=None)[0]
+
+
 def tangent(problem, u, t_prev):
-    """Unit null vector of the scaled Jacobian at u, oriented along t_prev (scaled)."""
+    """Unit null vector of the scaled Jacobian at u, oriented along t_prev (scaled);
+    within the problem's fixed rows where it has them (``_fixed_rows``)."""
     s = np.asarray(problem.scale, dtype=float)
     _, J = problem.residual_jacobian(u)
-    A = np.vstack([J * s / np.asarray(problem.residual_scale)[:, None], t_prev])
-    b = np.zeros(len(u))
+    R = _fixed_rows(problem, u, t_prev)
+    A = np.vstack([J * s / np.asarray(problem.residual_scale)[:, None]]
+                  + ([R] if R is not None else []) + [t_prev])
+    b = np.zeros(len(A))
     b[-1] = 1.0
-    t = np.linalg.solve(A, b)
+    t = _solve(A, b, R)
+    if R is not None:
+        t = problem.symmetrized(t)
     t /= np.linalg.norm(t)
     return t if t @ t_prev >= 0 else -t
 
@@ -139,6 +161,8 @@ def newton(problem, u_pred, t, tol):
     w = u_pred / s
     w_pred = w.copy()
     prev = np.inf
+    # a problem's fixed rows (a symmetric branch's symmetry): held as equations too
+    R = _fixed_rows(problem, u_pred, t)
     for it in range(1, MAX_NEWTON + 2):
         try:
             G, J = problem.residual_jacobian(w * s)
@@ -150,11 +174,15 @@ def newton(problem, u_pred, t, tol):
             return None
         F = np.append(G / rs, t @ (w - w_pred))
         A = np.vstack([J * s / rs[:, None], t])
+        if R is not None:
+            F, A = np.append(F, R @ w), np.vstack([A, R])
         try:
-            dw = np.linalg.solve(A, -F)
+            dw = _solve(A, -F, R)
         except np.linalg.LinAlgError:
             return None
         w = w + dw
+        if R is not None:
+            w = problem.symmetrized(w)
         step = np.max(np.abs(dw))
         if not np.all(np.isfinite(w)) or step > 2 * prev + 1e-14:
             return None   # diverging: let the step size shrink
