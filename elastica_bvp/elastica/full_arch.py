@@ -231,12 +231,13 @@ class FullArch(ArchModel):
         SYMMETRIC_STATE, its direction t's antisymmetric part below
         SYMMETRIC_TANGENT): the rows R (scaled) whose null space is the symmetric
         states, for Newton and the tangent to hold R w = 0 (``continuation``),
-        and ``symmetrized`` to put them there exactly; None elsewhere. On the full arch the symmetric branch's J is singular at
-        each sidesway point, and near one Newton's step along the sway mode is
-        noise amplified ~1/distance: at tol 1e-9 it failed within 1e-5 of a
-        148.0 deg release's branch point, which was located only to that zone.
-        Within the symmetric states the system is regular there (the singular
-        direction is antisymmetric). Shooting models only."""
+        and ``symmetrized`` to put them there exactly; None elsewhere. On the
+        full arch the symmetric branch's J is singular at each sidesway point,
+        and near one Newton's step along the sway mode is the shots' noise
+        amplified ~1/distance: at tol 1e-9 it failed within 1e-5 of a 148.0 deg
+        release's branch point, which was located only to that zone. Within the
+        symmetric states the system is regular there (the singular direction is
+        antisymmetric). Shooting models only."""
         if self.method != "shooting" or t is None or len(u) != len(self.scale) \
                 or self.antisymmetric_part(t) > SYMMETRIC_TANGENT \
                 or not self.is_mirror_symmetric(u, SYMMETRIC_STATE):
