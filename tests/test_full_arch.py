@@ -928,7 +928,7 @@ def test_a_sway_on_one_rolled_end_back_where_both_tips_come_down(tol):
     # the landing is at the control the search left (the snap's dy; its start,
     # dy_snap, is one step off the branch point along the sway)
     fresh = run({**scene, "load": {"path": [0.0, snap["dy"]]}, "solver": {"tol": tol}})
-    assert fresh.status == 0 and abs(fresh.points.rows[-1]["x_p"]) <= 10 * tol
+    assert fresh.status == 0 and fresh.points.rows[-1]["x_p"] == 0.0
     assert snap["P_after"] == pytest.approx(fresh.points.rows[-1]["P"],
                                             abs=10 * tol * snap["P_after"])
 
