@@ -340,14 +340,12 @@ def main():
             s, TERMINATION_MESSAGES.get(s, "exception"))
         print(f"| {s} | {n} | {meaning} |")
     slowest = max(out, key=lambda o: o.get("seconds", 0.0))
-    label = {"all": "random scenes", "offcentre": "off-centre friction scenes",
-             "pinned": "deep pinned scenes", "releases": "deep centred releases",
-             "variants": "random scenes, run other ways",
-             "tolerance": {"all": "random scenes", "offcentre": "off-centre friction scenes",
-                           "pinned": "deep pinned scenes",
-                           "releases": "deep centred releases",
-                           "variants": "scenes run other ways"}[args.draw]
-             + " at tol 1e-6 and 1e-9"}[args.focus]
+    labels = {"all": "random scenes", "offcentre": "off-centre friction scenes",
+              "pinned": "deep pinned scenes", "releases": "deep centred releases",
+              "variants": "random scenes, run other ways"}
+    # --focus tolerance: the scenes its --draw names, at two tols
+    label = (labels[args.draw] + " at tol 1e-6 and 1e-9" if args.focus == "tolerance"
+             else labels[args.focus])
     if args.dead_end == "chain":
         label += " (dead_end = chain)"
         print(f"\nhand-offs to the chain: {sum(o.get('handoffs', 0) for o in out)}, "
