@@ -833,15 +833,19 @@ def test_full_arch_at_large_forces_meets_tol_on_the_re_check(shooting, monkeypat
     """170 deg, pinned, off-centre (e/R = 0.294), free indenter, pushed until P ~ 130
     with the near end lying: the far end's long segment amplifies the integrator's
     error some 1e4-fold, and at the default rtol (tol/100) its points read 1.1e-8 on
-    the independent re-check. On single shooting (the switch to pieces disabled),
-    shot again tighter where they amplify it, every point holds to tol. On the
-    default multiple shooting past P ~ 60, the pieces amplify less and the closed
-    form does every shot; the points hold to tol too."""
+    the independent re-check. On single shooting (the switch to pieces disabled)
+    with integrated shots (the closed form does every shot there since it holds
+    by the separatrix, where the lying end's rod is), shot again tighter where
+    they amplify it, every point holds to tol. On the default multiple shooting
+    past P ~ 60, the pieces amplify less and the closed form does every shot;
+    the points hold to tol too."""
     from elastica_bvp.elastica import full_arch
     if shooting == "single":
         monkeypatch.setattr(full_arch, "PIECE_AMPLIFICATION", math.inf)
     r = honest(run({"arch": {"phi_deg": 170.17}, "ends": {"support": "pinned"},
-                    "load": {"path": [0.0, 0.59], "indenter": "free", "offset": 0.294}}), 1e-8)
+                    "load": {"path": [0.0, 0.59], "indenter": "free", "offset": 0.294},
+                    "solver": {"shots": "integrate" if shooting == "single" else "closed"}}),
+               1e-8)
     assert r.status == 0 and r.points.rows[-1]["P"] > 100
     if shooting == "single":
         assert r.solver["shot_counts"]["integrate"] > 0

@@ -122,6 +122,75 @@ def test_large_force_derivatives_with_smaller_steps(theta, fx, fy, monkeypatch):
     assert np.max(np.abs(got[1] - D)) <= 10 * pendulum.JAC_TOL * (1 + np.abs(D).max())
 
 
+def _near_separatrix(rng, regime, d):
+    """A state whose w^2 is F (1 -+ d) (librating / rotating), a random force, and a
+    segment short enough (sqrt(F) length <= 3) that DOP853 at REF_RTOL is a
+    reference to VALUE_TOL: the flow amplifies its inputs at most e^3-fold."""
+    F, ang = 10 ** rng.uniform(0.0, 2.0), rng.uniform(-math.pi, math.pi)
+    # a librating state may lie at the saddle's own curvature (kappa = 0: a rod
+    # along the force); a rotating one needs kappa^2 / 4 > F d
+    ka = 0.0 if regime == "librate" and rng.random() < 0.5 else \
+        rng.choice([-1, 1]) * 2 * math.sqrt(F) * rng.uniform(0.1, 0.9)
+    sh2 = 1.0 + (d if regime == "rotate" else -d) - ka * ka / (4 * F)
+    h0 = rng.choice([-1, 1]) * math.asin(math.sqrt(sh2))
+    length = min(1.0, 3.0 / math.sqrt(F)) * rng.uniform(0.3, 1.0)
+    return 2 * h0 - ang + math.pi, ka, F * math.cos(ang), F * math.sin(ang), length
+
+
+@pytest.mark.parametrize("regime", ["librate", "rotate"])
+def test_states_near_the_separatrix_are_shot_in_closed_form(regime):
+    """Within 1e-6 of the separatrix (w^2 = F, relative) scipy's functions, which
+    take m, lose the digits of 1 - m (1e-7 in sn at 1 - m = 1e-8), and the closed
+    form refused: a rod lying by the saddle (theta along a compressive force,
+    kappa ~ 0: a pressed hinge's neighbour at large loads) was integrated on every
+    shot. From m1 = 1 - m taken without cancellation (Landen's sequence from
+    k' = sqrt(m1), int cos(phi) from Jacobi's epsilon) values agree with DOP853
+    to VALUE_TOL, down to 1e-15 from the separatrix, and the shot's derivatives
+    with the variational equations to 10 JAC_TOL of the largest."""
+    rng = np.random.default_rng(21 if regime == "librate" else 22)
+    for d in [1e-7, 1e-9, 1e-11, 1e-13, 1e-15] * 2:
+        th, ka, fx, fy, length = _near_separatrix(rng, regime, d)
+        T, K, X, Z, ok = pendulum.flow(th, ka, fx, fy, -length)
+        assert ok
+        ref = _reference(th, ka, fx, fy, -length)
+        assert np.max(np.abs(np.array([T, K, X, Z]) - ref) / (1 + np.abs(ref))) <= VALUE_TOL
+        for free in ("theta", "kappa"):
+            Y1 = ode._end_state(ka, [th if free == "theta" else ka], free, th)
+            got = pendulum.shot(Y1[:2], 0 if free == "theta" else 1, fx, fy, length)
+            assert got is not None, (d, free)
+            var = solve_ivp(ode._rhs_var, (length, 0.0), Y1, method="DOP853", rtol=REF_RTOL,
+                            atol=REF_RTOL, args=(fx, fy)).y[:, -1]
+            D = var[4:].reshape(4, 3)
+            assert np.max(np.abs(got[0] - var[:4]) / (1 + np.abs(var[:4]))) <= VALUE_TOL
+            assert np.max(np.abs(got[1] - D)) <= 10 * pendulum.JAC_TOL * (1 + np.abs(D).max())
+
+
+def test_the_landen_sequence_gives_jacobis_functions_near_m_1():
+    """sn, cn, dn and Jacobi's epsilon E(u) = int_0^u dn^2 from m1 = 1 - m,
+    against mpmath at 30 digits, for m1 from 1e-16 to 1 and |u| <= 30 (past
+    2 K(m) at m1 = 1e-16): to 1e-12 where scipy's ellipj, given m, is off by
+    up to O(1) (m1 below its rounding)."""
+    import mpmath as mp
+    from scipy import special
+    mp.mp.dps = 30
+    rng = np.random.default_rng(5)
+    u = rng.uniform(-30, 30, 40)
+    m1 = 10 ** rng.uniform(-16, 0, 40)
+    sn, cn, dn, am, E = pendulum._landen(u, m1)
+    worst_scipy = 0.0
+    for i in range(len(u)):
+        m = 1 - mp.mpf(m1[i])
+        ref = [float(mp.ellipfun(k, u[i], m=m)) for k in ("sn", "cn", "dn")]
+        # E(u) = E(am(u) | m), am continuous: n half-periods and a remainder in [-K, K]
+        n = mp.nint(u[i] / (2 * mp.ellipk(m)))
+        am_ref = n * mp.pi + mp.asin(mp.ellipfun("sn", u[i] - 2 * n * mp.ellipk(m), m=m))
+        E_ref = float(mp.ellipe(am_ref, m))
+        assert np.max(np.abs(np.array([sn[i], cn[i], dn[i], E[i]]) - [*ref, E_ref])) <= 1e-12
+        assert am[i] == pytest.approx(float(am_ref), abs=1e-12)
+        worst_scipy = max(worst_scipy, abs(special.ellipj(u[i], 1 - m1[i])[0] - ref[0]))
+    assert worst_scipy > 1e-3          # what the closed form no longer asks of scipy
+
+
 def test_separatrix_is_refused_and_integrated():
     """On the homoclinic orbit (w^2 = F) the closed form refuses; ode.shoot
     then integrates, and says so."""
@@ -233,3 +302,29 @@ def test_a_deep_push_at_large_forces_agrees_with_integrated_shots(monkeypatch):
     assert a.points["P"][-1] == pytest.approx(b.points["P"][-1], rel=10 * tol)
     assert a.points["x_p"][-1] == pytest.approx(b.points["x_p"][-1], abs=10 * tol)
     assert max(a.points["residual"]) <= tol
+
+
+def test_a_rod_lying_by_the_saddle_at_large_forces_is_shot_in_closed_form():
+    """A 176.4 deg hinged arch under a free indenter (random_scenes, seed 142)
+    pushed to P ~ 430: both hinges pressed, a rod lying beside one, multiple
+    shooting past P ~ 90. Its pieces by the hinges lie within 1e-10 (median) of
+    the separatrix, where the closed form refused and the integrator took over
+    (to dy = 0.613, P ~ 2500: 44603 shots of 82081, and the run took about
+    100 s against 60-70 s now). Now the closed form does every shot, and DOP853's
+    independent re-check of every point (``verify``) finds each within tol;
+    the events are those of the same push shot by DOP853 (``shots =
+    "integrate"``), to 10 tol."""
+    tol = 1e-6
+    scene = {"arch": {"phi_deg": 176.44922717520387}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.575], "indenter": "free"}, "solver": {"tol": tol}}
+    a = run(scene)
+    assert a.status == 0, a.message
+    assert a.solver["shot_counts"]["integrate"] == 0 < a.solver["shot_counts"]["closed"]
+    assert "multiple shooting" in a.solver["methods_used"] and max(a.points["P"]) > 400
+    assert max(a.points["residual"]) <= tol
+    b = run({**scene, "solver": {"tol": tol, "shots": "integrate"}})
+    assert [e["kind"] for e in a.events] == [e["kind"] for e in b.events]
+    for ea, eb in zip(a.events, b.events):
+        assert ea["dy"] == pytest.approx(eb["dy"], abs=10 * tol)
+        assert ea["P"] == pytest.approx(eb["P"], abs=10 * tol * max(1.0, eb["P"]))
+    assert a.points["P"][-1] == pytest.approx(b.points["P"][-1], rel=10 * tol)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from elastica_bvp import contact_rules, run
-from elastica_bvp.snap_search import MAX_SNAP_LENGTH, SnapSearch
+from elastica_bvp.snap_search import SnapSearch
 
 # offcentre, seed 4, scene 20: the right (far) end slips first, unstably; on the
 # search the left end reaches its limit too
@@ -164,22 +164,36 @@ def test_a_search_without_a_landing_within_its_length_stops_and_says_so(monkeypa
 
     Through that point the search used to walk its whole length (MAX_SNAP_LENGTH
     of scaled arclength) without crossing the control again, and the run stopped
-    (-2), saying how far it looked. That route, with the rule put back, still
-    tests the length's limit."""
+    (-2), saying how far it looked. With that rule put back, the route now meets
+    the mirror image of the state it left (its shots by the lying rod are in
+    closed form since the separatrix's own formulas, a little off the
+    integrated ones), and the stop says so; either way no landing is made up.
+    The length's limit itself is tested on the push's own search, which needs
+    more than 2 of scaled arclength to land: allowed 2, it stops at its fold and
+    says how far it looked."""
     from elastica_bvp import snap_search
 
     scene = {"arch": {"phi_deg": 174.92137185139478}, "ends": {"support": "pinned"},
              "load": {"path": [0.0, 0.21466065636236795, 0.09241677038078734],
                       "indenter": "free"}, "solver": {"tol": 1e-6}}
     _lands_where_a_held_indenter_is(scene, 1e-6)
-    monkeypatch.setattr(snap_search, "ONTO_SYMMETRIC", False)
+    with monkeypatch.context() as m:
+        m.setattr(snap_search, "ONTO_SYMMETRIC", False)
+        r = run(scene)
+    fold = [e for e in r.events if e["kind"] == "fold" and not e.get("during")][-1]
+    _ends_at_the_fold_without_a_jump(r, fold, 1e-6)
+    assert "came back to the state the snap started from" in r.message \
+        or re.search(r"Searched ([0-9.]+) of scaled arclength", r.message)
+    # the push's own snap, before the release, landed
+    assert [e["kind"] for e in r.events].count("snap") == 1
+
+    monkeypatch.setattr(snap_search, "MAX_SNAP_LENGTH", 2.0)
     r = run(scene)
     fold = [e for e in r.events if e["kind"] == "fold" and not e.get("during")][-1]
     _ends_at_the_fold_without_a_jump(r, fold, 1e-6)
+    assert [e["kind"] for e in r.events].count("snap") == 0
     searched = re.search(r"Searched ([0-9.]+) of scaled arclength", r.message)
-    assert searched and float(searched.group(1)) >= MAX_SNAP_LENGTH
-    # the push's own snap, before the release, landed
-    assert [e["kind"] for e in r.events].count("snap") == 1
+    assert searched and float(searched.group(1)) >= 2.0
 
 
 def test_touching_tips_whose_push_returns_to_zero_over_overlapping_tails_stop():
