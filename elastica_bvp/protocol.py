@@ -199,9 +199,11 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                             lambda u, t, kind=kind: prob.contact_gaps(u)[kind], -1,
                             bisect=kind == "self" and not prob.symmetric))
         if prob.symmetric and prob.indenter is not None and prob.checks_sidesway:
-            ev.append(Event("branch_point", lambda u, t: prob.antisymmetric_det(u), 0))
+            ev.append(Event("branch_point", lambda u, t: prob.antisymmetric_det(u), 0,
+                            scale_free=True))
         elif not prob.symmetric:
-            ev.append(Event("branch_point", lambda u, t: bordered_det(prob, u, t), 0))
+            ev.append(Event("branch_point", lambda u, t: bordered_det(prob, u, t), 0,
+                            scale_free=True))
         return ev
 
     def _force_cap(self, prob):
@@ -346,11 +348,11 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                 continue
             other = "P" if prob.control == "displacement" else "dy"
             # The engine disarms an event within 100 tol of zero at its start, as
-            # one the start was located on. The run's own start was located on
-            # none, and the branch point's function is a determinant, of no
-            # scale of its own: a deep arch on soft springs (177.6 deg, k = 0.12)
-            # has 2e-5 at rest, and its sway at dy = 2.5e-4, within the first
-            # step, went unseen at tol 1e-6 (seen at 1e-9)
+            # one the start was located on; the branch point's determinant, of no
+            # scale of its own, within 100 tol of arclength of its root
+            # (Event.scale_free). The run's own start was located on none: a sway
+            # there within that margin (a deep arch on soft springs, 177.6 deg,
+            # k = 0.12, at dy = 2.5e-4) is one to see
             first = len(self.points) == 1 and not self.events
             eng = self._engine(prob, u, t, [
                 Event("waypoint", lambda v, tt: d * (target - v[-1]), -1),

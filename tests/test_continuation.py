@@ -509,6 +509,35 @@ def test_an_event_already_past_at_the_start_fires_at_once_where_asked(crossed):
     assert len(fired) == 1 and fired[0].point.u[1] == pytest.approx(0.0, abs=2 * tol)
 
 
+@pytest.mark.parametrize("scale_free", [False, True])
+def test_a_tiny_determinant_near_a_start_fires_unless_the_start_is_on_its_root(scale_free):
+    """An event of no scale of its own, 1e-9 (y - 0.3) on the unit circle (a
+    determinant can be that small all along: 2e-5 on a soft-spring arch), from
+    a start 0.1 short of its root and from one on it (to round-off). In raw
+    units both starts are within the disarm margin (100 tol = 1e-8): disarmed,
+    the event arms again only where it is 1e-8 off zero, past its root, which
+    goes unseen. Scale-free, its margin is 100 tol of arclength: from short of
+    the root it fires there (y = 0.3 to tol), and from the root it starts with
+    the sign it takes ahead and does not fire."""
+    from elastica_bvp.numerics.continuation import Continuation, Event
+
+    tol, root = 1e-10, 0.3
+    fired = {}
+    for y0 in (0.2, root + 1e-13):
+        eng = Continuation(UnitCircle(), np.array([math.sqrt(1 - y0 * y0), y0]),
+                           np.array([0.0, 1.0]), tol=tol, ds=0.05, ds_min=1e-9, ds_max=0.05,
+                           events=[Event("det", lambda u, t: 1e-9 * (u[1] - root), 0,
+                                         scale_free=scale_free)])
+        steps = [eng.step() for _ in range(40)]
+        assert steps[-1].point.u[1] > 0.7           # well past the root
+        fired[y0] = [st.point.u[1] for st in steps if st.event == "det"]
+    assert fired[root + 1e-13] == []
+    if not scale_free:
+        assert fired[0.2] == []
+        return
+    assert len(fired[0.2]) == 1 and fired[0.2][0] == pytest.approx(root, abs=2 * tol)
+
+
 class NoisyPitchfork:
     """G(y, lam) = y (lam - y^2) + noise: a pitchfork at the origin, symmetric
     under y -> -y, whose residual carries a random 1e-13 on every call, as a

@@ -1072,19 +1072,47 @@ def test_a_sway_within_the_first_step_of_a_run_is_seen():
     matrix of another model, changes sign at the same dy (10 tol), and both
     runs end at the same lift-off."""
     tol = 1e-6
-    scene = {"arch": {"phi_deg": 177.62367905799397},
-             "ends": {"support": "spring", "k": 0.11593586308020128},
-             "load": {"indenter": "free", "path": [0.0, 0.40935175883023, 0.03489405252111105]},
-             "solver": {"tol": tol}}
+    scene = _soft_springs_177(tol, [0.0, 0.40935175883023, 0.03489405252111105])
     half = run(scene)
     full = run({**scene, "solver": {"tol": tol, "model": "full"}})
     assert half.model.startswith("half") and full.model.startswith("full")
-    for r in (half, full):
+    _sway_and_lift_off_alike(half, full, tol)
+
+
+def _soft_springs_177(tol, path, **solver):
+    """The 177.6 deg arch on soft springs (k = 0.116) under a free indenter, which
+    sways at dy = 2.5e-4 and lifts off (seed 132 of the releases tolerance run)."""
+    return {"arch": {"phi_deg": 177.62367905799397},
+            "ends": {"support": "spring", "k": 0.11593586308020128},
+            "load": {"indenter": "free", "path": path}, "solver": {"tol": tol, **solver}}
+
+
+def _sway_and_lift_off_alike(r1, r2, tol):
+    """Both runs sway and lift off (status 1), their two events within 10 tol."""
+    for r in (r1, r2):
         assert r.status == 1, r.message
         assert [e["kind"] for e in r.events] == ["branch_point", "lift_off"]
-    for a, b in zip(half.events, full.events):
+    for a, b in zip(r1.events, r2.events):
         assert a["dy"] == pytest.approx(b["dy"], abs=10 * tol)
         assert a["P"] == pytest.approx(b["P"], abs=10 * tol)
+
+
+@pytest.mark.parametrize("model", ["auto", "full"])
+def test_a_sway_just_past_a_legs_restart_is_seen(model):
+    """The 177.6 deg arch on soft springs above, pushed to dy = 1e-4, back to
+    5e-5 and on: both turning waypoints lie short of its sway (2.5e-4), where
+    the half arch's antisymmetric determinant is within 100 tol of zero in raw
+    units. Each leg's restart disarmed it as one the restart was located on, it
+    armed again past the sway, and the run went on symmetric to a contact stop
+    (2), nothing said. Its margin is now in arclength (``Event.scale_free``).
+    Independent check: the plain push's branch point and lift-off (a spring
+    arch is elastic before it sways: the small round trip changes nothing), on
+    the half arch and on the full arch (its bordered determinant, another
+    matrix), to 10 tol."""
+    tol = 1e-6
+    r = run(_soft_springs_177(tol, [0.0, 1e-4, 5e-5, 0.4], model=model))
+    plain = run(_soft_springs_177(tol, [0.0, 0.4], model=model))
+    _sway_and_lift_off_alike(r, plain, tol)
 
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-8])

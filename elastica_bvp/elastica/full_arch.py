@@ -183,10 +183,9 @@ class FullArch(ArchModel):
         return np.linalg.svd(J * self.scale / self.residual_scale[:, None])[2][-2:]
 
     def _symmetric_part_free(self, K):
-        """The combination of the kernel rows K with no antisymmetric part (unit)."""
-        Ku = K * self.scale
-        r, l = self._cut_slices()
-        A = np.hstack([Ku[:, 0:3] - Ku[:, 3:6], Ku[:, 6:7], Ku[:, r] - Ku[:, l]])
+        """The combination of the kernel rows K (scaled) with no antisymmetric part
+        (unit), the parts taken unscaled."""
+        A = np.array([self._antisymmetric(k) for k in K * self.scale])
         v = np.linalg.svd(A)[0][:, -1] @ K
         return v / np.linalg.norm(v)
 
@@ -212,8 +211,9 @@ class FullArch(ArchModel):
         self.residual_scale = np.concatenate([self.residual_scale, list(residual_scales) * n])
 
     def _antisymmetric(self, w):
-        """The antisymmetric part of a scaled vector w: the ends' (and their cuts')
-        differences and the load point's abscissa (both ends share their scales)."""
+        """The antisymmetric part of a vector w, scaled or not: the ends' (and their
+        cuts') differences and the load point's abscissa (both ends share their
+        scales)."""
         w = np.asarray(w, dtype=float)
         r, l = self._cut_slices()
         return np.concatenate([w[0:3] - w[3:6], [w[6]], w[r] - w[l]])

@@ -57,6 +57,10 @@ class Event:
     turns and turns back); q itself shows it, moving over the step against the
     sign ``fn`` has at both of its ends. Such a step is shortened. ``noise``: a
     change of q this small is no motion.
+    ``scale_free``: a function of no scale of its own (a determinant). Its
+    margin at a start (``Continuation``) is 100 tol of arclength, not of its
+    value: it has a root there when its sign 100 tol behind the start differs
+    from its sign 100 tol ahead, and it then starts with the sign ahead.
     """
 
     name: str
@@ -65,6 +69,7 @@ class Event:
     bisect: bool = False
     of: Callable[[np.ndarray], float] | None = None
     noise: float = 0.0
+    scale_free: bool = False
 
 
 @dataclass
@@ -232,9 +237,18 @@ class Continuation:
             # a two-way event is armed by the sign it takes next. The events
             # named in ``armed`` keep their sign: the caller knows the start was
             # not located on them, and their root may lie within the first step.
+            # A scale-free event's margin is in arclength (``_start_value``).
             start = {-1: 1e-300, 1: -1e-300, 0: 0.0}
-            self._g = [start[e.direction] if abs(g) < 100 * tol and e.name not in armed
-                       else g for e, g in zip(self.events, self._g)]
+
+            def at_start(e, g):
+                if e.name in armed:
+                    return g
+                v = self._start_value(e, g) if e.scale_free else None
+                if v is not None:
+                    return v
+                return start[e.direction] if abs(g) < 100 * tol else g
+
+            self._g = [at_start(e, g) for e, g in zip(self.events, self._g)]
         # The events named in ``crossed_at_start`` that start on their triggered side
         # (the caller's state is past them already: a unilateral gap negative at
         # a restart is an overlap) start just short of it instead, so that they fire
@@ -242,6 +256,25 @@ class Continuation:
         self._g = [-e.direction * 1e-300 if (e.name in crossed_at_start and e.direction
                                              and np.sign(g) == e.direction) else g
                    for e, g in zip(self.events, self._g)]
+
+    def _start_value(self, ev, g):
+        """A scale-free event's value at the start: g where it has no root within
+        100 tol of arclength (its signs 100 tol behind and ahead along the tangent,
+        uncorrected, agree with g's), else the sign it takes ahead, past the root
+        the start was located on; None where the problem refuses those off-curve
+        states (the margin in raw units then). In raw units (``abs(g) < 100 tol``) a
+        determinant can be that small all along: a 177.6 deg arch on soft springs
+        has 2e-5 at rest, so a leg's restart short of its sway disarmed it, and it
+        armed again past the sway, which went unseen."""
+        p = self.point
+        h = 100 * self.tol * p.tangent * self.s
+        try:
+            behind, ahead = (float(ev.fn(p.u + k * h, p.tangent)) for k in (-1.0, 1.0))
+        except (FloatingPointError, ValueError):
+            return None
+        if np.sign(behind) == np.sign(g) == np.sign(ahead) != 0:
+            return g
+        return np.sign(ahead) * 1e-300
 
     # -- the three verbs -------------------------------------------------
     def tangent(self, u, t_prev):
