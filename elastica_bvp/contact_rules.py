@@ -874,7 +874,12 @@ class ContactRules:
         if kind == "substrate_contact":
             # an end's own contact: its tip lands and rolls, a hinge is pressed, or the
             # rod beside a pressed hinge lies down. Ends that meet it at the same point
-            # (a symmetric full arch) switch together, before any mode is chosen.
+            # (a symmetric full arch) switch together, before any mode is chosen. In
+            # a scene of no mirror symmetry they meet it at points of their own,
+            # however close: the other end's event locates its own, a first step
+            # away (an angle margin of 100 tol put a 177.5 deg arch's right hinge
+            # down 1.5e-5 in dy early, 2.3e-3 in P, at e/R = -0.0016 and tol 1e-6)
+            paired = prob.symmetric or getattr(prob, "symmetric_scene", False)
             for found, switch, event in ((self._tip_lands, "switch_rolling", "rolling_contact"),
                                          (self._end_presses, "switch_pressed", "end_pressed"),
                                          (self._end_lies, "switch_lying", "lying_contact")):
@@ -887,7 +892,7 @@ class ContactRules:
                         # rolls), the event is the half arch's: both ends
                         self._event(event, *((before, at) if before.symmetric
                                              and not prob.symmetric else (prob, u)), end=which)
-                        which = found(prob, u)
+                        which = found(prob, u) if paired else None
                     return prob, u, None, False
             held = self._hold_rod(prob, u, d, during_snap)
             if held is not None:

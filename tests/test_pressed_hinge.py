@@ -415,3 +415,26 @@ def test_the_arclength_protocol_passes_a_hinges_release_fold():
     for a, b in zip(after, on_search):
         assert a["dy"] == pytest.approx(b["dy"], abs=10 * tol)
         assert a["P"] == pytest.approx(b["P"], abs=10 * tol * b["P"])
+
+
+def test_hinges_pressed_at_nearby_points_off_centre_press_each_at_its_own():
+    """A 177.5 deg hinged arch under a held indenter at e/R = -0.0016 (the
+    releases tolerance sweep, seed 164): the left hinge presses at dy = 0.015134,
+    the right one 1.7e-5 later, with P 2.3e-3 higher. At tol 1e-6 an angle margin
+    of 100 tol pressed the right hinge at the left's point. Independent check:
+    tol 1e-9, where that margin is 1e-7 and the right end's own event locates
+    its press; each press's dy and P at tol 1e-6 agree with it to 100 tol."""
+    scene = {"arch": {"phi_deg": 177.49762172037606}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.03], "offset": -0.0016409042928924144,
+                      "indenter": "held"}}
+
+    def presses(tol):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 0, r.message
+        return {e["end"]: e for e in r.events if e["kind"] == "end_pressed"}
+
+    loose, tight = presses(1e-6), presses(1e-9)
+    assert tight["right"]["P"] - tight["left"]["P"] > 1e-3      # two points of their own
+    for end in ("left", "right"):
+        assert loose[end]["dy"] == pytest.approx(tight[end]["dy"], abs=100 * 1e-6)
+        assert loose[end]["P"] == pytest.approx(tight[end]["P"], abs=100 * 1e-6)
