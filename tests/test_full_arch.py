@@ -1384,8 +1384,12 @@ def test_a_slide_that_friction_holds_where_it_starts_is_no_snap():
     ends where the left end would pull on the substrate (-2). At tol 1e-9 the
     stick/slip rules cycled at the jump's start, the right end "slid" by 5e-16 and
     friction held it there: each of two such slides was recorded as a snap with
-    a drop of 1e-14. Independent check: tol 1e-8, where the rules do not cycle;
-    the same events, each at its dy to 100 tol of 1e-8."""
+    a drop of 1e-14. Further on, the left end's fy and its friction margin vanish
+    together (the arch unloaded): with the cone a point, the margin's sign is
+    round-off, and an end located at its limit there lifts off. (On one machine
+    its limit came 3e-16 in dy first at tol 1e-9, and the end slid on at
+    P ~ 1e-14.) Independent check: tol 1e-8, where the rules do not cycle; the
+    same events, each at its dy to 100 tol of 1e-8."""
     scene = {"arch": {"phi_deg": 166.58779246538208},
              "ends": {"support": "friction", "mu": 0.27521707133091333},
              "load": {"path": [0.0, 0.3373627569695107], "offset": -0.5057483726349654,
