@@ -262,17 +262,13 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
             why = getattr(self._current, "refused", None)
             if why:         # the corrector failed because the shots cannot reach tol
                 self.message += f" Why: {why}."
+            self.message += self._on_search(exc)
         except np.linalg.LinAlgError as exc:
             # a singular bordered Jacobian: the tangent is not defined (a rigid mode,
             # or a higher-order singular point the engine does not resolve)
             self.status = -4
             self.message = (f"{TERMINATION_MESSAGES[-4]} After the last point, "
-                            f"dy = {self.points[-1]['dy']:.6g}.")
-            search = getattr(exc, "on_search", None)
-            if search is not None:      # snap_search.py: off the path, on a jump's way
-                self.message += (f" It was met on the search for the landing of the snap "
-                                 f"from control {search[0]:.6g}, at dy = {search[1]:.6g} "
-                                 "on its unstable branch.")
+                            f"dy = {self.points[-1]['dy']:.6g}.") + self._on_search(exc)
             self.message += self._no_horizontal_hold(self._current)
         if self.message is None:
             self.message = TERMINATION_MESSAGES[self.status]
@@ -579,6 +575,15 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
             # the root on the secant of the event's function: a second-order estimate
             within["secant"] = {k: a[k] + w.secant * (b[k] - a[k]) for k in ("dy", "P")}
         return {"at": (b["dy"], b["P"]), "within": within}
+
+    @staticmethod
+    def _on_search(exc) -> str:
+        """Where a stop was met off the path, on a jump's way (snap_search.py)."""
+        search = getattr(exc, "on_search", None)
+        if search is None:
+            return ""
+        return (f" It was met on the search for the landing of the snap from control "
+                f"{search[0]:.6g}, at dy = {search[1]:.6g} on its unstable branch.")
 
     @staticmethod
     def _at_waypoint(prob, u, target) -> bool:

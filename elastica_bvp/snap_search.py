@@ -19,7 +19,8 @@ import numpy as np
 
 from .elastica.supports import slip_sign
 from .elastica.tip_on_tail import FullArchTipOnTail
-from .numerics.continuation import Event, Point, StepResult, newton, tangent
+from .numerics.continuation import (ContinuationError, Event, Point, StepResult, newton,
+                                    tangent)
 from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named
 
 # the events of an end's own contact that change its geometry (contact_rules.py), and
@@ -95,9 +96,10 @@ class SnapSearch:
             self._rewind(n_events, n_unstable)
             return self._stop_says_path(*self._jump(prob, u, t, d, cause, lam_star, route,
                                                     False, origin)[:2])
-        except np.linalg.LinAlgError as exc:
-            # a singular tangent on the way: the run stops (-4, Driver.run), and its
-            # message says it was on this search, and where, not only the path's end
+        except (np.linalg.LinAlgError, ContinuationError) as exc:
+            # a singular tangent (-4) or a stalled corrector (-1) on the way: the run
+            # stops (Driver.run), and its message says it was on this search, and
+            # where, not only the path's end
             rows = self.unstable[-1] if len(self.unstable) > n_unstable else ()
             exc.on_search = (prob.observe(u)["lam"] if lam_star is None else lam_star,
                              rows[-1]["dy"] if rows else prob.observe(u)["dy"])
