@@ -13,6 +13,8 @@ from scipy.integrate import simpson
 
 from elastica_bvp import linear, run
 from elastica_bvp.elastica.ends_touching import HalfArchEndsTouching
+from elastica_bvp.elastica.rod_on_substrate import FullArchRodOnSubstrate
+from elastica_bvp.numerics.continuation import Continuation, ContinuationError
 from elastica_bvp.status import TERMINATION_MESSAGES
 
 NUMERIC = ("dy", "P", "fx", "fy", "dx", "residual", "fx_left", "fx_right", "fy_left",
@@ -276,8 +278,10 @@ def test_integrated_shots_that_cannot_reach_tol_stop_the_run_and_say_why():
     sc["solver"]["tol"] = tol
     b = run(sc)
     assert b.status == 0 and np.max(b.points["residual"]) <= tol
-    (dy,) = [r["dy"] for r in b.points.rows if r["P"] == P_last]
-    assert dy == pytest.approx(dy_last, abs=10 * tol)
+    # the waypoint P_last, reached to the round-off of the control's scale
+    at = min(b.points.rows, key=lambda r: abs(r["P"] - P_last))
+    assert at["P"] == pytest.approx(P_last, rel=1e-13)
+    assert at["dy"] == pytest.approx(dy_last, abs=10 * tol)
 
 
 @pytest.mark.parametrize("tol", [1e-6, pytest.param(1e-8, marks=pytest.mark.slow)])
@@ -373,7 +377,10 @@ def test_a_friction_limit_met_at_a_branch_point_is_taken_first(tol):
     located first was round-off's choice: the friction limit (the run stops, -4,
     and says why) or a branch point (a snap whose search ends in a rigid slide,
     -2), by tol. The end's own transition now goes first at one point, at every
-    tol. Checked from statics: at the stop both ends are on their cones."""
+    tol. Checked from statics: at the stop both ends are on their cones, to tol,
+    or to the bracket the right end's limit was located within where it says
+    one (``located_within``: next to the singular point the corrector fails, at
+    tol 1e-9 over 5e-7 of scaled arclength with some CPUs' BLAS kernels)."""
     mu = 0.5430253368238964
     r = run({"arch": {"phi_deg": 97.30319414993893}, "ends": {"support": "friction", "mu": mu},
              "load": {"path": [0.0, 0.17512957541486218, 0.07071824839377841],
@@ -383,8 +390,10 @@ def test_a_friction_limit_met_at_a_branch_point_is_taken_first(tol):
         ("branch_point", None), ("stick_to_slip", "left"), ("stick_to_slip", "right")]
     stop = r.points.rows[-1]
     f = max(stop["fy_left"], stop["fy_right"])
+    within = r.events[-1].get("located_within", {}).get("scaled_arclength", 0.0)
     for end in ("left", "right"):
-        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=100 * tol * f)
+        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"],
+                                                       abs=100 * max(tol, within) * f)
 
 
 def _rate(p, v, t, name):
@@ -1203,14 +1212,27 @@ def test_a_nan_on_a_snap_s_unstable_branch_shows_in_the_summary():
     assert math.isnan(r.summary()["unstable_max_residual"])
 
 
-def test_a_stall_where_collocation_cannot_take_over_stops_and_says_why():
+def test_a_stall_where_collocation_cannot_take_over_stops_and_says_why(monkeypatch):
     """A 19.9 deg arch pushed off-centre under force control (a random sweep's
     scene, solver.method = "auto"): its right arm comes down onto the substrate and
     is held there; pushed on, the load point nears the substrate and the force
     climbs at nearly fixed dy until the shooting corrector stalls. Under "auto"
     collocation takes over a stall, but it has no form for a rod held on the
     substrate: that used to escape as a ValueError (a traceback). The run now stops
-    (-1) and says both: the stall and why collocation could not take it."""
+    (-1) and says both: the stall and why collocation could not take it.
+
+    Where that near-singular corrector first stalls is round-off's choice (with
+    one CPU's BLAS kernels at P = 23.6, on another inside a snap's search from a
+    branch point there, on a third not before the waypoint): the stall is made
+    here, on the held rod's path from P = 20 on."""
+    real_step = Continuation.step
+
+    def stalls_on_the_held_rod(self):
+        if isinstance(self.p, FullArchRodOnSubstrate) and self.point.u[-1] > 20.0:
+            raise ContinuationError("the corrector does not converge (made by the test)")
+        return real_step(self)
+
+    monkeypatch.setattr(Continuation, "step", stalls_on_the_held_rod)
     tol = 1e-8
     r = run({"arch": {"phi_deg": 19.90308070572483},
              "ends": {"support": "friction", "mu": 0.9338292527848034},
