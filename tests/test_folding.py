@@ -231,7 +231,8 @@ def test_frictionless_tips_that_meet_on_the_axis_as_they_roll_touch_and_push():
     at a self contact (status 2); the ends now roll and touch at once, the push
     N grows, and on the release the contact rolls back to the tips and they
     leave the axis where they met. Checked apart from the rules: at the last
-    standing row the tip is on the axis (1e-12) with its tangent horizontal
+    standing row the tip is on the axis (to tol: 1e-12 where one step sees both
+    events, 3.7e-9 where round-off parts them) with its tangent horizontal
     (1e-6); every touching row balances virtual work (1e-6); the conservative
     arch retraces its push (P on the way back = a push's, to 100 tol) and comes
     back unloaded."""
@@ -242,10 +243,12 @@ def test_frictionless_tips_that_meet_on_the_axis_as_they_roll_touch_and_push():
     kinds = [e["kind"] for e in r.events]
     assert kinds == ["rolling_contact", "self_contact", "unroll", "ends_separate"]
     roll, touch = r.events[0], r.events[1]
-    assert touch["ends"] == "touch" and touch["followed"] and touch["dy"] == roll["dy"]
+    # one point, each event located to tol (at one step where both are seen in it)
+    assert touch["ends"] == "touch" and touch["followed"]
+    assert touch["dy"] == pytest.approx(roll["dy"], abs=10 * TOL)
     i = next(i for i, (p, _) in enumerate(r._states) if isinstance(p, HalfArchEndsTouching))
     p, u = r._states[i - 1]
-    assert abs(p.tip_x(u)) <= 1e-12
+    assert abs(p.tip_x(u)) <= 10 * TOL          # the touch, located to tol
     assert p.observe(u)["theta_end_right"] == pytest.approx(math.pi, abs=1e-6)
     touching = [(p, u) for p, u in r._states if isinstance(p, HalfArchEndsTouching)]
     N = [float(u[4]) for _, u in touching]

@@ -444,6 +444,23 @@ def test_a_singular_tangent_on_a_snap_s_search_says_where_it_was_met(monkeypatch
     assert f"After the last point, dy = {lam:.6g}." in r.message
 
 
+def test_a_corrector_stall_on_a_snap_s_search_says_where_it_was_met(monkeypatch):
+    """As the singular tangent above, a corrector stall (-1) met on a snap's search:
+    its message names the search's control (the snap's start, dy = 0.3206 on the
+    main job's arch) besides the stall. Forced here at the search's first step."""
+    import elastica_bvp.snap_search as snap_search
+
+    def stalls(*args, **kwargs):
+        raise ContinuationError("the corrector does not converge (made by the test)")
+    monkeypatch.setattr(snap_search.SnapSearch, "_search_step", stalls)
+    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
+             "load": {"path": [0.0, 0.4]}})
+    assert r.status == -1 and r.message.startswith(TERMINATION_MESSAGES[-1])
+    lam = r.points["dy"][-1]            # the snap's start is the path's last point
+    assert f"It was met on the search for the landing of the snap from control {lam:.6g}" \
+        in r.message
+
+
 def test_a_rolled_contact_s_return_to_its_tip_that_the_push_cannot_pass_is_a_fold():
     """Off-centre (e/R = 0.077), free indenter, mu = 0.4: the far (left) end rolls
     while stuck, the near end slips out, and at dy ~ 0.3985 the far end's contact

@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from elastica_bvp import contact_rules, run
-from elastica_bvp.numerics.continuation import ContinuationError
 from elastica_bvp.snap_search import SnapSearch
 
 # offcentre, seed 4, scene 20: the right (far) end slips first, unstably; on the
@@ -280,24 +279,3 @@ def test_a_stick_slip_cycle_is_seen_at_every_tol(tol):
     # (3e-8 in dy at tol 1e-9 with some CPUs' BLAS kernels, 3e-9 with others)
     assert max(e["dy"] for e in toggles) - min(e["dy"] for e in toggles) <= 100 * tol
 
-
-@pytest.mark.parametrize("error, status", [
-    (lambda: ContinuationError("the corrector does not converge (made by the test)"), -1),
-    (lambda: np.linalg.LinAlgError("singular bordered Jacobian (made by the test)"), -4)])
-def test_a_stop_met_on_a_snaps_search_says_it_was_there(monkeypatch, error, status):
-    """The 110 deg arch at mu = 0.4 snaps at dy = 0.3206 (Fig. 4a). A corrector
-    stall (-1) or a singular tangent (-4) met on the snap's search, made here by
-    the test, stops the run with a message that says it was met on that search,
-    from which control, not only where the path ended."""
-    def fails(self, eng, prob, **info):
-        raise error()
-
-    monkeypatch.setattr(SnapSearch, "_search_step", fails)
-    r = run({"arch": {"phi_deg": 110}, "ends": {"support": "friction", "mu": 0.4},
-             "load": {"path": [0.0, 0.6]}})
-    assert r.status == status
-    found = re.search(r"It was met on the search for the landing of the snap from "
-                      r"control ([0-9.]+), at dy = ([0-9.]+)", r.message)
-    assert found, r.message
-    slip = next(e for e in r.events if e["kind"] == "stick_to_slip")
-    assert float(found.group(1)) == pytest.approx(slip["dy"], rel=1e-5)
