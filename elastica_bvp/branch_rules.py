@@ -175,6 +175,44 @@ class BranchRules:
             self._event("slip_to_stick", stuck, u, end=e, reason="would reverse in the sway")
         return out
 
+    def _branch_point_on_half(self, half, uh):
+        """The branch point of the half arch's symmetric branch next to uh (a
+        rejoin's state, back on the half arch), located to tol: a secant on the
+        control of the antisymmetric determinant, each state solved at fixed
+        control. None where the secant does not converge within 1e-2 of the
+        control's scale (no branch point that near)."""
+        if not getattr(half, "checks_sidesway", False):
+            return None
+        e = np.zeros(len(uh))
+        e[-1] = 1.0                 # the arclength row fixes the control
+        lam_scale = half.scale[-1]
+
+        def det_at(lam):
+            pred = np.array(uh, dtype=float)
+            pred[-1] = lam
+            try:
+                out = newton(half, pred, e, self.tol)
+                return (None, None) if out is None else (out[0],
+                                                         half.antisymmetric_det(out[0]))
+            except (FloatingPointError, ValueError, np.linalg.LinAlgError):
+                return None, None
+
+        lam0, g0 = uh[-1], half.antisymmetric_det(uh)
+        lam1 = lam0 + 1e-6 * lam_scale
+        v, g1 = det_at(lam1)
+        for _ in range(30):
+            if v is None or g1 == g0:
+                return None
+            lam2 = lam1 - g1 * (lam1 - lam0) / (g1 - g0)
+            if abs(lam2 - uh[-1]) > 1e-2 * lam_scale:
+                return None
+            lam0, g0 = lam1, g1
+            lam1 = lam2
+            v, g1 = det_at(lam1)
+            if v is not None and abs(lam1 - lam0) <= 0.1 * self.tol * lam_scale:
+                return v
+        return None
+
     def _at_sway_vertex(self, prob, u, t_before) -> bool:
         """Whether u, reached along t_before, is a sidesway branch back at its
         branch point: a mirror-symmetric state met along the sway mode."""
@@ -218,8 +256,9 @@ class BranchRules:
             return None
         w = prob.symmetric_mode(u)
         w = w if w[-1] * d > 0 else -w
-        self._event("branch_point", prob, u, symmetry="antisymmetric", followed="symmetric",
-                    rejoined=True, **({"during": during} if during else {}))
+        ev = self._event("branch_point", prob, u, symmetry="antisymmetric",
+                         followed="symmetric", rejoined=True,
+                         **({"during": during} if during else {}))
         prob, u, t = self._step_off(prob, u, w, "Could not step back onto the symmetric "
                                                 "branch at the branch point.",
                                     branch="unstable" if during else "stable")
@@ -233,6 +272,18 @@ class BranchRules:
             back = None if out is None else (half, out[0], tangent(half, out[0], th))
         if back is None:
             return prob, u, t
+        at = self._branch_point_on_half(back[0], back[1])
+        if at is not None:
+            # the event is the symmetric branch's branch point, where the sway
+            # left it: the point met along the sway is that only to the width of
+            # the located event's zone, which round-off can open (a 167.1 deg
+            # arch's return, found by the determinant where the step crossed the
+            # vertex onto the symmetric branch, lay 1.1e-7 past it in dy at tol
+            # 1e-9 with one CPU's BLAS kernels)
+            o = back[0].observe(at)
+            ev.update(dy=o["dy"], P=o["P"], fx=o["fx_right"], fy=o["fy_right"],
+                      dx=o["dx_right"])
+            ev.pop("located_within", None)
         # A run that began on the half arch goes on there: on the full arch the
         # symmetric branch's Jacobian is singular at each branch point, and near
         # one Newton cannot reach a tight tol (noise amplified along the sway),
