@@ -254,6 +254,7 @@ class BranchRules:
         """
         if not self._at_sway_vertex(prob, u, t_before):
             return None
+        met = u
         w = prob.symmetric_mode(u)
         w = w if w[-1] * d > 0 else -w
         ev = self._event("branch_point", prob, u, symmetry="antisymmetric",
@@ -284,6 +285,15 @@ class BranchRules:
             ev.update(dy=o["dy"], P=o["P"], fx=o["fx_right"], fy=o["fy_right"],
                       dx=o["dx_right"])
             ev.pop("located_within", None)
+            # and the path's row there is the branch point's: the point met can
+            # lie on the symmetric branch's unstable side of it
+            rows = self.points if during is None else self.unstable[-1]
+            i = next((i for i in range(len(rows) - 1, max(len(rows) - 4, -1), -1)
+                      if np.array_equal(rows[i]["_u"], met)), None)
+            if i is not None:
+                self._record(back[0], at, branch="stable" if during is None else "unstable",
+                             t=tangent(back[0], at, back[2]))
+                rows[i] = rows.pop()
         # A run that began on the half arch goes on there: on the full arch the
         # symmetric branch's Jacobian is singular at each branch point, and near
         # one Newton cannot reach a tight tol (noise amplified along the sway),

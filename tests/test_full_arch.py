@@ -973,6 +973,11 @@ def test_a_release_onto_a_stretch_unstable_to_sidesway_goes_back_along_the_sway(
         assert ours["P"] == pytest.approx(theirs["P"], abs=10 * tol * max(1.0, theirs["P"]))
     assert back[0]["dy"] == back[1]["dy"] and back[0]["P"] == back[1]["P"]
     rows = r.points.rows
+    if model == "auto":
+        # back on the half arch, the path passes through the rejoin's branch point
+        # itself, not the point met along the sway (which can lie past it, on the
+        # unstable symmetric stretch)
+        assert [row["x_p"] for row in rows if row["dy"] == back[-1]["dy"]] == [0.0]
     start = next(i for i, row in enumerate(rows) if row["dy"] < back[0]["dy"]
                  and i > 0 and rows[i - 1]["dy"] >= back[0]["dy"] and row["x_p"] != 0.0)
     down = [row["dy"] for row in rows[start:]]
