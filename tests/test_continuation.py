@@ -538,6 +538,32 @@ def test_a_tiny_determinant_near_a_start_fires_unless_the_start_is_on_its_root(s
     assert len(fired[0.2]) == 1 and fired[0.2][0] == pytest.approx(root, abs=2 * tol)
 
 
+def test_an_event_disarmed_at_its_start_is_located_at_its_next_root_not_the_start():
+    """A margin that starts at its root (a contact just entered: a rolled tail's
+    unroll margin is 0 at the roll), grows, and turns back to cross zero at
+    arclength c within the first step (0.02): d (c - d) - 1e-12 on the unit
+    circle, d the arclength from the start, its round-off below zero right at
+    the start. Disarmed there, the start's value is a sign (1e-300): the secant
+    through it pointed at the start, and where the rounding of that step put it
+    a hair past the start, the margin's round-off there closed the bracket on
+    the start itself (c = 0.009 of these; a 158.1 deg spring arch "unrolled"
+    3.5e-18 past its roll at tol 1e-6). The crossing is at c, to tol."""
+    from elastica_bvp.numerics.continuation import Continuation, Event
+
+    tol, y0 = 1e-6, 0.1
+    a0 = math.atan2(y0, math.sqrt(1 - y0 * y0))
+    for c in np.linspace(0.002, 0.012, 41):
+        def margin(u, t, c=c):
+            d = math.atan2(u[1], u[0]) - a0
+            return d * (c - d) - 1e-12
+        eng = Continuation(UnitCircle(), np.array([math.sqrt(1 - y0 * y0), y0]),
+                           np.array([0.0, 1.0]), tol=tol, ds=0.02, ds_min=1e-9, ds_max=0.02,
+                           events=[Event("margin", margin, -1)])
+        st = eng.step()
+        assert st.event == "margin"
+        assert math.atan2(st.point.u[1], st.point.u[0]) - a0 == pytest.approx(c, abs=2 * tol)
+
+
 class NoisyPitchfork:
     """G(y, lam) = y (lam - y^2) + noise: a pitchfork at the origin, symmetric
     under y -> -y, whose residual carries a random 1e-13 on every call, as a

@@ -449,7 +449,14 @@ class Continuation:
         for _ in range(60):
             if b - a <= self.tol:
                 break
-            m = b - gb * (b - a) / (gb - ga) if gb != ga and not ev.bisect else 0.5 * (a + b)
+            # a disarmed start's value (+-1e-300) is a sign, not a value: a secant
+            # through it points at the start itself, and round-off there can have
+            # the far end's sign (a 158.1 deg spring arch's rolled tail, its margin
+            # 0 at the roll and +7e-6 halfway, "unrolled" 3.5e-18 past its start at
+            # tol 1e-6): bisect until the bracket has a value at both ends
+            unknown = min(abs(ga), abs(gb)) <= 1e-300
+            m = (b - gb * (b - a) / (gb - ga) if gb != ga and not ev.bisect and not unknown
+                 else 0.5 * (a + b))
             if not (a < m < b):
                 m = 0.5 * (a + b)
             pm = self._point_at(base, m)
