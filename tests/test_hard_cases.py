@@ -1263,3 +1263,29 @@ def test_a_stall_where_collocation_cannot_take_over_stops_and_says_why(monkeypat
     assert held and held[0]["ends"] == "rod on substrate" and held[0]["followed"]
     assert r.points["residual"].max() <= tol and not np.isnan(r.points["P"]).any()
     assert "method_switch" not in [e["kind"] for e in r.events]
+
+
+def test_a_snap_whose_search_rolls_a_spring_tail_lands_at_every_tol():
+    """158.1 deg on springs (k = 4.47), held indenter, force control, pushed to
+    P = 17.7 and released to 3.29 (the releases tolerance sweep, seed 171). The
+    push leaves its branch point at P = 5.4519 with a snap whose search rolls
+    the left tail onto the substrate and lands. At tol 1e-6 the rolled tail's
+    unroll was located 3.5e-18 past the roll (the engine's secant through a
+    disarmed start), the search went back to the branch point, and the run
+    stopped with no landing (-2). Independent check: tol 1e-9, where it lands;
+    at 1e-6 the same events in the same order, each at its dy to 100 tol."""
+    scene = {"arch": {"phi_deg": 158.05477281807012},
+             "ends": {"support": "spring", "k": 4.473683169646341},
+             "load": {"indenter": "held", "control": "force",
+                      "path": [0.0, 17.700361828083942, 3.2877711742561773]}}
+
+    def events(tol):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 0, r.message
+        return r.events
+
+    loose, tight = events(1e-6), events(1e-9)
+    assert [(e["kind"], e.get("end")) for e in loose] == \
+        [(e["kind"], e.get("end")) for e in tight]
+    for a, b in zip(loose, tight):
+        assert a["dy"] == pytest.approx(b["dy"], abs=100 * 1e-6)
