@@ -352,7 +352,14 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
             first = len(self.points) == 1 and not self.events
             eng = self._engine(prob, u, t, [
                 Event("waypoint", lambda v, tt: d * (target - v[-1]), -1),
-                Event("limit_point", lambda v, tt: self._rate(prob, v, tt, other), 0),
+                # a rate's size is the path's, not a margin's: where the restart
+                # lies on its root (a limit point, a step off a sway's branch
+                # point) it starts with the sign ahead, as a determinant does. In
+                # raw units a 126.8 deg hinged arch's P maximum, 1e-3 in dy past
+                # its sway's branch point and 6e-6 above it in P, went unseen at
+                # tol 1e-6: its rate never left the 100 tol margin before it
+                Event("limit_point", lambda v, tt: self._rate(prob, v, tt, other), 0,
+                      scale_free=True),
             ] + self._end_events(prob) + self._force_cap(prob),
                 armed=(("branch_point",) if first else ())
                 + (("limit_point",) if self._rate_sign_kept() else ()))

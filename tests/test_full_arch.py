@@ -1442,6 +1442,34 @@ def test_a_small_force_rate_off_a_branch_point_of_no_symmetry_keeps_its_sign():
         assert a["P"] == pytest.approx(b["P"], abs=100 * 1e-6 * abs(b["P"]))
 
 
+@pytest.mark.parametrize("protocol", ["quasistatic", "arclength"])
+def test_a_force_maximum_just_past_a_sways_branch_point_is_seen_at_every_tol(protocol):
+    """A 126.8 deg hinged arch under a free indenter (variant tolerance sweep,
+    seed 185): it sways at dy = 0.05111, and P rises 6e-6 along the sway to a
+    maximum 1e-3 further in dy. There P's rate vanishes by nature at the step
+    off (P is even in the sway's amplitude), so the engine starts its
+    limit_point event afresh; in raw units (100 tol) the rate never left that
+    margin before its root at tol 1e-6, and the maximum went unseen. Its margin
+    is now 100 tol of arclength, as the determinant's. Independent check: tol
+    1e-9; the same events, each at its dy and P to 100 tol of 1e-6."""
+    scene = {"arch": {"phi_deg": 126.80068780974325}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.548809033590522], "indenter": "free",
+                      "protocol": protocol}}
+
+    def events(tol):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 0, r.message
+        return r.events
+
+    loose, tight = events(1e-6), events(1e-9)
+    assert [e["kind"] for e in loose][:2] == ["branch_point", "limit_point"]
+    assert [(e["kind"], e.get("end")) for e in tight] == \
+        [(e["kind"], e.get("end")) for e in loose]
+    for a, b in zip(tight, loose):
+        assert a["dy"] == pytest.approx(b["dy"], abs=100 * 1e-6)
+        assert a["P"] == pytest.approx(b["P"], abs=100 * 1e-6 * abs(b["P"]))
+
+
 def test_a_branch_point_where_the_corrector_failed_about_it_is_located_to_tol():
     """The 148.0 deg hinged release of the test above: its branch point on the
     release (dy = 0.45775, both rods lying, on the full arch's symmetric branch)
