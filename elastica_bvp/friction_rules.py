@@ -41,21 +41,23 @@ class FrictionRules:
         """d(name)/d(sigma) along the scaled tangent t."""
         return float(prob.gradient(u, name) @ (t * prob.scale))
 
-    def _lifts_at_limit(self, prob, u, t, end):
-        """Whether an end that reaches its friction limit at u lifts off there.
-
-        Where the end's normal force vanishes at the same point (its root within
-        100 tol of u in scaled arclength, falling along t), its cone has shrunk
-        to a point and the margin's sign is round-off: the end leaves the
-        substrate, it does not slip. (A 166.6 deg arch's search, its load gone,
-        found the left end's limit 3e-16 in dy before its lift-off at tol 1e-9
-        and slid on at P ~ 1e-14; at 1e-8 the lift-off came first.)
-        """
+    def _limit_or_lift(self, kind, prob, u, t, end):
+        """The event ``kind`` met by ``end`` at u, or ``lift_off`` where it is the
+        end's friction limit (slip_out, slip_in) and its normal force vanishes at
+        the same point (fy's root within 100 tol of u in scaled arclength,
+        falling along t). There its cone has shrunk to a point and the margin's
+        sign is round-off: the end leaves the substrate, it does not slip. (A
+        166.6 deg arch's search, its load gone, found the left end's limit 3e-16
+        in dy before its lift-off at tol 1e-9 and slid on at P ~ 1e-14; at 1e-8
+        the lift-off came first.) On paths and on searches alike."""
+        if kind not in ("slip_out", "slip_in"):
+            return kind
         sup = prob.supports[end]
         if not sup.unilateral or prob.modes[end] == "lifted":
-            return False
+            return kind
         rate = self._rate(prob, u, t, f"fy_{end}")
-        return rate < 0 and abs(prob.observe(u)[f"fy_{end}"]) <= -100 * self.tol * rate
+        lifts = rate < 0 and abs(prob.observe(u)[f"fy_{end}"]) <= -100 * self.tol * rate
+        return "lift_off" if lifts else kind
 
     @staticmethod
     def _end_forces(obs, end):

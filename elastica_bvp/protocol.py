@@ -431,9 +431,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                 kind, _, end = ev.partition(":")
                 if kind == "waypoint":
                     return prob, u
-                if kind in ("slip_out", "slip_in") and self._lifts_at_limit(
-                        prob, u, st.point.tangent, end):
-                    kind = "lift_off"
+                kind = self._limit_or_lift(kind, prob, u, st.point.tangent, end)
                 if kind in ("slip_out", "slip_in"):
                     if self._at_waypoint(prob, u, target):
                         # unloaded to rest, the cone shrinks to a point and round-off

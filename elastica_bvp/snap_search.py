@@ -368,9 +368,7 @@ class SnapSearch:
                     if out is None:
                         continue
                     return (*out, acted)
-                if kind in ("slip_out", "slip_in") and self._lifts_at_limit(
-                        prob, v, st.point.tangent, end):
-                    kind = "lift_off"
+                kind = self._limit_or_lift(kind, prob, v, st.point.tangent, end)
                 if kind in ("slip_out", "slip_in"):
                     prob = self._depart(prob, v, end, kind, during="snap")
                     try:
