@@ -254,7 +254,9 @@ class BranchRules:
         """
         if not self._at_sway_vertex(prob, u, t_before):
             return None
-        met = u
+        # the path's row of the point met: the last one recorded (the step's)
+        rows = self.points if during is None else self.unstable[-1]
+        met = len(rows) - 1 if rows and np.array_equal(rows[-1]["_u"], u) else None
         w = prob.symmetric_mode(u)
         w = w if w[-1] * d > 0 else -w
         ev = self._event("branch_point", prob, u, symmetry="antisymmetric",
@@ -287,13 +289,10 @@ class BranchRules:
             ev.pop("located_within", None)
             # and the path's row there is the branch point's: the point met can
             # lie on the symmetric branch's unstable side of it
-            rows = self.points if during is None else self.unstable[-1]
-            i = next((i for i in range(len(rows) - 1, max(len(rows) - 4, -1), -1)
-                      if np.array_equal(rows[i]["_u"], met)), None)
-            if i is not None:
+            if met is not None:
                 self._record(back[0], at, branch="stable" if during is None else "unstable",
                              t=tangent(back[0], at, back[2]))
-                rows[i] = rows.pop()
+                rows[met] = rows.pop()
         # A run that began on the half arch goes on there: on the full arch the
         # symmetric branch's Jacobian is singular at each branch point, and near
         # one Newton cannot reach a tight tol (noise amplified along the sway),
