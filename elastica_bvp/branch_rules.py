@@ -21,7 +21,7 @@ from .elastica.full_arch import FullArch
 from .elastica.full_arch_collocation import FullArchCollocation
 from .elastica.supports import slip_sign
 from .friction_rules import RATE_EPS
-from .numerics.continuation import newton, tangent
+from .numerics.continuation import newton, newton_at_control, tangent
 
 # scaled distances along the new direction, off the branch point: the first that
 # Newton converges from
@@ -183,15 +183,11 @@ class BranchRules:
         control's scale (no branch point that near)."""
         if not getattr(half, "checks_sidesway", False):
             return None
-        e = np.zeros(len(uh))
-        e[-1] = 1.0                 # the arclength row fixes the control
         lam_scale = half.scale[-1]
 
         def det_at(lam):
-            pred = np.array(uh, dtype=float)
-            pred[-1] = lam
             try:
-                out = newton(half, pred, e, self.tol)
+                out = newton_at_control(half, uh, lam, self.tol)
                 return (None, None) if out is None else (out[0],
                                                          half.antisymmetric_det(out[0]))
             except (FloatingPointError, ValueError, np.linalg.LinAlgError):

@@ -20,7 +20,7 @@ import numpy as np
 from .elastica.supports import slip_sign
 from .elastica.tip_on_tail import FullArchTipOnTail
 from .numerics.continuation import (ContinuationError, Event, Point, StepResult, newton,
-                                    tangent)
+                                    newton_at_control, tangent)
 from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named
 
 # the events of an end's own contact that change its geometry (contact_rules.py), and
@@ -520,11 +520,7 @@ class SnapSearch:
         0.0075 (force control); the search then ran on and found none."""
         if (u[-1] - lam_star) * toward < 0 or t[-1] * d <= 0:
             return None
-        e = np.zeros(len(u))
-        e[-1] = 1.0
-        guess = np.array(u, dtype=float)
-        guess[-1] = lam_star
-        out = newton(prob, guess, e, self.tol)
+        out = newton_at_control(prob, u, lam_star, self.tol)
         if out is None:
             return None
         v = out[0]

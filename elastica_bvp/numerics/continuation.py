@@ -195,6 +195,16 @@ def newton(problem, u_pred, t, tol):
     return None
 
 
+def newton_at_control(problem, guess, lam, tol):
+    """``newton`` with the control held at lam, from guess (its other unknowns):
+    the arclength row along the control's own axis pins it. Returns as newton."""
+    e = np.zeros(len(guess))
+    e[-1] = 1.0
+    pred = np.array(guess, dtype=float)
+    pred[-1] = lam
+    return newton(problem, pred, e, tol)
+
+
 class Continuation:
     """Follow the solution curve G(u) = 0 from ``u0``.
 
