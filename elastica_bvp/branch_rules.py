@@ -279,9 +279,7 @@ class BranchRules:
             # arch's return, found by the determinant where the step crossed the
             # vertex onto the symmetric branch, lay 1.1e-7 past it in dy at tol
             # 1e-9 with one CPU's BLAS kernels)
-            o = back[0].observe(at)
-            ev.update(dy=o["dy"], P=o["P"], fx=o["fx_right"], fy=o["fy_right"],
-                      dx=o["dx_right"])
+            ev.update(self._event_state(back[0], at))
             ev.pop("located_within", None)
             # and the path's row there is the branch point's: the point met can
             # lie on the symmetric branch's unstable side of it

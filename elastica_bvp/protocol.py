@@ -149,19 +149,24 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
         if row is not None and "stiffness" not in row and np.array_equal(row["_u"], u):
             self._slope(row, prob, u, t)
 
-    def _event(self, kind, prob, u, end=None, **extra):
+    def _event_state(self, prob, u, end=None) -> dict:
+        """An event's numbers at u: dy, P and the end's forces and slip (the right
+        end's where the event has none)."""
         obs = prob.observe(u)
-        ev = {"kind": kind, "dy": obs["dy"], "P": obs["P"]}
+        e = "right" if end is None or prob.symmetric else end
+        return {"dy": obs["dy"], "P": obs["P"], "fx": obs[f"fx_{e}"], "fy": obs[f"fy_{e}"],
+                "dx": obs[f"dx_{e}"]}
+
+    def _event(self, kind, prob, u, end=None, **extra):
+        state = self._event_state(prob, u, end)
+        ev = {"kind": kind, "dy": state["dy"], "P": state["P"]}
         if end is not None:
             ev["end"] = self._end_label(prob, end)
-            e = "right" if prob.symmetric else end
-            ev.update(fx=obs[f"fx_{e}"], fy=obs[f"fy_{e}"], dx=obs[f"dx_{e}"])
-        else:
-            ev.update(fx=obs["fx_right"], fy=obs["fy_right"], dx=obs["dx_right"])
+        ev.update(state)
         ev.update(extra)
         loc = self._located
-        if loc is not None and np.isclose(obs["dy"], loc["at"][0], rtol=1e-12, atol=0.0) \
-                and np.isclose(obs["P"], loc["at"][1], rtol=1e-12, atol=0.0):
+        if loc is not None and np.isclose(ev["dy"], loc["at"][0], rtol=1e-12, atol=0.0) \
+                and np.isclose(ev["P"], loc["at"][1], rtol=1e-12, atol=0.0):
             # recorded at the point the step located: it carries its bracket
             ev["located_within"] = loc["within"]
             self._located = None
