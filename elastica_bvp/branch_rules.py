@@ -20,16 +20,14 @@ import numpy as np
 from .elastica.full_arch import FullArch
 from .elastica.full_arch_collocation import FullArchCollocation
 from .elastica.supports import slip_sign
-from .friction_rules import RATE_EPS
-from .numerics.continuation import newton, newton_at_control, tangent
+from .friction_rules import RATE_EPS, SINGULAR
+from .numerics.continuation import newton, newton_at_control, singular_to, tangent
 
 # scaled distances along the new direction, off the branch point: the first that
 # Newton converges from
 BRANCH_OFFSETS = (1e-3, 4e-3, 1.6e-2)
 MIRROR_KEY = 1e-6       # a mode's load-point component below this (unit mode) is round-off
 VERTEX_EPS = 1e-2       # scaled sway amplitude below which a sway branch is at its branch point
-SINGULAR = 1e-5         # smallest / largest singular value of the scaled J at a branch
-                        # point, or 100 tol (observed: 1.6e-7 at tol 1e-8; a jump, 1e-3)
 JUMP_RETRIES = 40       # steps taken back for branch jumps, per run
 HELD = "held by friction"   # _sway_sticks: the symmetric branch goes on
 
@@ -69,9 +67,7 @@ class BranchRules:
         true branch point stays (its J is singular to the located accuracy)."""
         if prob.symmetric:
             return False      # the half arch's test is its antisymmetric Jacobian's own
-        _, J = prob.residual_jacobian(u)
-        sv = np.linalg.svd(J * prob.scale / prob.residual_scale[:, None], compute_uv=False)
-        if sv[-1] <= max(SINGULAR, 100 * self.tol) * sv[0]:
+        if singular_to(prob, u, self.tol, SINGULAR):
             return False
         self._jumps += 1
         if self._jumps > JUMP_RETRIES:

@@ -26,9 +26,11 @@ import itertools
 import numpy as np
 
 from .elastica.supports import departure, slip_sign
-from .numerics.continuation import tangent
+from .numerics.continuation import singular_to, tangent
 
 RATE_EPS = 1e-7    # a rate this small (per unit scaled arclength) counts as zero
+SINGULAR = 1e-5    # smallest / largest singular value of the scaled J at a singular
+                   # point, or 100 tol (a branch point: 1.6e-7 at tol 1e-8; a jump, 1e-3)
 
 
 class FrictionRules:
@@ -312,6 +314,36 @@ class FrictionRules:
         for e in back:
             self._event("slip_to_stick", p, u, end=e, during="snap", reason="would reverse")
         return p, t2
+
+    def _others_hold(self, prob, u, t_prev, end, sgn):
+        """During a jump, where ``end`` starts to slip while every other end slips
+        under a free indenter: that mode set's only motion at the point is a rigid
+        sideways slide at fixed load (the two friction forces balance only under
+        equal loads, and nothing holds the arch horizontally). The slide carries
+        every end the way ``end`` slips, so the others would move backwards: they
+        stick, if the path then obeys friction at every end. (Asked of the mode
+        set's own tangent, as ``_others_stick`` does, the answer was round-off's
+        where that set is singular beyond the slide: on a 95.4 deg arch's sway
+        one BLAS kernel raised, another gave a direction.) Returns
+        (problem, tangent, why): (prob, None, why the others cannot stick) where
+        they cannot, the rigid slide."""
+        obs = prob.observe(u)
+        held = {e: "stuck" for e in prob.ends if e != end and slip_sign(prob.modes[e])}
+        p = prob.with_modes(held, {e: obs[f"dx_{e}"] for e in held})
+        if singular_to(p, u, self.tol, SINGULAR):
+            # the held path is singular here too (a 95.4 deg arch on its sway, at
+            # 3e-8: where it went then was round-off's, by tol and BLAS kernel)
+            return prob, None, " Sticking the other end gives a singular path there too."
+        try:
+            t = self._oriented(p, u, t_prev, end, sgn)
+        except np.linalg.LinAlgError:
+            return prob, None, " Sticking the other end gives a singular path there too."
+        if not self._consistent(p, u, t):
+            return prob, None, " Sticking the other end gives a path that breaks friction."
+        for e in held:
+            self._event("slip_to_stick", p, u, end=e, during="snap",
+                        reason="would reverse")
+        return p, t, ""
 
     def _path_obeys_friction(self, rows, prob) -> bool:
         """Whether a jump's path, as followed (rows in order), obeys the friction

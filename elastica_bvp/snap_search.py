@@ -371,18 +371,22 @@ class SnapSearch:
                 kind = self._limit_or_lift(kind, prob, v, st.point.tangent, end)
                 if kind in ("slip_out", "slip_in"):
                     prob = self._depart(prob, v, end, kind, during="snap")
-                    try:
+                    if self._no_horizontal_hold(prob):
+                        # every end slips under a free indenter: no regular path in
+                        # these modes, and whether the solver's tangent exists at all
+                        # is round-off's (one BLAS kernel raised where another gave
+                        # a rigid slide's direction). The others stick if that path
+                        # obeys friction; else the rigid slide below, said there
+                        p1, t, why = (self._others_hold(prob, v, st.point.tangent, end,
+                                                        slip_sign(kind)) if strict
+                                      else (prob, None, ""))
+                    else:
                         t = self._oriented(prob, v, st.point.tangent, end, slip_sign(kind))
-                    except np.linalg.LinAlgError:
-                        # no regular path in these modes: where both ends slip under a
-                        # free indenter that is the rigid slide below, said there
-                        if not self._no_horizontal_hold(prob):
-                            raise
-                        t = None
-                    if strict and t is not None:
-                        p1, t = self._others_stick(prob, v, t, end, slip_sign(kind))
-                        acted |= p1 is not prob
-                        prob = p1
+                        p1, t = (self._others_stick(prob, v, t, end, slip_sign(kind))
+                                 if strict else (prob, t))
+                        why = ""
+                    acted |= p1 is not prob
+                    prob = p1
                     rigid = self._no_horizontal_hold(prob)
                     if rigid:
                         # both ends at their limits, so under equal loads: the only way
@@ -392,7 +396,7 @@ class SnapSearch:
                                         f"{lam_star:.6g} brings the {end} end to its friction "
                                         f"limit too (dy = {prob.observe(v)['dy']:.6g}): the "
                                         "path on is a rigid sideways slide at fixed load."
-                                        + rigid)
+                                        + why + rigid)
                         return prob, v, acted
                     u, switched = v, True
                     break

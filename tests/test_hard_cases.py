@@ -401,7 +401,8 @@ def _rate(p, v, t, name):
     return float(p.gradient(v, name) @ (t * p.scale))
 
 
-def test_a_rigid_slide_whose_tangent_is_singular_is_said_as_one():
+@pytest.mark.parametrize("tol", [1e-7, 1e-8, 1e-9])
+def test_a_rigid_slide_whose_tangent_is_singular_is_said_as_one(tol):
     """95.4 deg, mu = 0.82, centred, free indenter (the "all" sweep's seed 7): the
     arch sways, its right end rolls, the left slips, and past the right end's unroll
     the snap's search brings both ends to their limits, where under the free
@@ -409,18 +410,30 @@ def test_a_rigid_slide_whose_tangent_is_singular_is_said_as_one():
     tangent itself can be singular (not only a rigid slide): the run used to stop
     with -4, "after the last point" of the path, naming neither the search nor the
     slide. It now says what the slide says (-2): checked on the search's last
-    state, both ends on their cones' edges under equal loads."""
-    mu, tol = 0.8205690579156569, 1e-8
+    state, both ends on their cones' edges under equal loads.
+
+    Sticking the left end there gives a path that is singular too (its scaled
+    Jacobian's smallest singular value 3e-8 of its largest), so which way that
+    path went was round-off's: by tol and by BLAS kernel the search stuck the left
+    end and stalled (-1), or stuck the ends by turns some 50 times and stopped
+    with -4, or slid. It slides at every tol now."""
+    mu = 0.8205690579156569
     r = run({"arch": {"phi_deg": 95.35310381543249}, "ends": {"support": "friction", "mu": mu},
              "load": {"path": [0.0, 0.4593531923709057, 0.12357511274163929],
                       "indenter": "free"}, "solver": {"tol": tol}})
     assert r.status == -2 and "rigid sideways slide" in r.message, r.message
     assert "holds nothing horizontally" in r.message
+    assert "Sticking the other end gives a singular path there too" in r.message
+    assert [e["kind"] for e in r.events if e.get("during") == "snap"] == ["stick_to_slip"]
     stop = r.unstable[-1].rows[-1]
     f = max(stop["fy_left"], stop["fy_right"])
-    assert stop["fy_left"] == pytest.approx(stop["fy_right"], abs=100 * tol * f)
+    # to tol, or to the bracket the right end's limit was located within where it
+    # says one (next to the singular point the corrector fails: at tol 1e-9 over
+    # 1.3e-6 of scaled arclength)
+    err = 100 * max(tol, r.events[-1].get("located_within", {}).get("scaled_arclength", 0.0))
+    assert stop["fy_left"] == pytest.approx(stop["fy_right"], abs=err * f)
     for end in ("left", "right"):
-        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=100 * tol * f)
+        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=err * f)
     assert max(r.points["residual"]) <= tol
 
 

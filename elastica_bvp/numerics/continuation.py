@@ -195,6 +195,17 @@ def newton(problem, u_pred, t, tol):
     return None
 
 
+def singular_to(problem, u, tol, floor):
+    """Whether the scaled Jacobian at u is singular to what is known of it: its
+    smallest singular value at most max(floor, 100 tol) times its largest (u is
+    located to tol, so a smaller one is no evidence of a regular point)."""
+    _, J = problem.residual_jacobian(u)
+    sv = np.linalg.svd(J * np.asarray(problem.scale, dtype=float)
+                       / np.asarray(problem.residual_scale, dtype=float)[:, None],
+                       compute_uv=False)
+    return bool(sv[-1] <= max(floor, 100 * tol) * sv[0])
+
+
 def newton_at_control(problem, guess, lam, tol):
     """``newton`` with the control held at lam, from guess (its other unknowns):
     the arclength row along the control's own axis pins it. Returns as newton."""
