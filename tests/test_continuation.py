@@ -538,6 +538,39 @@ def test_a_tiny_determinant_near_a_start_fires_unless_the_start_is_on_its_root(s
     assert len(fired[0.2]) == 1 and fired[0.2][0] == pytest.approx(root, abs=2 * tol)
 
 
+@pytest.mark.parametrize("y0", [-0.8, -0.4475])
+def test_a_fold_on_a_path_almost_flat_in_its_control_is_seen_from_any_start(y0):
+    """The S-curve lam = eps (y^3 - a y), eps = 1e-5: the control's component of
+    the unit tangent is below 1e-5 all along, under the disarm margin in raw
+    units (100 tol = 1e-4 at tol 1e-6), so from a start off its folds the fold
+    event never armed and both folds went unseen (a sway's start a step off its
+    branch point, dy's rate -6.5e-6 there: a 140.9 deg arch's fold 1.9e-6 on in
+    dy, seen at tol 1e-9 and missed at 1e-6). The fold event is scale-free: its
+    margin is 100 tol of arclength. From y = -0.8, and from a start 3e-4 short of
+    the first fold (3 margins), both folds are found at y = -+sqrt(a/3), to tol."""
+    from elastica_bvp.numerics.continuation import Continuation
+
+    a, eps, tol = 0.6, 1e-5, 1e-6
+
+    class S:
+        scale = np.ones(2)
+        residual_scale = np.ones(1)
+
+        def residual_jacobian(self, u):
+            y, lam = u
+            return (np.array([lam - eps * (y ** 3 - a * y)]),
+                    np.array([[-eps * (3 * y ** 2 - a), 1.0]]))
+
+    eng = Continuation(S(), np.array([y0, eps * (y0 ** 3 - a * y0)]), np.array([1.0, 0.0]),
+                       tol=tol, ds=0.05, ds_min=1e-9, ds_max=0.05)
+    folds = []
+    while eng.point.u[0] < 0.8:
+        st = eng.step()
+        if st.event == "fold":
+            folds.append(st.point.u[0])
+    assert folds == pytest.approx([-math.sqrt(a / 3), math.sqrt(a / 3)], abs=10 * tol)
+
+
 def test_an_event_disarmed_at_its_start_is_located_at_its_next_root_not_the_start():
     """A margin that starts at its root (a contact just entered: a rolled tail's
     unroll margin is 0 at the roll), grows, and turns back to cross zero at

@@ -1470,6 +1470,33 @@ def test_a_force_maximum_just_past_a_sways_branch_point_is_seen_at_every_tol(pro
         assert a["P"] == pytest.approx(b["P"], abs=100 * 1e-6 * abs(b["P"]))
 
 
+def test_a_fold_just_past_a_sways_branch_point_is_seen_at_every_tol():
+    """A 140.9 deg arch on frictionless ends, followed by arclength (variant
+    tolerance sweep, seed 205): it sways at dy = 0.0277335, and along the sway dy
+    falls by 1.9e-6 to a minimum (a fold; P falls 0.02 meanwhile) before it rises
+    again. A step off the branch point, dy's rate was -6.5e-6, inside the fold
+    event's raw disarm margin at tol 1e-6 (100 tol), and the fold went unseen.
+    Its margin is 100 tol of arclength now. Independent checks: tol 1e-9 (the
+    same events, each at its dy and P to 100 tol of 1e-6), and the path's own
+    rows, whose dy is larger on both sides of the fold."""
+    scene = {"arch": {"phi_deg": 140.92056314842097}, "ends": {"support": "frictionless"},
+             "load": {"path": [0.0, 0.41638901487413216], "protocol": "arclength"}}
+    runs = {tol: run({**scene, "solver": {"tol": tol}}) for tol in (1e-6, 1e-9)}
+    loose, tight = (runs[t].events for t in (1e-6, 1e-9))
+    assert [(e["kind"], e.get("end")) for e in loose][:3] == [
+        ("branch_point", None), ("fold", None), ("lift_off", "right")]
+    assert [(e["kind"], e.get("end")) for e in tight] == \
+        [(e["kind"], e.get("end")) for e in loose]
+    for a, b in zip(tight, loose):
+        assert a["dy"] == pytest.approx(b["dy"], abs=100 * 1e-6)
+        assert a["P"] == pytest.approx(b["P"], abs=100 * 1e-6 * max(1.0, abs(b["P"])))
+    fold = loose[1]
+    assert loose[0]["dy"] - fold["dy"] > 1e-6             # a turn, not the vertex
+    dy = np.asarray(runs[1e-6].points["dy"])
+    i = int(np.flatnonzero(dy == fold["dy"])[0])
+    assert dy[i - 1] > dy[i] < dy[i + 1]
+
+
 def test_a_branch_point_where_the_corrector_failed_about_it_is_located_to_tol():
     """The 148.0 deg hinged release of the test above: its branch point on the
     release (dy = 0.45775, both rods lying, on the full arch's symmetric branch)

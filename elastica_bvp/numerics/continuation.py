@@ -57,10 +57,11 @@ class Event:
     turns and turns back); q itself shows it, moving over the step against the
     sign ``fn`` has at both of its ends. Such a step is shortened. ``noise``: a
     change of q this small is no motion.
-    ``scale_free``: a function of no scale of its own (a determinant). Its
-    margin at a start (``Continuation``) is 100 tol of arclength, not of its
-    value: it has a root there when its sign 100 tol behind the start differs
-    from its sign 100 tol ahead, and it then starts with the sign ahead.
+    ``scale_free``: a function of no scale of its own (a determinant, a unit
+    tangent's component). Its margin at a start (``Continuation``) is 100 tol of
+    arclength, not of its value: it has a root there when its sign 100 tol behind
+    the start differs from its sign 100 tol ahead (each with the tangent there),
+    and it then starts with the sign ahead.
     """
 
     name: str
@@ -241,8 +242,12 @@ class Continuation:
         self.events = list(events)
         if detect_folds:
             # the control itself shows a step over two folds (it turns and turns back)
+            # (scale-free: a unit tangent's component. Its raw margin disarmed a
+            # sway's start a step off its branch point, where dy's rate was -6.5e-6
+            # with its fold 1.9e-6 on in dy, unseen at tol 1e-6: a 140.9 deg arch)
             self.events.append(Event("fold", lambda u, t: t[self.ci], 0,
-                                     of=lambda u: u[self.ci], noise=10 * tol * self.s[self.ci]))
+                                     of=lambda u: u[self.ci], noise=10 * tol * self.s[self.ci],
+                                     scale_free=True))
         self.n_corrections = 0
         self._short = 0
         self._last_rates = None      # the rate events' values at the last base, and its step
@@ -290,8 +295,10 @@ class Continuation:
         p = self.point
         h = 100 * self.tol * p.tangent * self.s
         try:
-            behind, ahead = (float(ev.fn(p.u + k * h, p.tangent)) for k in (-1.0, 1.0))
-        except (FloatingPointError, ValueError):
+            # each with the tangent there: a rate's root is the tangent's turning
+            probes = [p.u + k * h for k in (-1.0, 1.0)]
+            behind, ahead = (float(ev.fn(v, self.tangent(v, p.tangent))) for v in probes)
+        except (FloatingPointError, ValueError, np.linalg.LinAlgError):
             return None
         if np.sign(behind) == np.sign(g) == np.sign(ahead) != 0:
             return g
