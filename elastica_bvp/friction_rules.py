@@ -91,6 +91,13 @@ class FrictionRules:
                 return self._joint_or(self._unstable(prob, u, hint, last), u, d)
             seen[key] = (len(self.events), last)
             self._current = prob
+            if (self._no_horizontal_hold(prob) and not getattr(prob, "substrate_contacts", ())
+                    and singular_to(prob, u, self.tol, SINGULAR)):
+                # every end slips under a free indenter, and the set is singular
+                # beyond its rigid slide: whether the solver returns a tangent is
+                # round-off's (an 88.6 deg arch on its sway raised at tol 1e-9, and at
+                # 1e-6 its rules went on from a tangent, back down a stuck branch)
+                raise np.linalg.LinAlgError("both ends slip at a singular point")
             t = tangent(prob, u, (hint / prob.scale) if t is None else t)
             obs = prob.observe(u)
             # Of the stuck ends on their cones' edges that the motion would carry
@@ -340,6 +347,15 @@ class FrictionRules:
             return prob, None, " Sticking the other end gives a singular path there too."
         if not self._consistent(p, u, t):
             return prob, None, " Sticking the other end gives a path that breaks friction."
+        if any(self._margin_rate(p, t, e)[s] <= RATE_EPS * p.f
+               for e in held for s in self._on_edge(p, obs, e)):
+            # the held end would stay on its cone's edge: the path runs along the
+            # states with both ends at their limits, and sticking the ends by turns
+            # follows it only as a zigzag decided by round-off (a 93.8 deg arch,
+            # collocated at tol 1e-9: some 60 turns, each at a rate below 3e-9)
+            return prob, None, (" Sticking the other end gives a path along which it stays "
+                                "on its cone's edge (its margin's rate within round-off of "
+                                "zero): both ends would go on at their limits together.")
         for e in held:
             self._event("slip_to_stick", p, u, end=e, during="snap",
                         reason="would reverse")

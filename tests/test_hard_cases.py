@@ -396,6 +396,45 @@ def test_a_friction_limit_met_at_a_branch_point_is_taken_first(tol):
                                                        abs=100 * max(tol, within) * f)
 
 
+@pytest.mark.parametrize("protocol", ["quasistatic", "arclength"])
+def test_both_ends_at_their_limits_at_a_singular_point_stop_there_at_every_tol(protocol):
+    """88.6 deg, mu = 0.71, centred, free indenter (variant tolerance sweep, seed
+    196): the arch sways, its left end slips, and at dy = 0.13765 the right end
+    reaches its limit too. Every mode set is singular there (the left end
+    slipping, the right stuck: smallest singular value 1e-8 of the largest), and
+    with both slipping the solver's tangent raised or not by round-off. Under the
+    arclength protocol at tol 1e-6 it did not, and the rules went back down a
+    stuck branch to a second such point at dy = 0.008. Now, with both ends
+    slipping at a point singular to tol, the run stops there (-4), at every tol
+    and under either protocol, and says why. Checked from statics: both ends on
+    their cones under equal loads at the stop, to tol or to the bracket its
+    event was located within, and the stop's dy the same at both tols."""
+    mu = 0.7057425445405213
+    stops = []
+    for tol in (1e-6, 1e-9):
+        r = run({"arch": {"phi_deg": 88.5704472814919}, "ends": {"support": "friction", "mu": mu},
+                 "load": {"path": [0.0, 0.39978096944346364], "indenter": "free",
+                          "protocol": protocol}, "solver": {"tol": tol}})
+        assert r.status == -4 and "holds nothing horizontally" in r.message, r.message
+        assert [(e["kind"], e.get("end")) for e in r.events] == [
+            ("branch_point", None), ("stick_to_slip", "left"), ("stick_to_slip", "right")]
+        stop = r.points.rows[-1]
+        f = max(stop["fy_left"], stop["fy_right"])
+        within = r.events[-1].get("located_within", {}).get("scaled_arclength", 0.0)
+        err = 100 * max(tol, within) * f
+        assert stop["fy_left"] == pytest.approx(stop["fy_right"], abs=err)
+        for end in ("left", "right"):
+            assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=err)
+        p, u = r._states[-1]
+        _, J = p.residual_jacobian(u)
+        sv = np.linalg.svd(J * p.scale / np.asarray(p.residual_scale)[:, None],
+                           compute_uv=False)
+        assert sv[-1] < 1e-5 * sv[0]
+        stops.append((stop["dy"], within))
+    (dy6, w6), (dy9, w9) = stops
+    assert dy6 == pytest.approx(dy9, abs=100 * max(1e-6, w6, w9))
+
+
 def _rate(p, v, t, name):
     """The rate of an observable of p at v along the tangent t (scaled)."""
     return float(p.gradient(v, name) @ (t * p.scale))
@@ -435,6 +474,32 @@ def test_a_rigid_slide_whose_tangent_is_singular_is_said_as_one(tol):
     for end in ("left", "right"):
         assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=err * f)
     assert max(r.points["residual"]) <= tol
+
+
+def test_a_held_end_that_would_stay_on_its_cone_s_edge_is_no_way_on():
+    """93.8 deg, mu = 0.71, centred, free indenter, collocated at tol 1e-9 (variant
+    tolerance sweep, seed 175): a snap's search from the symmetric branch point
+    brings the right end to its limit while the left slips. Sticking the left
+    end gives a regular path that obeys friction, but along it the left end's
+    margin rises at 8e-10 (round-off): the path runs along the states with both
+    ends at their limits. Taken, it stuck the ends by turns some 60 times, each
+    turn decided by rates below 3e-9, down to P = 6.2. It is no way on now, and
+    the search ends in the slide (-2), saying why. Checked from statics: at the
+    stop both ends on their cones under equal loads, to tol or its bracket."""
+    mu, tol = 0.7056122620120254, 1e-9
+    r = run({"arch": {"phi_deg": 93.8416474644323}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": [0.0, 0.45632647910236734], "indenter": "free"},
+             "solver": {"tol": tol, "method": "collocation"}})
+    assert r.status == -2 and "rigid sideways slide" in r.message, r.message
+    assert "stays on its cone's edge" in r.message
+    during = [(e["kind"], e["end"]) for e in r.events if e.get("during") == "snap"]
+    assert during == [("stick_to_slip", "right")]
+    stop = r.unstable[-1].rows[-1]
+    f = max(stop["fy_left"], stop["fy_right"])
+    err = 100 * max(tol, r.events[-1].get("located_within", {}).get("scaled_arclength", 0.0))
+    assert stop["fy_left"] == pytest.approx(stop["fy_right"], abs=err * f)
+    for end in ("left", "right"):
+        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=err * f)
 
 
 def test_a_singular_tangent_on_a_snap_s_search_says_where_it_was_met(monkeypatch):
