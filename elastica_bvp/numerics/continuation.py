@@ -60,8 +60,11 @@ class Event:
     ``scale_free``: a function of no scale of its own (a determinant, a unit
     tangent's component). Its margin at a start (``Continuation``) is 100 tol of
     arclength, not of its value: it has a root there when its sign 100 tol behind
-    the start differs from its sign 100 tol ahead (each with the tangent there),
-    and it then starts with the sign ahead.
+    the start differs from its sign 100 tol ahead, and it then starts with the
+    sign ahead. ``of_tangent``: fn reads the tangent only (the fold's), so its
+    signs there are taken with the tangent there, at a Jacobian each; and only
+    where it is within 100 tol of zero (beyond, a root so close ahead is a fold
+    to see, not one the start was located on).
     """
 
     name: str
@@ -71,6 +74,7 @@ class Event:
     of: Callable[[np.ndarray], float] | None = None
     noise: float = 0.0
     scale_free: bool = False
+    of_tangent: bool = False
 
 
 @dataclass
@@ -247,7 +251,7 @@ class Continuation:
             # with its fold 1.9e-6 on in dy, unseen at tol 1e-6: a 140.9 deg arch)
             self.events.append(Event("fold", lambda u, t: t[self.ci], 0,
                                      of=lambda u: u[self.ci], noise=10 * tol * self.s[self.ci],
-                                     scale_free=True))
+                                     scale_free=True, of_tangent=True))
         self.n_corrections = 0
         self._short = 0
         self._last_rates = None      # the rate events' values at the last base, and its step
@@ -269,7 +273,8 @@ class Continuation:
             def at_start(e, g):
                 if e.name in armed:
                     return g
-                v = self._start_value(e, g) if e.scale_free else None
+                v = (self._start_value(e, g) if e.scale_free
+                     and not (e.of_tangent and abs(g) >= 100 * tol) else None)
                 if v is not None:
                     return v
                 return start[e.direction] if abs(g) < 100 * tol else g
@@ -295,9 +300,9 @@ class Continuation:
         p = self.point
         h = 100 * self.tol * p.tangent * self.s
         try:
-            # each with the tangent there: a rate's root is the tangent's turning
             probes = [p.u + k * h for k in (-1.0, 1.0)]
-            behind, ahead = (float(ev.fn(v, self.tangent(v, p.tangent))) for v in probes)
+            behind, ahead = (float(ev.fn(v, self.tangent(v, p.tangent) if ev.of_tangent
+                                         else p.tangent)) for v in probes)
         except (FloatingPointError, ValueError, np.linalg.LinAlgError):
             return None
         if np.sign(behind) == np.sign(g) == np.sign(ahead) != 0:
