@@ -96,7 +96,9 @@ class FrictionRules:
                 # every end slips under a free indenter, and the set is singular
                 # beyond its rigid slide: whether the solver returns a tangent is
                 # round-off's (an 88.6 deg arch on its sway raised at tol 1e-9, and at
-                # 1e-6 its rules went on from a tangent, back down a stuck branch)
+                # 1e-6 its rules went on from a tangent, back down a stuck branch).
+                # Not with a rod held on the substrate: its contact can hold the
+                # arch, and at its touch it is singular to tol with a path on
                 raise np.linalg.LinAlgError("both ends slip at a singular point")
             t = tangent(prob, u, (hint / prob.scale) if t is None else t)
             obs = prob.observe(u)
@@ -337,13 +339,14 @@ class FrictionRules:
         obs = prob.observe(u)
         held = {e: "stuck" for e in prob.ends if e != end and slip_sign(prob.modes[e])}
         p = prob.with_modes(held, {e: obs[f"dx_{e}"] for e in held})
-        if singular_to(p, u, self.tol, SINGULAR):
-            # the held path is singular here too (a 95.4 deg arch on its sway, at
-            # 3e-8: where it went then was round-off's, by tol and BLAS kernel)
-            return prob, None, " Sticking the other end gives a singular path there too."
         try:
-            t = self._oriented(p, u, t_prev, end, sgn)
+            # the held path can be singular here too (a 95.4 deg arch on its sway,
+            # at 3e-8: where it went then was round-off's, by tol and BLAS kernel)
+            t = (None if singular_to(p, u, self.tol, SINGULAR)
+                 else self._oriented(p, u, t_prev, end, sgn))
         except np.linalg.LinAlgError:
+            t = None
+        if t is None:
             return prob, None, " Sticking the other end gives a singular path there too."
         if not self._consistent(p, u, t):
             return prob, None, " Sticking the other end gives a path that breaks friction."
