@@ -235,12 +235,20 @@ class ContactRules:
         if not hasattr(prob, "can_roll") or getattr(prob, "at_axis", False):
             return None
         obs = prob.observe(u)
-        for end in prob.ends:
-            if end in self._rolling_ends(prob) or not prob.can_roll(end):
-                continue
-            if self._tip_down(obs, end):
-                return end
-        return None
+        return self._nearest(obs, [e for e in prob.ends if e not in self._rolling_ends(prob)
+                                   and prob.can_roll(e) and self._tip_down(obs, e)])
+
+    @staticmethod
+    def _nearest(obs, ends, key="theta"):
+        """Of the ends within the margin of a transition, the one nearest its own
+        root: the event located there is that end's (a substrate contact's gap is
+        one function of the whole arch, and names no end). Taken in the ends'
+        order, a 178.2 deg hinged arch at e/R = 0.0009 had its left hinge pressed
+        at tol 1e-6 where its right one's event was located, 6.5e-6 in dy before
+        its own press (each end presses at its own point off centre)."""
+        size = ((lambda e: abs(math.sin(obs[f"theta_end_{e}"]))) if key == "theta"
+                else (lambda e: abs(obs[f"kappa_end_{e}"])))
+        return min(ends, key=size, default=None)
 
     def _tip_down(self, obs, end) -> bool:
         """Whether an end's tangent at its tip is on the substrate (theta_end = pi,
@@ -253,12 +261,8 @@ class ContactRules:
         if not hasattr(prob, "can_press"):
             return None
         obs = prob.observe(u)
-        for end in prob.ends:
-            if end in self._ends_in(prob, "pressed") or not prob.can_press(end):
-                continue
-            if self._comes_down(obs, end):
-                return end
-        return None
+        return self._nearest(obs, [e for e in prob.ends if e not in self._ends_in(prob, "pressed")
+                                   and prob.can_press(e) and self._comes_down(obs, e)])
 
     def _comes_down(self, obs, end) -> bool:
         """Whether an end's tangent is down on the substrate, turned inward
@@ -442,10 +446,9 @@ class ContactRules:
         (kappa_end = 0), if any."""
         obs = prob.observe(u)
         lying = self._ends_in(prob, "lying")
-        for end in self._ends_in(prob, "pressed"):
-            if end not in lying and abs(obs[f"kappa_end_{end}"]) <= max(1e-6, 100 * self.tol):
-                return end
-        return None
+        return self._nearest(obs, [e for e in self._ends_in(prob, "pressed") if e not in lying
+                                   and abs(obs[f"kappa_end_{e}"]) <= max(1e-6, 100 * self.tol)],
+                             key="kappa")
 
     def _tips_meet(self, prob, u) -> bool:
         """A self contact of a rolling half arch at its tail's tip (on the axis)."""

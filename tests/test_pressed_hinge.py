@@ -438,3 +438,30 @@ def test_hinges_pressed_at_nearby_points_off_centre_press_each_at_its_own():
     for end in ("left", "right"):
         assert loose[end]["dy"] == pytest.approx(tight[end]["dy"], abs=100 * 1e-6)
         assert loose[end]["P"] == pytest.approx(tight[end]["P"], abs=100 * 1e-6)
+
+
+def test_of_two_hinges_near_their_press_the_one_whose_event_is_located_presses():
+    """A 178.2 deg hinged arch under a held indenter at e/R = 0.0009 (the deep
+    hinged tolerance sweep, seed 214): the right hinge presses at dy = 0.0110664,
+    the left one 6.5e-6 later in dy and 8.9e-4 in P. The substrate's gap is one
+    function of the whole arch, so its event names no end; at tol 1e-6 both ends
+    were within the 100 tol angle margin of pi where the right end's press was
+    located, and the ends' order chose the left, pressed 6.5e-6 before its own
+    point. Now the end nearest its own root presses. Independent check: tol
+    1e-9, where the margin is 1e-7; the same order, and each press's dy and P at
+    1e-6 agree with it to 100 tol (the left's to 8.9e-4 in P, its own point)."""
+    scene = {"arch": {"phi_deg": 178.16775528543576}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.03], "offset": 0.0008704030818127128,
+                      "indenter": "held"}}
+
+    def presses(tol):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 0, r.message
+        return [e for e in r.events if e["kind"] == "end_pressed"]
+
+    loose, tight = presses(1e-6), presses(1e-9)
+    assert [e["end"] for e in tight] == [e["end"] for e in loose] == ["right", "left"]
+    assert tight[1]["P"] - tight[0]["P"] > 5e-4              # two points of their own
+    for a, b in zip(loose, tight):
+        assert a["dy"] == pytest.approx(b["dy"], abs=100 * 1e-6)
+        assert a["P"] == pytest.approx(b["P"], abs=100 * 1e-6)
