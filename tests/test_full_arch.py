@@ -1497,6 +1497,39 @@ def test_a_fold_just_past_a_sways_branch_point_is_seen_at_every_tol():
     assert dy[i - 1] > dy[i] < dy[i + 1]
 
 
+def test_a_held_contact_that_slides_into_a_lying_hinge_is_met_at_every_tol():
+    """A 130.9 deg hinged arch under a free indenter at e/R = 0.259 (deep hinged
+    tolerance sweep, seed 214): folded over, its right arm is held on the
+    substrate at a point that slides left, onto the left hinge, whose rod lies
+    on the substrate outward from it. Both lie on y = 0, so the arms' distance
+    closes to zero at the touch with no depth to turn negative past it: at tol
+    1e-9 one step carried the contact 5e-3 past the hinge, unseen, to a later
+    grazing of the two rods. The arms' stretches on the substrate now overlap
+    there, and the gap turns negative by how far the contact has gone in.
+    Independent checks: tol 1e-6 against 1e-9, the same stop at the left tip to
+    100 tol; and at the stop the right arm's contact is at the tip's abscissa."""
+    scene = {"arch": {"phi_deg": 130.85152382376967}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.6578014598360992], "indenter": "free",
+                      "offset": 0.25931141847840883}}
+    stops = {}
+    for tol in (1e-6, 1e-9):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 2 and "The left tip, standing on the substrate" in r.message
+        stop = r.events[-1]
+        assert stop["kind"] == "self_contact"
+        p, u = r._states[-1]
+        seg = p._segments(u, 401)
+        xl, zl = seg["left"][2], seg["left"][3]
+        xr, zr = seg["right"][2], seg["right"][3]
+        tip = xl[-1]
+        assert abs(zl[-1]) < 1e-12                       # the hinge on the substrate
+        held = xr[np.argmin(np.abs(zr[1:-1])) + 1]       # the right arm's contact, not its tip
+        assert held == pytest.approx(tip, abs=100 * tol)
+        stops[tol] = stop
+    assert stops[1e-6]["dy"] == pytest.approx(stops[1e-9]["dy"], abs=100 * 1e-6)
+    assert stops[1e-6]["P"] == pytest.approx(stops[1e-9]["P"], abs=100 * 1e-6 * stops[1e-9]["P"])
+
+
 def test_a_branch_point_where_the_corrector_failed_about_it_is_located_to_tol():
     """The 148.0 deg hinged release of the test above: its branch point on the
     release (dy = 0.45775, both rods lying, on the full arch's symmetric branch)

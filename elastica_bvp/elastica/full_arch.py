@@ -51,7 +51,7 @@ import numpy as np
 from . import ode
 from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap, recast,
                    rolled_substrate_gap, smallest, substrate_gap)
-from .self_gap import Arm, arms_gap
+from .self_gap import Arm, arms_gap, flat_overlap
 
 ENDS = ("left", "right")
 # Multiple shooting: where a piece of rod amplifies a change of its start state more
@@ -677,7 +677,11 @@ class FullArch(ArchModel):
             here = smallest(gz, self.s_e + sign * s[keep], x[keep], z[keep])
             if best is None or here[0] < best[0]:
                 best = here
-        return {"self": arms_gap(arms["left"], arms["right"], self.s_e), "substrate": best}
+        gap = arms_gap(arms["left"], arms["right"], self.s_e)
+        flat = flat_overlap(seg["left"], seg["right"], self.s_e)
+        if flat is not None and flat[0] < gap[0]:
+            gap = flat
+        return {"self": gap, "substrate": best}
 
     def _self_gap_arm(self, end, s, th, x, z):
         """The arm as the self gap sees it (self_gap.py): all of it."""

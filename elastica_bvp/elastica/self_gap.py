@@ -48,6 +48,7 @@ S_NEAR = 0.5      # pairs closer than this along the rod, through the load point
 NEWTON_ITERS = 12
 CROSS_ITERS = 30  # Newton on a(sig) = b(tau): quadratic once near a crossing
 TOUCH = 1e-12     # a refined distance this small is a crossing: Newton converges to it there
+FLAT = 1e-12      # a sample this close to the substrate lies on it (a lying stretch is exact)
 
 
 class Arm:
@@ -267,3 +268,48 @@ def arms_gap(left: Arm, right: Arm, s_e: float):
     g, w = arm_gap(left, right)
     return g, {"s": [float(s_e - w["s_left"]), float(s_e + w["s_right"])],
                "x": w["x"], "y": w["y"]}
+
+
+def _flat_runs(s, x, z):
+    """An arm's stretches lying on the substrate, as (x_min, x_max, s, x) each: runs
+    of consecutive samples within FLAT of it."""
+    on = np.abs(np.asarray(z)) <= FLAT
+    runs, i = [], 0
+    while i < len(on):
+        if on[i]:
+            j = i
+            while j + 1 < len(on) and on[j + 1]:
+                j += 1
+            xs = np.asarray(x[i:j + 1])
+            runs.append((xs.min(), xs.max(), np.asarray(s[i:j + 1]), xs))
+            i = j + 1
+        else:
+            i += 1
+    return runs
+
+
+def flat_overlap(left, right, s_e):
+    """Where the two arms lie on the substrate along stretches that overlap (a
+    stretch may be one point, a held contact): (minus how far one would move
+    along it to clear the other, where), the point reported at the overlap's
+    middle; None where they do not (or an arm lies there through the load point,
+    the indented point's own contact). Two rods on the substrate meet end to end,
+    collinear: their distance as curves (``arm_gap``) closes to zero at the touch
+    but has no depth to turn negative by past it, so its sign can miss the touch
+    (a 130.9 deg hinged arch's right rod, lying across the chord, slid over its
+    left hinge within one step at tol 1e-9). ``left``, ``right``: (s, theta, x, z)
+    from the load point, x in substrate coordinates."""
+    if abs(left[3][0]) <= FLAT or abs(right[3][0]) <= FLAT:
+        return None
+    best = None
+    for a1, b1, s1, x1 in _flat_runs(left[0], left[2], left[3]):
+        for a2, b2, s2, x2 in _flat_runs(right[0], right[2], right[3]):
+            # how far one would move along the substrate to clear the other: a
+            # point contact inside the other's stretch has gone in that far
+            depth = min(b1 - a2, b2 - a1)
+            if depth > 0 and (best is None or -depth < best[0]):
+                at = 0.5 * (max(a1, a2) + min(b1, b2))
+                i, j = int(np.argmin(np.abs(x1 - at))), int(np.argmin(np.abs(x2 - at)))
+                best = (-depth, {"s": [float(s_e - s1[i]), float(s_e + s2[j])],
+                                 "x": float(at), "y": 0.0})
+    return best
