@@ -485,16 +485,25 @@ def test_a_held_end_that_would_stay_on_its_cone_s_edge_is_no_way_on():
     ends at their limits. Taken, it stuck the ends by turns some 60 times, each
     turn decided by rates below 3e-9, down to P = 6.2. It is no way on now, and
     the search ends in the slide (-2), saying why. Checked from statics: at the
-    stop both ends on their cones under equal loads, to tol or its bracket."""
+    stop both ends on their cones under equal loads, to tol or its bracket.
+
+    Which comes first at this point, the right end's limit on the path or the
+    branch point the search starts from, is round-off's (the family said in the
+    README): with other BLAS kernels the run stops on the path (-4), both ends
+    slipping. Either way no end sticks by turns."""
     mu, tol = 0.7056122620120254, 1e-9
     r = run({"arch": {"phi_deg": 93.8416474644323}, "ends": {"support": "friction", "mu": mu},
              "load": {"path": [0.0, 0.45632647910236734], "indenter": "free"},
              "solver": {"tol": tol, "method": "collocation"}})
-    assert r.status == -2 and "rigid sideways slide" in r.message, r.message
-    assert "stays on its cone's edge" in r.message
-    during = [(e["kind"], e["end"]) for e in r.events if e.get("during") == "snap"]
-    assert during == [("stick_to_slip", "right")]
-    stop = r.unstable[-1].rows[-1]
+    assert not [e for e in r.events if e["kind"] == "slip_to_stick"]
+    assert [e["end"] for e in r.events if e["kind"] == "stick_to_slip"] == ["left", "right"]
+    assert "holds nothing horizontally" in r.message
+    if r.status == -4:              # the right end's limit met on the path
+        stop = r.points.rows[-1]
+    else:
+        assert r.status == -2 and "rigid sideways slide" in r.message, r.message
+        assert "stays on its cone's edge" in r.message
+        stop = r.unstable[-1].rows[-1]
     f = max(stop["fy_left"], stop["fy_right"])
     err = 100 * max(tol, r.events[-1].get("located_within", {}).get("scaled_arclength", 0.0))
     assert stop["fy_left"] == pytest.approx(stop["fy_right"], abs=err * f)
