@@ -368,6 +368,20 @@ def test_free_indenter_with_both_ends_slipping_is_a_rigid_mode():
         assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=100 * 1e-8 * f)
 
 
+def assert_on_both_cones(r, stop, mu, tol, equal_loads=True):
+    """Both ends on their friction cones at the stop row (and under equal loads),
+    to 100 tol of the larger end load, or to the bracket the last event was
+    located within where it says one (next to a singular point the corrector
+    fails: at tol 1e-9 over 5e-7 to 1.3e-6 of scaled arclength)."""
+    f = max(stop["fy_left"], stop["fy_right"])
+    within = r.events[-1].get("located_within", {}).get("scaled_arclength", 0.0)
+    err = 100 * max(tol, within) * f
+    if equal_loads:
+        assert stop["fy_left"] == pytest.approx(stop["fy_right"], abs=err)
+    for end in ("left", "right"):
+        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=err)
+
+
 @pytest.mark.parametrize("tol", [1e-6, 1e-8, 1e-9])
 def test_a_friction_limit_met_at_a_branch_point_is_taken_first(tol):
     """97.3 deg, mu = 0.543, centred, free indenter (the "all" sweep's seed 31): the
@@ -388,12 +402,7 @@ def test_a_friction_limit_met_at_a_branch_point_is_taken_first(tol):
     assert r.status == -4 and "holds nothing horizontally" in r.message, r.message
     assert [(e["kind"], e.get("end")) for e in r.events] == [
         ("branch_point", None), ("stick_to_slip", "left"), ("stick_to_slip", "right")]
-    stop = r.points.rows[-1]
-    f = max(stop["fy_left"], stop["fy_right"])
-    within = r.events[-1].get("located_within", {}).get("scaled_arclength", 0.0)
-    for end in ("left", "right"):
-        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"],
-                                                       abs=100 * max(tol, within) * f)
+    assert_on_both_cones(r, r.points.rows[-1], mu, tol, equal_loads=False)
 
 
 @pytest.mark.parametrize("protocol", ["quasistatic", "arclength"])
@@ -419,12 +428,8 @@ def test_both_ends_at_their_limits_at_a_singular_point_stop_there_at_every_tol(p
         assert [(e["kind"], e.get("end")) for e in r.events] == [
             ("branch_point", None), ("stick_to_slip", "left"), ("stick_to_slip", "right")]
         stop = r.points.rows[-1]
-        f = max(stop["fy_left"], stop["fy_right"])
+        assert_on_both_cones(r, stop, mu, tol)
         within = r.events[-1].get("located_within", {}).get("scaled_arclength", 0.0)
-        err = 100 * max(tol, within) * f
-        assert stop["fy_left"] == pytest.approx(stop["fy_right"], abs=err)
-        for end in ("left", "right"):
-            assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=err)
         p, u = r._states[-1]
         _, J = p.residual_jacobian(u)
         sv = np.linalg.svd(J * p.scale / np.asarray(p.residual_scale)[:, None],
@@ -464,15 +469,7 @@ def test_a_rigid_slide_whose_tangent_is_singular_is_said_as_one(tol):
     assert "holds nothing horizontally" in r.message
     assert "Sticking the other end gives a singular path there too" in r.message
     assert [e["kind"] for e in r.events if e.get("during") == "snap"] == ["stick_to_slip"]
-    stop = r.unstable[-1].rows[-1]
-    f = max(stop["fy_left"], stop["fy_right"])
-    # to tol, or to the bracket the right end's limit was located within where it
-    # says one (next to the singular point the corrector fails: at tol 1e-9 over
-    # 1.3e-6 of scaled arclength)
-    err = 100 * max(tol, r.events[-1].get("located_within", {}).get("scaled_arclength", 0.0))
-    assert stop["fy_left"] == pytest.approx(stop["fy_right"], abs=err * f)
-    for end in ("left", "right"):
-        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=err * f)
+    assert_on_both_cones(r, r.unstable[-1].rows[-1], mu, tol)
     assert max(r.points["residual"]) <= tol
 
 
@@ -504,11 +501,7 @@ def test_a_held_end_that_would_stay_on_its_cone_s_edge_is_no_way_on():
         assert r.status == -2 and "rigid sideways slide" in r.message, r.message
         assert "stays on its cone's edge" in r.message
         stop = r.unstable[-1].rows[-1]
-    f = max(stop["fy_left"], stop["fy_right"])
-    err = 100 * max(tol, r.events[-1].get("located_within", {}).get("scaled_arclength", 0.0))
-    assert stop["fy_left"] == pytest.approx(stop["fy_right"], abs=err * f)
-    for end in ("left", "right"):
-        assert abs(stop[f"fx_{end}"]) == pytest.approx(mu * stop[f"fy_{end}"], abs=err * f)
+    assert_on_both_cones(r, stop, mu, tol)
 
 
 def test_a_singular_tangent_on_a_snap_s_search_says_where_it_was_met(monkeypatch):
