@@ -273,19 +273,11 @@ def arms_gap(left: Arm, right: Arm, s_e: float):
 def _flat_runs(s, x, z):
     """An arm's stretches lying on the substrate, as (x_min, x_max, s, x) each: runs
     of consecutive samples within FLAT of it."""
-    on = np.abs(np.asarray(z)) <= FLAT
-    runs, i = [], 0
-    while i < len(on):
-        if on[i]:
-            j = i
-            while j + 1 < len(on) and on[j + 1]:
-                j += 1
-            xs = np.asarray(x[i:j + 1])
-            runs.append((xs.min(), xs.max(), np.asarray(s[i:j + 1]), xs))
-            i = j + 1
-        else:
-            i += 1
-    return runs
+    on = np.concatenate([[0], (np.abs(np.asarray(z)) <= FLAT).astype(int), [0]])
+    edges = np.flatnonzero(np.diff(on))          # each run's first index, then one past its last
+    xs, ss = np.asarray(x), np.asarray(s)
+    return [(xs[i:j].min(), xs[i:j].max(), ss[i:j], xs[i:j])
+            for i, j in zip(edges[::2], edges[1::2])]
 
 
 def flat_overlap(left, right, s_e):
@@ -296,8 +288,8 @@ def flat_overlap(left, right, s_e):
     the indented point's own contact). Two rods on the substrate meet end to end,
     collinear: their distance as curves (``arm_gap``) closes to zero at the touch
     but has no depth to turn negative by past it, so its sign can miss the touch
-    (a 130.9 deg hinged arch's right rod, lying across the chord, slid over its
-    left hinge within one step at tol 1e-9). ``left``, ``right``: (s, theta, x, z)
+    (a 130.9 deg hinged arch's right arm, held on the substrate at a point, slid
+    onto its left hinge's lying rod within one step at tol 1e-9). ``left``, ``right``: (s, theta, x, z)
     from the load point, x in substrate coordinates."""
     if abs(left[3][0]) <= FLAT or abs(right[3][0]) <= FLAT:
         return None
