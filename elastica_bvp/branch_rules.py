@@ -20,7 +20,7 @@ import numpy as np
 from .elastica.full_arch import FullArch
 from .elastica.full_arch_collocation import FullArchCollocation
 from .elastica.supports import slip_sign
-from .friction_rules import RATE_EPS, SINGULAR
+from .friction_rules import RATE_EPS
 from .numerics.continuation import newton, newton_at_control, singular_to, tangent
 
 # scaled distances along the new direction, off the branch point: the first that
@@ -67,7 +67,7 @@ class BranchRules:
         true branch point stays (its J is singular to the located accuracy)."""
         if prob.symmetric:
             return False      # the half arch's test is its antisymmetric Jacobian's own
-        if singular_to(prob, u, self.tol, SINGULAR):
+        if singular_to(prob, u, self.tol):
             return False
         self._jumps += 1
         if self._jumps > JUMP_RETRIES:

@@ -29,8 +29,6 @@ from .elastica.supports import departure, slip_sign
 from .numerics.continuation import singular_to, tangent
 
 RATE_EPS = 1e-7    # a rate this small (per unit scaled arclength) counts as zero
-SINGULAR = 1e-5    # smallest / largest singular value of the scaled J at a singular
-                   # point, or 100 tol (a branch point: 1.6e-7 at tol 1e-8; a jump, 1e-3)
 
 
 class FrictionRules:
@@ -92,7 +90,7 @@ class FrictionRules:
             seen[key] = (len(self.events), last)
             self._current = prob
             if (self._no_horizontal_hold(prob) and not getattr(prob, "substrate_contacts", ())
-                    and singular_to(prob, u, self.tol, SINGULAR)):
+                    and singular_to(prob, u, self.tol)):
                 # every end slips under a free indenter, and the set is singular
                 # beyond its rigid slide: whether the solver returns a tangent is
                 # round-off's (an 88.6 deg arch on its sway raised at tol 1e-9, and at
@@ -342,7 +340,7 @@ class FrictionRules:
         try:
             # the held path can be singular here too (a 95.4 deg arch on its sway,
             # at 3e-8: where it went then was round-off's, by tol and BLAS kernel)
-            t = (None if singular_to(p, u, self.tol, SINGULAR)
+            t = (None if singular_to(p, u, self.tol)
                  else self._oriented(p, u, t_prev, end, sgn))
         except np.linalg.LinAlgError:
             t = None

@@ -39,6 +39,9 @@ CRAWL_FRACTION = 1e-4   # ... or was shorter than this fraction of ds_max, is a 
 # goes away as the step shrinks, so such a step is halved down to this fraction
 # of ds_max; a sign change that is still there is the caller's (a branch point).
 NECK_FLOOR = 2.0 ** -6
+# smallest / largest singular value of the scaled J below which a point is singular
+# (``singular_to``), or 100 tol (a branch point: 1.6e-7 at tol 1e-8; a jump, 1e-3)
+SINGULAR = 1e-5
 
 
 class ContinuationError(RuntimeError):
@@ -200,7 +203,7 @@ def newton(problem, u_pred, t, tol):
     return None
 
 
-def singular_to(problem, u, tol, floor):
+def singular_to(problem, u, tol, floor=SINGULAR):
     """Whether the scaled Jacobian at u is singular to what is known of it: its
     smallest singular value at most max(floor, 100 tol) times its largest (u is
     located to tol, so a smaller one is no evidence of a regular point)."""
