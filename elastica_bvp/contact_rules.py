@@ -239,16 +239,15 @@ class ContactRules:
                                    and prob.can_roll(e) and self._tip_down(obs, e)])
 
     @staticmethod
-    def _nearest(obs, ends, key="theta"):
+    def _nearest(obs, ends, distance=lambda obs, e: abs(math.sin(obs[f"theta_end_{e}"]))):
         """Of the ends within the margin of a transition, the one nearest its own
-        root: the event located there is that end's (a substrate contact's gap is
-        one function of the whole arch, and names no end). Taken in the ends'
-        order, a 178.2 deg hinged arch at e/R = 0.0009 had its left hinge pressed
-        at tol 1e-6 where its right one's event was located, 6.5e-6 in dy before
-        its own press (each end presses at its own point off centre)."""
-        size = ((lambda e: abs(math.sin(obs[f"theta_end_{e}"]))) if key == "theta"
-                else (lambda e: abs(obs[f"kappa_end_{e}"])))
-        return min(ends, key=size, default=None)
+        root, by ``distance(obs, end)`` (by default the tip's tangent from the
+        substrate's): the event located there is that end's (a substrate contact's
+        gap is one function of the whole arch, and names no end). Taken in the
+        ends' order, a 178.2 deg hinged arch at e/R = 0.0009 had its left hinge
+        pressed at tol 1e-6 where its right one's event was located, 6.5e-6 in dy
+        before its own press (each end presses at its own point off centre)."""
+        return min(ends, key=lambda e: distance(obs, e), default=None)
 
     def _tip_down(self, obs, end) -> bool:
         """Whether an end's tangent at its tip is on the substrate (theta_end = pi,
@@ -448,7 +447,7 @@ class ContactRules:
         lying = self._ends_in(prob, "lying")
         return self._nearest(obs, [e for e in self._ends_in(prob, "pressed") if e not in lying
                                    and abs(obs[f"kappa_end_{e}"]) <= max(1e-6, 100 * self.tol)],
-                             key="kappa")
+                             distance=lambda obs, e: abs(obs[f"kappa_end_{e}"]))
 
     def _tips_meet(self, prob, u) -> bool:
         """A self contact of a rolling half arch at its tail's tip (on the axis)."""
