@@ -32,7 +32,7 @@ from .elastica.full_arch import FullArch
 from .elastica.rod_on_substrate import FullArchRodOnSubstrate
 from .elastica.supports import slip_sign
 from .friction_rules import RATE_EPS
-from .numerics.continuation import Event, tangent
+from .numerics.continuation import Event, singular_to, tangent
 
 
 class RodContactRules:
@@ -109,7 +109,15 @@ class RodContactRules:
         held, w = started
         ends = held._contacts() if prob.symmetric else list(found[2])
         ts, changes = None, {}
-        if not during_snap:
+        # On a snap's search the touch is entered as it is, unless that set has no
+        # regular path: then the laws are chosen jointly, as on a path, with the
+        # push growing whichever way the control moves. (A 131.4 deg arch's load
+        # point came down to 2.9e-5 above the substrate, its rod touching 0.007
+        # from it: with both feet slipping and the contact stuck, T traded
+        # against Q through that short, almost rigid stretch, and at tol 1e-9 the
+        # corrector failed off it while the contact left its cone unseen.)
+        joint = not during_snap or singular_to(held, w, self.tol)
+        if joint:
             # a friction end's contact sticks where it touched, or slips either way
             options = []
             for laws in itertools.product(*[[(e, m) for m in ("stuck", "slip_out", "slip_in")]
@@ -118,9 +126,14 @@ class RodContactRules:
                 slips = sum(m != "stuck" for _, m in laws)
                 # (the mode sets obey the law at the contacts too: _consistent)
                 for p, t, ch in self._mode_sets(h, w, d):
-                    if t[-1] * d > 0 and all(self._rate(p, w, t, f"N_substrate_{e}")
-                                             > RATE_EPS * p.fh for e in ends):
+                    if during_snap and singular_to(p, w, self.tol):
+                        continue
+                    if ((during_snap or t[-1] * d > 0)
+                            and all(self._rate(p, w, t, f"N_substrate_{e}")
+                                    > RATE_EPS * p.fh for e in ends)):
                         options.append((len(ch) + slips, len(options), p, t, ch))
+            if not options and during_snap:
+                return None
             if not options:
                 self._contact_stop("substrate_contact", prob, u, " Held there, the rod's "
                                    "contact would have to pull, or slip against its friction, "

@@ -218,3 +218,39 @@ def test_a_snaps_search_lets_the_rod_go_and_lands():
     for end in ("left", "right"):
         if land[f"state_{end}"] == "stuck":
             assert abs(land[f"fx_{end}"]) <= 0.7118764295787056 * land[f"fy_{end}"] + 1e-6
+
+
+# the variant draws' seed 226: force control, and the rod touches on a snap's
+# search where the load point has come down to 2.9e-5 above the substrate
+NEAR_LOAD = {"arch": {"phi_deg": 131.41340740701798},
+             "ends": {"support": "friction", "mu": 0.18702382280312402},
+             "load": {"path": [0.0, 52.83621398835217], "offset": 0.7160281496073841,
+                      "control": "force"}}
+
+
+def test_a_touch_on_a_snaps_search_whose_entered_laws_are_singular_obeys_friction():
+    """The right rod touches 0.007 from the load point on a snap's search. Entered
+    as it is (both feet slipping, the contact stuck), its path is singular: T
+    trades against Q through the short, almost rigid stretch between them. At tol
+    1e-9 the corrector then failed (-1) with the contact far out of its cone
+    (|T| = 238 N). The laws are now chosen jointly there: at both tols the run
+    reaches its last waypoint, every held row (stable and on the search) obeys
+    the contact's law, and the snap lands at the same point."""
+    mu = NEAR_LOAD["ends"]["mu"]
+    landed = {}
+    for tol in (1e-6, 1e-9):
+        r = run({**NEAR_LOAD, "solver": {"tol": tol}})
+        assert r.status == 0, r.message
+        touch = [e for e in r.events if e["kind"] == "substrate_contact"]
+        assert touch and touch[0]["followed"] and touch[0]["during"] == "snap"
+        for rows in [r.points] + list(r.unstable):
+            if "N_substrate_right" not in rows.columns:
+                continue
+            N = np.asarray(rows["N_substrate_right"], float)
+            T = np.asarray(rows["T_substrate_right"], float)
+            held = np.isfinite(N)
+            assert np.all(N[held] >= -tol)
+            assert np.all(np.abs(T[held]) <= mu * N[held] + 10 * tol * (1 + np.abs(T[held])))
+        snap = [e for e in r.events if e["kind"] == "snap"][-1]
+        landed[tol] = (snap["dy"], snap["P"])
+    assert landed[1e-6] == pytest.approx(landed[1e-9], rel=1e-5)
