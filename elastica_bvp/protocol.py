@@ -58,6 +58,8 @@ DS_START, DS_MAX = 0.02, 0.15
 # the same point, which go first
 PATH_EVENTS = ("branch_point", "fold", "limit_point")
 DS_MIN = 1e-10
+# a stall's load point this close to the substrate (L = 1) is said with its height
+LOW_LOAD_POINT = 1e-3
 
 
 class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRules):
@@ -267,7 +269,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
             why = getattr(self._current, "refused", None)
             if why:         # the corrector failed because the shots cannot reach tol
                 self.message += f" Why: {why}."
-            self.message += self._on_search(exc)
+            self.message += self._on_search(exc) + self._load_point_low(exc)
         except np.linalg.LinAlgError as exc:
             # a singular bordered Jacobian: the tangent is not defined (a rigid mode,
             # or a higher-order singular point the engine does not resolve)
@@ -402,7 +404,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                         # substrate, a held tip, a rolled spring end): the stall stands
                         raise ContinuationError(
                             f"{exc}; solver.method = 'auto' cannot hand it to collocation "
-                            f"there: {why}") from None
+                            f"there: {why}.", exc.problem, exc.u) from None
                     self._event("method_switch", prob, u, to=prob.method_used)
                     break
                 self.steps += 1
@@ -585,6 +587,30 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
             # the root on the secant of the event's function: a second-order estimate
             within["secant"] = {k: a[k] + w.secant * (b[k] - a[k]) for k in ("dy", "P")}
         return {"at": (b["dy"], b["P"]), "within": within}
+
+    @staticmethod
+    def _load_point_low(exc) -> str:
+        """Where a stall's last point has the load point within LOW_LOAD_POINT of
+        the substrate, how high it stands: the push there goes almost straight
+        into the substrate, and the stalls of that family (a force-controlled
+        push whose P asks more than the arch carries before its load point comes
+        down) stall where round-off has them ('' otherwise; the half arch, whose
+        load point is on its axis, is not measured)."""
+        p, u = getattr(exc, "problem", None), getattr(exc, "u", None)
+        if p is None or u is None or p.symmetric:
+            return ""
+        try:
+            obs = p.observe(u)
+        except (ValueError, FloatingPointError):     # said as it is, not lost in a traceback
+            return ""
+        feet = [e for e in p.ends if p.modes[e] != "lifted" and f"z_{e[0].upper()}" in obs]
+        if not feet:
+            return ""
+        h = min(obs[f"z_{e[0].upper()}"] for e in feet)
+        if not 0 <= h <= LOW_LOAD_POINT:
+            return ""
+        return (f" There the load point stands {h:.2g} above the substrate (dy = "
+                f"{obs['dy']:.6g}, P = {obs['P']:.6g}): the push goes almost straight into it.")
 
     @staticmethod
     def _on_search(exc) -> str:

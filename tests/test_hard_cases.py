@@ -1321,21 +1321,36 @@ def test_a_stall_where_collocation_cannot_take_over_stops_and_says_why(monkeypat
     Where that near-singular corrector first stalls is round-off's choice (with
     one CPU's BLAS kernels at P = 23.6, on another inside a snap's search from a
     branch point there, on a third not before the waypoint): the stall is made
-    here, on the held rod's path from P = 20 on."""
+    here, on the held rod's path from P = 20 on.
+
+    There the load point has come down onto the substrate, and the stall says how
+    high it stands. That height is checked against the stress-free arch's: its
+    point at s_e stands (cos(e/R) - cos(phi)) / phi above the substrate, so after
+    dy the load point stands that minus dy."""
     real_step = Continuation.step
 
     def stalls_on_the_held_rod(self):
         if isinstance(self.p, FullArchRodOnSubstrate) and self.point.u[-1] > 20.0:
-            raise ContinuationError("the corrector does not converge (made by the test)")
+            raise ContinuationError("the corrector does not converge (made by the test)",
+                                    self.p, self.point.u)
         return real_step(self)
 
     monkeypatch.setattr(Continuation, "step", stalls_on_the_held_rod)
     tol = 1e-8
-    r = run({"arch": {"phi_deg": 19.90308070572483},
-             "ends": {"support": "friction", "mu": 0.9338292527848034},
-             "load": {"path": [0.0, 23.672964826592192], "offset": 0.13004222197045506,
+    phi, offset = 19.90308070572483, 0.13004222197045506
+    r = run({"arch": {"phi_deg": phi}, "ends": {"support": "friction", "mu": 0.9338292527848034},
+             "load": {"path": [0.0, 23.672964826592192], "offset": offset,
                       "control": "force"}, "solver": {"tol": tol}})
     assert r.status == -1
+    said = re.search(r"There the load point stands (\S+) above the substrate "
+                     r"\(dy = (\S+), P = (\S+)\)", r.message)
+    assert said, r.message
+    h, dy, P = map(float, said.groups())
+    assert 0 <= h <= 1e-3 and P > 20.0
+    p = math.radians(phi)
+    # dy is said to 6 digits and the height to 2: they agree to what is said
+    assert (math.cos(offset) - math.cos(p)) / p - dy == pytest.approx(
+        h, abs=5e-7 * dy + 0.05 * h + 100 * tol)
     assert r.message.startswith(TERMINATION_MESSAGES[-1])
     assert ("solver.method = 'auto' cannot hand it to collocation there: collocation "
             "does not follow a rod held on the substrate") in r.message

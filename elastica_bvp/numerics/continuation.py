@@ -45,7 +45,13 @@ SINGULAR = 1e-5
 
 
 class ContinuationError(RuntimeError):
-    """The engine cannot make progress: step size below ds_min."""
+    """The engine cannot make progress: step size below ds_min. ``problem`` and
+    ``u``: the problem and the last point it stood on, where known (the caller
+    may say what the state there is)."""
+
+    def __init__(self, message, problem=None, u=None):
+        super().__init__(message)
+        self.problem, self.u = problem, u
 
 
 @dataclass
@@ -412,7 +418,8 @@ class Continuation:
             if self.ds < self.ds_min:
                 raise ContinuationError(
                     f"step size {self.ds:.3g} below ds_min={self.ds_min:.3g}: the corrector "
-                    f"does not converge (residual {base.residual:.3g}) near u={base.u}")
+                    f"does not converge (residual {base.residual:.3g}) near u={base.u}",
+                    self.p, base.u)
             new = self._point_at(base, self.ds)
             if new is None:
                 self.ds *= SHRINK
@@ -434,7 +441,7 @@ class Continuation:
             raise ContinuationError(
                 f"{CRAWL_STEPS} steps in a row had to shrink or stayed below "
                 f"{CRAWL_FRACTION:g} ds_max: the corrector is failing (ill-conditioned?) "
-                f"near u={new.u}")
+                f"near u={new.u}", self.p, new.u)
         if new.newton_iters <= EASY_ITERS and angle < 0.5 * self.max_angle:
             self.ds = min(self.ds * GROW, self.ds_max)
         g1 = [self._eval(e, new) for e in self.events]
