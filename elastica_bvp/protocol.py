@@ -30,9 +30,9 @@ arch, whose one end stands for two):
   event's ``where`` gives the arc lengths and the point (contact_rules.py).
 
 Which modes the ends take at a point, and so whether a snap is due, is decided
-in friction_rules.py; contact transitions in contact_rules.py (a rod held on the
-substrate: rod_contact_rules.py); a snap's search for its landing in
-snap_search.py.
+in friction_rules.py; contact transitions in contact_rules.py (touching tips:
+tip_contact_rules.py; a rod held on the substrate: rod_contact_rules.py); a
+snap's search for its landing in snap_search.py.
 """
 from __future__ import annotations
 
@@ -45,12 +45,13 @@ import numpy as np
 from .branch_rules import BranchRules
 from .contact_rules import ContactRules
 from .rod_contact_rules import RodContactRules
+from .tip_contact_rules import TipContactRules
 from .friction_rules import FrictionRules
 from .snap_search import SnapSearch
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
 from .numerics.continuation import Continuation, ContinuationError, Event, bordered_det
-from .status import MAX_STEPS, TERMINATION_MESSAGES   # status codes, scipy style
+from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named   # status codes, scipy style
 
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
 DS_START, DS_MAX = 0.02, 0.15
@@ -62,7 +63,8 @@ DS_MIN = 1e-10
 LOW_LOAD_POINT = 1e-3
 
 
-class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRules):
+class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContactRules,
+             BranchRules):
     """Follow an arch model along waypoints; collects points and events."""
 
     stop_message = TERMINATION_MESSAGES[2]
@@ -310,9 +312,11 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
 
     @staticmethod
     def _no_horizontal_hold(p) -> str:
-        """Why a free indenter with both ends slipping has no path ('' otherwise)."""
+        """Why a free indenter with both ends slipping has no path ('' otherwise,
+        and where a rod's contact stuck on the substrate holds the arch sideways)."""
         if (p is None or p.symmetric or getattr(p, "indenter", "") != "free"
-                or not all(slip_sign(p.modes[e]) for e in p.ends)):
+                or not all(slip_sign(p.modes[e]) for e in p.ends)
+                or any(p.contact_mode(c) == "stuck" for c in getattr(p, "substrate_contacts", ()))):
             return ""
         return (" Both ends slip and the free indenter holds nothing horizontally (Q = 0): "
                 "the two friction forces balance only for equal end loads, so this mode "
@@ -341,6 +345,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
     def _segment(self, prob, u, d, target):
         """Load from u toward target; returns the problem and point where it ended."""
         last = t_keep = None
+        self._switches = []      # the arclength protocol's stick/slip switches (_stick_slip_cycle)
         while True:
             prob, t, stable = self._settle(prob, u, d, t=t_keep, last=last)
             last = t_keep = None
@@ -445,12 +450,16 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
                         # crosses its edge: the waypoint is reached, not a friction limit
                         return prob, u
                     prob = self._depart(prob, u, end, kind)
+                    if self._stick_slip_cycle(prob, u):
+                        return prob, u
                     last = end
                     t_keep = None if self.jumps else st.point.tangent
                     break
                 if kind == "slip_to_stick":
                     prob = prob.with_modes({end: "stuck"}, {end: prob.observe(u)[f"dx_{end}"]})
                     self._event("slip_to_stick", prob, u, end=end, reason="slip velocity reversed")
+                    if self._stick_slip_cycle(prob, u):
+                        return prob, u
                     t_keep = None if self.jumps else st.point.tangent
                     break
                 moved = self._contact_transition(kind, end, prob, u, d)
@@ -587,6 +596,38 @@ class Driver(SnapSearch, FrictionRules, ContactRules, RodContactRules, BranchRul
             # the root on the secant of the event's function: a second-order estimate
             within["secant"] = {k: a[k] + w.secant * (b[k] - a[k]) for k in ("dy", "P")}
         return {"at": (b["dy"], b["P"]), "within": within}
+
+    def _stick_slip_cycle(self, prob, u) -> bool:
+        """Under the arclength protocol: whether this stick/slip switch enters a mode
+        set at a state where it entered it before (to SAME_STATE tol, as a snap's
+        search tells its own cycles). Where a slip's velocity reverses and, stuck,
+        the end's margin falls (both to second order), neither the stuck nor the
+        slipping branch goes on either way, and the rules would switch round a
+        few points 1e-7 apart until MAX_STEPS (a 102.6 deg arch, free indenter:
+        2000 rounds). The run stops there (status -5), saying so; the quasi-static
+        protocol's snap search ends the same way (-2)."""
+        if self.jumps:
+            return False
+        key = (tuple(sorted(prob.modes.items())), self._geometry_key(prob))
+        w = np.asarray(u, dtype=float) / prob.scale
+        for key0, w0, n0 in self._switches:
+            if key0 == key and self._same_state(w, w0):
+                one = [e for e in self.events[n0:-1]
+                       if e["kind"] in ("stick_to_slip", "slip_to_stick")]
+                ends = sorted({e["end"] for e in one})
+                who = " and ".join(ends_named(e) for e in ends) or "an end"
+                names = " -> ".join(f"{e['kind']} ({e['end']})" for e in one)
+                obs = prob.observe(u)
+                self.status = -5
+                self.message = (f"{TERMINATION_MESSAGES[-5]} The stick/slip rules cycle at "
+                                f"dy = {obs['dy']:.6g}, P = {obs['P']:.6g}, each round "
+                                f"meeting {names}: at its "
+                                f"friction limit, {who} would move backwards if it slipped "
+                                "and leave its cone if it stuck, so the equilibrium curve "
+                                "has no way on that obeys friction.")
+                return True
+        self._switches.append((key, w, len(self.events) - 1))
+        return False
 
     @staticmethod
     def _load_point_low(exc) -> str:

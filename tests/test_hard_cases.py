@@ -14,7 +14,7 @@ from scipy.integrate import simpson
 from elastica_bvp import linear, run
 from elastica_bvp.elastica.ends_touching import HalfArchEndsTouching
 from elastica_bvp.elastica.rod_on_substrate import FullArchRodOnSubstrate
-from elastica_bvp.numerics.continuation import Continuation, ContinuationError
+from elastica_bvp.numerics.continuation import Continuation, ContinuationError, newton, tangent
 from elastica_bvp.status import TERMINATION_MESSAGES
 
 NUMERIC = ("dy", "P", "fx", "fy", "dx", "residual", "fx_left", "fx_right", "fy_left",
@@ -1384,3 +1384,45 @@ def test_a_snap_whose_search_rolls_a_spring_tail_lands_at_every_tol():
         [(e["kind"], e.get("end")) for e in tight]
     for a, b in zip(loose, tight):
         assert a["dy"] == pytest.approx(b["dy"], abs=100 * 1e-6)
+
+
+def test_stick_slip_rules_that_cycle_on_the_arclength_protocol_stop_at_the_dead_end():
+    """A 102.6 deg friction arch (mu = 0.73, free indenter), arclength protocol
+    (the variant draws' seed 235): past the right end's unroll the left end's slip
+    velocity reverses at dy = 0.405612, where, stuck, its margin falls too, both
+    to second order. The rules used to switch it round points 1e-7 apart until
+    MAX_STEPS (2000 rounds, over 5 min). The run now stops there (-5), saying so,
+    at both tols. Checked at the stop without the rules: on corrected points
+    3e-3 either way along each branch, the end stuck leaves its cone and
+    slipping moves backwards; and the quasi-static protocol's snap search meets
+    the same cycle (-2) at the same dy."""
+    scene = {"arch": {"phi_deg": 102.60313003119276},
+             "ends": {"support": "friction", "mu": 0.7294165201403526},
+             "load": {"path": [0.0, 0.5377909462387713], "indenter": "free",
+                      "protocol": "arclength"}}
+    mu = scene["ends"]["mu"]
+    stops = {}
+    for tol in (1e-6, 1e-9):
+        r = honest(run({**scene, "solver": {"tol": tol}}), tol)
+        assert r.status == -5, r.message
+        assert "The stick/slip rules cycle at" in r.message and "the left end" in r.message
+        assert len(r.events) < 20
+        stops[tol] = r.events[-1]["dy"]
+    assert stops[1e-6] == pytest.approx(stops[1e-9], abs=100 * 1e-6)
+    p, u = r._states[-1]
+    obs = p.observe(u)
+    assert obs["dy"] == pytest.approx(stops[1e-9], abs=1e-12)
+    stuck = p.with_modes({"left": "stuck"}, {"left": obs["dx_left"]})
+    slipping = p.with_modes({"left": "slip_out"})
+    for q, leaves in ((stuck, lambda o: mu * o["fy_left"] - abs(o["fx_left"])),
+                      (slipping, lambda o: o["dx_left"] - obs["dx_left"])):
+        t = tangent(q, u, np.eye(len(u))[-1] / q.scale)
+        for sign in (1, -1):
+            v = newton(q, u + sign * 3e-3 * t * q.scale, sign * t, 1e-11)
+            assert v is not None
+            assert leaves(q.observe(v[0])) < -1e-3 * 3e-3 ** 2
+    quasi = run({**scene, "load": {**scene["load"], "protocol": "quasistatic"},
+                 "solver": {"tol": 1e-9}})
+    assert quasi.status == -2, quasi.message
+    said = re.search(r"The stick/slip rules cycle at dy = (\S+) ", quasi.message)
+    assert said and float(said.group(1)) == pytest.approx(stops[1e-9], abs=1e-6)

@@ -150,10 +150,10 @@ def test_a_hold_stops_where_an_end_s_contact_force_returns_to_zero(tip_on_tail):
 
 def test_a_touch_that_no_model_holds_says_which_it_is(tip_on_arm):
     """The sentence for a touch of the full arch's arms that neither held model
-    takes (ContactRules._touch_not_held), at the example's last free state (the
+    takes (TipContactRules._touch_not_held), at the example's last free state (the
     right end rolled, the left one a hinge standing): by where the two points
     are, from the centre."""
-    from elastica_bvp.contact_rules import ContactRules
+    from elastica_bvp.tip_contact_rules import TipContactRules
     from elastica_bvp.elastica.full_arch import FullArch
     with open(ROOT / "examples" / "tip_lands_on_arm.toml", "rb") as f:
         scene = tomllib.load(f)
@@ -161,7 +161,7 @@ def test_a_touch_that_no_model_holds_says_which_it_is(tip_on_arm):
     i = next(i for i, (p, _) in enumerate(r._states) if isinstance(p, FullArchTipOnArm))
     full, u = r._states[i - 1]
     assert type(full) is FullArch and full.rolling_ends == frozenset({"right"})
-    say = ContactRules._touch_not_held
+    say = TipContactRules._touch_not_held
     s_e = full.s_e
     assert say(full, u, {"s": (-0.5, 0.5)}).startswith("Two points away from the tips meet")
     assert say(full, u, {"s": (-1.0, 1.0)}).startswith("The two tips meet")

@@ -254,3 +254,33 @@ def test_a_touch_on_a_snaps_search_whose_entered_laws_are_singular_obeys_frictio
         snap = [e for e in r.events if e["kind"] == "snap"][-1]
         landed[tol] = (snap["dy"], snap["P"])
     assert landed[1e-6] == pytest.approx(landed[1e-9], rel=1e-5)
+
+
+def _null_vector(p, u):
+    """The unit null vector of the scaled Jacobian (numpy's SVD, not the engine's
+    bordered solve)."""
+    _, J = p.residual_jacobian(u)
+    return np.linalg.svd(J * p.scale / p.residual_scale[:, None])[2][-1]
+
+
+def test_a_contact_stuck_on_the_substrate_holds_the_arch_sideways_when_both_ends_slip(rough):
+    """With both ends slipping under the free indenter (Q = 0), nothing fixes the
+    arch's abscissa: the mode set's one motion is a rigid sideways slide (only
+    the load point's abscissa x_p moves, at fixed load), and the rules say it has
+    no regular path (``_no_horizontal_hold``). A rod's contact stuck on the
+    substrate fixes the abscissa: the path then moves the load, and the rules say
+    nothing of a slide. Checked on ROUGH's held rows, the null vector of the
+    Jacobian against the rules' own word."""
+    from elastica_bvp.protocol import Driver
+    for p, u, _ in _held(rough)[::10]:
+        end = p._contacts()[0]
+        slipping = p.with_modes({e: "slip_out" for e in p.ends})
+        stuck = slipping.with_contact_modes(
+            {end: "stuck"}, {end: p.observe(u)[f"slide_substrate_{end}"]})
+        sliding = slipping.with_contact_modes({end: "slip_out"})
+        t_slide, t_stuck = _null_vector(sliding, u), _null_vector(stuck, u)
+        x_p = 6                                   # FullArch: (q_R, f_R, q_L, f_L, x_p, ...)
+        assert abs(t_slide[x_p]) == pytest.approx(1.0, abs=1e-8)
+        assert "holds nothing horizontally" in Driver._no_horizontal_hold(sliding)
+        assert abs(t_stuck[-1]) > 1e-3 and abs(t_stuck[x_p]) < 1 - 1e-3
+        assert Driver._no_horizontal_hold(stuck) == ""
