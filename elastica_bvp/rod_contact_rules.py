@@ -114,9 +114,12 @@ class RodContactRules:
         # push growing whichever way the control moves. (A 131.4 deg arch's load
         # point came down to 2.9e-5 above the substrate, its rod touching 0.007
         # from it: with both feet slipping and the contact stuck, T traded
-        # against Q through that short, almost rigid stretch, and at tol 1e-9 the
-        # corrector failed off it while the contact left its cone unseen.)
-        joint = not during_snap or singular_to(held, w, self.tol)
+        # against Q through that short, almost rigid stretch, singular at 1.7e-8,
+        # and at tol 1e-9 the corrector failed off it while the contact left its
+        # cone unseen.) Singular to SINGULAR alone, whatever the tol: with 100 tol
+        # a 178.8 deg arch's touch beside its clamp, at 4.6e-5, was singular at
+        # tol 1e-6 and not at 1e-7, and the two took different routes.
+        joint = not during_snap or singular_to(held, w, 0.0)
         if joint:
             # a friction end's contact sticks where it touched, or slips either way
             options = []
@@ -126,22 +129,22 @@ class RodContactRules:
                 slips = sum(m != "stuck" for _, m in laws)
                 # (the mode sets obey the law at the contacts too: _consistent)
                 for p, t, ch in self._mode_sets(h, w, d):
-                    if during_snap and singular_to(p, w, self.tol):
+                    if during_snap and singular_to(p, w, 0.0):
                         continue
                     if ((during_snap or t[-1] * d > 0)
                             and all(self._rate(p, w, t, f"N_substrate_{e}")
                                     > RATE_EPS * p.fh for e in ends)):
                         options.append((len(ch) + slips, len(options), p, t, ch))
-            if not options and during_snap:
-                return None
-            if not options:
+            if options:
+                *_, held, ts, changes = min(options, key=lambda o: o[:2])
+            elif not during_snap:
                 self._contact_stop("substrate_contact", prob, u, " Held there, the rod's "
                                    "contact would have to pull, or slip against its friction, "
                                    "and released the rod would cross the substrate: no "
                                    "quasi-static path goes on (the arch would jump).",
                                    followed=False)
                 return prob, u, None, True
-            *_, held, ts, changes = min(options, key=lambda o: o[:2])
+            # (on a search, with no set regular either: entered as it is, as before)
         law = {"contact_mode": held.contact_mode(ends[0])} if rough else {}
         self._ends_event("substrate_contact", held, w, ends, where=held.contact_point(w, ends[0]),
                          ends="rod on substrate", followed=True, **law)

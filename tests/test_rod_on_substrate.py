@@ -296,3 +296,28 @@ def test_a_touch_whose_push_would_fall_is_not_held():
             assert abs(p.observe(w)["N_substrate_left"]) <= TOL * p.f
         else:
             assert drv.status == 2 and "would have to pull" in drv.message
+
+
+def test_a_touch_beside_a_clamp_on_a_snaps_search_is_held_alike_at_every_tol():
+    """178.8 deg, hinge left and clamp right, free indenter (the deep hinged
+    sweep's seed 234): the snap from the fold at dy = 0.445 touches the
+    substrate beside the clamp (s = 0.925). Entered as it is, that set's
+    Jacobian is regular, if barely (its singular values 4.6e-5 apart). Judged
+    singular against 100 tol, it was at tol 1e-6 and not at 1e-7: the run at 1e-6
+    stopped at the touch (2), the others held it and went on to the waypoint.
+    Now at both tols the touch is held and the snap lands at the same point."""
+    scene = {"arch": {"phi_deg": 178.76804384369842},
+             "ends": {"left": {"support": "pinned"}, "right": {"support": "clamped"}},
+             "load": {"path": [0.0, 0.538542050330794], "indenter": "free"}}
+    got = {}
+    for tol in (1e-6, 1e-9):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 0, r.message
+        touch = [e for e in r.events if e["kind"] == "substrate_contact"][0]
+        assert touch["followed"] and touch["during"] == "snap" and touch["end"] == "right"
+        snap = [e for e in r.events if e["kind"] == "snap"][0]
+        got[tol] = (touch["dy"], snap["dy"], snap["P"])
+    loose = 100 * 1e-6
+    assert got[1e-6][0] == pytest.approx(got[1e-9][0], abs=loose)
+    assert got[1e-6][1] == pytest.approx(got[1e-9][1], abs=loose)
+    assert got[1e-6][2] == pytest.approx(got[1e-9][2], rel=loose)
