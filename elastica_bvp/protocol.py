@@ -443,6 +443,8 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
                 kind, _, end = ev.partition(":")
                 if kind == "waypoint":
                     return prob, u
+                if kind in PATH_EVENTS:
+                    kind, end = self._rod_ends_here(prob, u, kind, end)
                 kind = self._limit_or_lift(kind, prob, u, st.point.tangent, end)
                 if kind in ("slip_out", "slip_in"):
                     if self._at_waypoint(prob, u, target):

@@ -236,6 +236,24 @@ class RodContactRules:
                    "end": "the contact point rolls along the arm to its end"}[name]
         return self._rod_stop(prob, u, end, why)
 
+    def _rod_ends_here(self, prob, u, kind, end):
+        """A path event (fold, limit or branch point) located within tol of where a
+        held rod's contact point reaches the load point or the end is that stop,
+        where this model ends: (kind, end) of the rod's event then, else the
+        event's own. As the stretch between them shrinks to nothing, the other
+        load's rate and the Jacobian's determinant go to zero with it, and their
+        signs there are round-off's (a 41.0 deg hinged arch under force control
+        reported a limit point and a branch point 2.6e-9 in arclength short of its
+        stop at tol 1e-6, and searched on from them; at 1e-9 it stopped)."""
+        if not isinstance(prob, FullArchRodOnSubstrate):
+            return kind, end
+        margins = prob.contact_margins(u)
+        for e in prob._contacts():
+            for name in ("load", "end"):
+                if margins[f"{name}:{e}"] <= self.tol:
+                    return f"rod_{name}", e
+        return kind, end
+
     def _rod_stop(self, prob, u, end, why):
         """Stop at a held rod's transition the model does not follow, saying why."""
         self._event("substrate_contact", prob, u, end=end, where=prob.contact_point(u, end),

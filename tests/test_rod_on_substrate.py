@@ -321,3 +321,31 @@ def test_a_touch_beside_a_clamp_on_a_snaps_search_is_held_alike_at_every_tol():
     assert got[1e-6][0] == pytest.approx(got[1e-9][0], abs=loose)
     assert got[1e-6][1] == pytest.approx(got[1e-9][1], abs=loose)
     assert got[1e-6][2] == pytest.approx(got[1e-9][2], rel=loose)
+
+
+def test_a_held_contact_that_reaches_the_load_point_stops_there_at_every_tol():
+    """41.0 deg hinged, free indenter, force control (the variant draws' seed 225):
+    after its sway's snap the left rod is held on the substrate, and its contact
+    point rolls along the arm to the load point, where the model ends. There the
+    stretch between them shrinks to nothing, and dy's rate and the Jacobian's
+    determinant go to zero with it. At tol 1e-6 the run reported a limit point and
+    a branch point 2.6e-9 in arclength short of the stop and searched on from
+    them; at 1e-9 it stopped. A path event within tol of that stop is now the
+    stop: both tols give the same events, and the stop at the same dy and P (the
+    1e-9 one located to a bracket, which holds the 1e-6 one's P)."""
+    scene = {"arch": {"phi_deg": 40.97756852072832}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 54.94643019682051], "indenter": "free",
+                      "control": "force"}}
+    got = {}
+    for tol in (1e-6, 1e-9):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 2, r.message
+        assert "the contact point rolls along the arm to the load point" in r.message
+        got[tol] = r
+    kinds = {tol: [(e["kind"], e.get("end")) for e in r.events] for tol, r in got.items()}
+    assert kinds[1e-6] == kinds[1e-9]
+    stop6, stop9 = got[1e-6].events[-1], got[1e-9].events[-1]
+    assert not stop6["followed"] and not stop9["followed"]
+    assert stop6["dy"] == pytest.approx(stop9["dy"], abs=100 * 1e-6)
+    lo, hi = stop9.get("located_within", {}).get("P", (stop9["P"], stop9["P"]))
+    assert lo - 100 * 1e-6 * hi <= stop6["P"] <= hi + 100 * 1e-6 * hi
