@@ -345,7 +345,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
     def _segment(self, prob, u, d, target):
         """Load from u toward target; returns the problem and point where it ended."""
         last = t_keep = None
-        self._switches = []      # the arclength protocol's stick/slip switches (_stick_slip_cycle)
+        switches = []       # the arclength protocol's stick/slip switches (_stick_slip_cycle)
         while True:
             prob, t, stable = self._settle(prob, u, d, t=t_keep, last=last)
             last = t_keep = None
@@ -452,7 +452,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
                         # crosses its edge: the waypoint is reached, not a friction limit
                         return prob, u
                     prob = self._depart(prob, u, end, kind)
-                    if self._stick_slip_cycle(prob, u):
+                    if self._stick_slip_cycle(switches, prob, u):
                         return prob, u
                     last = end
                     t_keep = None if self.jumps else st.point.tangent
@@ -460,7 +460,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
                 if kind == "slip_to_stick":
                     prob = prob.with_modes({end: "stuck"}, {end: prob.observe(u)[f"dx_{end}"]})
                     self._event("slip_to_stick", prob, u, end=end, reason="slip velocity reversed")
-                    if self._stick_slip_cycle(prob, u):
+                    if self._stick_slip_cycle(switches, prob, u):
                         return prob, u
                     t_keep = None if self.jumps else st.point.tangent
                     break
@@ -599,10 +599,11 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
             within["secant"] = {k: a[k] + w.secant * (b[k] - a[k]) for k in ("dy", "P")}
         return {"at": (b["dy"], b["P"]), "within": within}
 
-    def _stick_slip_cycle(self, prob, u) -> bool:
+    def _stick_slip_cycle(self, switches, prob, u) -> bool:
         """Under the arclength protocol: whether this stick/slip switch enters a mode
-        set at a state where it entered it before (to SAME_STATE tol, as a snap's
-        search tells its own cycles). Where a slip's velocity reverses and, stuck,
+        set at a state where one of the leg's ``switches`` (kept here, with the
+        index of its event) entered it before, as a snap's search tells its own
+        cycles (``_passed``). Where a slip's velocity reverses and, stuck,
         the end's margin falls (both to second order), neither the stuck nor the
         slipping branch goes on either way, and the rules would switch round a
         few points 1e-7 apart until MAX_STEPS (a 102.6 deg arch, free indenter:
@@ -610,25 +611,23 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
         protocol's snap search ends the same way (-2)."""
         if self.jumps:
             return False
-        key = (tuple(sorted(prob.modes.items())), self._geometry_key(prob))
-        w = np.asarray(u, dtype=float) / prob.scale
-        for key0, w0, n0 in self._switches:
-            if key0 == key and self._same_state(w, w0):
-                one = [e for e in self.events[n0:-1]
-                       if e["kind"] in ("stick_to_slip", "slip_to_stick")]
-                ends = sorted({e["end"] for e in one})
-                who = " and ".join(ends_named(e) for e in ends) or "an end"
-                names = " -> ".join(f"{e['kind']} ({e['end']})" for e in one)
-                obs = prob.observe(u)
-                self.status = -5
-                self.message = (f"{TERMINATION_MESSAGES[-5]} The stick/slip rules cycle at "
-                                f"dy = {obs['dy']:.6g}, P = {obs['P']:.6g}, each round "
-                                f"meeting {names}: at its "
-                                f"friction limit, {who} would move backwards if it slipped "
-                                "and leave its cone if it stuck, so the equilibrium curve "
-                                "has no way on that obeys friction.")
-                return True
-        self._switches.append((key, w, len(self.events) - 1))
+        key = self._switch_key(prob, u)
+        k = self._passed(key, [s for s, _ in switches])
+        if k is not None:
+            one = [e for e in self.events[switches[k][1]:-1]
+                   if e["kind"] in ("stick_to_slip", "slip_to_stick")]
+            ends = sorted({e["end"] for e in one})
+            who = " and ".join(ends_named(e) for e in ends) or "an end"
+            names = " -> ".join(f"{e['kind']} ({e['end']})" for e in one)
+            obs = prob.observe(u)
+            self.status = -5
+            self.message = (f"{TERMINATION_MESSAGES[-5]} The stick/slip rules cycle at "
+                            f"dy = {obs['dy']:.6g}, P = {obs['P']:.6g}, each round meeting "
+                            f"{names}: at its friction limit, {who} would move backwards "
+                            "if it slipped and leave its cone if it stuck, so the "
+                            "equilibrium curve has no way on that obeys friction.")
+            return True
+        switches.append((key, len(self.events) - 1))
         return False
 
     @staticmethod

@@ -287,12 +287,11 @@ class SnapSearch:
         switched_at = []        # (modes and geometry, point) of every switch on the way
         rejected = []           # the crossings of the control that were no landing
         while True:
-            key = (tuple(sorted(prob.modes.items())), self._geometry_key(prob), u / prob.scale)
+            key = self._switch_key(prob, u)
             # the same state to 100 tol: a switch's point is located to tol, and
             # where modes cycle at one point each round lands a little off the last
             # (8e-6 in P at tol 1e-6, none at 1e-9: the cycle went unseen at the one)
-            passed = any(k[:2] == key[:2] and self._same_state(k[2], key[2])
-                         for k in switched_at)
+            passed = self._passed(key, switched_at) is not None
             if passed and self.events and self.events[-1]["kind"] in (
                     GEOMETRY_EVENTS):
                 # a state passed before, in the same geometry: the branches the search
@@ -531,6 +530,17 @@ class SnapSearch:
         G = prob.residual_jacobian(v)[0]
         return Point(v, tangent(prob, v, t), out[1],
                      float(np.max(np.abs(G / prob.residual_scale))))
+
+    def _switch_key(self, prob, u):
+        """A switch's state: its mode set, its geometry and its scaled point."""
+        return (tuple(sorted(prob.modes.items())), self._geometry_key(prob),
+                np.asarray(u, dtype=float) / prob.scale)
+
+    def _passed(self, key, keys):
+        """The index of the first of ``keys`` (``_switch_key``s) at the state of
+        ``key``: the same modes and geometry, the point to SAME_STATE tol; or None."""
+        return next((i for i, k in enumerate(keys)
+                     if k[:2] == key[:2] and self._same_state(k[2], key[2])), None)
 
     def _same_state(self, w, w0) -> bool:
         """Two scaled states of one model the same to SAME_STATE tol: a state a

@@ -233,7 +233,7 @@ def test_a_touch_on_a_snaps_search_whose_entered_laws_are_singular_obeys_frictio
     as it is (both feet slipping, the contact stuck), its path is singular: T
     trades against Q through the short, almost rigid stretch between them. At tol
     1e-9 the corrector then failed (-1) with the contact far out of its cone
-    (|T| = 238 N). The laws are now chosen jointly there: at both tols the run
+    (|T| 238 times its push N). The laws are now chosen jointly there: at both tols the run
     reaches its last waypoint, every held row (stable and on the search) obeys
     the contact's law, and the snap lands at the same point."""
     mu = NEAR_LOAD["ends"]["mu"]
@@ -279,7 +279,7 @@ def test_a_contact_stuck_on_the_substrate_holds_the_arch_sideways_when_both_ends
             {end: "stuck"}, {end: p.observe(u)[f"slide_substrate_{end}"]})
         sliding = slipping.with_contact_modes({end: "slip_out"})
         t_slide, t_stuck = _null_vector(sliding, u), _null_vector(stuck, u)
-        x_p = 6                                   # FullArch: (q_R, f_R, q_L, f_L, x_p, ...)
+        x_p = 6                 # FullArch: (q_R, fx_R, fy_R, q_L, fx_L, fy_L, x_p, ...)
         assert abs(t_slide[x_p]) == pytest.approx(1.0, abs=1e-8)
         assert "holds nothing horizontally" in Driver._no_horizontal_hold(sliding)
         assert abs(t_stuck[-1]) > 1e-3 and abs(t_stuck[x_p]) < 1 - 1e-3
