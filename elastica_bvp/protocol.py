@@ -645,10 +645,11 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
             obs = p.observe(u)
         except (ValueError, FloatingPointError):     # said as it is, not lost in a traceback
             return ""
-        feet = [e for e in p.ends if p.modes[e] != "lifted" and f"z_{e[0].upper()}" in obs]
-        if not feet:
-            return ""
-        h = min(obs[f"z_{e[0].upper()}"] for e in feet)
+        # each foot's z is the load point's height above it (full_arch.py)
+        up = getattr(p, "lifted_end", None)
+        heights = [obs[z] for end, z in (("right", "z_R"), ("left", "z_L"))
+                   if end != up and z in obs]
+        h = min(heights, default=np.inf)
         if not 0 <= h <= LOW_LOAD_POINT:
             return ""
         return (f" There the load point stands {h:.2g} above the substrate (dy = "
