@@ -57,7 +57,7 @@ class RodContactRules:
                 ev.append(Event(f"rod_stick:{end}", lambda u, t, k=slide, sgn=sgn:
                                 sgn * self._rate(prob, u, t, k), -1,
                                 of=lambda u, k=slide, sgn=sgn: sgn * prob.observe(u)[k],
-                                noise=10 * self.tol))
+                                noise=10 * self.tol, floor=RATE_EPS))
         return ev
 
     @staticmethod

@@ -597,6 +597,31 @@ def test_an_event_disarmed_at_its_start_is_located_at_its_next_root_not_the_star
         assert math.atan2(st.point.u[1], st.point.u[0]) - a0 == pytest.approx(c, abs=2 * tol)
 
 
+
+@pytest.mark.parametrize("floor", [0.0, 1e-7])
+def test_a_rate_within_its_floor_has_no_sign_and_a_real_root_is_still_located(floor):
+    """Two directional events on the unit circle from (1, 0), counterclockwise:
+    a "rate" of round-off size whose sign flips along the way, 1e-9 sin(300 a)
+    (a slide come to rest: its rate 1e-14, its sign the solve's), and a real
+    root, x - 0.5 at a = pi/3. With a floor (Event.floor, 1e-7) the first never
+    fires, and the second is located at its root to tol all the same; without
+    one, the first fires at a sign flip of round-off."""
+    from elastica_bvp.numerics.continuation import Continuation, Event
+
+    tol = 1e-10
+    noise = Event("noise", lambda u, t: 1e-9 * math.sin(300 * math.atan2(u[1], u[0])), -1,
+                  floor=floor)
+    real = Event("real", lambda u, t: u[0] - 0.5, -1, floor=floor)
+    fired = {}
+    for ev in (noise, real):
+        eng = Continuation(UnitCircle(), np.array([1.0, 0.0]), np.array([0.0, 1.0]), tol=tol,
+                           ds=0.05, ds_min=1e-9, ds_max=0.05, events=[ev])
+        steps = [eng.step() for _ in range(40)]
+        fired[ev.name] = [math.atan2(st.point.u[1], st.point.u[0]) for st in steps
+                          if st.event == ev.name]
+    assert fired["real"][0] == pytest.approx(math.pi / 3, abs=2 * tol)
+    assert (fired["noise"] == []) == bool(floor)
+
 class NoisyPitchfork:
     """G(y, lam) = y (lam - y^2) + noise: a pitchfork at the origin, symmetric
     under y -> -y, whose residual carries a random 1e-13 on every call, as a

@@ -1318,10 +1318,10 @@ def test_a_stall_where_collocation_cannot_take_over_stops_and_says_why(monkeypat
     substrate: that used to escape as a ValueError (a traceback). The run now stops
     (-1) and says both: the stall and why collocation could not take it.
 
-    Where that near-singular corrector first stalls is round-off's choice (with
-    one CPU's BLAS kernels at P = 23.6, on another inside a snap's search from a
-    branch point there, on a third not before the waypoint): the stall is made
-    here, on the held rod's path from P = 20 on.
+    That scene itself now reaches its waypoint (its stall was a stick on a slide
+    rate at round-off: test_rod_on_friction_substrate's
+    test_a_slide_that_comes_to_rest_under_a_growing_push_does_not_stick_on_round_off),
+    so the stall is made here, on the held rod's path from P = 20 on.
 
     There the load point has come down onto the substrate, and the stall says how
     high it stands. That height is checked against the stress-free arch's: its

@@ -32,6 +32,7 @@ import pytest
 from elastica_bvp import run
 from elastica_bvp.elastica.rod_on_substrate import FullArchRodOnSubstrate
 from elastica_bvp.numerics.continuation import tangent
+from test_hard_cases import honest
 from test_held_jacobians import _jacobian_gap, _off
 
 TOL = 1e-8
@@ -284,3 +285,52 @@ def test_a_contact_stuck_on_the_substrate_holds_the_arch_sideways_when_both_ends
         assert "holds nothing horizontally" in Driver._no_horizontal_hold(sliding)
         assert abs(t_stuck[-1]) > 1e-3 and abs(t_stuck[x_p]) < 1 - 1e-3
         assert Driver._no_horizontal_hold(stuck) == ""
+
+
+PINCHED = {"arch": {"phi_deg": 19.90308070572483},
+           "ends": {"support": "friction", "mu": 0.9338292527848034},
+           "load": {"path": [0.0, 23.672964826592192], "offset": 0.13004222197045506,
+                    "control": "force"}}
+
+
+def test_a_slide_that_comes_to_rest_under_a_growing_push_does_not_stick_on_round_off():
+    """A 19.9 deg friction arch pushed off-centre under force control (a random
+    sweep's scene; seed 246's 30.0 deg arch is of its kind). At P = 1.22 its right
+    arm's rod touches the substrate 1.6e-3 from the load point and slips outward.
+    Pushed on, the indenter pinches the rod onto the substrate: the stretch between
+    contact and load point shrinks like 1/P, the load point's height like 1/P^2,
+    and the slide comes to rest, its rate falling to 1e-14. That rate's sign was
+    the solve's: the contact "stuck" where round-off turned it (P = 21.6, 23.6 and
+    22.5 at tols 1e-6, 1e-8 and 1e-9), and stuck beside the held load point the
+    set is singular, so the run stalled (-1) there. A slide rate within RATE_EPS
+    of zero now has no sign (Event.floor), and the run reaches its waypoint.
+
+    Checked on what the model does not solve for: the slide read off dense DOP853
+    shapes never moves against the slip (beyond 10 tol) and over the last half of
+    the push moves less than tol (at rest); numpy's SVD finds the stuck set
+    singular to round-off there and the slipping one regular; and the two tols
+    give the same last state."""
+    last = {}
+    for tol in (1e-6, 1e-9):
+        r = honest(run({**PINCHED, "solver": {"tol": tol}}), tol)
+        assert r.status == 0, r.message
+        assert r.points["P"][-1] == pytest.approx(PINCHED["load"]["path"][-1], abs=tol)
+        assert "substrate_stick" not in [e["kind"] for e in r.events]
+        held = _held(r)
+        assert len(held) >= 20 and {row["state_substrate_right"] for *_, row in held} == \
+            {"slip_out"}
+        slide = np.array([_slide_dense(p, u, "right") for p, u, _ in held])
+        assert np.diff(slide).min() >= -10 * tol
+        P = np.array([row["P"] for *_, row in held])
+        rest = slide[P >= P[-1] / 2]
+        assert abs(rest[-1] - rest[0]) <= tol
+        p, u, row = held[-1]
+        obs = p.observe(u)
+        stuck = p.with_contact_modes({"right": "stuck"}, {"right": obs["slide_substrate_right"]})
+        for q, singular in ((p, False), (stuck, True)):
+            J = q.residual_jacobian(u)[1] * q.scale / np.asarray(q.residual_scale)[:, None]
+            sv = np.linalg.svd(J, compute_uv=False)
+            assert (sv[-1] / sv[0] < 1e-10) == singular, (q.contact_modes, sv[-1] / sv[0])
+        last[tol] = obs
+    for key in ("dy", "s_substrate_right", "N_substrate_right", "dx_left"):
+        assert last[1e-6][key] == pytest.approx(last[1e-9][key], abs=100 * 1e-6)

@@ -65,7 +65,11 @@ class Event:
     is (in sign). The sign test misses a step that holds two roots of ``fn`` (q
     turns and turns back); q itself shows it, moving over the step against the
     sign ``fn`` has at both of its ends. Such a step is shortened. ``noise``: a
-    change of q this small is no motion.
+    change of q this small is no motion. ``floor`` (a directional event only): a
+    value within floor of zero has no sign of its own, as a rate at round-off: it
+    neither fires the event nor, at a step's base, counts as past it (a slide
+    that comes to rest as P grows without bound has a rate of 1e-14 whose sign is
+    the solve's).
     ``scale_free``: a function of no scale of its own (a determinant, a unit
     tangent's component). Its margin at a start (``Continuation``) is 100 tol of
     arclength, not of its value: it has a root there when its sign 100 tol behind
@@ -82,6 +86,7 @@ class Event:
     bisect: bool = False
     of: Callable[[np.ndarray], float] | None = None
     noise: float = 0.0
+    floor: float = 0.0
     scale_free: bool = False
     of_tangent: bool = False
 
@@ -363,6 +368,11 @@ class Continuation:
         return float(ev.fn(pt.u, pt.tangent))
 
     def _triggered(self, ev, g0, g1):
+        if ev.floor and ev.direction:
+            # within the floor: no sign; a base there is on the untriggered side
+            if abs(g1) <= ev.floor or np.sign(g1) != ev.direction:
+                return False
+            return abs(g0) <= ev.floor or np.sign(g0) == -ev.direction
         if g0 == 0.0:
             return False
         if np.sign(g0) == np.sign(g1) and g1 != 0.0:
@@ -498,6 +508,10 @@ class Continuation:
             # 0 at the roll and +7e-6 halfway, "unrolled" 3.5e-18 past its start at
             # tol 1e-6): bisect until the bracket has a value at both ends
             unknown = min(abs(ga), abs(gb)) <= 1e-300
+            if ev.floor and np.sign(ga) == np.sign(gb):
+                # a base within the floor, past the root already: the root lies
+                # at the base, to the floor (bisect there)
+                ga, unknown = -gb * 1e-300 / abs(gb), True
             m = (b - gb * (b - a) / (gb - ga) if gb != ga and not ev.bisect and not unknown
                  else 0.5 * (a + b))
             if not (a < m < b):
