@@ -422,11 +422,24 @@ class ContactRules:
                              distance=lambda obs, e: abs(obs[f"kappa_end_{e}"]))
 
     def _contact_stop(self, kind, prob, u, why="", **extra):
-        """Stop at a contact the model does not follow, saying where it is."""
+        """Stop at a contact the model does not follow, saying where it is. The
+        run's other contact, where its gap is within 100 tol of zero there too,
+        is met at the same point: it is recorded and said beside it (which of
+        two gaps that close together is located first is round-off's: a 149.7 deg
+        arch's tips meet on the axis as their tangents come down to the
+        substrate, 2e-10 apart in dy)."""
         where = prob.contact_where(u, kind.split("_")[0])
-        self._event(kind, prob, u, gaps=prob.contact_gaps(u), where=where, **extra)
+        gaps = prob.contact_gaps(u)
+        self._event(kind, prob, u, gaps=gaps, where=where, **extra)
+        said = describe_contact(kind, prob, where)
+        for other in self.contacts:
+            if other != kind.split("_")[0] and abs(gaps.get(other, np.inf)) <= 100 * self.tol:
+                at = prob.contact_where(u, other)
+                self._event(f"{other}_contact", prob, u, gaps=gaps, where=at, **extra)
+                also = describe_contact(f"{other}_contact", prob, at)
+                said += f" At the same point {also[0].lower()}{also[1:]}"
         self.status = 2
-        self.message = f"{self.stop_message} {describe_contact(kind, prob, where)}{why}"
+        self.message = f"{self.stop_message} {said}{why}"
 
     def _ends_event(self, kind, prob, u, which, **extra):
         """An event of one end, or of a symmetric full arch's two at once (``"end":

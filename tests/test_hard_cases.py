@@ -1309,6 +1309,43 @@ def test_a_nan_on_a_snap_s_unstable_branch_shows_in_the_summary():
     assert math.isnan(r.summary()["unstable_max_residual"])
 
 
+def test_two_contacts_met_at_one_point_are_both_said_at_every_tol():
+    """A 149.7 deg arch on frictionless ends under a free indenter, collocated (the
+    variant tolerance sweep, seeds 275 and 276 had two of its kind): its ends fold
+    inward until their tips meet on the axis, just as their tangents come down to
+    the substrate. Collocation stops at either (it follows neither), and which gap
+    was located first was round-off's: "the arch touches itself" at tols 1e-6 and
+    1e-7, "the tangent at the end comes down to the substrate" at 1e-8 and 1e-9.
+    A stop now records and says the run's other contact too where its gap is
+    within 100 tol of zero there, so every tol names both.
+
+    Checked against shooting (a second method, which follows both): its roll of
+    both tails and its tips' touch are located within 100 tol of collocation's
+    stop in dy; and at the stop the tips stand on the axis and the end's tangent
+    lies along the substrate, to 100 tol."""
+    scene = {"arch": {"phi_deg": 149.74460663609548}, "ends": {"support": "frictionless"},
+             "load": {"path": [0.0, 0.497011993190234, 0.13662156619058277],
+                      "indenter": "free"}}
+    for tol in (1e-6, 1e-9):
+        r = honest(run({**scene, "solver": {"method": "collocation", "tol": tol}}), tol)
+        assert r.status == 2, r.message
+        assert {e["kind"] for e in r.events} == {"self_contact", "substrate_contact"}
+        assert len({e["dy"] for e in r.events}) == 1
+        assert "the arch touches itself" in r.message.lower()
+        assert "comes down to the substrate" in r.message and "At the same point" in r.message
+        p, u = r._states[-1]
+        x, z = p.shape(u)
+        obs = p.observe(u)
+        assert abs(x[0]) <= 100 * tol and abs(z[0]) <= 100 * tol      # the tip, on the axis
+        assert abs(math.sin(obs["theta_end_right"])) <= 100 * tol
+        shot = run({**scene, "solver": {"method": "shooting", "tol": tol}})
+        roll, touch = shot.events[:2]
+        assert (roll["kind"], roll["end"], touch["kind"]) == ("rolling_contact", "both",
+                                                               "self_contact")
+        for e in (roll, touch):
+            assert e["dy"] == pytest.approx(r.events[0]["dy"], abs=100 * tol)
+
+
 def test_a_stall_where_collocation_cannot_take_over_stops_and_says_why(monkeypatch):
     """A 19.9 deg arch pushed off-centre under force control (a random sweep's
     scene, solver.method = "auto"): its right arm comes down onto the substrate and

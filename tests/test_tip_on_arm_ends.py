@@ -391,3 +391,45 @@ def test_a_held_tip_on_a_rolled_arm_is_no_substrate_contact_at_its_own_roll(tol)
     held = [(p, u) for p, u in r._states if isinstance(p, FullArchTipOnArm)]
     assert len(held) > 10
     assert all(p.contact_gaps(u)["substrate"] > 0 for p, u in held)
+
+
+def test_beside_a_pressed_hinge_under_a_held_tip_the_clearance_is_the_rods_not_round_off():
+    """A 166.0 deg arch, hinge left and friction end right (mu = 0.3), held
+    indenter at e/R = 0.098 (the deep-hinged tolerance sweep, seed 274): the right
+    end rolls, the left hinge is pressed, and the right tip lands on the left arm
+    and is held. The held model's substrate clearance took the pressed hinge as a
+    standing end, sin(theta_end), which is 0 there: the run stopped "beside the
+    pressed hinge the rod comes down onto the substrate" wherever its round-off
+    turned negative (dy = 0.1949, 0.2014, 0.1949, 0.1972 at tols 1e-6 to 1e-9).
+    The clearance there is now the free arch's, kappa_end/2 (the rod rising as
+    kappa s^2/2), and every tol stops at the same contact, the hinge's tip on
+    the right arm's rod.
+
+    Checked on dense DOP853 shapes: on every held row the left arm stands above
+    the substrate but at its hinge, rising there as kappa_end s^2/2 with kappa_end
+    > 0; at the stop the hinge's tip lies on the right arm's rod."""
+    scene = {"arch": {"phi_deg": 165.97824579190683},
+             "ends": {"left": {"support": "pinned"}, "right": {"support": "friction", "mu": MU}},
+             "load": {"path": [0.0, 0.5713780240228848], "indenter": "held",
+                      "offset": 0.0980449054359914}}
+    stops = []
+    for tol in (1e-6, 1e-9):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 2, r.message
+        assert "another contact comes: the arch touches itself: s = -1 meets" in r.message
+        held = _held(r)
+        assert len(held) >= 3
+        for p, u in held:
+            assert p.pressed_ends == frozenset({"left"})
+            kappa = p.observe(u)["kappa_end_left"]
+            assert kappa > 0 and p.contact_gaps(u)["substrate"] > 0
+            s, pts = _dense_arms(p, u)["left"]
+            length = p.seg["left"].length
+            assert s[-1] == pytest.approx(length, abs=1e-12) and abs(pts[-1, 1]) <= 1e-9
+            assert pts[:-1, 1].min() > 0
+            near = (length - s > 1e-3) & (length - s < 1e-2)
+            assert pts[near, 1] / (length - s[near]) ** 2 == pytest.approx(kappa / 2, rel=0.02)
+        arms = _dense_arms(*held[-1])
+        assert _distance_to_polyline(arms["left"][1][-1], *arms["right"], 0.1)[0] < 100 * tol
+        stops.append(r.events[-1]["dy"])
+    assert stops[0] == pytest.approx(stops[1], abs=100 * 1e-6)

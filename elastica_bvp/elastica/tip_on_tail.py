@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import jets
-from .arch import Segment, recast, rolled_substrate_gap, smallest, substrate_gap
+from .arch import Segment, recast, rolled_substrate_gap, smallest
 from .full_arch import ENDS, FullArch
 from .self_gap import Arm, arms_gap
 
@@ -335,10 +335,14 @@ class FullArchTipOnTail(FullArch):
             arms[end] = Arm(s[keep], x[keep], z[keep], (sign * np.cos(th))[keep],
                             (-np.sin(th))[keep])
             if end in self.rolling_ends:
-                gz = rolled_substrate_gap(s, z, float(u[IDX[end]]), self.phi)
+                gz, on = rolled_substrate_gap(s, z, float(u[IDX[end]]), self.phi), slice(None)
             else:
-                gz = substrate_gap(s, z, self.seg[end].length, th[-1])
-            here = smallest(gz, self.s_e + sign * s, x, z)
+                # the other end as on the free arch: standing on its tip, lifted, or a
+                # pressed hinge, whose clearance tends to kappa/2 there, not to
+                # sin(theta_end) = 0 (whose round-off stopped a 166.0 deg arch where
+                # its sign fell)
+                gz, on = self._arm_substrate_gap(end, u, s, th, z)
+            here = smallest(gz, self.s_e + sign * s[on], x[on], z[on])
             if best is None or here[0] < best[0]:
                 best = here
         return {"self": arms_gap(arms["left"], arms["right"], self.s_e), "substrate": best}
