@@ -622,6 +622,40 @@ def test_a_rate_within_its_floor_has_no_sign_and_a_real_root_is_still_located(fl
     assert fired["real"][0] == pytest.approx(math.pi / 3, abs=2 * tol)
     assert (fired["noise"] == []) == bool(floor)
 
+
+def test_newton_stops_at_the_round_off_floor_of_its_steps_when_it_lies_within_tol():
+    """0.01 (|u|^2 - 1) = 0 with a residual noise of 1e-11 (a closed-form shot's
+    at P ~ 700): the bordered solve amplifies it 50-fold, so Newton's steps stop
+    shrinking near 5e-10, above tol/10 at tol 1e-9. It used to iterate on to
+    MAX_NEWTON and fail, and the step size shrank until the run stalled (a
+    127.6 deg hinged arch at tol 1e-9). With the residual below tol/10 and
+    steps that no longer shrink, at most tol, it now returns; the point is on
+    the circle to tol, as the noise-free equation says."""
+    from elastica_bvp.numerics.continuation import newton
+
+    class NoisyCircle:
+        scale = np.ones(2)
+        residual_scale = np.ones(1)
+
+        calls = 0
+
+        def residual_jacobian(self, u):
+            # round-off's: of no size a step can follow (its sign turns each call)
+            self.calls += 1
+            noise = 0.8e-11 * (-1) ** self.calls
+            return np.array([0.01 * (u @ u - 1.0) + noise]), 0.02 * u[None, :]
+
+    tol = 1e-9
+    a = 0.3
+    t = np.array([-math.sin(a), math.cos(a)])
+    for off in (1e-4, 1e-6):
+        u_pred = (1 + off) * np.array([math.cos(a), math.sin(a)])
+        out = newton(NoisyCircle(), u_pred, t, tol)
+        assert out is not None
+        u, iters, _ = out
+        assert abs(math.hypot(*u) - 1.0) <= tol and iters <= 6
+        assert abs(0.01 * (u @ u - 1.0)) <= 0.1 * tol
+
 class NoisyPitchfork:
     """G(y, lam) = y (lam - y^2) + noise: a pitchfork at the origin, symmetric
     under y -> -y, whose residual carries a random 1e-13 on every call, as a

@@ -1309,6 +1309,34 @@ def test_a_nan_on_a_snap_s_unstable_branch_shows_in_the_summary():
     assert math.isnan(r.summary()["unstable_max_residual"])
 
 
+@pytest.mark.slow
+def test_a_corrector_at_its_round_off_floor_goes_on_at_tol_1e9_as_integrated_shots_do():
+    """A 127.6 deg hinged arch pushed far off centre (e/R = -0.66) under a free
+    indenter (the deep-hinged tolerance sweep, seed 274): its left arm lies down
+    on the substrate and P climbs to 795 at a limit point and a fold, whose snap
+    finds no landing (-2). At tol 1e-9 the run stalled (-1) at P = 687: on the
+    closed-form shots the residual there is 2e-11, and Newton's steps stayed at
+    1e-9, their round-off floor, above the tol/10 they had to reach. Newton now
+    stops there (``newton``), and the run goes on as with integrated shots (a
+    second way of shooting, whose floor is lower): the same events, each at
+    the same dy to 100 tol."""
+    scene = {"arch": {"phi_deg": 127.58406019042155}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.5877164588552948, 0.330348467091291],
+                      "indenter": "free", "offset": -0.6600553435747469}}
+    tol = 1e-9
+    runs = [honest(run({**scene, "solver": {"tol": tol, "shots": shots}}), tol)
+            for shots in ("closed", "integrate")]
+    for r in runs:
+        assert r.status == -2, r.message
+    closed, integrated = ([e for e in r.events if e["kind"] != "method_switch"] for r in runs)
+    assert [(e["kind"], e.get("end")) for e in closed] == \
+        [(e["kind"], e.get("end")) for e in integrated]
+    assert "fold" in [e["kind"] for e in closed]
+    for a, b in zip(closed, integrated):
+        assert a["dy"] == pytest.approx(b["dy"], abs=100 * tol)
+    assert max(r.points["P"]) > 790
+
+
 def test_two_contacts_met_at_one_point_are_both_said_at_every_tol():
     """A 149.7 deg arch on frictionless ends under a free indenter, collocated (the
     variant tolerance sweep, seeds 275 and 276 had two of its kind): its ends fold

@@ -172,7 +172,8 @@ def newton(problem, u_pred, t, tol):
     Returns (u, iterations, {}) or None when it diverges or does not converge
     within MAX_NEWTON iterations to a step below tol/10 after which the residual
     is below tol/10 too (so that the independent re-check, with its own error
-    ~tol/100, finds the point within tol).
+    ~tol/100, finds the point within tol); or, with the residual below tol/10,
+    to steps that no longer shrink, at most tol: their round-off floor.
 
     The residual is checked at the point returned, not only the step: where the
     Jacobian is ill-conditioned (a deep arch at P ~ 200 amplifies its end
@@ -192,7 +193,8 @@ def newton(problem, u_pred, t, tol):
             G, J = problem.residual_jacobian(w * s)
         except (FloatingPointError, ValueError):
             return None
-        if prev <= 0.1 * tol and np.max(np.abs(G / rs)) <= 0.1 * tol:
+        res = np.max(np.abs(G / rs))
+        if prev <= 0.1 * tol and res <= 0.1 * tol:
             return w * s, it - 1, {}
         if it > MAX_NEWTON:
             return None
@@ -204,10 +206,16 @@ def newton(problem, u_pred, t, tol):
             dw = _solve(A, -F, R)
         except np.linalg.LinAlgError:
             return None
+        step = np.max(np.abs(dw))
+        if res <= 0.1 * tol and prev <= tol and step >= prev:
+            # the steps no longer shrink: they have reached the solve's round-off
+            # floor (the residual's own, amplified), which lies above tol/10 but not
+            # above tol, so u is known to tol (a 127.6 deg hinged arch at P = 690,
+            # its residual 2e-11 on closed-form shots, steps of 1e-9 at tol 1e-9)
+            return w * s, it - 1, {}
         w = w + dw
         if R is not None:
             w = problem.symmetrized(w)
-        step = np.max(np.abs(dw))
         if not np.all(np.isfinite(w)) or step > 2 * prev + 1e-14:
             return None   # diverging: let the step size shrink
         prev = step
