@@ -435,7 +435,9 @@ class ContactRules:
         for other in self.contacts:
             if other != kind.split("_")[0] and abs(gaps.get(other, np.inf)) <= 100 * self.tol:
                 at = prob.contact_where(u, other)
-                self._event(f"{other}_contact", prob, u, gaps=gaps, where=at, **extra)
+                # (the first contact's own fields, a hold's ``followed`` or ``ends``,
+                # are not this one's)
+                self._event(f"{other}_contact", prob, u, gaps=gaps, where=at)
                 also = describe_contact(f"{other}_contact", prob, at)
                 said += f" At the same point {also[0].lower()}{also[1:]}"
         self.status = 2
