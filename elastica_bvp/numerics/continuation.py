@@ -172,8 +172,9 @@ def newton(problem, u_pred, t, tol):
     Returns (u, iterations, {}) or None when it diverges or does not converge
     within MAX_NEWTON iterations to a step below tol/10 after which the residual
     is below tol/10 too (so that the independent re-check, with its own error
-    ~tol/100, finds the point within tol); or, with the residual below tol/10,
-    to steps that no longer shrink, at most tol: their round-off floor.
+    ~tol/100, finds the point within tol). Where it would fail so, but its steps
+    had stopped shrinking at most tol, and its residual too, below tol/10 (their
+    round-off floor), it returns that point instead.
 
     The residual is checked at the point returned, not only the step: where the
     Jacobian is ill-conditioned (a deep arch at P ~ 200 amplifies its end
@@ -185,19 +186,24 @@ def newton(problem, u_pred, t, tol):
     rs = np.asarray(problem.residual_scale, dtype=float)
     w = u_pred / s
     w_pred = w.copy()
-    prev = np.inf
+    prev = res_prev = np.inf
+    # the first point where the steps stopped shrinking, within tol, and so did the
+    # residual, below tol/10: their round-off floor, returned only where Newton
+    # would fail. (Near a singular point the steps halve, or turn up, while the
+    # residual still falls fast: that is no floor.)
+    floor = None
     # a problem's fixed rows (a symmetric branch's symmetry): held as equations too
     R = _fixed_rows(problem, u_pred, t)
     for it in range(1, MAX_NEWTON + 2):
         try:
             G, J = problem.residual_jacobian(w * s)
         except (FloatingPointError, ValueError):
-            return None
+            return floor
         res = np.max(np.abs(G / rs))
         if prev <= 0.1 * tol and res <= 0.1 * tol:
             return w * s, it - 1, {}
         if it > MAX_NEWTON:
-            return None
+            return floor
         F = np.append(G / rs, t @ (w - w_pred))
         A = np.vstack([J * s / rs[:, None], t])
         if R is not None:
@@ -205,21 +211,22 @@ def newton(problem, u_pred, t, tol):
         try:
             dw = _solve(A, -F, R)
         except np.linalg.LinAlgError:
-            return None
+            return floor
         step = np.max(np.abs(dw))
-        if res <= 0.1 * tol and prev <= tol and step >= prev:
-            # the steps no longer shrink: they have reached the solve's round-off
-            # floor (the residual's own, amplified), which lies above tol/10 but not
-            # above tol, so u is known to tol (a 127.6 deg hinged arch at P = 690,
-            # its residual 2e-11 on closed-form shots, steps of 1e-9 at tol 1e-9)
-            return w * s, it - 1, {}
+        if (floor is None and res <= 0.1 * tol and prev <= tol and step >= prev
+                and res >= 0.5 * res_prev):
+            # the steps no longer shrink: the solve's round-off floor (the residual's
+            # own, amplified), above tol/10 but not above tol, so u is known to tol
+            # (a 127.6 deg hinged arch at P = 690, its residual 2e-11 on closed-form
+            # shots, steps of 1e-9 at tol 1e-9, never below tol/10)
+            floor = (w * s, it - 1, {})
         w = w + dw
         if R is not None:
             w = problem.symmetrized(w)
         if not np.all(np.isfinite(w)) or step > 2 * prev + 1e-14:
-            return None   # diverging: let the step size shrink
-        prev = step
-    return None
+            return floor   # diverging: let the step size shrink
+        prev, res_prev = step, res
+    return floor
 
 
 def singular_to(problem, u, tol, floor=SINGULAR):
