@@ -624,13 +624,16 @@ def test_a_rate_within_its_floor_has_no_sign_and_a_real_root_is_still_located(fl
 
 
 def test_newton_stops_at_the_round_off_floor_of_its_steps_when_it_lies_within_tol():
-    """0.01 (|u|^2 - 1) = 0 with a residual noise of 1e-11 (a closed-form shot's
+    """0.01 (|u|^2 - 1) = 0 with a residual noise of +-8e-12 (a closed-form shot's
     at P ~ 700): the bordered solve amplifies it 50-fold, so Newton's steps stop
-    shrinking near 5e-10, above tol/10 at tol 1e-9. It used to iterate on to
-    MAX_NEWTON and fail, and the step size shrank until the run stalled (a
-    127.6 deg hinged arch at tol 1e-9). With the residual below tol/10 and
-    steps that no longer shrink, at most tol, it now returns; the point is on
-    the circle to tol, as the noise-free equation says."""
+    shrinking at 8e-10, above tol/10 at tol 1e-9, and so does the residual. It
+    used to iterate on to MAX_NEWTON and fail, and the step size shrank until
+    the run stalled (a 127.6 deg hinged arch at tol 1e-9). Where it would fail
+    so, with its steps at most tol and no longer shrinking and its residual
+    below tol/10 and no longer falling, it now returns that point; the point is
+    on the circle to tol, as the noise-free equation says. (Near a singular
+    point the steps stop shrinking while the residual still falls: no floor;
+    test_full_arch's release onto a stretch unstable to sidesway meets one.)"""
     from elastica_bvp.numerics.continuation import newton
 
     class NoisyCircle:

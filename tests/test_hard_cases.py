@@ -1316,8 +1316,9 @@ def test_a_corrector_at_its_round_off_floor_goes_on_at_tol_1e9_as_integrated_sho
     on the substrate and P climbs to 795 at a limit point and a fold, whose snap
     finds no landing (-2). At tol 1e-9 the run stalled (-1) at P = 687: on the
     closed-form shots the residual there is 2e-11, and Newton's steps stayed at
-    1e-9, their round-off floor, above the tol/10 they had to reach. Newton now
-    stops there (``newton``), and the run goes on as with integrated shots (a
+    1e-9, their round-off floor, above the tol/10 they had to reach, and the
+    residual stopped falling. Newton now returns that point where it would
+    fail (``newton``), and the run goes on as with integrated shots (a
     second way of shooting, whose floor is lower): the same events, each at
     the same dy to 100 tol."""
     scene = {"arch": {"phi_deg": 127.58406019042155}, "ends": {"support": "pinned"},
