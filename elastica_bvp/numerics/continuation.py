@@ -513,6 +513,10 @@ class Continuation:
         failed inside it: the root is known only that well).
         """
         a, b, ga, gb = 0.0, ds, g0, g1
+        if ev.floor and np.sign(ga) == np.sign(gb):
+            # a base within the floor, past the root already: the root lies at the
+            # base, to the floor; its value there is a sign (bisect to it)
+            ga = -np.sign(gb) * 1e-300
         pa, pb, side = base, new, 0
         for _ in range(60):
             if b - a <= self.tol:
@@ -523,10 +527,6 @@ class Continuation:
             # 0 at the roll and +7e-6 halfway, "unrolled" 3.5e-18 past its start at
             # tol 1e-6): bisect until the bracket has a value at both ends
             unknown = min(abs(ga), abs(gb)) <= 1e-300
-            if ev.floor and np.sign(ga) == np.sign(gb):
-                # a base within the floor, past the root already: the root lies
-                # at the base, to the floor (bisect there)
-                ga, unknown = -gb * 1e-300 / abs(gb), True
             m = (b - gb * (b - a) / (gb - ga) if gb != ga and not ev.bisect and not unknown
                  else 0.5 * (a + b))
             if not (a < m < b):
