@@ -428,12 +428,13 @@ class ContactRules:
         two gaps that close together is located first is round-off's: a 149.7 deg
         arch's tips meet on the axis as their tangents come down to the
         substrate, 2e-10 apart in dy)."""
-        where = prob.contact_where(u, kind.split("_")[0])
+        own = kind.split("_")[0]
+        where = prob.contact_where(u, own)
         gaps = prob.contact_gaps(u)
         self._event(kind, prob, u, gaps=gaps, where=where, **extra)
         said = describe_contact(kind, prob, where)
         for other in self.contacts:
-            if other != kind.split("_")[0] and abs(gaps.get(other, np.inf)) <= 100 * self.tol:
+            if other != own and abs(gaps.get(other, np.inf)) <= 100 * self.tol:
                 at = prob.contact_where(u, other)
                 # (the first contact's own fields, a hold's ``followed`` or ``ends``,
                 # are not this one's)
