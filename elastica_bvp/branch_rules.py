@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .elastica.full_arch import FullArch
+from .elastica.full_arch import SYMMETRIC_STATE, FullArch
 from .elastica.full_arch_collocation import FullArchCollocation
 from .elastica.supports import slip_sign
 from .friction_rules import RATE_EPS
@@ -173,23 +173,46 @@ class BranchRules:
 
     def _branch_point_on_half(self, half, uh):
         """The branch point of the half arch's symmetric branch next to uh (a
-        rejoin's state, back on the half arch), located to tol: a secant on the
-        control of the antisymmetric determinant, each state solved at fixed
-        control. None where the secant does not converge within 1e-2 of the
-        control's scale (no branch point that near)."""
+        rejoin's state, back on the half arch), located to tol by its
+        antisymmetric determinant (``_branch_point_along``)."""
         if not getattr(half, "checks_sidesway", False):
             return None
-        lam_scale = half.scale[-1]
+        return self._branch_point_along(half, uh, half.antisymmetric_det)
+
+    def _branch_point_on_full(self, full, u):
+        """The same on the full arch, for a rejoin that stays there (a scene
+        whose ends are alike only in their modes, or a run asked for on the full
+        arch): the state u re-solved on the symmetric states, where the system is
+        regular (``symmetry_rows``), and located by the determinant at fixed
+        control (``state_det``). None where either fails."""
+        if not hasattr(full, "state_det") or full.method != "shooting":
+            return None
+        try:
+            out = newton_at_control(full, full.symmetrized(u / full.scale) * full.scale,
+                                    u[-1], self.tol)
+        except (FloatingPointError, ValueError, np.linalg.LinAlgError):
+            return None
+        if out is None or not full.is_mirror_symmetric(out[0], SYMMETRIC_STATE):
+            return None
+        return self._branch_point_along(full, out[0], full.state_det)
+
+    def _branch_point_along(self, prob, u0, det):
+        """The root of det (a determinant that changes sign at a branch point of
+        the branch through u0) next to u0, located to tol: a secant on the
+        control, each state solved at fixed control. None where the secant does
+        not converge within 1e-2 of the control's scale (no branch point that
+        near)."""
+        lam_scale = prob.scale[-1]
 
         def det_at(lam):
             try:
-                out = newton_at_control(half, uh, lam, self.tol)
-                return (None, None) if out is None else (out[0],
-                                                         half.antisymmetric_det(out[0]))
+                out = newton_at_control(prob, u0, lam, self.tol)
+                return (None, None) if out is None else (out[0], det(out[0]))
             except (FloatingPointError, ValueError, np.linalg.LinAlgError):
                 return None, None
 
-        lam0, g0 = uh[-1], half.antisymmetric_det(uh)
+        uh = u0
+        lam0, g0 = uh[-1], det(uh)
         lam1 = lam0 + 1e-6 * lam_scale
         v, g1 = det_at(lam1)
         for _ in range(30):
@@ -217,6 +240,18 @@ class BranchRules:
         return (not prob.symmetric and hasattr(prob, "is_mirror_symmetric")
                 and prob.is_mirror_symmetric(u, VERTEX_EPS)
                 and prob.antisymmetric_part(t_before) >= 0.5)
+
+    def _relocate_rejoin(self, ev, prob, at, t, rows, met, during):
+        """A rejoin's event moved to the branch point ``at`` on prob's symmetric
+        branch (t: a tangent there to orient by), and the path's row of the
+        point met along the sway (rows[met], None: none) replaced by its row:
+        the point met can lie on the symmetric branch's unstable side of it."""
+        ev.update(self._event_state(prob, at))
+        ev.pop("located_within", None)
+        if met is not None:
+            self._record(prob, at, branch="stable" if during is None else "unstable",
+                         t=tangent(prob, at, t))
+            rows[met] = rows.pop()
 
     def _sway_unstable(self, prob, u) -> bool:
         """Whether the symmetric state u is unstable to sidesway by the sign of
@@ -266,6 +301,10 @@ class BranchRules:
             out = newton(half, uh, th, self.tol)
             back = None if out is None else (half, out[0], tangent(half, out[0], th))
         if back is None:
+            at = self._branch_point_on_full(prob, u) if t is not None else None
+            if at is not None:
+                # as on the half arch (below), but the run goes on on the full arch
+                self._relocate_rejoin(ev, prob, at, t, rows, met, during)
             return prob, u, t
         at = self._branch_point_on_half(back[0], back[1])
         if at is not None:
@@ -275,14 +314,7 @@ class BranchRules:
             # arch's return, found by the determinant where the step crossed the
             # vertex onto the symmetric branch, lay 1.1e-7 past it in dy at tol
             # 1e-9 with one CPU's BLAS kernels)
-            ev.update(self._event_state(back[0], at))
-            ev.pop("located_within", None)
-            # and the path's row there is the branch point's: the point met can
-            # lie on the symmetric branch's unstable side of it
-            if met is not None:
-                self._record(back[0], at, branch="stable" if during is None else "unstable",
-                             t=tangent(back[0], at, back[2]))
-                rows[met] = rows.pop()
+            self._relocate_rejoin(ev, back[0], at, back[2], rows, met, during)
         # A run that began on the half arch goes on there: on the full arch the
         # symmetric branch's Jacobian is singular at each branch point, and near
         # one Newton cannot reach a tight tol (noise amplified along the sway),

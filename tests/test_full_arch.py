@@ -735,6 +735,54 @@ def test_a_released_sidesway_rejoins_whichever_of_its_events_is_found_first(
     assert abs(a["x_p"]) <= 10 * tol
 
 
+HINGE_AND_STUCK = {"arch": {"phi_deg": 158.52540832879114},
+                   "ends": {"left": {"support": "pinned"},
+                            "right": {"support": "friction", "mu": 0.3}},
+                   "load": {"path": [0.0, 0.4432032045602051, 0.005115610827328424],
+                            "indenter": "free"}}
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_hinge_and_a_stuck_friction_end_sway_and_rejoin_as_two_hinges(tol):
+    """A 158.5 deg arch, hinged on the left and on friction on the right (mu =
+    0.3, free indenter; tolerance sweep, seed 313), pushed to 0.443 and released.
+    Its friction end never slips: stuck, it is a hinge, and the arch sways and
+    comes back as a hinged arch does. Back at the branch point the sway folds
+    in dy and P is stationary (the branch is even in the sway's amplitude); the
+    scene's supports differ, so this was not taken for the sway's return. At tol
+    1e-9 the fold, 1e-12 in dy from the branch point, was located first and
+    taken for a snap, whose search lifted the friction end (-2). The ends alike
+    in their modes now make the scene's symmetric states mirror images
+    (``FullArch.mirror_alike``), and the return is the rejoin, its branch point
+    located on the full arch's symmetric states (``state_det``).
+
+    Independent check: the hinged-hinged arch of the same angle, on the half arch
+    and its antisymmetric determinant. Its branch point is where the push sways
+    and where the release rejoins (10 tol), and its symmetric branch carries the
+    release's last point (10 tol, along its slope)."""
+    r = run({**HINGE_AND_STUCK, "solver": {"tol": tol}})
+    assert r.status == 0, r.message
+    assert not [e for e in r.events if e["kind"] in ("stick_to_slip", "snap", "fold")]
+    assert max(np.abs(r.points["dx_right"])) <= 10 * tol
+    bps = [e for e in r.events if e["kind"] == "branch_point"]
+    assert [(b["followed"], b["symmetry"]) for b in bps] == [
+        ("bifurcating", "antisymmetric"), ("symmetric", "antisymmetric")]
+    assert bps[1]["rejoined"]
+    hinged = {"arch": HINGE_AND_STUCK["arch"], "ends": {"support": "pinned"},
+              "load": {"indenter": "free"}, "solver": {"tol": tol, "follow": "symmetric"}}
+    ref = run({**hinged, "load": {**hinged["load"], "path": [0.0, 0.02]}})
+    assert ref.model.startswith("half_arch")
+    (h,) = [e for e in ref.events if e["kind"] == "branch_point"]
+    for b in bps:
+        assert b["dy"] == pytest.approx(h["dy"], abs=10 * tol)
+        assert b["P"] == pytest.approx(h["P"], abs=10 * tol * h["P"])
+    end = run({**hinged, "load": {**hinged["load"], "path": [0.0, HINGE_AND_STUCK["load"]["path"][-1]]}})
+    a, b = r.points.rows[-1], end.points.rows[-1]
+    assert abs(a["dy"] - b["dy"]) <= 10 * tol
+    assert abs(a["P"] - (b["P"] + b["stiffness"] * (a["dy"] - b["dy"]))) <= 10 * tol * b["P"]
+    assert abs(a["x_p"]) <= 10 * tol
+
+
 SWAY_PAIR = {"arch": {"phi_deg": 135.8268889931665}, "ends": {"support": "clamped"},
              "load": {"path": [0.0, 0.5267636232605818, 0.05202717440743053],
                       "indenter": "free"}}

@@ -147,7 +147,8 @@ class FullArch(ArchModel):
         right end's unknowns stand for both. None for a geometry the half arch
         has no form for (multiple shooting, rolled spring tails, held rods and
         tips, collocation) or a state that is not symmetric."""
-        if type(self) is not FullArch or self.pieces != 1 or self.force_scale \
+        if type(self) is not FullArch or not self.symmetric_scene or self.pieces != 1 \
+                or self.force_scale \
                 or self.spring_tails or self.substrate_contacts \
                 or not self.is_mirror_symmetric(u, eps) \
                 or abs(self.dx_stick["left"] - self.dx_stick["right"]) > self.tol * self.a:
@@ -176,6 +177,25 @@ class FullArch(ArchModel):
     @property
     def symmetric_scene(self) -> bool:
         return self.s_e == 0.0 and self.supports["left"] == self.supports["right"]
+
+    @property
+    def mirror_alike(self) -> bool:
+        """Whether the ends are mirror images of each other in their present
+        modes: a symmetric scene, or a centred load on a plain full arch whose two
+        moment-free ends are both held in place at mirrored anchors (a hinge and a
+        stuck friction end, or two stuck friction ends of unlike mu). A stuck
+        friction end is a hinge until it slips or lifts, each its own event: a
+        158.5 deg arch, hinged and on friction (free indenter), sways and returns
+        to its branch point there, and without this its return's fold, 1e-12 in dy
+        from the branch point, was taken for a snap at tol 1e-9."""
+        if self.symmetric_scene:
+            return True
+        kinds = {self.supports[e].kind for e in ENDS}
+        return (self.s_e == 0.0 and kinds <= {"pinned", "friction"}
+                and all(self.modes[e] == "stuck" for e in ENDS)
+                and not (self.rolling_ends or self.pressed_ends or self.spring_tails
+                         or self.substrate_contacts)
+                and abs(self.dx_stick["left"] - self.dx_stick["right"]) <= self.tol * self.a)
 
     def _kernel2(self, u):
         """The two-dimensional kernel of the scaled Jacobian at a branch point (rows)."""
@@ -220,7 +240,7 @@ class FullArch(ArchModel):
 
     def is_mirror_symmetric(self, u, eps: float) -> bool:
         """Whether u is a symmetric state of a symmetric scene, to eps (scaled)."""
-        if not self.symmetric_scene or self.modes["left"] != self.modes["right"] \
+        if not self.mirror_alike or self.modes["left"] != self.modes["right"] \
                 or len(self.rolling_ends) == 1 or len(self.pressed_ends) == 1 \
                 or len(self.lying_ends) == 1:
             return False
@@ -261,6 +281,16 @@ class FullArch(ArchModel):
         symmetric branch, O(1) along a sidesway mode."""
         return float(np.linalg.norm(self._antisymmetric(t)) / np.linalg.norm(t))
 
+    def state_det(self, u) -> float:
+        """det of the scaled Jacobian at fixed control (every column but the
+        control's). On a symmetric branch its symmetric and antisymmetric blocks
+        part, and it changes sign at each sidesway branch point, as the half
+        arch's antisymmetric determinant does (and at a fold of the control,
+        which no branch point near it has)."""
+        _, J = self.residual_jacobian(u)
+        sign, logdet = np.linalg.slogdet((J * self.scale / self.residual_scale[:, None])[:, :-1])
+        return float(sign * np.exp(logdet))
+
     def symmetric_mode(self, u):
         """At a sidesway branch point: the symmetric branch's direction (scaled, unit)."""
         return self._symmetric_part_free(self._kernel2(u))
@@ -276,7 +306,7 @@ class FullArch(ArchModel):
         itself is ill-defined, the kernel being two-dimensional there).
         """
         K = self._kernel2(u)
-        if self.symmetric_scene:
+        if self.mirror_alike:
             Ku = K * self.scale                   # unscaled, to compare the two ends
             r, l = self._cut_slices()                              # symmetric parts
             S = np.hstack([Ku[:, 0:3] + Ku[:, 3:6], Ku[:, r] + Ku[:, l], Ku[:, -1:]])

@@ -98,6 +98,10 @@ class FullArchTipOnTail(FullArch):
     def symmetric_scene(self) -> bool:
         return False     # a tip on a tail is never the mirror image of itself
 
+    @property
+    def mirror_alike(self) -> bool:
+        return False
+
     def for_large_forces(self, u):
         return None      # each of its four pieces of rod is shot whole
 
