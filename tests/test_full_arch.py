@@ -1578,6 +1578,42 @@ def test_a_held_contact_that_slides_into_a_lying_hinge_is_met_at_every_tol():
     assert stops[1e-6]["P"] == pytest.approx(stops[1e-9]["P"], abs=100 * 1e-6 * stops[1e-9]["P"])
 
 
+def test_a_held_contact_short_of_a_lying_hinge_is_apart_by_its_distance_along_the_substrate():
+    """The scene above, at tol 1e-9, stepped back from its stop by 1e-9 to 1e-6 in
+    dy (40 states): the right arm's held contact is short of the left tip, both on the
+    substrate. The rod, tangent to the substrate at its contact, passes above
+    the tip by only kappa d^2 / 2 (1e-13 at d = 2e-7), within the curves'
+    distance's TOUCH of it, and that distance read as a crossing there while
+    the contact was still short (at a third of these states; the stop's
+    location then depended on where the location's iterates fell, by up to
+    3e-7 in dy). The arms meet on the
+    substrate, so the gap is their distance along it. Independent check: on
+    dense DOP853 shapes, the held contact's abscissa (its sample on the
+    substrate) less the left tip's: the gap is positive, at most that, and
+    that where the two meet on the substrate."""
+    from elastica_bvp.numerics.continuation import newton_at_control
+    scene = {"arch": {"phi_deg": 130.85152382376967}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.6578014598360992], "indenter": "free",
+                      "offset": 0.25931141847840883}, "solver": {"tol": 1e-9}}
+    r = run(scene)
+    assert r.status == 2 and r.events[-1]["kind"] == "self_contact"
+    p, u = r._states[-1]
+    for back in np.geomspace(1e-9, 1e-6, 40):
+        v = newton_at_control(p, u, u[-1] - back, 1e-12)[0]
+        p._cache.clear()
+        gap = p.contact_gaps(v)["self"]
+        seg = p._segments(v, 4001, 1e-12)
+        xr, zr = seg["right"][2], seg["right"][3]
+        inner = slice(1, len(zr) - 1)                    # the contact, not the tip
+        x_c = xr[inner][np.argmin(np.abs(zr[inner]))]
+        d = abs(x_c - seg["left"][2][-1])
+        # the curves' distance is at most the contact's from the tip, and near the
+        # touch, where the two meet on the substrate, it is that
+        assert 0 < gap <= d * (1 + 1e-6) + 1e-12, (back, gap, d)
+        if back <= 2e-7:
+            assert gap == pytest.approx(d, rel=1e-6), (back, gap, d)
+
+
 def test_a_branch_point_where_the_corrector_failed_about_it_is_located_to_tol():
     """The 148.0 deg hinged release of the test above: its branch point on the
     release (dy = 0.45775, both rods lying, on the full arch's symmetric branch)

@@ -149,10 +149,11 @@ def test_a_point_contact_on_the_substrate_inside_a_lying_stretch_has_gone_in(x_c
     """A left arm lying on the substrate from x = -0.66 to its tip at -0.3312, and
     a right arm down on it at one point x_c (a held contact), rising as
     (x - x_c)^2 on both sides. Both lie on y = 0, so their distance as curves has
-    no depth to turn negative by once x_c passes the tip; the flat overlap does:
-    minus how far the contact has gone in (-0.3312 - x_c), None while it is
-    short of the tip."""
-    from elastica_bvp.elastica.self_gap import flat_overlap
+    no depth to turn negative by once x_c passes the tip, and short of it the
+    right arm passes above the tip by only (x_c - tip)^2. Their distance along
+    the substrate is the measure: minus how far the contact has gone in
+    (x_c - tip < 0), the room left while it is short of the tip (> 0)."""
+    from elastica_bvp.elastica.self_gap import flat_gap
 
     tip = -0.3312
     xl = np.concatenate([np.linspace(-0.2, -0.66, 40), np.linspace(-0.66, tip, 60)[1:]])
@@ -163,9 +164,6 @@ def test_a_point_contact_on_the_substrate_inside_a_lying_stretch_has_gone_in(x_c
     zr = (xr - x_c) ** 2
     zr[0] = 0.05                                   # the load point, off the substrate
     sl, sr = np.arange(len(xl)) * 0.01, np.arange(len(xr)) * 0.01
-    got = flat_overlap((sl, None, xl, zl), (sr, None, xr, zr), 0.0)
-    if x_c >= tip:
-        assert got is None
-    else:
-        assert got[0] == pytest.approx(x_c - tip, abs=1e-12)
-        assert got[1]["y"] == 0.0
+    got = flat_gap((sl, None, xl, zl), (sr, None, xr, zr), 0.0)
+    assert got[0] == pytest.approx(x_c - tip, abs=1e-12)
+    assert got[1]["y"] == 0.0

@@ -62,6 +62,58 @@ def rolled_substrate_gap(s, z, s_c, phi):
         return np.where(off, z / np.where(off, (s - s_c) ** 2, 1.0), 0.5 * phi)
 
 
+# A sample this close to the substrate (in L) is a contact's or a foot's own, on it
+# to round-off: the clearance's ratio is singular there, and the rod's dips
+# (``with_dips``) are not looked for beside it.
+ON_SUBSTRATE = 1e-12
+# A dip this close (as a fraction of its interval) to a sample is that sample's.
+DIP_EDGE = 1e-4
+
+
+def with_dips(s, th, x, z):
+    """The samples (s, theta, x, z) of a rod, from its load point out, with the
+    lowest point of each interval between two of them inserted where it lies
+    inside and below both: the minimum of the cubic through the two samples'
+    heights and slopes (dz/ds = -sin theta; off by h^4 |z^(4)| / 384). A rod
+    that comes down onto the substrate between two samples, 1/120 apart, is
+    below them by up to kappa h^2 / 8, and its clearance's samples missed it: a
+    135.2 deg hinged arch's middle dipped 2.7e-6 into the substrate, its nearest
+    sample 9e-7 above it. Taken at the sample where the dip enters or leaves its
+    interval, the lowest point is that sample: the clearance's minimum stays
+    continuous along a path. Intervals beside a sample on the substrate (a
+    contact's or a foot's) are left alone. (x and theta at a dip: linear; they
+    only say where it is.)"""
+    s, th, x, z = (np.asarray(a, dtype=float) for a in (s, th, x, z))
+    h = np.diff(s)
+    z0, z1 = z[:-1], z[1:]
+    m0, m1 = -np.sin(th[:-1]) * h, -np.sin(th[1:]) * h
+    # p(t) = (2t^3 - 3t^2 + 1) z0 + (t^3 - 2t^2 + t) m0 + (3t^2 - 2t^3) z1 + (t^3 - t^2) m1;
+    # p'(t) = a t^2 + b t + c, its root where p'' = 2 a t + b > 0 is the minimum
+    a = 6 * (z0 - z1) + 3 * (m0 + m1)
+    b = 6 * (z1 - z0) - 4 * m0 - 2 * m1
+    c = m0
+    disc = b * b - 4 * a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = 2 * c / (-b - np.sqrt(np.maximum(disc, 0.0)))
+    ok = ((disc >= 0) & (h > 0) & np.isfinite(t) & (t >= DIP_EDGE) & (t <= 1 - DIP_EDGE)
+          & (np.abs(z0) > ON_SUBSTRATE) & (np.abs(z1) > ON_SUBSTRATE))
+    if not ok.any():
+        return s, th, x, z
+    k, t = np.nonzero(ok)[0], t[ok]
+    p = ((2 * t**3 - 3 * t**2 + 1) * z0[k] + (t**3 - 2 * t**2 + t) * m0[k]
+         + (3 * t**2 - 2 * t**3) * z1[k] + (t**3 - t**2) * m1[k])
+    low = p < np.minimum(z0[k], z1[k])
+    if not low.any():
+        return s, th, x, z
+    k, t, p = k[low], t[low], p[low]
+
+    def between(v):
+        return v[k] + t * (v[k + 1] - v[k])
+
+    return (np.insert(s, k + 1, between(s)), np.insert(th, k + 1, between(th)),
+            np.insert(x, k + 1, between(x)), np.insert(z, k + 1, p))
+
+
 def smallest(g, s, x, z):
     """(min of the gap g, where: the arc length s and the point) over samples."""
     k = int(np.argmin(g))

@@ -26,7 +26,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
-from .arch import Segment, along_substrate, recast as _recast, rolled_substrate_gap, smallest
+from .arch import (Segment, along_substrate, recast as _recast, rolled_substrate_gap, smallest,
+                   with_dips)
 from .half_arch import HalfArch, _simpson
 
 
@@ -141,16 +142,17 @@ class HalfArchEndsTouching(HalfArch):
         """As for the rolling half arch, with the tip itself (on the axis) left out of
         the self gap: there the tail's x(s)/(1 - s) tends to -cos(theta_tip) > 0."""
         sc = float(u[0])
-        (sl, _, _, xl, zl), (st, _, _, xt, zt) = self._two_shapes(u, n, self.rtol)
+        (sl, thl, _, xl, zl), (st, tht, _, xt, zt) = self._two_shapes(u, n, self.rtol)
         with np.errstate(divide="ignore", invalid="ignore"):
             gx_load = np.where(sl > 0, xl / np.where(sl > 0, sl, 1.0), 1.0)
             gx_tail = np.where(st < 1, xt / np.where(st < 1, 1.0 - st, 1.0),
                                -np.cos(float(u[3])))
         s, x, z = np.concatenate([sl, st]), np.concatenate([xl, xt]), np.concatenate([zl, zt])
+        gap_self = smallest(np.concatenate([gx_load, gx_tail]), s, x, z)
+        s, _, x, z = with_dips(s, np.concatenate([thl, tht]), x, z)
         # both segments are tangent to the substrate at the contact
         gz = rolled_substrate_gap(s, z, sc, self.phi)
-        return {"self": smallest(np.concatenate([gx_load, gx_tail]), s, x, z),
-                "substrate": smallest(gz, s, x, z)}
+        return {"self": gap_self, "substrate": smallest(gz, s, x, z)}
 
     def energy(self, u, n: int = 401) -> float:
         (sl, _, kal, _, _), (st, _, kat, _, _) = self._two_shapes(u, n, max(self.rtol, 1e-12))

@@ -50,8 +50,8 @@ import numpy as np
 
 from . import ode
 from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap, recast,
-                   rolled_substrate_gap, smallest, substrate_gap)
-from .self_gap import Arm, arms_gap, flat_overlap
+                   rolled_substrate_gap, smallest, substrate_gap, with_dips)
+from .self_gap import FLAT, TOUCH_DEPTH, Arm, arms_gap, flat_gap
 
 ENDS = ("left", "right")
 # Multiple shooting: where a piece of rod amplifies a change of its start state more
@@ -703,13 +703,18 @@ class FullArch(ArchModel):
         for end, (s, th, x, z) in seg.items():
             sign = 1.0 if end == "right" else -1.0
             arms[end] = self._self_gap_arm(end, s, th, x, z)
+            s, th, x, z = with_dips(s, th, x, z)
             gz, keep = self._arm_substrate_gap(end, u, s, th, z)
             here = smallest(gz, self.s_e + sign * s[keep], x[keep], z[keep])
             if best is None or here[0] < best[0]:
                 best = here
         gap = arms_gap(arms["left"], arms["right"], self.s_e)
-        flat = flat_overlap(seg["left"], seg["right"], self.s_e)
-        if flat is not None and flat[0] < gap[0]:
+        flat = flat_gap(seg["left"], seg["right"], self.s_e)
+        if flat is not None and (flat[0] < gap[0] or (abs(gap[1]["y"]) <= FLAT
+                                                      and gap[0] >= -TOUCH_DEPTH)):
+            # two arms that meet on the substrate meet along it (flat_gap), unless
+            # one has crossed the other (a tip under a rolled tail's curl): its
+            # depth is then the gap
             gap = flat
         return {"self": gap, "substrate": best}
 

@@ -57,7 +57,7 @@ import numpy as np
 
 from . import ode
 from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap,
-                   rolled_substrate_gap, smallest, substrate_gap)
+                   rolled_substrate_gap, smallest, substrate_gap, with_dips)
 from .collocated import Collocated, first_mesh
 
 
@@ -321,6 +321,8 @@ class HalfArch(ArchModel):
             if self.at_axis:     # the tip itself is on the axis: measure from it
                 gx = np.where(s <= 0.5, gx, xa / np.where(s < 1, 1.0 - s, 1.0))
                 gx[-1] = -np.cos(th[-1])
+        gap_self = smallest(gx, s, xa, z)
+        s, th, xa, z = with_dips(s, th, xa, z)
         if self.rolling:       # the tail curls up and cannot touch
             sub = s <= u[0]
             gz = rolled_substrate_gap(s, z, float(u[0]), self.phi)[sub]
@@ -333,7 +335,7 @@ class HalfArch(ArchModel):
         else:
             sub = np.ones(len(s), dtype=bool)
             gz = substrate_gap(s, z, 1.0, th[-1])
-        return {"self": smallest(gx, s, xa, z), "substrate": smallest(gz, s[sub], xa[sub], z[sub])}
+        return {"self": gap_self, "substrate": smallest(gz, s[sub], xa[sub], z[sub])}
 
     def energy(self, u, n: int = 401) -> float:
         """Bending energy of the whole arch, 2 * int_0^1 (kappa - phi)^2 / 2 ds (B = 1)."""

@@ -49,6 +49,7 @@ NEWTON_ITERS = 12
 CROSS_ITERS = 30  # Newton on a(sig) = b(tau): quadratic once near a crossing
 TOUCH = 1e-12     # a refined distance this small is a crossing: Newton converges to it there
 FLAT = 1e-12      # a sample this close to the substrate lies on it (a lying stretch is exact)
+TOUCH_DEPTH = 1e-300   # the depth arm_gap gives a touch whose polylines do not cross yet
 
 
 class Arm:
@@ -255,7 +256,7 @@ def arm_gap(left: Arm, right: Arm):
         sa, pa, sb, pb = left.s, left.p, right.s, right.p
         hits = _crossings(sa, pa, sb, pb)
         if not len(hits):      # the polylines do not cross yet: just past the touch
-            return -1e-300, where
+            return -TOUCH_DEPTH, where
     # A tip that crossed the other arm leaves that arm crossed once too, and the
     # rest of it beyond is not "past" anything: the shallower arm is the measure.
     depth = min(_depth(sa, pa, pb, hits[:, 0]), _depth(sb, pb, pa, hits[:, 1]))
@@ -280,28 +281,30 @@ def _flat_runs(s, x, z):
             for i, j in zip(edges[::2], edges[1::2])]
 
 
-def flat_overlap(left, right, s_e):
-    """Where the two arms lie on the substrate along stretches that overlap (a
-    stretch may be one point, a held contact): (minus how far one would move
-    along it to clear the other, where), the point reported at the overlap's
-    middle; None where they do not (or an arm lies there through the load point,
-    the indented point's own contact). Two rods on the substrate meet end to end,
-    collinear: their distance as curves (``arm_gap``) closes to zero at the touch
-    but has no depth to turn negative by past it, so its sign can miss the touch
-    (a 130.9 deg hinged arch's right arm, held on the substrate at a point, slid
-    onto its left hinge's lying rod within one step at tol 1e-9). ``left``, ``right``: (s, theta, x, z)
-    from the load point, x in substrate coordinates."""
+def flat_gap(left, right, s_e):
+    """The two arms' nearest stretches lying on the substrate (a stretch may be one
+    point, a held contact), and their distance along it, signed: plus the room
+    between them while they are apart, minus how far one would move along it to
+    clear the other once they overlap; (gap, where), the point reported midway
+    between the stretches' near ends; None where an arm has none (or lies there
+    through the load point, the indented point's own contact). Two rods on the
+    substrate meet end to end, collinear. Their distance as curves (``arm_gap``)
+    has no depth to turn negative by past the touch, so its sign can miss it: a
+    130.9 deg hinged arch's right arm, held on the substrate at a point, slid
+    onto its left hinge's lying rod within one step at tol 1e-9. Short of the
+    touch it is no measure either: the held rod, tangent to the substrate, passes
+    above the tip a distance beside its contact by only kappa distance^2 / 2,
+    within TOUCH of it (a crossing) while the contact is 7e-7 short. ``left``,
+    ``right``: (s, theta, x, z) from the load point, x in substrate coordinates."""
     if abs(left[3][0]) <= FLAT or abs(right[3][0]) <= FLAT:
         return None
     best = None
     for a1, b1, s1, x1 in _flat_runs(left[0], left[2], left[3]):
         for a2, b2, s2, x2 in _flat_runs(right[0], right[2], right[3]):
-            # how far one would move along the substrate to clear the other: a
-            # point contact inside the other's stretch has gone in that far
-            depth = min(b1 - a2, b2 - a1)
-            if depth > 0 and (best is None or -depth < best[0]):
+            gap = -min(b1 - a2, b2 - a1)
+            if best is None or gap < best[0]:
                 at = 0.5 * (max(a1, a2) + min(b1, b2))
                 i, j = int(np.argmin(np.abs(x1 - at))), int(np.argmin(np.abs(x2 - at)))
-                best = (-depth, {"s": [float(s_e - s1[i]), float(s_e + s2[j])],
-                                 "x": float(at), "y": 0.0})
+                best = (gap, {"s": [float(s_e - s1[i]), float(s_e + s2[j])],
+                              "x": float(at), "y": 0.0})
     return best

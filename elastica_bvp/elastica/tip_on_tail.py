@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import jets
-from .arch import Segment, recast, rolled_substrate_gap, smallest
+from .arch import Segment, recast, rolled_substrate_gap, smallest, with_dips
 from .full_arch import ENDS, FullArch
 from .self_gap import Arm, arms_gap
 
@@ -338,6 +338,7 @@ class FullArchTipOnTail(FullArch):
             keep = s <= self.seg[end].length - S_TIP if end == self.toucher else s >= 0
             arms[end] = Arm(s[keep], x[keep], z[keep], (sign * np.cos(th))[keep],
                             (-np.sin(th))[keep])
+            s, th, x, z = with_dips(s, th, x, z)
             if end in self.rolling_ends:
                 gz, on = rolled_substrate_gap(s, z, float(u[IDX[end]]), self.phi), slice(None)
             else:
