@@ -211,15 +211,14 @@ class BranchRules:
             except (FloatingPointError, ValueError, np.linalg.LinAlgError):
                 return None, None
 
-        uh = u0
-        lam0, g0 = uh[-1], det(uh)
+        lam0, g0 = u0[-1], det(u0)
         lam1 = lam0 + 1e-6 * lam_scale
         v, g1 = det_at(lam1)
         for _ in range(30):
             if v is None or g1 == g0:
                 return None
             lam2 = lam1 - g1 * (lam1 - lam0) / (g1 - g0)
-            if abs(lam2 - uh[-1]) > 1e-2 * lam_scale:
+            if abs(lam2 - u0[-1]) > 1e-2 * lam_scale:
                 return None
             lam0, g0 = lam1, g1
             lam1 = lam2
