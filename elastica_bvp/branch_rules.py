@@ -185,7 +185,7 @@ class BranchRules:
         arch): the state u re-solved on the symmetric states, where the system is
         regular (``symmetry_rows``), and located by the determinant at fixed
         control (``state_det``). None where either fails."""
-        if not hasattr(full, "state_det") or full.method != "shooting":
+        if full.method != "shooting":
             return None
         try:
             out = newton_at_control(full, full.symmetrized(u / full.scale) * full.scale,
