@@ -514,16 +514,32 @@ class ContactRules:
         new geometry's branch in the direction in which the margins that vanish at
         the switch grow, whichever way the control then moves (at a fold of the
         geometries, the unstable branch turns back). Where no margin decides, the
-        control keeps its direction."""
+        control keeps its direction.
+
+        A margin is read first by where it is violated a probe's length to either
+        side, and where that is no answer (it stays clear on both), by which way it
+        grows, if it is within 100 tol of zero here (a margin of the switch). The
+        state an end's switch is located at is off the switch by the location's
+        error, and the probe's change in a margin can be smaller than that: two
+        spring tips reaching the substrate together (173.4 deg, k = 7.9), paired
+        1e-7 in dy short of their switch at tol 1e-6, had their margins at 3.7e-7,
+        clear on both sides of a 1e-6 probe, and the tips' branch was taken on the
+        way the control went, along which the margins fall."""
         e = np.zeros(len(u))
         e[-1] = lam_sign
         t = tangent(prob, u, e / prob.scale)
         h = 1e-6
         fns = self._margins(prob)
-        def violated(sign):
-            w = u + sign * h * t * prob.scale
+        ahead, behind = u + h * t * prob.scale, u - h * t * prob.scale
+        def violated(w):
             return sum(fn(w, t) < 0.0 for fn in fns)
-        return -t if violated(-1.0) < violated(1.0) else t
+        n_ahead, n_behind = violated(ahead), violated(behind)
+        if n_ahead != n_behind:
+            return -t if n_behind < n_ahead else t
+        eps = max(1e-6, 100 * self.tol)
+        grows = sum(np.sign(fn(ahead, t) - fn(behind, t)) for fn in fns
+                    if abs(fn(u, t)) <= eps)
+        return -t if grows < 0 else t
 
     def _contact_fold(self, prob, u, d):
         """At a cycle of two transitions of one end at one point (``_transition_cycle``):

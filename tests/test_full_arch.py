@@ -1614,6 +1614,53 @@ def test_a_held_contact_short_of_a_lying_hinge_is_apart_by_its_distance_along_th
             assert gap == pytest.approx(d, rel=1e-6), (back, gap, d)
 
 
+def _tip_offset(p, v, n=40001):
+    """The right tip's signed distance from the left arm, on dense DOP853 shapes
+    (n samples; the chords' sagitta is 3e-10 here): positive on the side it
+    comes from, the left arm's right-hand side from the load point."""
+    seg = p._segments(v, n, 1e-12)
+    tip = np.array([seg["right"][2][-1], seg["right"][3][-1]])
+    pts = np.column_stack([seg["left"][2], seg["left"][3]])
+    a, b = pts[:-1], pts[1:]
+    ab = b - a
+    t = np.clip(((tip - a) * ab).sum(1) / (ab * ab).sum(1), 0.0, 1.0)
+    foot = a + t[:, None] * ab
+    k = int(np.argmin(np.linalg.norm(tip - foot, axis=1)))
+    w = tip - foot[k]
+    return float(np.sign(ab[k, 1] * w[0] - ab[k, 0] * w[1]) * np.linalg.norm(w))
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_two_tails_passing_each_other_meet_where_the_tip_goes_through(tol):
+    """A 168.8 deg friction arch (mu = 0.117, held indenter; seed 332): both ends
+    roll, and their tails pass each other near the substrate. The right tip
+    meets the left arm beside the left's rolling contact at 0.7 deg, while the
+    left tip lies 1.8e-3 above the right arm. The self gap refined only the
+    nearest sampled pair, the left tip's, and read 1.8e-3 while the right tip
+    went 3e-7 through the left arm, for 4.4e-5 in dy. The touch was located
+    where the nearest samples changed: at tol 1e-6 taken for the tip (held, and
+    the hold stalled, -1), at 1e-7 and tighter for a point 2.6e-5 behind it (2).
+    Now the touch is the tip's at every tol, and the run stops there: held, the
+    contact would have to pull, and released the tip would cross.
+
+    Independent check, the right tip's distance from the left arm on dense
+    DOP853 shapes: stepped back from the stop by 1e-6 to 1e-4 in dy, the tip is
+    clear of the arm; at the stop it is on it, to 100 tol."""
+    from elastica_bvp.numerics.continuation import newton_at_control
+    r = run({"arch": {"phi_deg": 168.8429770105023},
+             "ends": {"support": "friction", "mu": 0.11708380622489889},
+             "load": {"path": [0.0, 0.41522814724947643]}, "solver": {"tol": tol}})
+    assert r.status == 2, r.message
+    touch = r.events[-1]
+    assert (touch["kind"], touch["end"], touch["followed"]) == ("self_contact", "right", False)
+    assert "The right tip meets the left end's tail" in r.message
+    p, u = r._states[-1]
+    assert abs(_tip_offset(p, u)) <= 100 * tol
+    for back in np.geomspace(1e-6, 1e-4, 7):
+        v = newton_at_control(p, u, u[-1] - back, 1e-12)[0]
+        assert _tip_offset(p, v) > 0, back
+
+
 def test_a_branch_point_where_the_corrector_failed_about_it_is_located_to_tol():
     """The 148.0 deg hinged release of the test above: its branch point on the
     release (dy = 0.45775, both rods lying, on the full arch's symmetric branch)

@@ -144,6 +144,71 @@ def test_chords_that_cross_where_the_curves_do_not_are_no_contact(radius, delta,
         assert w["x"] == pytest.approx(0.0, abs=1e-6)
 
 
+def _scissors(crossed):
+    """Two arms of one circle (radius 0.5), the right one turned by 0.01 rad about
+    a point C of the left and running back along it, its tip 1e-4 short of C: two
+    tips passing each other, as on the substrate when both tails come down.
+    Crossed, the right tip lies 1e-6 inside the left arm, between two of its
+    samples, where the left chord is 3.5e-5 further in. Apart, the right arm is
+    moved out by 2e-6, its tip 1e-6 outside. Between C and the left tip the
+    right arm bulges 5e-3 outward (a sin^2 bump), and it passes the left tip
+    8e-4 off, on a right sample: that is the nearest sampled pair, 4e-3 nearer
+    than the right tip is to any left sample, and a minimum of its own."""
+    R, d, delta, bump, lo, hi = 0.5, 1e-4, 1e-6, 5e-3, 0.02, 0.08
+    beta = -delta / d
+    centre = np.array([0.0, R])
+
+    def point(s):
+        a = -math.pi / 2 + s / R
+        return centre + R * np.array([math.cos(a), math.sin(a)]), np.array([-math.sin(a), math.cos(a)])
+
+    s_c = 108.5 / 120 + d              # the right tip midway between two left samples
+    C, _ = point(s_c)
+    rot = np.array([[math.cos(beta), -math.sin(beta)], [math.sin(beta), math.cos(beta)]])
+    shift = np.zeros(2) if crossed else 2 * delta * (C - centre) / R
+    o = C + rot @ (centre - C)          # the turned circle's centre
+
+    def right_point(sig):      # sig: arc from C along the left arm
+        p, t = point(s_c + sig)
+        q, tq = C + rot @ (p - C), rot @ t
+        n = (q - o) / R                                  # outward
+        b, db = 0.0, 0.0
+        if lo < sig < hi:
+            w = math.pi * (sig - lo) / (hi - lo)
+            b, db = bump * math.sin(w) ** 2, bump * math.sin(2 * w) * math.pi / (hi - lo)
+        dq = tq + db * n + b * tq / R
+        return q + b * n + shift, -dq / np.linalg.norm(dq)
+
+    s = np.linspace(0.0, 1.0, 121)
+    left = Arm(0.5 + s, *np.array([point(v)[0] for v in s]).T, *np.array([point(v)[1] for v in s]).T)
+    sig0 = 0.3
+    sig = np.unique(np.concatenate([np.linspace(-d, sig0, 37), [1.0 - s_c]]))[::-1]
+    pts = [right_point(v) for v in sig]
+    right = Arm(0.5 + sig0 - sig, *np.array([p for p, _ in pts]).T, *np.array([t for _, t in pts]).T)
+    return left, right, right_point, centre, R, s_c, sig0
+
+
+@pytest.mark.parametrize("crossed", [True, False])
+def test_the_closest_pair_is_found_where_it_is_not_the_nearest_samples(crossed):
+    """Newton started only from the nearest sampled pair (the left tip's) found
+    that tip's own minimum, 8e-4 apart, and missed the right tip: a 168.8 deg
+    friction arch's right tip went 3e-7 through the left arm, unseen for 4.4e-5
+    in dy. Crossed, the gap is negative at C; apart, it is the right tip's
+    distance from the circle, |q - centre| - R, exact (its foot is on the arm)."""
+    left, right, right_point, centre, R, s_c, sig0 = _scissors(crossed)
+    g, w = arm_gap(left, right)
+    if crossed:
+        assert g < 0
+        assert w["s_left"] == pytest.approx(0.5 + s_c, abs=1e-7)
+        assert w["s_right"] == pytest.approx(0.5 + sig0, abs=1e-7)
+    else:
+        sig = np.linspace(-1e-4, 0.05, 200001)
+        exact = min(np.linalg.norm(right_point(v)[0] - centre) - R for v in sig[:2001])
+        assert exact == pytest.approx(1e-6, rel=1e-3)      # the construction's own check
+        # the Hermite curves' error, h^4 / (384 R^3) per arm: 1e-10 on the left
+        assert g == pytest.approx(exact, abs=1e-9)
+
+
 @pytest.mark.parametrize("x_c", [-0.30, -0.3312, -0.3320, -0.36])
 def test_a_point_contact_on_the_substrate_inside_a_lying_stretch_has_gone_in(x_c):
     """A left arm lying on the substrate from x = -0.66 to its tip at -0.3312, and

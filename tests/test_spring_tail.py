@@ -329,3 +329,44 @@ def test_both_spring_tails_that_unroll_where_their_tips_would_land_again_fold_an
     assert not landed.rolling_ends and landed.is_mirror_symmetric(w, 1e-6)
     assert all(g > 0 for g in landed.contact_gaps(w).values())
     assert max(r.points["residual"]) <= TOL
+
+
+DEEP_SPRING = {"arch": {"phi_deg": 173.37970067112064},
+               "ends": {"support": "spring", "k": 7.87549501545791},
+               "load": {"indenter": "held", "path": [0.0, 0.5428235918915396, 0.09505771254024341]}}
+
+
+def _fold_and_after(tol):
+    r = run({**DEEP_SPRING, "solver": {"tol": tol}})
+    assert r.status == 2, r.message
+    k = next(i for i, e in enumerate(r.events) if e["dy"] > 0.5)
+    return r, r.events[k:]
+
+
+def test_spring_tips_paired_short_of_their_switch_fold_as_they_do_at_it():
+    """173.4 deg, k = 7.9, centred, held (releases tolerance sweep, seed 341): both
+    tails roll, and at dy = 0.5198 their contacts come back to their tips
+    together, where both branches turn back (a fold: rolled, the contacts would
+    pass the tips; on the tips, the tips would turn below the substrate). At tol
+    1e-6 the ends were paired 1e-7 in dy short of that switch, where the tips'
+    margins were 3.7e-7: clear on both sides of the 1e-6 probe that reads which
+    way the tips' branch enters, so the branch was taken on the way the control
+    went, and the run took a branch point at the tips and a snap along the sway.
+    Now a margin within 100 tol of its zero is read by which way it grows, and
+    tol 1e-6 folds and snaps as 1e-9 does.
+
+    Checked: the same events after the switch at both tols, each at its dy to
+    100 tol of 1e-6; at tol 1e-9 the fold's last rolled state is at the switch,
+    both contacts at their tips (unroll margin within 100 tol)."""
+    loose, after_loose = _fold_and_after(1e-6)
+    tight, after_tight = _fold_and_after(1e-9)
+    kinds = [(e["kind"], e.get("end")) for e in after_tight]
+    assert kinds[:2] == [("fold", "both"), ("snap", None)]
+    assert [(e["kind"], e.get("end")) for e in after_loose] == kinds
+    for a, b in zip(after_loose, after_tight):
+        assert a["dy"] == pytest.approx(b["dy"], abs=100 * 1e-6)
+    fold = after_tight[0]
+    rolled = [(p, u) for (p, u), row in zip(tight._states, tight.points.rows)
+              if abs(row["dy"] - fold["dy"]) <= 1e-8 and len(p.spring_tails) == 2]
+    p, u = rolled[-1]
+    assert max(abs(p.unroll_margin(u, e)) for e in ("left", "right")) <= 100 * 1e-9

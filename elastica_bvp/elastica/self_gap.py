@@ -14,9 +14,11 @@ curves, with a sign that turns negative once they cross:
   are left out. The arms meet there by construction. Bringing such a pair
   together would take a curvature of order 2 pi / S_NEAR ~ 12.
 * Arms farther apart than two sample spacings cannot cross (nor can their
-  polylines): the sampled distance is the gap. Only nearer, the closest
-  sampled pair is refined by Newton's method on the squared distance over
-  the two curves. Each parameter is clamped to its arm, so a tip is a
+  polylines): the sampled distance is the gap. Only nearer, the closest pair
+  is refined by Newton's method on the squared distance over the two curves,
+  from each local minimum of the sampled distances within two spacings of
+  the nearest (the closest pair's nearest samples need not be the nearest
+  sampled pair). Each parameter is clamped to its arm, so a tip is a
   candidate like any other point.
 * Where the curves cross, the refined distance is 0 (to round-off): Newton on
   the squared distance converges to the crossing. Otherwise the arms may
@@ -112,6 +114,27 @@ def _closest(a: Arm, b: Arm, i: int, j: int):
         if np.all(np.abs(step) <= 1e-14):
             break
     return sig, tau, float(np.linalg.norm(a.at(sig)[0] - b.at(tau)[0]))
+
+
+def _basins(D2, reach):
+    """Where to start ``_closest``: the local minima of the sampled squared
+    distances D2 within ``reach`` (their square root), nearest first. The
+    closest pair's nearest samples are within half a spacing of it on each arm,
+    so within the nearest sampled distance plus both spacings; but they need not
+    be the nearest sampled pair. Two tips passing each other on the substrate
+    each lie near the other's arm: a 168.8 deg arch's right tip had crossed the
+    left arm at 0.7 deg, while the nearest samples were the left tip's and
+    Newton from them found its own minimum, 1.8e-3 apart."""
+    near = D2 <= reach * reach
+    P = np.pad(D2, 1, constant_values=np.inf)
+    n, m = D2.shape
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            if di or dj:
+                near &= D2 <= P[1 + di:1 + di + n, 1 + dj:1 + dj + m]
+    ii, jj = np.nonzero(near)
+    order = np.argsort(D2[ii, jj], kind="stable")
+    return list(zip(ii[order].tolist(), jj[order].tolist()))
 
 
 def _spacing(arm: Arm) -> float:
@@ -220,14 +243,18 @@ def arm_gap(left: Arm, right: Arm):
     # sum of each other, and the curves lie within a sagitta of the polylines:
     # farther apart than both spacings, the arms are clear, and the sampled
     # distance (an upper bound) is the gap. Most evaluations stop here.
-    if dist <= _spacing(left) + _spacing(right):
-        sl_n, sr_n, dist_n = _closest(left, right, i, j)
+    spacing = _spacing(left) + _spacing(right)
+    if dist > spacing:
+        return dist, _where(left, right, sl, sr)
+    found = None
+    for i, j in _basins(D2, dist + spacing):
+        c = _closest(left, right, i, j)
         # Newton sliding toward the load point found no minimum in reach: the
         # closest pair is on the border of the pairs left out, not a contact
-        if sl_n + sr_n >= S_NEAR:
-            sl, sr, dist = sl_n, sr_n, dist_n
-    else:
-        return dist, _where(left, right, sl, sr)
+        if c[0] + c[1] >= S_NEAR and (found is None or c[2] < found[2]):
+            found = c
+    if found is not None:
+        sl, sr, dist = found
     where = _where(left, right, sl, sr)
     if dist > TOUCH:
         # apart at the closest pair: crossed only if they cross elsewhere
