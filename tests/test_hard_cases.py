@@ -284,6 +284,35 @@ def test_integrated_shots_that_cannot_reach_tol_stop_the_run_and_say_why():
     assert at["dy"] == pytest.approx(dy_last, abs=10 * tol)
 
 
+def test_integrated_shots_go_a_decade_tighter_where_the_first_tight_one_falls_short():
+    """A 164.5 deg clamped arch pushed off-centre (e/R = 0.64) under a free
+    indenter on integrated shots, at tol 1e-6 (variant sweep, seed 335). Its right
+    rod is held on the substrate, a model whose pieces of rod are shot whole, and
+    near P = 102 a shot amplifies its error 1.2e3-fold. The tight re-shot's error,
+    estimated by scaling the first shot's with rtol, came to 1.0e-7 against the
+    0.1 tol it must be below, and every shot there was refused: the run stalled
+    (-1) where tol 1e-9 went on. Now the shot goes a decade tighter, its error
+    estimated from the two tight shots, and the run reaches its waypoint.
+    Independent check: closed-form shots, which carry no integration error, give
+    the same events and the same P at the waypoint, to 10 tol."""
+    scene = {"arch": {"phi_deg": 164.47592056511672}, "ends": {"support": "clamped"},
+             "load": {"path": [0.0, 0.5216130408381171], "offset": 0.6410119488856896,
+                      "indenter": "free"}}
+    tol = 1e-6
+    runs = {shots: run({**scene, "solver": {"tol": tol, "shots": shots}})
+            for shots in ("integrate", "closed")}
+    for r in runs.values():
+        assert r.status == 0, r.message
+        assert np.max(r.points["residual"]) <= tol
+    a, b = runs["integrate"], runs["closed"]
+    assert a.points["P"][-1] > 100
+    assert a.points["P"][-1] == pytest.approx(b.points["P"][-1], rel=10 * tol)
+    assert [(e["kind"], e.get("end")) for e in a.events] == \
+        [(e["kind"], e.get("end")) for e in b.events]
+    for e, f in zip(a.events, b.events):
+        assert e["dy"] == pytest.approx(f["dy"], abs=10 * tol)
+
+
 @pytest.mark.parametrize("tol", [1e-6, pytest.param(1e-8, marks=pytest.mark.slow)])
 def test_off_centre_hanging_arch_multiple_shooting_and_collocation_agree(tol):
     """The hanging clamped arch pushed off-centre (e/R = 0.2, the full arch) to

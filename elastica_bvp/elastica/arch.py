@@ -354,6 +354,16 @@ class ArchModel:
                 # the two shots' difference is the first one's error; DOP853's error
                 # scales with rtol, which gives the tight one's
                 err = float(np.max(np.abs(tight.y0 - shot.y0))) * r2 / rtol
+                while err > 0.1 * self.tol and r2 > MIN_RTOL:
+                    # a decade tighter, the estimate from the two tight shots: the
+                    # scaling is DOP853's design, not exact, and a 164.5 deg clamped
+                    # arch's held rod at P = 102 (amplification 1.2e3) was refused
+                    # at tol 1e-6 on an estimate of 1.0e-7 against 1e-7
+                    r3 = max(0.1 * r2, MIN_RTOL)
+                    tighter = seg.shoot(q, r3, "integrate")
+                    self.shot_counts["integrate"] += 1
+                    err = float(np.max(np.abs(tighter.y0 - tight.y0))) * r3 / r2
+                    tight, r2 = tighter, r3
                 if err > 0.1 * self.tol:
                     self.refused = (f"the shooting cannot reach tol here: at rtol {r2:.2g} "
                                     f"its error is still ~{err:.1g} (forces |f| = "
