@@ -783,6 +783,34 @@ def test_a_hinge_and_a_stuck_friction_end_sway_and_rejoin_as_two_hinges(tol):
     assert abs(a["x_p"]) <= 10 * tol
 
 
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_two_stuck_friction_ends_of_unlike_mu_sway_where_two_hinges_do(tol):
+    """The 158.5 deg arch of the test above on two friction ends, mu = 0.5 on the
+    left and 0.3 on the right, centred under a free indenter and kept on its
+    symmetric branch. Both ends stay stuck (each is a hinge until it slips or
+    lifts, and each of those is its own event), so the states are mirror images
+    though the supports differ (``FullArch.mirror_alike``), and the branch point
+    is the sway's, antisymmetric (it said "none"). Independent check: the
+    hinged-hinged arch on the half arch, whose antisymmetric determinant gives
+    the branch point: the same dy and P, to 10 tol."""
+    scene = {"arch": HINGE_AND_STUCK["arch"],
+             "ends": {"left": {"support": "friction", "mu": 0.5},
+                      "right": {"support": "friction", "mu": 0.3}},
+             "load": {"path": [0.0, 0.02], "indenter": "free"},
+             "solver": {"tol": tol, "follow": "symmetric"}}
+    r = run(scene)
+    assert r.status == 0, r.message
+    assert r.model.startswith("full_arch")
+    (b,) = r.events
+    assert (b["kind"], b["symmetry"], b["followed"]) == ("branch_point", "antisymmetric", "symmetric")
+    ref = run({**scene, "ends": {"support": "pinned"}})
+    assert ref.model.startswith("half_arch")
+    (h,) = [e for e in ref.events if e["kind"] == "branch_point"]
+    assert b["dy"] == pytest.approx(h["dy"], abs=10 * tol)
+    assert b["P"] == pytest.approx(h["P"], abs=10 * tol * h["P"])
+    assert max(np.abs(r.points["dx_left"]) + np.abs(r.points["dx_right"])) <= 10 * tol
+
+
 SWAY_PAIR = {"arch": {"phi_deg": 135.8268889931665}, "ends": {"support": "clamped"},
              "load": {"path": [0.0, 0.5267636232605818, 0.05202717440743053],
                       "indenter": "free"}}
