@@ -58,6 +58,34 @@ class BranchRules:
         self._record(prob, u1, branch=branch, info={"newton_iters": out[1]})
         return prob, u1, tangent(prob, u1, w)
 
+    def _past_waypoint(self, prob, u, d, target):
+        """Where a step off a branch point (``_step_off``, up to BRANCH_OFFSETS[-1]
+        scaled) has put the path past the waypoint it loads toward (d, target):
+        the waypoint's state on that branch, its row in place of the step's; None
+        where u is short of the waypoint; False (status -1) where
+        Newton cannot come back to it. A restart past its waypoint would never
+        meet it: a 164.8 deg hinged arch, released to 8e-6 below its last branch
+        point, stepped off it onto the symmetric branch by 8.9e-5 in dy at tol
+        1e-9 and went on down to dy = -0.27, into tension, until it stalled."""
+        if d * (target - u[-1]) >= 0.0:
+            return None
+        try:
+            out = newton_at_control(prob, u, target, self.tol)
+        except (FloatingPointError, ValueError, np.linalg.LinAlgError):
+            out = None
+        if out is None:
+            self.status = -1
+            self.message = (f"{self.stall_message} A step off a branch point passed the "
+                            f"waypoint {target:.6g}, and the corrector could not come back "
+                            "to it on that branch.")
+            return False
+        while self.points and d * (target - self.points[-1]["_u"][-1]) < 0.0:
+            self.points.pop()            # the step's row (of either model), past the waypoint
+        w = out[0]
+        self._record(prob, w, info={"newton_iters": out[1]},
+                     t=tangent(prob, w, np.eye(len(w))[-1] * d / prob.scale))
+        return w
+
     def _jumped(self, prob, u, eng, before, st) -> bool:
         """Whether a located branch point on the full arch is a branch jump: the
         bordered determinant changed sign because the step landed on a nearby,

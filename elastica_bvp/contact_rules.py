@@ -57,6 +57,10 @@ from .status import DEAD_END
 PAIRED = {"pressed": ("switch_pressed", "end_pressed", "end_released"),
           "rolling": ("switch_rolling", "rolling_contact", "unroll")}
 
+# _entering: a margin's change across its probe (2e-6 along the tangent) at most this
+# is round-off (margins are O(1) angles and lengths, shot to ~1e-13), not a rate
+ROUND_OFF_CHANGE = 1e-12
+
 # a path's release of both hinges (unroll of both contacts) at their symmetric state
 # onto a branch unstable to sidesway goes on along the sway (_sway_at_release);
 # False: the old rule, down that branch (kept for the tests of the stops it led to)
@@ -537,8 +541,14 @@ class ContactRules:
         if n_ahead != n_behind:
             return -t if n_behind < n_ahead else t
         eps = max(1e-6, 100 * self.tol)
-        grows = sum(np.sign(fn(ahead, t) - fn(behind, t)) for fn in fns
-                    if abs(fn(u, t)) <= eps)
+        grows = 0
+        for fn in fns:
+            if abs(fn(u, t)) <= eps:
+                change = fn(ahead, t) - fn(behind, t)
+                # a change at round-off (a branch tangent to the margin's zero) says
+                # nothing either way
+                if abs(change) > ROUND_OFF_CHANGE:
+                    grows += np.sign(change)
         return -t if grows < 0 else t
 
     def _contact_fold(self, prob, u, d):

@@ -347,6 +347,9 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
         last = t_keep = None
         switches = []       # the arclength protocol's stick/slip switches (_stick_slip_cycle)
         while True:
+            back = self._past_waypoint(prob, u, d, target)
+            if back is not None:
+                return prob, (u if back is False else back)
             prob, t, stable = self._settle(prob, u, d, t=t_keep, last=last)
             last = t_keep = None
             if not stable and self.jumps:

@@ -811,6 +811,40 @@ def test_two_stuck_friction_ends_of_unlike_mu_sway_where_two_hinges_do(tol):
     assert max(np.abs(r.points["dx_left"]) + np.abs(r.points["dx_right"])) <= 10 * tol
 
 
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_rejoin_that_steps_past_the_waypoint_comes_back_to_it(tol):
+    """A 164.8 deg hinged arch under a free indenter (deep hinged tolerance sweep,
+    seed 364), pushed to 0.347 and released to 0.0046575, 7.5e-6 in dy below its
+    first branch point (0.004665). The release's sway rejoins the symmetric
+    branch there, and the step off the branch point (the third of
+    BRANCH_OFFSETS at tol 1e-9, where Newton failed nearer) landed 8.1e-5 past
+    the waypoint. The leg restarted past its waypoint never met it: the path
+    went on down, through dy = 0 into tension (P = -276 at dy = -0.27), and
+    stalled after 60 s. The waypoint's own state on that branch now takes the
+    step's place.
+
+    Independent check: the symmetric branch pushed from rest to the waypoint (the
+    hinged arch on the half arch, kept symmetric) has the same P there, to
+    10 tol; and no point of the release passes the waypoint."""
+    scene = {"arch": {"phi_deg": 164.8443632105678}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.34749237996806087, 0.004657490678602673],
+                      "indenter": "free"}, "solver": {"tol": tol}}
+    target = scene["load"]["path"][-1]
+    r = run(scene)
+    assert r.status == 0, r.message
+    rejoin = r.events[-1]
+    assert rejoin["kind"] == "branch_point" and rejoin["followed"] == "symmetric"
+    assert 0 < rejoin["dy"] - target < 1e-5
+    dy = np.asarray(r.points["dy"])
+    top = int(np.argmax(dy))
+    assert dy[top:].min() >= target - 1e-12 and dy[-1] == pytest.approx(target, abs=1e-12)
+    ref = run({**scene, "load": {"path": [0.0, target], "indenter": "free"},
+               "solver": {"tol": tol, "follow": "symmetric"}})
+    assert ref.status == 0 and ref.model.startswith("half_arch")
+    assert r.points["P"][-1] == pytest.approx(ref.points["P"][-1], rel=10 * tol)
+    assert abs(r.points["x_p"][-1]) <= 10 * tol
+
+
 SWAY_PAIR = {"arch": {"phi_deg": 135.8268889931665}, "ends": {"support": "clamped"},
              "load": {"path": [0.0, 0.5267636232605818, 0.05202717440743053],
                       "indenter": "free"}}
@@ -1642,13 +1676,15 @@ def test_a_held_contact_short_of_a_lying_hinge_is_apart_by_its_distance_along_th
             assert gap == pytest.approx(d, rel=1e-6), (back, gap, d)
 
 
-def _tip_offset(p, v, n=40001):
-    """The right tip's signed distance from the left arm, on dense DOP853 shapes
-    (n samples; the chords' sagitta is 3e-10 here): positive on the side it
-    comes from, the left arm's right-hand side from the load point."""
+def _tip_offset(p, v, n=40001, toucher="right", other="left", back=0.0):
+    """The toucher's signed distance from the other arm, at ``back`` (arc length)
+    before its tip, on dense DOP853 shapes (n samples; the chords' sagitta is
+    3e-10 here): positive on the other arm's right-hand side from the load point."""
     seg = p._segments(v, n, 1e-12)
-    tip = np.array([seg["right"][2][-1], seg["right"][3][-1]])
-    pts = np.column_stack([seg["left"][2], seg["left"][3]])
+    s_t = seg[toucher][0]
+    k_t = int(np.argmin(np.abs(s_t - (s_t[-1] - back))))
+    tip = np.array([seg[toucher][2][k_t], seg[toucher][3][k_t]])
+    pts = np.column_stack([seg[other][2], seg[other][3]])
     a, b = pts[:-1], pts[1:]
     ab = b - a
     t = np.clip(((tip - a) * ab).sum(1) / (ab * ab).sum(1), 0.0, 1.0)
@@ -1687,6 +1723,41 @@ def test_two_tails_passing_each_other_meet_where_the_tip_goes_through(tol):
     for back in np.geomspace(1e-6, 1e-4, 7):
         v = newton_at_control(p, u, u[-1] - back, 1e-12)[0]
         assert _tip_offset(p, v) > 0, back
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_tip_sliding_onto_an_arm_is_held_on_the_side_it_comes_from(tol):
+    """A 155.7 deg friction arch (mu = 0.60, held indenter, e/R = -0.77; off-centre
+    tolerance sweep, seed 363): both ends roll, and at dy = 0.5186 (P = 96.8) the
+    left tip comes down onto the right arm while sliding along it, 4e-6 from it
+    1e-4 (scaled arclength) before the touch and some 2e-3 along it. The side
+    the tip is held on was read at the touch's own point, where its offset
+    along the normal was round-off's (2e-8 at tol 1e-6, -2e-8 at 1e-9): held on
+    the wrong side at tol 1e-6, the push fell as the loading went on, and the
+    run stopped ("a snap would be due"). The side is now read at the arm's point
+    nearest the tip before the touch, and both tols hold the tip to the waypoint.
+
+    Independent check on dense DOP853 shapes: 1e-3 in dy before the touch, the
+    left rod 1e-3 behind its tip is on one side of the right arm; along the
+    hold it stays on that side, clear of the arm, and the push grows from zero."""
+    from elastica_bvp.numerics.continuation import newton_at_control
+    r = run({"arch": {"phi_deg": 155.7211650211368},
+             "ends": {"support": "friction", "mu": 0.6033846462792649},
+             "load": {"path": [0.0, 0.5268904241612217], "offset": -0.7697506678925282,
+                      "indenter": "held"}, "solver": {"tol": tol}})
+    assert r.status == 0, r.message
+    touch = r.events[-1]
+    assert (touch["kind"], touch["end"], touch["followed"]) == ("self_contact", "left", True)
+    rows = [i for i, row in enumerate(r.points.rows) if row["dy"] > touch["dy"] + 10 * tol]
+    assert len(rows) >= 3
+    p0, u0 = r._states[rows[0] - 2]
+    before = newton_at_control(p0, u0, touch["dy"] - 1e-3, 1e-12)[0]
+    side = np.sign(_tip_offset(p0, before, toucher="left", other="right", back=1e-3))
+    N = np.asarray(r.points["N_contact"])[rows]
+    assert np.all(N > 0) and np.all(np.diff(N) > 0)
+    for i in rows:
+        p, u = r._states[i]
+        assert side * _tip_offset(p, u, n=4001, toucher="left", other="right", back=1e-3) > 0, i
 
 
 def test_a_branch_point_where_the_corrector_failed_about_it_is_located_to_tol():

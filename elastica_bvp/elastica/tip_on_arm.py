@@ -39,7 +39,8 @@ import numpy as np
 from . import jets, ode
 from .arch import Segment, recast
 from .full_arch import FullArch
-from .tip_on_tail import IDX, FullArchTipOnTail, _tangent, _to_frame, arcs_from_load, at_tip
+from .tip_on_tail import (IDX, FullArchTipOnTail, _tangent, _to_frame, arcs_from_load, at_tip,
+                          side_before)
 
 
 class FullArchTipOnArm(FullArchTipOnTail):
@@ -106,10 +107,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
             return None
         new = recast(full, cls, toucher=toucher, other_rolled=other in rolled)
         v = np.concatenate([u[:7], [cls._tip_angle(full, u, toucher), 0.0, sigma], u[-1:]])
-        x, z = full._segments(u_before, 41)[toucher][2:]
-        pt, t = new._contact_point(v)
-        normal = np.array([-t[1], t[0]])
-        new.side = 1.0 if (np.array([x[-1], z[-1]]) - pt) @ normal > 0 else -1.0
+        new.side = side_before(full, u_before, toucher, other)
         return new, v
 
     @staticmethod

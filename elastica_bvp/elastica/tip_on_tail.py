@@ -66,6 +66,27 @@ def at_tip(full, s_from, end) -> bool:
     return abs(s_from - full.seg[end].length) <= max(1e-6, 100 * full.tol)
 
 
+def side_before(full, u_before, toucher, other, n=4001) -> float:
+    """The side of the other arm (along its left normal, the arm toward its tip)
+    that the toucher's tip is on at ``u_before``, a state of ``full`` short of the
+    touch: at the arm's point nearest the tip then, on dense shapes (the chords'
+    sagitta ~1e-8). Not at the touch's own point: a tip that slides along the arm
+    as it comes down onto it is off that point mostly along the arm, and its
+    offset along the normal there is round-off's (a 155.7 deg friction arch's
+    left tip, 4e-6 from the right arm 1e-4 before the touch, was 2e-8 off the
+    touch point's tangent at tol 1e-6, on one side, and 2e-10 at 1e-9, on the
+    other: held on the wrong side its push fell, and the run stopped)."""
+    seg = full._segments(u_before, n)
+    tip = np.array([seg[toucher][2][-1], seg[toucher][3][-1]])
+    pts = np.column_stack([seg[other][2], seg[other][3]])
+    a, ab = pts[:-1], np.diff(pts, axis=0)
+    w = np.clip(((tip - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-300), 0.0, 1.0)
+    feet = a + w[:, None] * ab
+    k = int(np.argmin(np.linalg.norm(tip - feet, axis=1)))
+    t = ab[k] / np.linalg.norm(ab[k])
+    return 1.0 if (tip - feet[k]) @ np.array([-t[1], t[0]]) > 0 else -1.0
+
+
 def _tangent(end, theta):
     """The arm's unit tangent (toward its tip) in substrate coordinates, from the
     angle in the end's frame (the left frame is mirrored); of a jet (jets.py), jets."""
@@ -136,10 +157,7 @@ class FullArchTipOnTail(FullArch):
                 th_tip = np.pi + full.phi * (ln_t - float(u[IDX[toucher]]))
                 th_t = np.pi + full.phi * tau
                 v = np.concatenate([u[:7], [th_tip, 0.0, th_t, tau], u[7:8]])
-                x, z = full._segments(u_before, 41)[toucher][2:]
-                pt, t = new._contact_point(v)
-                normal = np.array([-t[1], t[0]])
-                new.side = 1.0 if (np.array([x[-1], z[-1]]) - pt) @ normal > 0 else -1.0
+                new.side = side_before(full, u_before, toucher, other)
                 return new, v
         return None
 
