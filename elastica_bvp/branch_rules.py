@@ -64,9 +64,10 @@ class BranchRules:
         the waypoint's state on that branch, its row in place of the step's; None
         where u is short of the waypoint; False (status -1) where
         Newton cannot come back to it. A restart past its waypoint would never
-        meet it: a 164.8 deg hinged arch, released to 8e-6 below its last branch
-        point, stepped off it onto the symmetric branch by 8.9e-5 in dy at tol
-        1e-9 and went on down to dy = -0.27, into tension, until it stalled."""
+        meet it: a 164.8 deg hinged arch, released to 7.5e-6 below its first
+        branch point, stepped off it onto the symmetric branch to 8.1e-5 past the
+        waypoint at tol 1e-9 and went on down to dy = -0.27, into tension, until
+        it stalled."""
         if d * (target - u[-1]) >= 0.0:
             return None
         try:

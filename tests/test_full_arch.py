@@ -1726,13 +1726,14 @@ def test_two_tails_passing_each_other_meet_where_the_tip_goes_through(tol):
 
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-9])
-def test_a_tip_sliding_onto_an_arm_is_held_on_the_side_it_comes_from(tol):
+def test_a_tip_an_arm_comes_onto_is_held_on_the_side_it_was_on(tol):
     """A 155.7 deg friction arch (mu = 0.60, held indenter, e/R = -0.77; off-centre
     tolerance sweep, seed 363): both ends roll, and at dy = 0.5186 (P = 96.8) the
-    left tip comes down onto the right arm while sliding along it, 4e-6 from it
-    1e-4 (scaled arclength) before the touch and some 2e-3 along it. The side
-    the tip is held on was read at the touch's own point, where its offset
-    along the normal was round-off's (2e-8 at tol 1e-6, -2e-8 at 1e-9): held on
+    right arm comes onto the left tip, which hardly moves: 1e-4 (scaled
+    arclength) before the touch the arm is 4e-6 from the tip, and the tip is
+    within 4e-8 of the touch's point. The side the tip is held on was read
+    against that point, where the tip's offset along the arm's normal was
+    round-off's (1.7e-10 at tol 1e-6, -2e-8 at 1e-9): held on
     the wrong side at tol 1e-6, the push fell as the loading went on, and the
     run stopped ("a snap would be due"). The side is now read at the arm's point
     nearest the tip before the touch, and both tols hold the tip to the waypoint.

@@ -70,12 +70,13 @@ def side_before(full, u_before, toucher, other, n=4001) -> float:
     """The side of the other arm (along its left normal, the arm toward its tip)
     that the toucher's tip is on at ``u_before``, a state of ``full`` short of the
     touch: at the arm's point nearest the tip then, on dense shapes (the chords'
-    sagitta ~1e-8). Not at the touch's own point: a tip that slides along the arm
-    as it comes down onto it is off that point mostly along the arm, and its
-    offset along the normal there is round-off's (a 155.7 deg friction arch's
-    left tip, 4e-6 from the right arm 1e-4 before the touch, was 2e-8 off the
-    touch point's tangent at tol 1e-6, on one side, and 2e-10 at 1e-9, on the
-    other: held on the wrong side its push fell, and the run stopped)."""
+    sagitta ~1e-8). Not against the touch's own point: where the arm comes onto
+    a tip that hardly moves, the tip is at that point before the touch too, and
+    its offset along the normal there is round-off's (a 155.7 deg friction
+    arch's left tip, with the right arm 4e-6 from it 1e-4 before the touch, lay
+    within 4e-8 of the touch's point, 1.7e-10 off its tangent at tol 1e-6 on one
+    side and 2e-8 at 1e-9 on the other: held on the wrong side its push fell,
+    and the run stopped)."""
     seg = full._segments(u_before, n)
     tip = np.array([seg[toucher][2][-1], seg[toucher][3][-1]])
     pts = np.column_stack([seg[other][2], seg[other][3]])
