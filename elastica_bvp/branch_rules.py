@@ -61,9 +61,9 @@ class BranchRules:
     def _past_waypoint(self, prob, u, d, target):
         """Where a step off a branch point (``_step_off``, up to BRANCH_OFFSETS[-1]
         scaled) has put the path past the waypoint it loads toward (d, target):
-        the waypoint's state on that branch, its row in place of the step's; None
-        where u is short of the waypoint; False (status -1) where
-        Newton cannot come back to it. A restart past its waypoint would never
+        the waypoint's state on that branch, its row in place of the step's, or u
+        itself with status -1 where Newton cannot come back to it; None where u
+        is short of the waypoint. A restart past its waypoint would never
         meet it: a 164.8 deg hinged arch, released to 7.5e-6 below its first
         branch point, stepped off it onto the symmetric branch to 8.1e-5 past the
         waypoint at tol 1e-9 and went on down to dy = -0.27, into tension, until
@@ -79,7 +79,7 @@ class BranchRules:
             self.message = (f"{self.stall_message} A step off a branch point passed the "
                             f"waypoint {target:.6g}, and the corrector could not come back "
                             "to it on that branch.")
-            return False
+            return u
         while self.points and d * (target - self.points[-1]["_u"][-1]) < 0.0:
             self.points.pop()            # the step's row (of either model), past the waypoint
         w = out[0]

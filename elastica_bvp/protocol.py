@@ -349,7 +349,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
         while True:
             back = self._past_waypoint(prob, u, d, target)
             if back is not None:
-                return prob, (u if back is False else back)
+                return prob, back
             prob, t, stable = self._settle(prob, u, d, t=t_keep, last=last)
             last = t_keep = None
             if not stable and self.jumps:
