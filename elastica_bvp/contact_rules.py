@@ -534,21 +534,19 @@ class ContactRules:
         t = tangent(prob, u, e / prob.scale)
         h = 1e-6
         fns = self._margins(prob)
-        ahead, behind = u + h * t * prob.scale, u - h * t * prob.scale
-        def violated(w):
-            return sum(fn(w, t) < 0.0 for fn in fns)
-        n_ahead, n_behind = violated(ahead), violated(behind)
+        # each margin once at each probe: the count and the growth read the same values
+        ahead = np.array([fn(u + h * t * prob.scale, t) for fn in fns])
+        behind = np.array([fn(u - h * t * prob.scale, t) for fn in fns])
+        n_ahead, n_behind = int(np.sum(ahead < 0.0)), int(np.sum(behind < 0.0))
         if n_ahead != n_behind:
             return -t if n_behind < n_ahead else t
         eps = max(1e-6, 100 * self.tol)
         grows = 0
-        for fn in fns:
-            if abs(fn(u, t)) <= eps:
-                change = fn(ahead, t) - fn(behind, t)
-                # a change at round-off (a branch tangent to the margin's zero) says
-                # nothing either way
-                if abs(change) > ROUND_OFF_CHANGE:
-                    grows += np.sign(change)
+        for fn, change in zip(fns, ahead - behind):
+            # a change at round-off (a branch tangent to the margin's zero) says
+            # nothing either way
+            if abs(fn(u, t)) <= eps and abs(change) > ROUND_OFF_CHANGE:
+                grows += np.sign(change)
         return -t if grows < 0 else t
 
     def _contact_fold(self, prob, u, d):
