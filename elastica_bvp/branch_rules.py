@@ -15,6 +15,8 @@ Newton lands on the other one (BifurcationKit's and AUTO's branch switching).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .elastica.full_arch import SYMMETRIC_STATE, FullArch
@@ -32,12 +34,23 @@ JUMP_RETRIES = 40       # steps taken back for branch jumps, per run
 HELD = "held by friction"   # _sway_sticks: the symmetric branch goes on
 
 
+@dataclass(frozen=True)
+class _BranchLeft:
+    """A branch point of a scene with no mirror image of its own where the run
+    stepped onto the bifurcating branch: the model's signature, the point, and
+    the mode it left along (scaled, unit)."""
+    signature: tuple
+    u: np.ndarray
+    mode: np.ndarray
+
+
 class BranchRules:
     """Needs from the host: ``tol``, ``follow``, ``status``, ``message``, ``points``,
     ``models_used``, ``_event``, ``_record``, ``_rate``, ``_oriented`` and
     ``_margin_rate`` (friction_rules.py) and ``stall_message`` (status -1's)."""
 
     _jumps = 0           # branch jumps taken back so far in this run
+    _left = ()           # the branch points of asymmetric scenes left so far (_BranchLeft)
 
     def _step_off(self, prob, u, w, failure, branch="stable"):
         """One corrector step from the branch point u along the scaled unit direction
@@ -147,6 +160,10 @@ class BranchRules:
             return prob, u, None, None
         if stuck is not None:
             return stuck
+        if not full.symmetric and not getattr(full, "mirror_alike", True):
+            # a scene with no mirror image of its own: where the sway comes back,
+            # _rejoin_left knows the point by this
+            self._left = self._left + (_BranchLeft(self._signature(full, uf), uf.copy(), w),)
         return (*self._step_off(full, uf, w, "Could not switch branch at the branch point."),
                 None)
 
@@ -269,6 +286,64 @@ class BranchRules:
                 and prob.is_mirror_symmetric(u, VERTEX_EPS)
                 and prob.antisymmetric_part(t_before) >= 0.5)
 
+    @staticmethod
+    def _signature(prob, u) -> tuple:
+        """What a state's model must share with a branch point's for the two to be
+        compared: its kind, its ends' modes and its unknowns' number."""
+        return type(prob).__name__, tuple(sorted(prob.modes.items())), len(u)
+
+    def _at_branch_left(self, prob, u, t_before):
+        """The branch point of an asymmetric scene (``_BranchLeft``) that u, reached
+        along t_before, is back at: u within VERTEX_EPS of it (scaled), met along
+        the mode the run left it by; or None. Such a scene can still have a
+        pitchfork: under a free indenter, which holds nothing sideways, a hinge
+        and a spring of stiffness k are the shape's problem of two springs of 2k,
+        up to a rigid slide (only the ends' series compliance enters). Its sway
+        comes back to the point as a fold in the control, as a symmetric scene's
+        does, and whether the fold or the determinant is located first there is
+        the tol's: a 154.2 deg arch, hinged and on a spring, released along its
+        sway, snapped from the fold at tol 1e-6 and rejoined at 1e-9.
+
+        Returns the direction of the branch left there at u (the kernel direction
+        off the sway, scaled, unit, and its symmetry), or None."""
+        if not self._left or not hasattr(prob, "bifurcation_mode"):
+            return None
+        sig = self._signature(prob, u)
+        if not any(b.signature == sig
+                   and np.max(np.abs((u - b.u) / prob.scale)) <= VERTEX_EPS
+                   and abs(b.mode @ t_before) >= 0.5 * np.linalg.norm(t_before)
+                   for b in self._left):
+            return None
+        w, sym = prob.bifurcation_mode(u, t_before)
+        # a branch left that does not move the control has no side to rejoin it on
+        return (w, sym) if abs(w[-1]) > MIRROR_KEY else None
+
+    def _rejoin_left(self, prob, u, d, t_before, during=None):
+        """At a fold, a limit point or a branch point where a sway of an asymmetric
+        scene comes back to its branch point (``_at_branch_left``): step onto the
+        branch the run left there, the way the control d goes. Below a pitchfork
+        the sway does not exist; past a transcritical point the branch left is
+        the stable one again. Going on along the sway instead, the path would
+        snap from the fold, or step off the determinant's root by its mirror
+        key, not by the loading. Returns (problem, point, tangent), or None where
+        u is no such point."""
+        left = self._at_branch_left(prob, u, t_before)
+        if left is None:
+            return None
+        w, sym = left
+        w = w if w[-1] * d > 0 else -w
+        self._event("branch_point", prob, u, symmetry=sym, followed="original", rejoined=True,
+                    **({"during": during} if during else {}))
+        return self._step_off(prob, u, w, "Could not step back onto the branch left at the "
+                                          "branch point.",
+                              branch="unstable" if during else "stable")
+
+    def _back_at_branch(self, prob, u, t_before) -> bool:
+        """Whether u is a sway back at its branch point, of a symmetric scene
+        (``_at_sway_vertex``) or of an asymmetric one (``_at_branch_left``)."""
+        return (self._at_sway_vertex(prob, u, t_before)
+                or self._at_branch_left(prob, u, t_before) is not None)
+
     def _relocate_rejoin(self, ev, prob, at, t, rows, met, during):
         """A rejoin's event moved to the branch point ``at`` on prob's symmetric
         branch (t: a tangent there to orient by), and the path's row of the
@@ -300,7 +375,8 @@ class BranchRules:
 
     def _rejoin_symmetric(self, prob, u, d, t_before, during=None):
         """At a fold reached along a sidesway branch: step onto the symmetric
-        branch through the same point, the way the control d goes.
+        branch through the same point, the way the control d goes (on an
+        asymmetric scene, onto the branch left there: ``_rejoin_left``).
 
         Returns (problem, point, tangent) on the symmetric branch, or None when the
         fold is not such a point: a fold of the symmetric branch itself (a snap-back)
@@ -308,7 +384,7 @@ class BranchRules:
         ``during = "snap"``: met by a snap's search, whose path it records as such.
         """
         if not self._at_sway_vertex(prob, u, t_before):
-            return None
+            return self._rejoin_left(prob, u, d, t_before, during)
         # the path's row of the point met: the last one recorded (the step's)
         rows = self.points if during is None else self.unstable[-1]
         met = len(rows) - 1 if rows and np.array_equal(rows[-1]["_u"], u) else None

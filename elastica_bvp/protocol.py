@@ -389,7 +389,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
                 try:
                     st = eng.step()
                 except ContinuationError as exc:
-                    if self._at_sway_vertex(prob, before.u, t_before):
+                    if self._back_at_branch(prob, before.u, t_before):
                         # a sidesway branch stalled at its branch point: at a tight
                         # tol Newton fails near it (J singular). The sway has ended
                         back = self._rejoin_symmetric(prob, before.u, d, t_before)

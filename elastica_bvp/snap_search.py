@@ -57,7 +57,7 @@ class SnapSearch:
     ``_fallback``; from the contact rules ``_contact_transition``, ``_entering``,
     ``_lift``, ``_contact_stop``, ``_overlap_stop``, ``_margins``,
     ``_geometry_key``, ``_tips_meet``, ``_tails_would_overlap`` and
-    ``_ends_symmetric``; from the branch rules ``_at_sway_vertex``,
+    ``_ends_symmetric``; from the branch rules ``_back_at_branch``,
     ``_rejoin_symmetric`` and ``_sway_unstable``."""
 
     def _snap(self, prob, u, t, d, cause, lam_star=None, route=None, origin=None):
@@ -342,7 +342,7 @@ class SnapSearch:
                 length += st.arclength
                 v = st.point.u
                 kind, _, end = (st.event or "").partition(":")
-                if kind == "fold" and ONTO_SYMMETRIC and self._at_sway_vertex(prob, v, t_prev):
+                if kind == "fold" and ONTO_SYMMETRIC and self._back_at_branch(prob, v, t_prev):
                     # the continued branch is a sway, back at a branch point of the
                     # symmetric branch: the search goes on along that, toward the
                     # control it left. Through the point the sway goes on into its

@@ -845,6 +845,56 @@ def test_a_rejoin_that_steps_past_the_waypoint_comes_back_to_it(tol):
     assert abs(r.points["x_p"][-1]) <= 10 * tol
 
 
+HINGE_AND_SPRING = {"arch": {"phi_deg": 154.17958031156087},
+                    "ends": {"left": {"support": "pinned"},
+                             "right": {"support": "spring", "k": 5.0}},
+                    "load": {"path": [0.0, 0.26700207503393153, 0.009196627324432572],
+                             "indenter": "free"}}
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_hinge_and_spring_sway_rejoins_the_branch_it_left(tol):
+    """A 154.2 deg arch, hinged on the left and on a spring (k = 5) on the right,
+    centred under a free indenter (deep hinged tolerance sweep, seed 384), pushed
+    to 0.267 and released to 0.0092. The free indenter holds nothing sideways, so
+    only the ends' series compliance enters the shape's problem: it is that of
+    two springs of k = 10, up to a rigid slide. The scene has no mirror image of
+    its own, and still a pitchfork. The push sways there, and the release comes
+    back to the point, where the sway folds in dy. At tol 1e-6 that fold was
+    located before the determinant's root, and the arch snapped from it to a
+    lift-off (-2); at 1e-9 the root came first, and the step off it went the
+    way its mirror key pointed, which happened to be the release's. Now the
+    return is a rejoin at both tols, oriented by the release.
+
+    Independent check: the symmetric scene of two springs of k = 10 (on the half
+    arch, kept symmetric): its antisymmetric determinant's branch point is the
+    push's and the return's, to 10 tol, and its P at the waypoint, pushed there
+    from rest, is the release's."""
+    r = run({**HINGE_AND_SPRING, "solver": {"tol": tol}})
+    assert r.status == 0, r.message
+    kinds = [e["kind"] for e in r.events]
+    assert "fold" not in kinds and "snap" not in kinds
+    b = [e for e in r.events if e["kind"] == "branch_point"]
+    assert [(e["followed"], e.get("rejoined", False)) for e in b] == \
+        [("bifurcating", False), ("original", True)]
+    twin = {"arch": HINGE_AND_SPRING["arch"], "ends": {"support": "spring", "k": 10.0}}
+    ref = run({**twin, "load": {"path": [0.0, 0.02], "indenter": "free"},
+               "solver": {"tol": tol, "follow": "symmetric"}})
+    assert ref.model.startswith("half_arch")
+    (h,) = [e for e in ref.events if e["kind"] == "branch_point"]
+    for e in b:
+        # where Newton failed next to the point (a tight tol, J singular on the
+        # full arch) the event says how closely it was located
+        box = e.get("located_within", {"dy": [e["dy"]] * 2, "P": [e["P"]] * 2})
+        assert box["dy"][0] - 10 * tol <= h["dy"] <= box["dy"][1] + 10 * tol
+        assert box["P"][0] - 10 * tol * h["P"] <= h["P"] <= box["P"][1] + 10 * tol * h["P"]
+    target = HINGE_AND_SPRING["load"]["path"][-1]
+    rest = run({**twin, "load": {"path": [0.0, r.points["dy"][-1]], "indenter": "free"},
+                "solver": {"tol": tol, "follow": "symmetric"}})
+    assert rest.status == 0 and r.points["dy"][-1] == pytest.approx(target, abs=10 * tol)
+    assert r.points["P"][-1] == pytest.approx(rest.points["P"][-1], rel=10 * tol)
+
+
 SWAY_PAIR = {"arch": {"phi_deg": 135.8268889931665}, "ends": {"support": "clamped"},
              "load": {"path": [0.0, 0.5267636232605818, 0.05202717440743053],
                       "indenter": "free"}}
