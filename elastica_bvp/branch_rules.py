@@ -23,7 +23,8 @@ from .elastica.full_arch import SYMMETRIC_STATE, FullArch
 from .elastica.full_arch_collocation import FullArchCollocation
 from .elastica.supports import slip_sign
 from .friction_rules import RATE_EPS
-from .numerics.continuation import newton, newton_at_control, singular_to, tangent
+from .numerics.continuation import (correct_at_control, newton, newton_at_control,
+                                   singular_to, tangent)
 
 # scaled distances along the new direction, off the branch point: the first that
 # Newton converges from
@@ -84,7 +85,7 @@ class BranchRules:
         if d * (target - u[-1]) >= 0.0:
             return None
         try:
-            out = newton_at_control(prob, u, target, self.tol)
+            out = correct_at_control(prob, u, target, self.tol)
         except (FloatingPointError, ValueError, np.linalg.LinAlgError):
             out = None
         if out is None:
@@ -96,7 +97,7 @@ class BranchRules:
         while self.points and d * (target - self.points[-1]["_u"][-1]) < 0.0:
             self.points.pop()            # the step's row (of either model), past the waypoint
         w = out[0]
-        self._record(prob, w, info={"newton_iters": out[1]},
+        self._record(prob, w, info={"newton_iters": out[1], **out[2]},
                      t=tangent(prob, w, np.eye(len(w))[-1] * d / prob.scale))
         return w
 

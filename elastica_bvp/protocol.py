@@ -50,7 +50,8 @@ from .friction_rules import FrictionRules
 from .snap_search import SnapSearch
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
-from .numerics.continuation import Continuation, ContinuationError, Event, bordered_det
+from .numerics.continuation import (Continuation, ContinuationError, Event, bordered_det,
+                                   correct_at_control, tangent)
 from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named   # status codes, scipy style
 
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
@@ -445,7 +446,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
                     ev = next((a for a in st.also if a not in PATH_EVENTS), ev)
                 kind, _, end = ev.partition(":")
                 if kind == "waypoint":
-                    return prob, u
+                    return prob, self._onto_waypoint(prob, u, target, st.point.tangent)
                 if kind in PATH_EVENTS:
                     kind, end = self._rod_ends_here(prob, u, kind, end)
                 kind = self._limit_or_lift(kind, prob, u, st.point.tangent, end)
@@ -670,3 +671,24 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
     @staticmethod
     def _at_waypoint(prob, u, target) -> bool:
         return abs(u[-1] - target) <= 1e-6 * prob.lam_scale
+
+    def _onto_waypoint(self, prob, u, target, t):
+        """The state at the waypoint's control itself, in place of the located
+        point's row (t: the path's tangent there, to orient the row's): the engine locates a waypoint as any event, to tol of scaled
+        arclength, so its control can be off the waypoint by that much (a spring
+        arch pushed from rest to dy = 0.00233 ended 4.9e-8 short, where its
+        stiffness of 132 moved P by 6.4e-6). One Newton solve at fixed control puts
+        it there, to round-off. Where that fails, or lands further than 100 tol
+        from the located point (a fold at the waypoint), the located point stays."""
+        if u[-1] == target:
+            return u
+        try:
+            out = correct_at_control(prob, u, target, self.tol)
+        except (FloatingPointError, ValueError, np.linalg.LinAlgError):
+            out = None
+        if out is None or np.max(np.abs((out[0] - u) / prob.scale)) > 100 * self.tol:
+            return u
+        w = out[0]
+        self.points.pop()                # the located point's row
+        self._record(prob, w, info={"newton_iters": out[1], **out[2]}, t=tangent(prob, w, t))
+        return w

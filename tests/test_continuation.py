@@ -28,7 +28,8 @@ def scene(phi_deg, support, path, tol=TOL, method="shooting", **ends):
 def end_slope(r):
     assert r.status == 0, r.message
     P, dy = r.points["P"][-1], r.points["dy"][-1]
-    # the waypoint is located to tol in the scaled control (dy / h)
+    # the waypoint's row is at its control (to round-off; the bound is the
+    # located point's, to tol in the scaled control dy / h)
     h = (1 - math.cos(r.scene.phi)) / r.scene.phi
     assert dy == pytest.approx(DY_SMALL, abs=TOL * h)
     return P / dy
@@ -701,3 +702,41 @@ def test_fixed_rows_keep_newton_on_the_symmetric_branch_through_its_branch_point
     at_branch_point = tangent(NoisyPitchfork(fixed=True), np.array([0.0, 0.0]),
                               np.array([0.3, 1.0]) / np.hypot(0.3, 1.0))
     assert at_branch_point == pytest.approx(t, abs=1e-15)
+
+
+
+SPRING_TWIN = {"arch": {"phi_deg": 132.56732264703084},
+               "ends": {"support": "spring", "k": 1.0857745196650233}}
+
+
+@pytest.mark.parametrize("method", ["shooting", "collocation"])
+def test_each_waypoint_is_reached_at_its_own_control(method):
+    """The engine locates a waypoint as any event, to tol of scaled arclength, so
+    the located point's control can be off the waypoint by that much. A spring
+    arch (132.6 deg, k = 1.09, free indenter) pushed from rest to dy = 0.00233
+    ended 4.9e-8 short at tol 1e-6, and with its stiffness of 130 there, its P
+    was 2.1e-5 (21 tol) off P at the waypoint. The row there is now put at the
+    waypoint's control by one solve at fixed control: to round-off on shooting,
+    to its boundary conditions' tol on collocation (solve_bvp's bc_tol, in the
+    control's scale dy/h). Pushed to 0.00233 and released to 0.001 (an elastic
+    path, no branch point on it), each waypoint has its row, and that row's P
+    is the arch's at the row's dy solved at tol 1e-11 (an independent, tighter
+    run), to 10 tol."""
+    tol = 1e-6
+    path = [0.0, 0.002330526125281618, 0.001]
+    r = run({**SPRING_TWIN, "load": {"path": path, "indenter": "free"},
+             "solver": {"tol": tol, "method": method}})
+    assert r.status == 0, r.message
+    assert not r.events
+    dy = np.asarray(r.points["dy"])
+    phi = r.scene.phi
+    reach = 1e-12 if method == "shooting" else tol * (1 - math.cos(phi)) / phi
+    for w in path[1:]:
+        (i,) = np.flatnonzero(np.abs(dy - w) <= reach)
+        tight = run({**SPRING_TWIN, "load": {"path": [0.0, dy[i]], "indenter": "free"},
+                     "solver": {"tol": 1e-11}})
+        assert tight.status == 0 and tight.points["dy"][-1] == pytest.approx(dy[i], abs=1e-13)
+        assert r.points["P"][i] == pytest.approx(tight.points["P"][-1], rel=10 * tol)
+        assert r.points["residual"][i] <= tol
+    if method == "collocation":
+        assert np.all(np.isfinite(r.points["nodes"][1:]))    # each row says its mesh

@@ -867,9 +867,12 @@ def test_a_hinge_and_spring_sway_rejoins_the_branch_it_left(tol):
     return is a rejoin at both tols, oriented by the release.
 
     Independent check: the symmetric scene of two springs of k = 10 (on the half
-    arch, kept symmetric): its antisymmetric determinant's branch point is the
-    push's and the return's, to 10 tol, and its P at the waypoint, pushed there
-    from rest, is the release's."""
+    arch, kept symmetric). Its antisymmetric determinant's branch point is the
+    push's and the return's in dy, to 10 tol or within the bracket an event
+    reports; pushed from rest to each event's dy, and to the waypoint, it has
+    the same P, to 10 tol. (P is checked at the event's own dy: near the point
+    the arch's stiffness is 108, so a location good to tol in dy moves P by 100
+    times that.)"""
     r = run({**HINGE_AND_SPRING, "solver": {"tol": tol}})
     assert r.status == 0, r.message
     kinds = [e["kind"] for e in r.events]
@@ -882,17 +885,22 @@ def test_a_hinge_and_spring_sway_rejoins_the_branch_it_left(tol):
                "solver": {"tol": tol, "follow": "symmetric"}})
     assert ref.model.startswith("half_arch")
     (h,) = [e for e in ref.events if e["kind"] == "branch_point"]
+
+    def twin_P(dy):
+        rest = run({**twin, "load": {"path": [0.0, dy], "indenter": "free"},
+                    "solver": {"tol": tol, "follow": "symmetric"}})
+        assert rest.status == 0 and rest.points["dy"][-1] == pytest.approx(dy, abs=1e-12)
+        return rest.points["P"][-1]
+
     for e in b:
         # where Newton failed next to the point (a tight tol, J singular on the
         # full arch) the event says how closely it was located
-        box = e.get("located_within", {"dy": [e["dy"]] * 2, "P": [e["P"]] * 2})
-        assert box["dy"][0] - 10 * tol <= h["dy"] <= box["dy"][1] + 10 * tol
-        assert box["P"][0] - 10 * tol * h["P"] <= h["P"] <= box["P"][1] + 10 * tol * h["P"]
+        box = e.get("located_within", {"dy": [e["dy"]] * 2})["dy"]
+        assert box[0] - 10 * tol <= h["dy"] <= box[1] + 10 * tol
+        assert e["P"] == pytest.approx(twin_P(e["dy"]), rel=10 * tol)
     target = HINGE_AND_SPRING["load"]["path"][-1]
-    rest = run({**twin, "load": {"path": [0.0, r.points["dy"][-1]], "indenter": "free"},
-                "solver": {"tol": tol, "follow": "symmetric"}})
-    assert rest.status == 0 and r.points["dy"][-1] == pytest.approx(target, abs=10 * tol)
-    assert r.points["P"][-1] == pytest.approx(rest.points["P"][-1], rel=10 * tol)
+    assert r.points["dy"][-1] == pytest.approx(target, abs=1e-12)
+    assert r.points["P"][-1] == pytest.approx(twin_P(target), rel=10 * tol)
 
 
 SWAY_PAIR = {"arch": {"phi_deg": 135.8268889931665}, "ends": {"support": "clamped"},
