@@ -674,12 +674,14 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
 
     def _onto_waypoint(self, prob, u, target, t):
         """The state at the waypoint's control itself, in place of the located
-        point's row (t: the path's tangent there, to orient the row's): the engine locates a waypoint as any event, to tol of scaled
-        arclength, so its control can be off the waypoint by that much (a spring
-        arch pushed from rest to dy = 0.00233 ended 4.9e-8 short, where its
-        stiffness of 132 moved P by 6.4e-6). One Newton solve at fixed control puts
-        it there, to round-off. Where that fails, or lands further than 100 tol
-        from the located point (a fold at the waypoint), the located point stays."""
+        point's row (t: the path's tangent there, to orient the row's). The
+        engine locates a waypoint as any event, to tol of scaled arclength, so
+        its control can be off the waypoint by that much: a spring arch pushed
+        from rest to dy = 0.00233 ended 4.9e-8 short, where its stiffness of 130
+        moved P by 6.4e-6 (21 tol). One solve at fixed control puts it there (to
+        round-off on shooting, to solve_bvp's boundary tol on collocation).
+        Where that fails, or lands further than 100 tol from the located point (a
+        fold at the waypoint), the located point stays."""
         if u[-1] == target:
             return u
         try:

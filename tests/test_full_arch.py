@@ -845,6 +845,36 @@ def test_a_rejoin_that_steps_past_the_waypoint_comes_back_to_it(tol):
     assert abs(r.points["x_p"][-1]) <= 10 * tol
 
 
+@pytest.mark.parametrize("phi, ends, k_twin", [
+    (100.0, {"left": {"support": "spring", "k": 2.0}, "right": {"support": "spring", "k": 8.0}}, 3.2),
+    (60.0, {"left": {"support": "pinned"}, "right": {"support": "spring", "k": 3.0}}, 6.0),
+])
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_unlike_sliding_ends_under_a_free_indenter_are_their_symmetric_twin(phi, ends, k_twin, tol):
+    """A free indenter holds nothing sideways, so both ends carry the same thrust
+    H and only their series compliance enters the shape's problem: ends on
+    springs k_l and k_r (a hinge is k = inf) are the symmetric arch on two
+    springs of k = 2 / (1/k_l + 1/k_r), slid sideways. Independent check: that
+    twin on the half arch. The full arch with its unlike ends has the twin's P,
+    its span opens by twice the twin's end slide (each dx outward), and its load
+    point stands midway between its ends."""
+    path = {"path": [0.0, 0.3 if phi > 90 else 0.2], "indenter": "free"}
+    r = run({"arch": {"phi_deg": phi}, "ends": ends, "load": path, "solver": {"tol": tol}})
+    twin = run({"arch": {"phi_deg": phi}, "ends": {"support": "spring", "k": k_twin},
+                "load": path, "solver": {"tol": tol, "follow": "symmetric"}})
+    assert r.status == twin.status == 0, (r.message, twin.message)
+    assert r.model.startswith("full_arch") and twin.model.startswith("half_arch")
+    assert not r.events and not twin.events
+    P, dl, dr, xp = (r.points[k][-1] for k in ("P", "dx_left", "dx_right", "x_p"))
+    assert P == pytest.approx(twin.points["P"][-1], rel=10 * tol)
+    assert dl + dr == pytest.approx(2 * twin.points["dx_right"][-1], abs=10 * tol)
+    assert xp == pytest.approx(0.5 * (dr - dl), abs=10 * tol)
+    if ends["left"]["support"] == "spring":          # the same thrust on both springs
+        assert dl * ends["left"]["k"] == pytest.approx(dr * ends["right"]["k"], rel=10 * tol)
+    else:
+        assert dl == pytest.approx(0.0, abs=10 * tol)
+
+
 HINGE_AND_SPRING = {"arch": {"phi_deg": 154.17958031156087},
                     "ends": {"left": {"support": "pinned"},
                              "right": {"support": "spring", "k": 5.0}},

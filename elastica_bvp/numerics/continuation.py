@@ -254,12 +254,12 @@ def correct_at_control(problem, guess, lam, tol):
     """A point at control lam from guess by the problem's own corrector where it
     has one (collocation: solve_bvp, its mesh managed), Newton otherwise
     (``newton_at_control``). Returns (u, iterations, info) or None."""
-    if not hasattr(problem, "correct"):
-        return newton_at_control(problem, guess, lam, tol)
     e = np.zeros(len(guess))
     e[-1] = 1.0
     pred = np.array(guess, dtype=float)
     pred[-1] = lam
+    if not hasattr(problem, "correct"):
+        return newton(problem, pred, e, tol)
     out = problem.correct(pred, e, tol)
     return None if out is None else (out[0], out[1].get("iters", 1), out[1])
 
