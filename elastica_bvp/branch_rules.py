@@ -8,6 +8,9 @@ point, or come back to it. A mixin of ``protocol.Driver``.
 * ``branch_point`` with ``rejoined`` (unloading): a sidesway branch followed
   back to its branch point folds there in the control, a pitchfork whose other
   half is the mirror image; the path carries on along the symmetric branch.
+  On a scene with no mirror image of its own (a hinge and a spring under a
+  free indenter are two springs' twin) the return to a branch point the run
+  left steps back onto the branch left there (``"followed": "original"``).
 
 Both steps leave the singular point by one corrector step along the chosen
 direction: the hyperplane orthogonal to it misses the branch arrived on, so

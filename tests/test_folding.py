@@ -230,7 +230,8 @@ def test_frictionless_tips_that_meet_on_the_axis_as_they_roll_touch_and_push():
     tangents come down to the substrate (dy = 0.0749). The run used to stop there
     at a self contact (status 2); the ends now roll and touch at once, the push
     N grows, and on the release the contact rolls back to the tips and they
-    leave the axis where they met. Checked apart from the rules: at the last
+    leave the axis where they met (one point, to 10 tol, the two events in
+    either order). Checked apart from the rules: at the last
     standing row the tip is on the axis (to tol: 1e-12 where one step sees both
     events, 3.7e-9 where round-off parts them) with its tangent horizontal
     (1e-6); every touching row balances virtual work (1e-6); the conservative
@@ -241,7 +242,11 @@ def test_frictionless_tips_that_meet_on_the_axis_as_they_roll_touch_and_push():
     r = run(sc)
     assert r.status == 0, r.message
     kinds = [e["kind"] for e in r.events]
-    assert kinds == ["rolling_contact", "self_contact", "unroll", "ends_separate"]
+    # released, the contact rolls back to the tips where they leave the axis: two
+    # events at one point, in an order that is round-off's (the BLAS kernels')
+    assert kinds[:2] == ["rolling_contact", "self_contact"]
+    assert sorted(kinds[2:]) == ["ends_separate", "unroll"]
+    assert r.events[2]["dy"] == pytest.approx(r.events[3]["dy"], abs=10 * TOL)
     roll, touch = r.events[0], r.events[1]
     # one point, each event located to tol (at one step where both are seen in it)
     assert touch["ends"] == "touch" and touch["followed"]
