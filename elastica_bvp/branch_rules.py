@@ -87,10 +87,7 @@ class BranchRules:
         it stalled."""
         if d * (target - u[-1]) >= 0.0:
             return None
-        try:
-            out = correct_at_control(prob, u, target, self.tol)
-        except (FloatingPointError, ValueError, np.linalg.LinAlgError):
-            out = None
+        out = correct_at_control(prob, u, target, self.tol)
         if out is None:
             self.status = -1
             self.message = (f"{self.stall_message} A step off a branch point passed the "

@@ -684,10 +684,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
         fold at the waypoint), the located point stays."""
         if u[-1] == target:
             return u
-        try:
-            out = correct_at_control(prob, u, target, self.tol)
-        except (FloatingPointError, ValueError, np.linalg.LinAlgError):
-            out = None
+        out = correct_at_control(prob, u, target, self.tol)
         if out is None or np.max(np.abs((out[0] - u) / prob.scale)) > 100 * self.tol:
             return u
         w = out[0]

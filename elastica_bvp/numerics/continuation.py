@@ -240,28 +240,40 @@ def singular_to(problem, u, tol, floor=SINGULAR):
     return bool(sv[-1] <= max(floor, 100 * tol) * sv[0])
 
 
-def newton_at_control(problem, guess, lam, tol):
-    """``newton`` with the control held at lam, from guess (its other unknowns):
-    the arclength row along the control's own axis pins it. Returns as newton."""
+def corrected(problem, u_pred, t, tol):
+    """One correction from u_pred on the hyperplane t.(u - u_pred)/scale = 0, by
+    the problem's own corrector where it has one (collocation: solve_bvp, its
+    mesh managed), Newton otherwise. Returns (u, iterations, info) or None."""
+    if hasattr(problem, "correct"):
+        out = problem.correct(u_pred, t, tol)
+        return None if out is None else (out[0], out[1].get("iters", 1), out[1])
+    return newton(problem, u_pred, t, tol)
+
+
+def _at_control(guess, lam):
+    """guess with its control set to lam, and the control's own axis: the
+    arclength row along it pins the control."""
     e = np.zeros(len(guess))
     e[-1] = 1.0
     pred = np.array(guess, dtype=float)
     pred[-1] = lam
-    return newton(problem, pred, e, tol)
+    return pred, e
+
+
+def newton_at_control(problem, guess, lam, tol):
+    """``newton`` with the control held at lam, from guess (its other unknowns).
+    Returns as newton."""
+    return newton(problem, *_at_control(guess, lam), tol)
 
 
 def correct_at_control(problem, guess, lam, tol):
-    """A point at control lam from guess by the problem's own corrector where it
-    has one (collocation: solve_bvp, its mesh managed), Newton otherwise
-    (``newton_at_control``). Returns (u, iterations, info) or None."""
-    e = np.zeros(len(guess))
-    e[-1] = 1.0
-    pred = np.array(guess, dtype=float)
-    pred[-1] = lam
-    if not hasattr(problem, "correct"):
-        return newton(problem, pred, e, tol)
-    out = problem.correct(pred, e, tol)
-    return None if out is None else (out[0], out[1].get("iters", 1), out[1])
+    """A point at control lam from guess by the problem's own corrector
+    (``corrected``). Returns (u, iterations, info), or None where it fails or
+    the problem refuses the point (an evaluation error)."""
+    try:
+        return corrected(problem, *_at_control(guess, lam), tol)
+    except (FloatingPointError, ValueError, np.linalg.LinAlgError):
+        return None
 
 
 class Continuation:
@@ -359,10 +371,7 @@ class Continuation:
     def correct(self, u_pred, t):
         """One correction, by the problem's own corrector if it has one."""
         self.n_corrections += 1
-        if hasattr(self.p, "correct"):
-            out = self.p.correct(u_pred, t, self.tol)
-            return None if out is None else (out[0], out[1].get("iters", 1), out[1])
-        return newton(self.p, u_pred, t, self.tol)
+        return corrected(self.p, u_pred, t, self.tol)
 
     def retreat(self, point: Point, ds: float):
         """Go back to an earlier accepted point and step again from it with ds: for
