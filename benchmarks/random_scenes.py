@@ -6,7 +6,7 @@ a NaN anywhere in the points, a point whose residual exceeds tol, a missing mess
 Prints a table and appends a row to benchmarks/RESULTS.md.
 
     python benchmarks/random_scenes.py [--n 200] [--seed 1] [--workers N]
-                                       [--focus all|offcentre|pinned|releases|variants|tolerance]
+                                       [--focus all|offcentre|pinned|releases|variants|tolerance|models]
                                        [--draw all|offcentre|pinned|releases|variants]
                                        [--timeout 120]
 
@@ -27,7 +27,14 @@ each, at random). ``--focus tolerance`` draws as ``all`` (or as ``--draw`` says:
 and their order, or an event's dy or P by more than 100 times the looser tol;
 events at one point in any order, a transition undone there not counted, a dead
 end's own search not compared, and a landing the looser tol cannot resolve not
-counted: ``_unresolved_landings``).
+counted: ``_unresolved_landings``). ``--focus models`` draws symmetric scenes (as
+``all``, ``releases`` or ``variants`` do, a third each, centred) and runs each on
+the half arch (the default) and on the full arch (``solver.model = "full"``):
+unexplained too where the two disagree (status, events, or an event's dy or P by
+more than 100 tol; the full arch's left and right at one point are the half
+arch's "both"). Two differences are counted apart, each said by the full arch
+itself: its refusal of a scene with no horizontal restraint, and its stop where
+a free indenter's two slipping ends leave the slide to symmetry.
 A scene that takes longer than
 ``--timeout`` seconds counts as unexplained (a run must never loop without end).
 ``--dead-end chain`` runs every scene with ``solver.dead_end = "chain"``: the dead
@@ -256,6 +263,76 @@ def one_at_two_tols(scene):
             "seconds": loose["seconds"] + tight["seconds"], "scene": scene}
 
 
+def symmetric_scene(rng):
+    """``--focus models``: a symmetric scene (centred, identical ends), drawn as
+    ``random_scene``, ``release_scene`` or ``variant_scene`` draw theirs, the
+    offset dropped."""
+    sc = [random_scene, release_scene, variant_scene][int(rng.integers(3))](rng)
+    sc["load"].pop("offset", None)
+    return sc
+
+
+def _paired(events, tol):
+    """Events with a full arch's left and right transition at one point (to SAME_TO
+    tol) as one, the half arch's 'both'."""
+    out = []
+    for k, end, dy, P, during in events:
+        if out and out[-1][0] == k and {out[-1][1], end} == {"left", "right"} \
+                and abs(out[-1][2] - dy) <= SAME_TO * tol:
+            out[-1] = (k, "both", dy, P, during)
+            continue
+        out.append((k, end, dy, P, during))
+    return out
+
+
+# --focus models: where the full arch is known to stop short of the half arch, said
+# in its own message (a symmetric scene's ends slipping together under a free
+# indenter: the full arch has no gauge for the sideways slide)
+SLIDE_LEFT_TO_SYMMETRY = "symmetry fixes that slide"
+
+
+def one_on_both_models(scene):
+    """``--focus models``: a symmetric scene on the half arch (solver.model =
+    'auto') and on the full arch ('full'). Explained when each run is (``one``)
+    and they agree: the same status and events (the full arch's left and right at
+    one point paired, ``_paired``), each event's dy and P within SAME_TO tol. A
+    refusal of the full arch alone is counted as such (its message names why), and
+    a full arch stopping where its message says the half arch goes on
+    (SLIDE_LEFT_TO_SYMMETRY) is counted as that known stop."""
+    tol = scene["solver"]["tol"]
+    half, full = (one({**scene, "solver": {**scene["solver"], "model": m}})
+                  for m in ("auto", "full"))
+    for o in (half, full):
+        if o["verdict"] != "explained":
+            return {**o, "scene": scene}
+    if half["status"] == "rejected":
+        return {**half, "scene": scene}
+    if full["status"] == "rejected":
+        return {**half, "models": "full arch refused", "scene": scene}
+    if full["status"] != half["status"] and SLIDE_LEFT_TO_SYMMETRY in full["message_full"]:
+        return {**half, "models": "full arch stops: slide left to symmetry", "scene": scene}
+    a, b = _paired(half["events"], tol), _paired(full["events"], tol)
+    if half["status"] == full["status"] and half["dead_end"] and full["dead_end"]:
+        # both stop where a snap's search has no route: as at two tols, only where
+        # the search began is compared (its last round before a cycle's repeat is
+        # round-off's)
+        a, b = _before_last_search(a), _before_last_search(b)
+    why = ""
+    if half["status"] != full["status"]:
+        why = f"status {half['status']} on the half arch, {full['status']} on the full"
+    elif [e[:2] for e in a] != [e[:2] for e in b]:
+        why = f"events {[e[:2] for e in a]} on the half arch, {[e[:2] for e in b]} on the full"
+    else:
+        far = [(ea[0], ea[2], eb[2], ea[3], eb[3]) for ea, eb in zip(a, b)
+               if abs(ea[2] - eb[2]) > SAME_TO * tol
+               or abs(ea[3] - eb[3]) > SAME_TO * tol * max(1.0, abs(eb[3]))]
+        if far:
+            why = "events apart by more than {:g} tol: {}".format(SAME_TO, far[:2])
+    return {**half, "verdict": "unexplained" if why else "explained", "why": why,
+            "models": "agree" if not why else "differ",
+            "seconds": half["seconds"] + full["seconds"], "scene": scene}
+
+
 def one(scene):
     from elastica_bvp import load_scene, run
     t0 = time.perf_counter()
@@ -279,7 +356,8 @@ def one(scene):
         why = f"residual {worst:.2e} > tol"
     kinds = [e["kind"] for e in r.events]
     return {"verdict": "unexplained" if why else "explained", "why": why or "",
-            "status": r.status, "message": r.message[:100], "seconds": time.perf_counter() - t0,
+            "status": r.status, "message": r.message[:100], "message_full": r.message,
+            "seconds": time.perf_counter() - t0,
             "last_event": kinds[-1] if kinds else "", "handoffs": kinds.count("handoff"),
             "handbacks": kinds.count("handback"),
             "dead_end": DEAD_END in r.message,
@@ -298,7 +376,7 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--workers", type=int, default=os.cpu_count())
     ap.add_argument("--focus", choices=("all", "offcentre", "pinned", "releases", "variants",
-                                        "tolerance"),
+                                        "tolerance", "models"),
                     default="all")
     ap.add_argument("--draw", choices=("all", "offcentre", "pinned", "releases", "variants"),
                     default="all",
@@ -311,8 +389,8 @@ def main():
              "releases": release_scene, "variants": variant_scene}
     if args.draw != "all" and args.focus != "tolerance":
         ap.error("--draw is for --focus tolerance (the other foci draw their own scenes)")
-    draw = {**draws, "tolerance": draws[args.draw]}[args.focus]
-    job_of = one_at_two_tols if args.focus == "tolerance" else one
+    draw = {**draws, "tolerance": draws[args.draw], "models": symmetric_scene}[args.focus]
+    job_of = {"tolerance": one_at_two_tols, "models": one_on_both_models}.get(args.focus, one)
     scenes = [draw(rng) for _ in range(args.n)]
     if args.dead_end == "chain":        # drawn first: the same scenes as without it
         for sc in scenes:
@@ -342,7 +420,8 @@ def main():
     slowest = max(out, key=lambda o: o.get("seconds", 0.0))
     labels = {"all": "random scenes", "offcentre": "off-centre friction scenes",
               "pinned": "deep pinned scenes", "releases": "deep centred releases",
-              "variants": "random scenes, run other ways"}
+              "variants": "random scenes, run other ways",
+              "models": "symmetric scenes on the half and the full arch"}
     # --focus tolerance: the scenes its --draw names, at two tols
     label = (labels[args.draw] + " at tol 1e-6 and 1e-9" if args.focus == "tolerance"
              else labels[args.focus])
@@ -351,6 +430,9 @@ def main():
         print(f"\nhand-offs to the chain: {sum(o.get('handoffs', 0) for o in out)}, "
               f"hand-backs to the exact elastica: {sum(o.get('handbacks', 0) for o in out)}; "
               f"declined: {dict(collections.Counter(w for o in out for w in o.get('declined', [])))}")
+    if args.focus == "models":
+        print("\nhalf and full arch:", dict(collections.Counter(o["models"] for o in out
+                                                                 if "models" in o)))
     coarse = [c for o in out for c in o.get("coarse", [])]
     if coarse:      # each one said on its event: honest, but not to tol
         kinds = collections.Counter(k for k, _ in coarse)
@@ -364,10 +446,12 @@ def main():
     print("slowest scene:", slowest["scene"])
     for o in bad:
         print("UNEXPLAINED:", o["why"], o["scene"])
+    models = dict(collections.Counter(o["models"] for o in out if "models" in o))
     append_row(f"{label} {args.n} (seed {args.seed})", f"{args.workers} processes",
                f"{wall:.0f} s", f"{args.n / wall:.2f} scenes/s",
                f"unexplained failures: {len(bad)}; statuses {dict(by_status)}"
-               + (f"; located only to a bracket: {len(coarse)}" if coarse else ""))
+               + (f"; located only to a bracket: {len(coarse)}" if coarse else "")
+               + (f"; models {models}" if models else ""))
 
 
 if __name__ == "__main__":

@@ -129,7 +129,8 @@ class BranchRules:
         if prob.symmetric:
             v = prob.antisymmetric_mode(u)
             # deterministic choice between the two mirror-image branches:
-            # the one whose load point moves toward +x (or right end outward)
+            # the one whose load point moves toward +x (or, where it cannot move,
+            # the one along which the right end's parameter q0 decreases)
             # (a held indenter's load point does not move: there v[3] is round-off,
             # which must not choose; a sway that moves it does so at O(1))
             key = v[3] if abs(v[3]) > MIRROR_KEY * np.linalg.norm(v) else -v[0]
@@ -145,7 +146,12 @@ class BranchRules:
             w = FullArch.antisymmetric_tangent(v) / full.scale
         else:
             w, sym = prob.bifurcation_mode(u, t_before)
-            key = w[6] if abs(w[6]) > MIRROR_KEY else w[0]
+            # the half arch's choice, in the full arch's unknowns: a held indenter's
+            # sway is keyed by the right end's parameter, which the half arch's
+            # antisymmetric_tangent makes w[0] (both models of one symmetric scene
+            # then take the same sway: with w[0] a 141.2 deg arch on springs, held,
+            # lifted its right end on the half arch and its left on the full)
+            key = w[6] if abs(w[6]) > MIRROR_KEY else -w[0]
             w = w if key >= 0 else -w
             self._event("branch_point", prob, u, symmetry=sym, followed=self.follow)
             if self.follow == "symmetric":

@@ -280,6 +280,11 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
             self.message = (f"{TERMINATION_MESSAGES[-4]} After the last point, "
                             f"dy = {self.points[-1]['dy']:.6g}.") + self._on_search(exc)
             self.message += self._no_horizontal_hold(self._current)
+            if self._no_horizontal_hold(self._current) and self._symmetric_state(self.points[-1]):
+                self.message += (" The scene and its state are symmetric, though, and "
+                                 "symmetry fixes that slide: the symmetric path goes on, "
+                                 "both ends slipping alike, and the half arch "
+                                 "(solver.model = 'auto') follows it.")
         if self.message is None:
             self.message = TERMINATION_MESSAGES[self.status]
         self._verify_rows()
@@ -310,6 +315,37 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
         return (f" The path went round a loop: it passed dy = {self.events[-1]['dy']:.6g}, "
                 f"P = {self.events[-1]['P']:.6g} {len(before) + 1} times, each round "
                 f"meeting {' -> '.join(names)}; its rows repeat.")
+
+    def _mirror_reverses(self, prob, u, t, end) -> list:
+        """Where an end's slip reverses on the full arch in a symmetric scene's
+        mirror-symmetric state, the other end's, slipping alike, reverses at the
+        same point: [that end], where its slip rate is within its event's noise
+        (10 tol) of zero, else []. The half arch sticks both at once; one at a time,
+        the other end's rate at its own root oriented the path, and by round-off a
+        134.1 deg arch on friction (mu = 0.069, held indenter) snapped from there,
+        landing by the left end at tol 1e-6 and by the right at 1e-9."""
+        others = [e for e in prob.ends if e != end and slip_sign(prob.modes[e])]
+        if (len(others) != 1 or prob.symmetric or prob.modes[others[0]] != prob.modes.get(
+                "left" if end == "right" else "right") or not self._symmetric_state(
+                {"_model": prob, "_u": u})):
+            return []
+        e = others[0]
+        return [e] if abs(self._rate(prob, u, t, f"dx_{e}")) <= 10 * self.tol else []
+
+    def _symmetric_state(self, row) -> bool:
+        """Whether a row of the full arch is a symmetric scene's mirror-symmetric
+        state (to 100 tol, scaled), whatever its ends' modes and up to a rigid slide
+        (the load point's abscissa is not compared): on the full arch a symmetric
+        scene's ends reach their friction limits together under a free indenter,
+        one slips first by round-off, and the arch slides with it."""
+        p, u = row.get("_model"), row.get("_u")
+        if (u is None or p is None or p.symmetric or not getattr(p, "symmetric_scene", False)
+                or any(len(getattr(p, g, ())) == 1
+                       for g in ("rolling_ends", "pressed_ends", "lying_ends"))):
+            return False
+        w = np.asarray(u, dtype=float) / p.scale
+        shape = np.delete(p._antisymmetric(w), 3)        # all but the load point's x
+        return bool(np.max(np.abs(shape)) <= max(1e-6, 100 * self.tol))
 
     @staticmethod
     def _no_horizontal_hold(p) -> str:
@@ -462,8 +498,10 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
                     t_keep = None if self.jumps else st.point.tangent
                     break
                 if kind == "slip_to_stick":
-                    prob = prob.with_modes({end: "stuck"}, {end: prob.observe(u)[f"dx_{end}"]})
-                    self._event("slip_to_stick", prob, u, end=end, reason="slip velocity reversed")
+                    for e in [end] + self._mirror_reverses(prob, u, st.point.tangent, end):
+                        prob = prob.with_modes({e: "stuck"}, {e: prob.observe(u)[f"dx_{e}"]})
+                        self._event("slip_to_stick", prob, u, end=e,
+                                    reason="slip velocity reversed")
                     if self._stick_slip_cycle(switches, prob, u):
                         return prob, u
                     t_keep = None if self.jumps else st.point.tangent

@@ -27,6 +27,7 @@ import itertools
 
 import numpy as np
 
+from .elastica.arch import recast
 from .elastica.ends_touching import HalfArchEndsTouching
 from .elastica.full_arch import FullArch
 from .elastica.rod_on_substrate import FullArchRodOnSubstrate
@@ -74,6 +75,13 @@ class RodContactRules:
             full, v = FullArch.from_half(prob, u)
         else:
             full, v = prob, u
+            if full.method != "shooting" and not full.substrate_contacts:
+                # only shooting holds a rod on the substrate: the collocated full
+                # arch goes on by shooting, as the half arch's hand-over does
+                # (from_half), so that solver.model = "full" gives the same answer
+                # (a 172.9 deg clamped arch, collocated, stopped at the touch on the
+                # full arch and went on from it on the half arch)
+                full = recast(full, FullArch)
         if prob.symmetric or (not prob.substrate_contacts
                               and prob.is_mirror_symmetric(u, max(1e-6, 100 * prob.tol))):
             # a symmetric state: the mirror point touches too (the half arch's -s)

@@ -116,13 +116,19 @@ def build_model(scene):
                         "the arch would touch "
                         + " or ".join({"substrate": "the substrate", "self": "itself"}[c]
                                       for c in contacts))
-    def end_geometry(kinds, name, what, conditions):
+    def end_geometry(kinds, name, what, conditions, by_shooting=False):
         """Whether the scene follows an end geometry its ends of these kinds can
-        reach on the substrate (shooting only), said either way."""
+        reach on the substrate (shooting only), said either way; ``by_shooting``:
+        a collocation run goes on there by shooting."""
         if not scene.substrate or not any(s.kind in kinds for s in sups.values()):
             return False
         if scene.method != "collocation":
             included.append(f"{name}: {what}")
+            return True
+        if by_shooting:
+            included.append(f"{name}: {what}; by shooting from the touch on (the collocation's "
+                            f"boundary-value problem has not the {conditions} conditions: "
+                            "each row's method says which)")
             return True
         excluded.append(f"{name}: not under solver.method = 'collocation' (its boundary-value "
                         f"problem has the {conditions} conditions); the run stops there")
@@ -167,7 +173,7 @@ def build_model(scene):
                  "returns to zero (substrate_release); frictionless beside a clamp, a hinge, "
                  "a frictionless or a spring end; under a friction end's arm with that end's "
                  "mu, sticking and slipping (state_substrate_<end>, substrate_slip, "
-                 "substrate_stick)", "arm's")
+                 "substrate_stick)", "arm's", by_shooting=True)
     if feet_held_down:
         excluded.append("one foot after a lift-off: not under solver.method = 'collocation' on "
                         "the full arch (its conditions have both feet down); the run ends at "

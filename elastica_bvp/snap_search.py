@@ -400,9 +400,10 @@ class SnapSearch:
                     u, switched = v, True
                     break
                 if kind == "slip_to_stick":
-                    prob = prob.with_modes({end: "stuck"}, {end: prob.observe(v)[f"dx_{end}"]})
-                    self._event("slip_to_stick", prob, v, end=end, during="snap",
-                                reason="slip velocity reversed")
+                    for e in [end] + self._mirror_reverses(prob, v, st.point.tangent, end):
+                        prob = prob.with_modes({e: "stuck"}, {e: prob.observe(v)[f"dx_{e}"]})
+                        self._event("slip_to_stick", prob, v, end=e, during="snap",
+                                    reason="slip velocity reversed")
                     t = tangent(prob, v, st.point.tangent)
                     u, switched = v, True
                     break

@@ -572,6 +572,31 @@ def test_full_arch_collocation_stops_where_an_end_would_roll():
     assert not any(e.startswith("rolling contact") for e in co.effects["included"])
 
 
+def test_a_collocated_run_holds_a_rod_on_the_substrate_by_shooting_on_either_model():
+    """A 172.9 deg clamped arch (a random sweep's scene) pushed to dy = 0.508: at
+    0.395 the rods beside the clamps touch the substrate, a geometry only
+    shooting holds. Collocated on the half arch the run went on from the touch by
+    shooting; on the full arch asked for it stopped there (status 2), and its
+    effects said that both did. Now both go on by shooting and say so.
+    Independent checks: the touch and the last point are the shooting run's (to
+    10 tol), and the half and the full arch agree."""
+    tol = 1e-6
+    scene = sc(172.86468826176883, {"support": "clamped"}, [0.0, 0.5082752350614255])
+    sh = run(dict(scene, solver={"tol": tol, "method": "shooting"}))
+    assert sh.status == 0 and sh.events[0]["ends"] == "rod on substrate"
+    for model in ("auto", "full"):
+        co = run(dict(scene, solver={"tol": tol, "method": "collocation", "model": model}))
+        assert co.status == 0, co.message
+        assert [(e["kind"], e.get("ends")) for e in co.events] == \
+            [(e["kind"], e.get("ends")) for e in sh.events]
+        assert co.events[0]["dy"] == pytest.approx(sh.events[0]["dy"], abs=10 * tol)
+        assert co.points["P"][-1] == pytest.approx(sh.points["P"][-1], rel=10 * tol)
+        assert co.points["method"][0] == "collocation" and co.points["method"][-1] == "shooting"
+        assert any(e.startswith("rod on substrate:") and "by shooting from the touch" in e
+                   for e in co.effects["included"])
+        assert not any(e.startswith("rod on substrate") for e in co.effects["excluded"])
+
+
 def test_clamped_hinged_deep_arch_limit_point_and_snap_back():
     """DaDeppo & Schmidt's 215-degree clamped-hinged circular arch under a crown
     dead load: limit load P R^2/EI = 8.97 (R = L/Phi), followed through it and
@@ -1105,9 +1130,10 @@ def test_a_sway_on_one_pressed_hinge_back_where_both_hinges_touch(tol):
 def test_a_sway_on_one_rolled_end_back_where_both_tips_come_down(tol):
     """A 147.3 deg arch on springs (k = 12.3; seed 111 of the tolerance sweep),
     pushed past its fold (both rolled contacts back at their tips) and released:
-    it sways at dy = 0.344 and snaps. The search follows the sway, the right end
-    rolled, up to the symmetric state where the left tip comes down too (the
-    push's fold): the right's unroll and the left's roll coincide there, and
+    it sways at dy = 0.344 and snaps. The search follows the sway, the left end
+    rolled (the sway's mirror image the convention takes; the right end rolled
+    before session 41), up to the symmetric state where the right tip comes down
+    too (the push's fold): the left's unroll and the right's roll coincide there, and
     which was located first chose the route (at tol 1e-6 the unroll: down the
     push's unstable branch to the indented point on the substrate, status 2; at
     1e-9 the roll: a landing). Both ends now go on rolled, or both unrolled,
@@ -1120,7 +1146,7 @@ def test_a_sway_on_one_rolled_end_back_where_both_tips_come_down(tol):
     r = _run_at(scene, tol)
     assert r.status == 0, r.message
     search = [(e["kind"], e.get("end")) for e in r.events if e.get("during") == "snap"]
-    assert search[-2:] == [("rolling_contact", "right"), ("rolling_contact", "left")]
+    assert search[-2:] == [("rolling_contact", "left"), ("rolling_contact", "right")]
     snap = r.events[-1]
     assert snap["kind"] == "snap" and snap["force_drop"] < 0      # it lands higher
     # the landing is at the control the search left (the snap's dy; its start,
@@ -2031,7 +2057,9 @@ def test_the_mirror_image_a_held_sway_takes_does_not_hang_on_round_off():
     sweep's scene): released after a snap, it sways at dy = 0.344. Of the sway's
     two mirror images the run takes, by convention, the one whose load point
     moves to +x, or where it cannot move (a held indenter), the one whose right
-    end's angle grows. The load point's component of the mode is round-off here
+    end's angle falls (the half arch's choice, which the full arch makes too:
+    test_both_models_of_a_symmetric_scene_take_the_same_sway). The left end
+    then rolls. The load point's component of the mode is round-off here
     (6e-10 at tol 1e-6, -3e-8 at 1e-9), and above 1e-9 it chose: the right end
     rolled at one tol, the left at the other. Independent check: the two
     tolerances give the same events, ends and all, up to the roll, at the same
@@ -2044,8 +2072,116 @@ def test_the_mirror_image_a_held_sway_takes_does_not_hang_on_round_off():
                                                    if e.get("end") in ("left", "right"))) + 1]
     a, b = head(loose), head(tight)
     assert [(e["kind"], e.get("end")) for e in a] == [(e["kind"], e.get("end")) for e in b]
-    assert a[-1]["kind"] == "rolling_contact" and a[-1]["end"] == "right"
+    assert a[-1]["kind"] == "rolling_contact" and a[-1]["end"] == "left"
     assert any(e["kind"] == "branch_point" and e["followed"] == "bifurcating" for e in a)
     for e, f in zip(a, b):
         assert e["dy"] == pytest.approx(f["dy"], abs=10 * 1e-6)
         assert e["P"] == pytest.approx(f["P"], abs=10 * 1e-6 * max(1.0, f["P"]))
+
+
+def test_both_ends_slipping_under_a_free_indenter_on_a_symmetric_scene():
+    """A 50.4 deg arch on friction (mu = 0.82) under a free indenter, both ends
+    slipping from the start. The half arch follows the symmetric path, its
+    sideways slide fixed by symmetry. The full arch asked for cannot: the left
+    end slips first by round-off, the arch slides with it, and where the right
+    slips too the pair has no regular path (-4). Its message said "no regular
+    path" only; it now says that symmetry fixes the slide and that the half arch
+    follows the path. Independent check of that path: a symmetric state is the
+    same under a held and a free indenter, so the half arch's P is the held
+    indenter's, to 10 tol, and its ends slip from the start under both."""
+    tol = 1e-6
+    scene = sc(50.422569365214336, {"support": "friction", "mu": 0.824482143951937},
+               [0.0, 0.11907284801202142], indenter="free", tol=tol)
+    full = run({**scene, "solver": {"tol": tol, "model": "full"}})
+    assert full.status == -4 and "symmetry fixes that slide" in full.message
+    assert "solver.model = 'auto'" in full.message
+    half = run(scene)
+    held = run({**scene, "load": {**scene["load"], "indenter": "held"}})
+    assert half.status == held.status == 0
+    assert [(e["kind"], e["dy"]) for e in half.events] == [("stick_to_slip", pytest.approx(0.0, abs=10 * tol))]
+    assert [(e["kind"], e["dy"]) for e in held.events] == [("stick_to_slip", pytest.approx(0.0, abs=10 * tol))]
+    assert half.points["P"][-1] == pytest.approx(held.points["P"][-1], rel=10 * tol)
+    assert half.points["dx"][-1] == pytest.approx(held.points["dx"][-1], abs=10 * tol)
+    # the full arch's path up to its stop: the same symmetric states, slid sideways
+    k = len(full.points["P"]) - 1
+    dy = full.points["dy"][k]
+    ref = run({**scene, "load": {**scene["load"], "path": [0.0, dy]}})
+    assert full.points["P"][k] == pytest.approx(ref.points["P"][-1], rel=10 * tol)
+
+
+def _paired(events, tol):
+    """(kind, end, dy, P) with a full arch's left and right transition at one point
+    (to 100 tol) as one, the half arch's 'both'."""
+    out = []
+    for e in events:
+        k, end = e["kind"], e.get("end")
+        if out and out[-1][0] == k and {out[-1][1], end} == {"left", "right"} \
+                and abs(out[-1][2] - e["dy"]) <= 100 * tol:
+            out[-1] = (k, "both", e["dy"], e["P"])
+            continue
+        out.append((k, end, e["dy"], e["P"]))
+    return out
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_both_ends_of_a_symmetric_full_arch_stick_together(tol):
+    """A 134.1 deg arch on friction (mu = 0.069, held indenter; a random sweep's
+    scene) unfolds from the start, and at dy = 0.022 both ends' slip reverses
+    together. On the full arch the left end stuck first, and the right end's rate,
+    at its own root, oriented the path: by round-off the arch snapped from there,
+    and the search ended on a lift-off of the left end at tol 1e-6, of the right
+    at 1e-9. Now both stick at once, as on the half arch. Independent check: the
+    full arch asked for gives the half arch's status and events (its left and
+    right at one point taken as one), each at the half arch's dy and P to 10 tol,
+    through the push's roll and its snap, up to the search's stick/slip cycle at
+    dy = 0.316 (-2), whose round of events before the repeat is round-off's."""
+    scene = sc(134.09758032794286, {"support": "friction", "mu": 0.06856406782214852},
+               [0.0, 0.5884383719434788, 0.13924168927003572], tol=tol)
+    half = run(scene)
+    full = run({**scene, "solver": {"tol": tol, "model": "full"}})
+    assert half.status == full.status == -2
+    for r in (half, full):
+        assert "The stick/slip rules cycle at dy = 0.316029" in r.message
+    a, b = _paired(half.events, tol), _paired(full.events, tol)
+    cycle = next(i for i, e in enumerate(a) if e[0] == "stick_to_slip" and i > 3)
+    a, b = a[:cycle], b[:cycle]
+    assert [e[:2] for e in a] == [e[:2] for e in b]
+    assert [e[0] for e in a] == ["stick_to_slip", "slip_to_stick", "rolling_contact",
+                                 "stick_to_slip", "unroll", "slip_to_stick"]
+    assert a[1][:2] == ("slip_to_stick", "both") and a[1][2] == pytest.approx(0.02206, abs=1e-5)
+    for ea, eb in zip(a, b):
+        assert eb[2] == pytest.approx(ea[2], abs=10 * max(tol, 1e-8))
+        assert eb[3] == pytest.approx(ea[3], abs=10 * max(tol, 1e-8) * max(1.0, ea[3]))
+
+
+# two held arches on springs that sway (random sweeps' scenes): one pushed through
+# its sway's lift-off and snap, one pushed and released nearly to rest
+HELD_SWAYS = [
+    {"arch": {"phi_deg": 141.15319906700725}, "ends": {"support": "spring", "k": 1.0491703222806144},
+     "load": {"path": [0.0, 0.19887433349527744]}},
+    {"arch": {"phi_deg": 141.7915598320858}, "ends": {"support": "spring", "k": 0.22909055668064876},
+     "load": {"path": [0.0, 0.27455478878344863, 0.0037878002027219152]}}]
+
+
+@pytest.mark.parametrize("scene", HELD_SWAYS)
+def test_both_models_of_a_symmetric_scene_take_the_same_sway(scene):
+    """A symmetric scene's sway has two mirror images, and the run takes one by
+    convention: where the load point cannot move (a held indenter), the one along
+    which the right end's parameter falls. The half arch chooses it from its
+    antisymmetric mode, the full arch from its Jacobian's kernel. They chose
+    opposite images before: on these two arches on springs the half arch lifted
+    the right end and rolled the left, and the full arch (solver.model = "full")
+    did the mirror image. Independent check: the two models give the same
+    events, ends and all, with dy and P to 10 tol. The full arch's branch point
+    lies O(sqrt(eps)) from the half arch's (docs/rules.md, Branch points): here
+    3.4e-8 in dy at tol 1e-6."""
+    tol = 1e-6
+    half, full = (run({**scene, "solver": {"tol": tol, "model": m}}) for m in ("auto", "full"))
+    assert half.status == full.status == 0, (half.message, full.message)
+    assert half.model.startswith("half_arch") and full.model.startswith("full_arch")
+    ends = [(e["kind"], e.get("end")) for e in half.events]
+    assert ends == [(e["kind"], e.get("end")) for e in full.events]
+    assert ends[0] == ("branch_point", None) and ("lift_off", "right") in ends
+    for a, b in zip(half.events, full.events):
+        assert a["dy"] == pytest.approx(b["dy"], abs=10 * tol)
+        assert a["P"] == pytest.approx(b["P"], abs=10 * tol * max(1.0, b["P"]))
