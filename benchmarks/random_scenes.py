@@ -32,9 +32,10 @@ counted: ``_unresolved_landings``). ``--focus models`` draws symmetric scenes (a
 the half arch (the default) and on the full arch (``solver.model = "full"``):
 unexplained too where the two disagree (status, events, or an event's dy or P by
 more than 100 tol; the full arch's left and right at one point are the half
-arch's "both"). Two differences are counted apart, each said by the full arch
-itself: its refusal of a scene with no horizontal restraint, and its stop where
-a free indenter's two slipping ends leave the slide to symmetry.
+arch's "both"). Two differences the docs state are counted apart: the full
+arch's refusal of a scene with no horizontal restraint (frictionless ends under
+a free indenter), and its stop where the two tips meet, which only the half
+arch holds touching (each said in the full arch's message).
 A scene that takes longer than
 ``--timeout`` seconds counts as unexplained (a run must never loop without end).
 ``--dead-end chain`` runs every scene with ``solver.dead_end = "chain"``: the dead
@@ -285,20 +286,12 @@ def _paired(events, tol):
     return out
 
 
-# --focus models: where the full arch is known to stop short of the half arch, said
-# in its own message (a symmetric scene's ends slipping together under a free
-# indenter: the full arch has no gauge for the sideways slide)
-SLIDE_LEFT_TO_SYMMETRY = "symmetry fixes that slide"
-
-
 def one_on_both_models(scene):
     """``--focus models``: a symmetric scene on the half arch (solver.model =
     'auto') and on the full arch ('full'). Explained when each run is (``one``)
     and they agree: the same status and events (the full arch's left and right at
     one point paired, ``_paired``), each event's dy and P within SAME_TO tol. A
-    refusal of the full arch alone is counted as such (its message names why), and
-    a full arch stopping where its message says the half arch goes on
-    (SLIDE_LEFT_TO_SYMMETRY) is counted as that known stop."""
+    refusal of the full arch alone is counted as such (its message names why)."""
     tol = scene["solver"]["tol"]
     half, full = (one({**scene, "solver": {**scene["solver"], "model": m}})
                   for m in ("auto", "full"))
@@ -309,9 +302,14 @@ def one_on_both_models(scene):
         return {**half, "scene": scene}
     if full["status"] == "rejected":
         return {**half, "models": "full arch refused", "scene": scene}
-    if full["status"] != half["status"] and SLIDE_LEFT_TO_SYMMETRY in full["message_full"]:
-        return {**half, "models": "full arch stops: slide left to symmetry", "scene": scene}
     a, b = _paired(half["events"], tol), _paired(full["events"], tol)
+    if (full["status"] == 2 and b and b[-1][0] == "self_contact" and len(a) >= len(b)
+            and a[len(b) - 1][0] == "self_contact"
+            and abs(a[len(b) - 1][2] - b[-1][2]) <= SAME_TO * tol
+            and [e[:2] for e in a[:len(b) - 1]] == [e[:2] for e in b[:-1]]):
+        # the tips meeting: the half arch holds them touching on the axis, the full
+        # arch has no such model and stops there, saying so (docs/rules.md)
+        return {**half, "models": "full arch stops where the tips touch", "scene": scene}
     if half["status"] == full["status"] and half["dead_end"] and full["dead_end"]:
         # both stop where a snap's search has no route: as at two tols, only where
         # the search began is compared (its last round before a cycle's repeat is
@@ -356,8 +354,7 @@ def one(scene):
         why = f"residual {worst:.2e} > tol"
     kinds = [e["kind"] for e in r.events]
     return {"verdict": "unexplained" if why else "explained", "why": why or "",
-            "status": r.status, "message": r.message[:100], "message_full": r.message,
-            "seconds": time.perf_counter() - t0,
+            "status": r.status, "message": r.message[:100], "seconds": time.perf_counter() - t0,
             "last_event": kinds[-1] if kinds else "", "handoffs": kinds.count("handoff"),
             "handbacks": kinds.count("handback"),
             "dead_end": DEAD_END in r.message,

@@ -115,8 +115,14 @@ class FrictionRules:
                             if rate[slip] < 0]
             if leaving:
                 _, end, slip = min(leaving, key=lambda c: c[0])
-                prob = prob.with_modes({end: slip})
-                self._event("stick_to_slip", prob, u, end=end, direction=slip)
+                pair = self._mirror_departs(prob, u, obs, end, slip)
+                prob = prob.with_modes({end: slip, **pair})
+                if pair and prob.indenter == "free":
+                    prob.slide_gauge = obs["x_p"]       # with_modes made prob a copy
+                for e in [end, *pair]:
+                    self._event("stick_to_slip", prob, u, end=e, direction=slip,
+                                **({"slide": "fixed by symmetry"}
+                                   if getattr(prob, "gauged", False) else {}))
                 last, t = end, None
                 continue
             slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
@@ -141,6 +147,27 @@ class FrictionRules:
                 return self._joint_or((prob, t, False), u, d)
             return prob, t, bool(t[-1] * d > 0)
         return prob, (tangent(prob, u, hint / prob.scale) if t is None else t), True
+
+    def _mirror_departs(self, prob, u, obs, end, slip) -> dict:
+        """Where ``end`` slips on the full arch of a symmetric scene, from a
+        mirror-symmetric state: its mirror end, stuck on its own cone's edge the
+        same way, slips with it ({that end: slip}, else {}), as on the half arch.
+        One at a time, under a free indenter the other end's margin stayed at its
+        edge to round-off (the indenter gives both ends one horizontal force and,
+        by symmetry, one vertical load), and where round-off let it slip the pair
+        had no path (-4), while the half arch went on; together, the slide is fixed
+        by symmetry (``gauged``). Under a held indenter the other end's margin can
+        rise once one end slips, and the rules took that asymmetric path of the
+        rate problem (a 171.8 deg arch, mu = 0.36, under force control: the left
+        end slipped, rolled, and snapped at P = 3.23) where the symmetric one,
+        both ends slipping, obeys friction too and is the half arch's."""
+        other = "left" if end == "right" else "right"
+        if (prob.symmetric or not getattr(prob, "symmetric_scene", False)
+                or prob.modes.get(other) != "stuck" or not prob.supports[other].has_friction
+                or slip not in self._on_edge(prob, obs, other)
+                or not self._symmetric_state({"_model": prob, "_u": u})):
+            return {}
+        return {other: slip}
 
     def _joint_or(self, greedy, u, d):
         """The joint choice at u, else the one-end-at-a-time rules' ``greedy``.
@@ -279,11 +306,18 @@ class FrictionRules:
         way (``stick_to_slip``); a frictionless tip held on the axis leaves it free
         instead (``ends_separate`` with ``at_axis``: its mirror's push is zero there)."""
         mode = departure(prob.supports[end], slip)
-        prob = prob.with_modes({end: mode})
+        pair = {} if mode == "free" else self._mirror_departs(prob, u, prob.observe(u), end, slip)
+        x_p = prob.observe(u).get("x_p")
+        prob = prob.with_modes({end: mode, **pair})
+        if pair and prob.indenter == "free":
+            prob.slide_gauge = x_p                  # with_modes made prob a copy
         if mode == "free":
             self._event("ends_separate", prob, u, end=end, at_axis=True, **extra)
         else:
-            self._event("stick_to_slip", prob, u, end=end, direction=slip, **extra)
+            for e in [end, *pair]:
+                self._event("stick_to_slip", prob, u, end=e, direction=slip, **extra,
+                            **({"slide": "fixed by symmetry"}
+                               if getattr(prob, "gauged", False) else {}))
         return prob
 
     def _record_changes(self, p, u, changes, reason):

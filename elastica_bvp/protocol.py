@@ -211,7 +211,11 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
         if prob.symmetric and prob.indenter is not None and prob.checks_sidesway:
             ev.append(Event("branch_point", lambda u, t: prob.antisymmetric_det(u), 0,
                             scale_free=True))
-        elif not prob.symmetric:
+        elif not prob.symmetric and not getattr(prob, "gauged", False):
+            # (gauged, the pair's only null direction was the slide, which the gauge
+            # fixes: a sway would need the antisymmetric problem singular beyond it,
+            # two conditions on a one-parameter path, and the half arch's
+            # antisymmetric determinant is identically zero there too)
             ev.append(Event("branch_point", lambda u, t: bordered_det(prob, u, t), 0,
                             scale_free=True))
         return ev
@@ -280,11 +284,6 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
             self.message = (f"{TERMINATION_MESSAGES[-4]} After the last point, "
                             f"dy = {self.points[-1]['dy']:.6g}.") + self._on_search(exc)
             self.message += self._no_horizontal_hold(self._current)
-            if self._no_horizontal_hold(self._current) and self._symmetric_state(self.points[-1]):
-                self.message += (" The scene and its state are symmetric, though, and "
-                                 "symmetry fixes that slide: the symmetric path goes on, "
-                                 "both ends slipping alike, and the half arch "
-                                 "(solver.model = 'auto') follows it.")
         if self.message is None:
             self.message = TERMINATION_MESSAGES[self.status]
         self._verify_rows()
@@ -352,6 +351,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
         """Why a free indenter with both ends slipping has no path ('' otherwise,
         and where a rod's contact stuck on the substrate holds the arch sideways)."""
         if (p is None or p.symmetric or getattr(p, "indenter", "") != "free"
+                or getattr(p, "gauged", False)
                 or not all(slip_sign(p.modes[e]) for e in p.ends)
                 or any(p.contact_mode(c) == "stuck" for c in getattr(p, "substrate_contacts", ()))):
             return ""

@@ -2079,34 +2079,46 @@ def test_the_mirror_image_a_held_sway_takes_does_not_hang_on_round_off():
         assert e["P"] == pytest.approx(f["P"], abs=10 * 1e-6 * max(1.0, f["P"]))
 
 
-def test_both_ends_slipping_under_a_free_indenter_on_a_symmetric_scene():
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_both_ends_slipping_under_a_free_indenter_on_a_symmetric_full_arch(tol):
     """A 50.4 deg arch on friction (mu = 0.82) under a free indenter, both ends
-    slipping from the start. The half arch follows the symmetric path, its
-    sideways slide fixed by symmetry. The full arch asked for cannot: the left
-    end slips first by round-off, the arch slides with it, and where the right
-    slips too the pair has no regular path (-4). Its message said "no regular
-    path" only; it now says that symmetry fixes the slide and that the half arch
-    follows the path. Independent check of that path: a symmetric state is the
-    same under a held and a free indenter, so the half arch's P is the held
-    indenter's, to 10 tol, and its ends slip from the start under both."""
-    tol = 1e-6
+    slipping outward from the start, pushed to 0.119 and released to 0.049: the
+    ends stick at the reversal and slip inward on the way back. The half arch
+    follows the symmetric path, its sideways slide fixed by symmetry. The full
+    arch asked for could not: the left end slipped first by round-off, the arch
+    slid with it, and where the right slipped too the pair had no regular path
+    (-4 at dy = 0.0024). Now both ends slip together, the load point held where
+    symmetry puts it (``FullArch.gauged``; the events say "slide": "fixed by
+    symmetry"). Independent checks: the full arch gives the half arch's events,
+    its left and right at one point, and its P at every waypoint to 10 tol, with
+    Q = 0 and x_p = 0 (the symmetric state's own) and each end's slide the half
+    arch's; and a symmetric state is the same under a held indenter, whose P
+    at the top is the same to 10 tol."""
     scene = sc(50.422569365214336, {"support": "friction", "mu": 0.824482143951937},
-               [0.0, 0.11907284801202142], indenter="free", tol=tol)
-    full = run({**scene, "solver": {"tol": tol, "model": "full"}})
-    assert full.status == -4 and "symmetry fixes that slide" in full.message
-    assert "solver.model = 'auto'" in full.message
+               [0.0, 0.11907284801202142, 0.049489718459176574], indenter="free", tol=tol)
     half = run(scene)
-    held = run({**scene, "load": {**scene["load"], "indenter": "held"}})
-    assert half.status == held.status == 0
-    assert [(e["kind"], e["dy"]) for e in half.events] == [("stick_to_slip", pytest.approx(0.0, abs=10 * tol))]
-    assert [(e["kind"], e["dy"]) for e in held.events] == [("stick_to_slip", pytest.approx(0.0, abs=10 * tol))]
-    assert half.points["P"][-1] == pytest.approx(held.points["P"][-1], rel=10 * tol)
-    assert half.points["dx"][-1] == pytest.approx(held.points["dx"][-1], abs=10 * tol)
-    # the full arch's path up to its stop: the same symmetric states, slid sideways
-    k = len(full.points["P"]) - 1
-    dy = full.points["dy"][k]
-    ref = run({**scene, "load": {**scene["load"], "path": [0.0, dy]}})
-    assert full.points["P"][k] == pytest.approx(ref.points["P"][-1], rel=10 * tol)
+    full = run({**scene, "solver": {"tol": tol, "model": "full"}})
+    assert half.status == full.status == 0, full.message
+    a, b = _paired(half.events, tol), _paired(full.events, tol)
+    assert [e[:2] for e in a] == [e[:2] for e in b] == [
+        ("stick_to_slip", "both"), ("slip_to_stick", "both"), ("stick_to_slip", "both")]
+    for ea, eb in zip(a, b):
+        assert eb[2] == pytest.approx(ea[2], abs=10 * tol)
+        assert eb[3] == pytest.approx(ea[3], abs=10 * tol * max(1.0, ea[3]))
+    assert all(e.get("slide") == "fixed by symmetry"
+               for e in full.events if e["kind"] == "stick_to_slip")
+    top = int(np.argmax(half.points["dy"]))
+    ftop = int(np.argmax(full.points["dy"]))
+    for i, k in ((top, ftop), (-1, -1)):
+        assert full.points["dy"][k] == pytest.approx(half.points["dy"][i], abs=1e-12)
+        assert full.points["P"][k] == pytest.approx(half.points["P"][i], rel=10 * tol)
+        for end in ("left", "right"):
+            assert full.points[f"dx_{end}"][k] == pytest.approx(half.points["dx"][i], abs=10 * tol)
+    assert np.max(np.abs(full.points["Q"])) <= 10 * tol
+    assert np.max(np.abs(full.points["x_p"])) <= 10 * tol
+    held = run({**scene, "load": {**scene["load"], "path": scene["load"]["path"][:2],
+                                  "indenter": "held"}})
+    assert held.points["P"][-1] == pytest.approx(half.points["P"][top], rel=10 * tol)
 
 
 def _paired(events, tol):

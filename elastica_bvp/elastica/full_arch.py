@@ -84,6 +84,11 @@ class FullArch(ArchModel):
     lying_ends = frozenset()          # a subset of pressed_ends
     spring_tails = frozenset()        # rolled spring ends, a subset of rolling_ends
     substrate_contacts = frozenset()  # ends whose rod is held on the substrate (rod_on_substrate.py)
+    # A symmetric scene under a free indenter, both ends slipping alike from a
+    # mirror-symmetric state: nothing fixes the arch's sideways slide (its Jacobian
+    # has that null direction), and symmetry fixes it, as the half arch's does. The
+    # friction rules set the load point's abscissa held there (``gauged``).
+    slide_gauge = None
     pieces = 1                        # shots per end: > 1 is multiple shooting
     force_scale = 0.0                 # the forces' working scale, if above f and fh
 
@@ -110,7 +115,8 @@ class FullArch(ArchModel):
         self.scale = np.array([ang, fhw, fw, ang, fhw, fw, a] + mids + [self.lam_scale])
         self.residual_scale = np.array([
             ang, 1.0, fw if self.lifted_end else a, self.lam_scale, self.horizontal_scale("right"),
-            self.horizontal_scale("left"), a if self.indenter == "held" else fh] + mids)
+            self.horizontal_scale("left"), a if self.indenter == "held" or self.gauged else fh]
+            + mids)
 
     def undeformed(self):
         # the stress-free arc at a cut a distance d from its end: theta = phi (1 - d)
@@ -173,6 +179,28 @@ class FullArch(ArchModel):
     def antisymmetric_tangent(v):
         """Full-arch direction of a half-arch antisymmetric mode (dq, dfx, dfy, dx_p)."""
         return np.array([v[0], v[1], v[2], -v[0], -v[1], -v[2], v[3], 0.0])
+
+    @property
+    def gauged(self) -> bool:
+        """Whether the indenter's equation Q = 0 gives way to the load point held at
+        ``slide_gauge``: both ends slipping alike under a free indenter, entered from
+        a symmetric scene's mirror-symmetric state (``slide_gauge`` set there). The
+        two friction forces then balance by symmetry (Q = 0 is the symmetric state's
+        own), and the one equation that fixed nothing (the slide) is replaced by one
+        that fixes it."""
+        m = self.modes
+        return (self.slide_gauge is not None and self.indenter == "free"
+                and m["left"] == m["right"] and m["left"] in ("slip_out", "slip_in")
+                and not self.substrate_contacts and self.lifted_end is None)
+
+    def indenter_equation(self, obs, g):
+        """The indenter's row: held, x_p at its start; free, Q = 0; gauged, x_p at
+        the slide's gauge."""
+        if self.indenter == "held":
+            return obs["x_p"] - self.x_p0, g["x_p"]
+        if self.gauged:
+            return obs["x_p"] - self.slide_gauge, g["x_p"]
+        return -obs["Q"], -g["Q"]
 
     @property
     def symmetric_scene(self) -> bool:
@@ -614,10 +642,7 @@ class FullArch(ArchModel):
         return obs, g
 
     def _equations(self, obs, g):
-        if self.indenter == "held":
-            ind = (obs["x_p"] - self.x_p0, g["x_p"])
-        else:
-            ind = (-obs["Q"], -g["Q"])
+        ind = self.indenter_equation(obs, g)
         up = self.lifted_end
         # both ends on the substrate; or the lifted one carries no vertical force
         ground = ((obs["z_R"] - obs["z_L"], g["z_R"] - g["z_L"]) if up is None

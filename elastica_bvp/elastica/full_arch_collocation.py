@@ -150,8 +150,7 @@ class FullArchCollocation(Collocated, FullArch):
                  (ya[3] - ya[7], e[3] - e[7]),
                  self.control_equation(obs, g),
                  self.end_condition("right", obs, g), self.end_condition("left", obs, g),
-                 (obs["x_p"] - self.x_p0, g["x_p"]) if self.indenter == "held"
-                 else (-obs["Q"], -g["Q"])]
+                 self.indenter_equation(obs, g)]
         return rows
 
     def _bc(self, ya, yb, p):
