@@ -2166,6 +2166,37 @@ def test_both_ends_of_a_symmetric_full_arch_stick_together(tol):
         assert eb[3] == pytest.approx(ea[3], abs=10 * max(tol, 1e-8) * max(1.0, ea[3]))
 
 
+@pytest.mark.parametrize("tol", [1e-6, 1e-8])
+def test_both_ends_of_a_symmetric_full_arch_slip_together_under_a_held_indenter(tol):
+    """A 171.8 deg arch on friction (mu = 0.36, held indenter; seed 453 of the
+    models sweep) under force control to P = 59.8: at P = 2.863 both ends reach
+    their friction limits together. On the full arch the left slipped alone:
+    with it slipping, the right end's margin rose, and the rules took that
+    asymmetric path of the rate problem (the left end rolled at P = 3.23 and
+    snapped). Both ends slipping, the symmetric path, obeys friction too and is
+    the half arch's. Now the mirror end slips with its end. Independent check:
+    the full arch asked for gives the half arch's events (its left and right at
+    one point taken as one) at the half arch's dy and P to 10 tol, up to the
+    snap that ends both runs (-2), and the full arch's state at its largest P
+    is symmetric (x_p = 0, the two ends' slides equal)."""
+    scene = sc(171.76679438246958, {"support": "friction", "mu": 0.35596600718095417},
+               [0.0, 59.80260399743915], control="force", tol=tol)
+    half = run(scene)
+    full = run({**scene, "solver": {"tol": tol, "model": "full"}})
+    assert half.status == full.status == -2
+    a = [e for e in _paired(half.events, tol) if e[0] != "lift_off"]
+    b = [e for e in _paired(full.events, tol) if e[0] != "lift_off"]
+    assert [e[:2] for e in a] == [e[:2] for e in b] == [
+        ("stick_to_slip", "both"), ("rolling_contact", "both"), ("unroll", "both")]
+    assert a[0][3] == pytest.approx(2.863, abs=1e-3)
+    for ea, eb in zip(a, b):
+        assert eb[2] == pytest.approx(ea[2], abs=10 * tol)
+        assert eb[3] == pytest.approx(ea[3], abs=10 * tol * max(1.0, ea[3]))
+    k = int(np.argmax(full.points["P"]))
+    assert abs(full.points["x_p"][k]) <= 10 * tol
+    assert full.points["dx_left"][k] == pytest.approx(full.points["dx_right"][k], abs=10 * tol)
+
+
 # two held arches on springs that sway (random sweeps' scenes): one pushed through
 # its sway's lift-off and snap, one pushed and released nearly to rest
 HELD_SWAYS = [
