@@ -231,6 +231,21 @@ def _unresolved_landings(events, tol):
     return [e for e in out if e is not None]
 
 
+def _disagreement(first, second, tol) -> str:
+    """Why two runs of one scene, each (status, events, how it was run), differ:
+    their status, their events' kinds and ends, or an event's dy or P by more than
+    SAME_TO tol (P relative to max(1, |P|)); '' where they agree."""
+    (sa, a, how_a), (sb, b, how_b) = first, second
+    if sa != sb:
+        return f"status {sa} {how_a}, {sb} {how_b}"
+    if [e[:2] for e in a] != [e[:2] for e in b]:
+        return f"events {[e[:2] for e in a]} {how_a}, {[e[:2] for e in b]} {how_b}"
+    far = [(ea[0], ea[2], eb[2], ea[3], eb[3]) for ea, eb in zip(a, b)
+           if abs(ea[2] - eb[2]) > SAME_TO * tol
+           or abs(ea[3] - eb[3]) > SAME_TO * tol * max(1.0, abs(eb[3]))]
+    return "events apart by more than {:g} tol: {}".format(SAME_TO, far[:2]) if far else ""
+
+
 def one_at_two_tols(scene):
     """``--focus tolerance``: the scene at tol 1e-6 and at 1e-9. Explained when each
     run is (``one``) and they agree: the same status, the same events in the same
@@ -248,18 +263,8 @@ def one_at_two_tols(scene):
         # both stop where a snap's search has no route on that statics fixes (a dead
         # end for the chain): the search's own path is no answer, only where it began
         a, b = _before_last_search(a), _before_last_search(b)
-    why = ""
-    if loose["status"] != tight["status"]:
-        why = f"status {loose['status']} at tol {tol:g}, {tight['status']} at {TOLERANCES[1]:g}"
-    elif [e[:2] for e in a] != [e[:2] for e in b]:
-        why = f"events {[e[:2] for e in a]} at tol {tol:g}, {[e[:2] for e in b]} at " \
-              f"{TOLERANCES[1]:g}"
-    else:
-        far = [(ea[0], ea[2], eb[2], ea[3], eb[3]) for ea, eb in zip(a, b)
-               if abs(ea[2] - eb[2]) > SAME_TO * tol
-               or abs(ea[3] - eb[3]) > SAME_TO * tol * max(1.0, abs(eb[3]))]
-        if far:
-            why = "events apart by more than {:g} tol: {}".format(SAME_TO, far[:2])
+    why = _disagreement((loose["status"], a, f"at tol {tol:g}"),
+                        (tight["status"], b, f"at {TOLERANCES[1]:g}"), tol)
     return {**tight, "verdict": "unexplained" if why else "explained", "why": why,
             "seconds": loose["seconds"] + tight["seconds"], "scene": scene}
 
@@ -315,17 +320,8 @@ def one_on_both_models(scene):
         # the search began is compared (its last round before a cycle's repeat is
         # round-off's)
         a, b = _before_last_search(a), _before_last_search(b)
-    why = ""
-    if half["status"] != full["status"]:
-        why = f"status {half['status']} on the half arch, {full['status']} on the full"
-    elif [e[:2] for e in a] != [e[:2] for e in b]:
-        why = f"events {[e[:2] for e in a]} on the half arch, {[e[:2] for e in b]} on the full"
-    else:
-        far = [(ea[0], ea[2], eb[2], ea[3], eb[3]) for ea, eb in zip(a, b)
-               if abs(ea[2] - eb[2]) > SAME_TO * tol
-               or abs(ea[3] - eb[3]) > SAME_TO * tol * max(1.0, abs(eb[3]))]
-        if far:
-            why = "events apart by more than {:g} tol: {}".format(SAME_TO, far[:2])
+    why = _disagreement((half["status"], a, "on the half arch"),
+                        (full["status"], b, "on the full"), tol)
     return {**half, "verdict": "unexplained" if why else "explained", "why": why,
             "models": "agree" if not why else "differ",
             "seconds": half["seconds"] + full["seconds"], "scene": scene}

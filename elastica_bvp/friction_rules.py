@@ -306,11 +306,11 @@ class FrictionRules:
         way (``stick_to_slip``); a frictionless tip held on the axis leaves it free
         instead (``ends_separate`` with ``at_axis``: its mirror's push is zero there)."""
         mode = departure(prob.supports[end], slip)
-        pair = {} if mode == "free" else self._mirror_departs(prob, u, prob.observe(u), end, slip)
-        x_p = prob.observe(u).get("x_p")
+        obs = prob.observe(u)
+        pair = {} if mode == "free" else self._mirror_departs(prob, u, obs, end, slip)
         prob = prob.with_modes({end: mode, **pair})
         if pair and prob.indenter == "free":
-            prob.slide_gauge = x_p                  # with_modes made prob a copy
+            prob.slide_gauge = obs["x_p"]           # with_modes made prob a copy
         if mode == "free":
             self._event("ends_separate", prob, u, end=end, at_axis=True, **extra)
         else:
