@@ -323,13 +323,13 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
         the other end's rate at its own root oriented the path, and by round-off a
         134.1 deg arch on friction (mu = 0.069, held indenter) snapped from there,
         landing by the left end at tol 1e-6 and by the right at 1e-9."""
-        others = [e for e in prob.ends if e != end and slip_sign(prob.modes[e])]
-        if (len(others) != 1 or prob.symmetric or prob.modes[others[0]] != prob.modes.get(
-                "left" if end == "right" else "right") or not self._symmetric_state(
-                {"_model": prob, "_u": u})):
+        if prob.symmetric:
             return []
-        e = others[0]
-        return [e] if abs(self._rate(prob, u, t, f"dx_{e}")) <= 10 * self.tol else []
+        other = "left" if end == "right" else "right"
+        if (prob.modes[other] != prob.modes[end]           # slipping the same way
+                or not self._symmetric_state({"_model": prob, "_u": u})):
+            return []
+        return [other] if abs(self._rate(prob, u, t, f"dx_{other}")) <= 10 * self.tol else []
 
     def _symmetric_state(self, row) -> bool:
         """Whether a row of the full arch is a symmetric scene's mirror-symmetric
