@@ -308,13 +308,6 @@ def one_on_both_models(scene):
     if full["status"] == "rejected":
         return {**half, "models": "full arch refused", "scene": scene}
     a, b = _paired(half["events"], tol), _paired(full["events"], tol)
-    if (full["status"] == 2 and b and b[-1][0] == "self_contact" and len(a) >= len(b)
-            and a[len(b) - 1][0] == "self_contact"
-            and abs(a[len(b) - 1][2] - b[-1][2]) <= SAME_TO * tol
-            and [e[:2] for e in a[:len(b) - 1]] == [e[:2] for e in b[:-1]]):
-        # the tips meeting: the half arch holds them touching on the axis, the full
-        # arch has no such model and stops there, saying so (docs/rules.md)
-        return {**half, "models": "full arch stops where the tips touch", "scene": scene}
     if half["status"] == full["status"] and half["dead_end"] and full["dead_end"]:
         # both stop where a snap's search has no route: as at two tols, only where
         # the search began is compared (its last round before a cycle's repeat is
@@ -322,6 +315,13 @@ def one_on_both_models(scene):
         a, b = _before_last_search(a), _before_last_search(b)
     why = _disagreement((half["status"], a, "on the half arch"),
                         (full["status"], b, "on the full"), tol)
+    if (why and full["status"] == 2 and b and b[-1][0] == "self_contact"
+            and len(a) >= len(b) and a[len(b) - 1][0] == "self_contact"
+            and abs(a[len(b) - 1][2] - b[-1][2]) <= SAME_TO * tol
+            and not _disagreement((2, a[:len(b) - 1], ""), (2, b[:-1], ""), tol)):
+        # the tips meeting: the half arch holds them touching on the axis, the full
+        # arch has no such model and stops there, saying so (docs/rules.md)
+        return {**half, "models": "full arch stops where the tips touch", "scene": scene}
     return {**half, "verdict": "unexplained" if why else "explained", "why": why,
             "models": "agree" if not why else "differ",
             "seconds": half["seconds"] + full["seconds"], "scene": scene}
