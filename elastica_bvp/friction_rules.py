@@ -115,14 +115,7 @@ class FrictionRules:
                             if rate[slip] < 0]
             if leaving:
                 _, end, slip = min(leaving, key=lambda c: c[0])
-                pair = self._mirror_departs(prob, u, obs, end, slip)
-                prob = prob.with_modes({end: slip, **pair})
-                if pair and prob.indenter == "free":
-                    prob.slide_gauge = obs["x_p"]       # with_modes made prob a copy
-                for e in [end, *pair]:
-                    self._event("stick_to_slip", prob, u, end=e, direction=slip,
-                                **({"slide": "fixed by symmetry"}
-                                   if getattr(prob, "gauged", False) else {}))
+                prob = self._depart(prob, u, end, slip)     # a friction end: it slips
                 last, t = end, None
                 continue
             slipping = [e for e in prob.ends if slip_sign(prob.modes[e])]
@@ -165,7 +158,7 @@ class FrictionRules:
         if (prob.symmetric or not getattr(prob, "symmetric_scene", False)
                 or prob.modes.get(other) != "stuck" or not prob.supports[other].has_friction
                 or slip not in self._on_edge(prob, obs, other)
-                or not self._symmetric_state({"_model": prob, "_u": u})):
+                or not self._symmetric_state(prob, u)):
             return {}
         return {other: slip}
 

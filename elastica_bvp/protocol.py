@@ -327,18 +327,17 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
             return []
         other = "left" if end == "right" else "right"
         if (prob.modes[other] != prob.modes[end]           # slipping the same way
-                or not self._symmetric_state({"_model": prob, "_u": u})):
+                or not self._symmetric_state(prob, u)):
             return []
         return [other] if abs(self._rate(prob, u, t, f"dx_{other}")) <= 10 * self.tol else []
 
-    def _symmetric_state(self, row) -> bool:
-        """Whether a row of the full arch is a symmetric scene's mirror-symmetric
+    def _symmetric_state(self, p, u) -> bool:
+        """Whether the full arch p at u is a symmetric scene's mirror-symmetric
         state (to 100 tol, scaled), whatever its ends' modes and up to a rigid slide
         (the load point's abscissa is not compared): on the full arch a symmetric
         scene's ends reach their friction limits together under a free indenter,
         one slips first by round-off, and the arch slides with it."""
-        p, u = row.get("_model"), row.get("_u")
-        if (u is None or p is None or p.symmetric or not getattr(p, "symmetric_scene", False)
+        if (p.symmetric or not getattr(p, "symmetric_scene", False)
                 or any(len(getattr(p, g, ())) == 1
                        for g in ("rolling_ends", "pressed_ends", "lying_ends"))):
             return False
