@@ -146,12 +146,23 @@ class BranchRules:
             w = FullArch.antisymmetric_tangent(v) / full.scale
         else:
             w, sym = prob.bifurcation_mode(u, t_before)
-            # the half arch's choice, in the full arch's unknowns: a held indenter's
-            # sway is keyed by the right end's parameter, which the half arch's
-            # antisymmetric_tangent makes w[0] (both models of one symmetric scene
-            # then take the same sway: with w[0] a 141.2 deg arch on springs, held,
-            # lifted its right end on the half arch and its left on the full)
-            key = w[6] if abs(w[6]) > MIRROR_KEY else -w[0]
+            if sym == "none" and self._arrived_along_mode(prob, u, t_before, w):
+                # the branch arrived on folds here (a pitchfork's vertex, met
+                # along its mode): the other branch goes through the control, and
+                # its two halves are no mirror images; as at a sway's return, the
+                # run takes it the way the control goes. By the mirror key, a
+                # round-off component (x_p's 5e-5 against the control's 0.1) chose:
+                # a 165.3 deg hinged arch off centre, under a free indenter, went
+                # round a closed loop back to the point, three times at tol 1e-6
+                key = w[-1] * d
+            else:
+                # the half arch's choice, in the full arch's unknowns: a held
+                # indenter's sway is keyed by the right end's parameter, which the
+                # half arch's antisymmetric_tangent makes w[0] (both models of one
+                # symmetric scene then take the same sway: with w[0] a 141.2 deg
+                # arch on springs, held, lifted its right end on the half arch and
+                # its left on the full)
+                key = w[6] if abs(w[6]) > MIRROR_KEY else -w[0]
             w = w if key >= 0 else -w
             self._event("branch_point", prob, u, symmetry=sym, followed=self.follow)
             if self.follow == "symmetric":
@@ -173,6 +184,18 @@ class BranchRules:
             self._left = self._left + (_BranchLeft(self._signature(full, uf), uf.copy(), w),)
         return (*self._step_off(full, uf, w, "Could not switch branch at the branch point."),
                 None)
+
+    @staticmethod
+    def _arrived_along_mode(prob, u, t_before, w) -> bool:
+        """Whether a branch point of an asymmetric scene was reached along its
+        mode, the kernel direction that leaves the control fixed: the branch
+        arrived on folds in the control there (a pitchfork's sway at its
+        vertex), and the other one, w, moves the control. Aligned as
+        ``_at_branch_left`` reads a return (|mode . t| >= 0.5)."""
+        if abs(w[-1]) <= MIRROR_KEY:
+            return False          # the other branch does not move the control either
+        mode = prob.control_free_mode(u)
+        return mode is not None and abs(mode @ t_before) >= 0.5 * np.linalg.norm(t_before)
 
     def _sway_sticks(self, prob, u, w, d):
         """Where the sway w would carry a slipping end backwards while another slips

@@ -51,7 +51,7 @@ from .snap_search import SnapSearch
 from .elastica.arch import verifies_in_batch, verify_many
 from .elastica.supports import slip_sign, state_name
 from .numerics.continuation import (Continuation, ContinuationError, Event, bordered_det,
-                                   correct_at_control, tangent)
+                                   correct_at_control, kernel_is_two, tangent)
 from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named   # status codes, scipy style
 
 # Step sizes in scaled arclength (unknowns divided by their natural sizes).
@@ -580,6 +580,8 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
                         if self.status is not None:
                             return prob, u
                         break
+                    if kind != "branch_point" and self._fold_at_branch_point(prob, u):
+                        kind = "branch_point"
                 if kind == "limit_point":
                     if not self._at_sway_vertex(prob, u, t_before):
                         self._event("limit_point", prob, u,
@@ -621,6 +623,17 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
                         if self.status is not None:
                             return prob, u
                     break
+
+    def _fold_at_branch_point(self, prob, u) -> bool:
+        """Whether a fold or a limit point of an asymmetric scene's path lies on a
+        branch point, J's kernel two-dimensional to tol: the branch arrived on folds at a
+        pitchfork's vertex, where the control's rate, the force's and the
+        bordered determinant vanish together, and which is located first is
+        the tol's. It is the branch point (``_branch``): a 165.3 deg hinged arch
+        off centre, under a free indenter, met fold, limit point and branch
+        point there at tol 1e-7, and the branch point alone at 1e-6 and 1e-9."""
+        return (not prob.symmetric and hasattr(prob, "bifurcation_mode")
+                and kernel_is_two(prob, u, self.tol))
 
     @staticmethod
     def _bracket(prob, st):

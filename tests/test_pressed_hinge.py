@@ -417,6 +417,55 @@ def test_the_arclength_protocol_passes_a_hinges_release_fold():
         assert a["P"] == pytest.approx(b["P"], abs=10 * tol * b["P"])
 
 
+def test_the_arclength_protocol_leaves_a_pitchforks_vertex_the_way_the_control_goes():
+    """A 165.3 deg hinged arch, off centre (e/R = 0.024), under a free indenter and
+    the arclength protocol (seed 466 of the variant draws): past its fold the curve
+    comes back down to a branch point at dy = 0.4492 along the branch that folds
+    there (met along its mode). The other branch moves the control, and its two
+    halves are no mirror images. The run used to pick one by the mirror key, a
+    round-off component of the load point (5e-5 against the control's 0.1): one
+    half is a closed loop back to the point, gone round three times at tol 1e-6.
+    It now takes the half the control goes on along, toward its waypoint.
+    Checked at three tols: one branch point, no fold or limit point reported
+    at it (at tol 1e-7 they were located first: they are its own), no state
+    passed twice, the rows past it rising to the waypoint; the same events at
+    every tol, to 100 tol. An independent route to that branch: the quasi-static
+    protocol snaps from the fold at dy = 0.4536 and lands on it. Its P at the
+    waypoint is the arclength run's, to 10 tol."""
+    scene = {"arch": {"phi_deg": 165.27955802806062}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.4689679218833558], "offset": 0.023848451768331776,
+                      "indenter": "free", "protocol": "arclength"}}
+    q = run({**scene, "load": {**scene["load"], "protocol": "quasistatic"},
+             "solver": {"tol": 1e-9}})
+    assert q.status == 0, q.message
+    snap = next(e for e in q.events if e["kind"] == "snap")
+    assert snap["cause"] == "fold"
+    runs = {}
+    for tol in (1e-6, 1e-7, 1e-9):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.status == 0, r.message
+        assert r.points["residual"].max() <= tol
+        seen = [(e["kind"], e.get("end"), round(e["dy"], 6), round(e["P"], 4))
+                for e in r.events]
+        assert len(set(seen)) == len(seen), "a state passed twice: the curve went round"
+        bp = [e for e in r.events if e["kind"] == "branch_point"]
+        assert len(bp) == 1 and bp[0]["followed"] == "bifurcating"
+        assert not [e for e in r.events if e["kind"] in ("fold", "limit_point")
+                    and abs(e["dy"] - bp[0]["dy"]) <= 100 * tol]
+        k = max(i for i, row in enumerate(r.points.rows)
+                if abs(row["dy"] - bp[0]["dy"]) <= 100 * tol)
+        assert np.all(np.diff(r.points["dy"][k:]) > 0.0)     # on up to the waypoint
+        assert r.points["P"][-1] == pytest.approx(q.points["P"][-1],
+                                                  abs=10 * tol * q.points["P"][-1])
+        runs[tol] = r
+    for tol, r in runs.items():
+        assert [(e["kind"], e.get("end")) for e in r.events] == [
+            (e["kind"], e.get("end")) for e in runs[1e-9].events]
+        for a, b in zip(r.events, runs[1e-9].events):
+            assert a["dy"] == pytest.approx(b["dy"], abs=100 * tol)
+            assert a["P"] == pytest.approx(b["P"], abs=100 * tol * b["P"])
+
+
 def test_hinges_pressed_at_nearby_points_off_centre_press_each_at_its_own():
     """A 177.5 deg hinged arch under a held indenter at e/R = -0.0016 (the
     releases tolerance sweep, seed 164): the left hinge presses at dy = 0.015134,

@@ -323,6 +323,16 @@ class FullArch(ArchModel):
         """At a sidesway branch point: the symmetric branch's direction (scaled, unit)."""
         return self._symmetric_part_free(self._kernel2(u))
 
+    def control_free_mode(self, u):
+        """At a branch point: the kernel direction of J that leaves the control
+        fixed (scaled, unit), or None where the whole kernel does."""
+        K = self._kernel2(u)
+        c = K[:, -1]
+        if np.max(np.abs(c)) < 1e-12:
+            return None
+        s = K[1] * c[0] - K[0] * c[1]
+        return s / np.linalg.norm(s)
+
     def bifurcation_mode(self, u, t_before):
         """At a branch point: the kernel direction of J that is not the branch
         we came on (scaled, unit), and its symmetry.

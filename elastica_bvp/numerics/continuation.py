@@ -240,6 +240,20 @@ def singular_to(problem, u, tol, floor=SINGULAR):
     return bool(sv[-1] <= max(floor, 100 * tol) * sv[0])
 
 
+def kernel_is_two(problem, u, tol):
+    """Whether the scaled Jacobian at u has a two-dimensional kernel to what is
+    known of it (a branch point): its smallest singular value at most 100 tol
+    times the next. The ill-conditioning of large forces, which shrinks the small
+    values together, does not pass this as it passes ``singular_to``'s ratio to
+    the largest: at a limit point at P = 132 the two smallest were 9e-5 and
+    7e-3 of the largest; at a branch point located to tol 1e-7, 5e-8 and 1e-2."""
+    _, J = problem.residual_jacobian(u)
+    sv = np.linalg.svd(J * np.asarray(problem.scale, dtype=float)
+                       / np.asarray(problem.residual_scale, dtype=float)[:, None],
+                       compute_uv=False)
+    return bool(len(sv) > 1 and sv[-1] <= 100 * tol * sv[-2])
+
+
 def corrected(problem, u_pred, t, tol):
     """One correction from u_pred on the hyperplane t.(u - u_pred)/scale = 0, by
     the problem's own corrector where it has one (collocation: solve_bvp, its
