@@ -32,10 +32,10 @@ counted: ``_unresolved_landings``). ``--focus models`` draws symmetric scenes (a
 the half arch (the default) and on the full arch (``solver.model = "full"``):
 unexplained too where the two disagree (status, events, or an event's dy or P by
 more than 100 tol; the full arch's left and right at one point are the half
-arch's "both"). Two differences the docs state are counted apart: the full
-arch's refusal of a scene with no horizontal restraint (frictionless ends under
-a free indenter), and its stop where the two tips meet, which only the half
-arch holds touching (each said in the full arch's message).
+arch's "both"). A difference the docs state is counted apart: the full arch's
+stop where the two tips meet, which only the half arch holds touching (said in
+the full arch's message); so is a refusal of the full arch alone (until session
+42 it refused frictionless ends under a free indenter, which now run on both).
 A scene that takes longer than
 ``--timeout`` seconds counts as unexplained (a run must never loop without end).
 ``--dead-end chain`` runs every scene with ``solver.dead_end = "chain"``: the dead

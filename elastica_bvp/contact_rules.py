@@ -164,8 +164,9 @@ class ContactRules:
         if up is not None:
             n = sum(prob.supports[e].kind == "spring" for e in prob.ends)
             held = f"pulled sideways by its spring{'s' if n > 1 else ''}" if n else "stress-free"
-            return None, (" Its other end is lifted already: the arch hangs from the held "
-                          f"indenter, {held}, and the model follows it no further."), None
+            return None, (" Its other end is lifted already: the arch hangs from the "
+                          f"{prob.indenter} indenter, {held}, and the model follows it no "
+                          "further."), None
         # the half arch has no one-foot geometry: its two ends lift together, at P = 0
         why = getattr(prob, "why_not_lift", lambda e: "The model does not follow an end "
                       "off the substrate.")(end)
@@ -575,7 +576,12 @@ class ContactRules:
         transitions taken one end at a time: the cycle is then the pair's, and
         both are released."""
         kinds = frozenset(k for k, _ in self._cycle)
-        ends = sorted({e for _, e in self._cycle})
+        # a landing's event names the half arch's end "both" and its unroll
+        # "right": one end (a 159.5 deg arch's cycle, read as two, raised on
+        # the half arch's missing mirror test)
+        def named(e):
+            return prob.ends if e == "both" else (e,)
+        ends = sorted({x for _, e in self._cycle for x in named(e)})
         if kinds not in FOLD_CYCLES or not ends:
             return None
         geometry, at = FOLD_CYCLES[kinds]
@@ -611,7 +617,7 @@ class ContactRules:
         # transition: the path folds here
         here = prob.observe(u)["dy"]
         while (self.events and self.events[-1]["kind"] in kinds
-               and self.events[-1].get("end") in ends
+               and set(named(self.events[-1].get("end"))) <= set(ends)
                and abs(self.events[-1]["dy"] - here) <= 1e-6 * prob.a):
             self.events.pop()
         self._ends_event("fold", released, v, ends, at=at, obeys_friction=bool(back))

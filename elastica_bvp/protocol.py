@@ -211,7 +211,8 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
         if prob.symmetric and prob.indenter is not None and prob.checks_sidesway:
             ev.append(Event("branch_point", lambda u, t: prob.antisymmetric_det(u), 0,
                             scale_free=True))
-        elif not prob.symmetric and not getattr(prob, "gauged", False):
+        elif not prob.symmetric and (not getattr(prob, "gauged", False)
+                                     or getattr(prob, "loose", False)):
             # (gauged, the pair's only null direction was the slide, which the gauge
             # fixes: a sway would need the antisymmetric problem singular beyond it,
             # two conditions on a one-parameter path, and the half arch's

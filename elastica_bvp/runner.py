@@ -56,6 +56,9 @@ def build_model(scene):
                     "every point re-checked by DOP853" if scene.shots == "closed" else
                     "shots: DOP853 with variational equations (solver.shots = 'integrate')")
     excluded = []
+    # nothing holds the arch sideways: held and free indenters are one problem
+    loose = scene.indenter == "free" and all(
+        s.kind == "frictionless" or (s.kind == "spring" and s.k == 0.0) for s in sups.values())
     ends = ("left", "right") if not half else ("both",)
     feet_held_down = False    # an end that could lift, where collocation cannot follow it
     for label in ends:
@@ -71,7 +74,7 @@ def build_model(scene):
             # reaches at a sidesway branch point unless it stays symmetric; not under
             # collocation (the full arch's has both feet down, and a half-arch run
             # that sways goes on by it)
-            could_lift = (scene.indenter == "held"
+            could_lift = ((scene.indenter == "held" or loose)
                           and sup.kind in ("friction", "frictionless", "spring")
                           and not (half and scene.follow == "symmetric"))
             one_foot = could_lift and scene.method != "collocation"
@@ -91,7 +94,11 @@ def build_model(scene):
         excluded.append("snap rule: load.protocol = 'arclength' follows the equilibrium curve "
                         "through its folds instead")
     included.append(f"indenter {scene.indenter}: " + ("horizontal position fixed, reaction Q "
-                    "reported" if scene.indenter == "held" else "frictionless contact, Q = 0"))
+                    "reported" if scene.indenter == "held" else "frictionless contact, Q = 0")
+                    + ("; nothing holds the arch sideways (both ends have f_x = 0), so its "
+                       "rigid slide is fixed by holding the load point where it starts "
+                       "(x_p), and Q = 0 follows from the arch's horizontal balance"
+                       if loose else ""))
     if half:
         included.append("antisymmetric (sidesway) stability of every symmetric state; at a "
                         "branch point " + ("the run stays on the symmetric branch (follow = "

@@ -381,13 +381,5 @@ def load_scene(src) -> Scene:
     if out["model"] == "half" and not sym:
         raise ValueError("solver.model = 'half' needs a symmetric scene (load.offset = 0 and "
                          "identical ends)")
-    def loose(e):   # no horizontal restraint at this end
-        return (e["support"] == "frictionless" or (e["support"] == "friction" and e["mu"] == 0)
-                or (e["support"] == "spring" and e["k"] == 0))
-    if (out["indenter"] == "free" and loose(out["left"]) and loose(out["right"])
-            and (not sym or out["model"] == "full")):
-        raise ValueError("load.indenter = 'free' with both ends free to slide leaves the full "
-                         "arch no horizontal restraint (a rigid translation): hold the "
-                         "indenter, or give an end friction, a spring or a pin")
     out["chain"] = _chain(f, out)
     return Scene(**out)

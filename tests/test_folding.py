@@ -201,11 +201,18 @@ def test_a_frictionless_tip_on_the_axis_leaves_it_where_its_push_returns_to_zero
     tensile contact), and the run ended at a lift-off at dy = 0.043. Checked
     apart from the rule: a conservative arch retraces its push (P on the way
     back = a push's to the same dy, to 100 tol) and comes back unloaded; no row
-    on the axis pulls."""
+    on the axis pulls.
+    On the symmetric branch (``follow = "symmetric"``): frictionless ends under a
+    free indenter hold nothing sideways, and the arch sways first (at dy = 0.0166);
+    until session 42 the half arch did not see it (its antisymmetric
+    determinant was zero at every state, the rigid slide)."""
     sc = {"arch": {"phi_deg": 150.0}, "ends": {"support": "frictionless"},
-          "load": {"path": [0.0, 0.35, 0.0], "indenter": "free"}, "solver": {"tol": TOL}}
+          "load": {"path": [0.0, 0.35, 0.0], "indenter": "free"},
+          "solver": {"tol": TOL, "follow": "symmetric"}}
     r = run(sc)
     assert r.status == 0, r.message
+    assert all(e["followed"] == "symmetric" for e in r.events if e["kind"] == "branch_point")
+    r.events = [e for e in r.events if e["kind"] != "branch_point"]
     kinds = [e["kind"] for e in r.events]
     i = kinds.index("unroll")
     assert r.events[i]["at_axis"] and kinds[i + 1] == "ends_separate"
@@ -236,11 +243,18 @@ def test_frictionless_tips_that_meet_on_the_axis_as_they_roll_touch_and_push():
     events, 3.7e-9 where round-off parts them) with its tangent horizontal
     (1e-6); every touching row balances virtual work (1e-6); the conservative
     arch retraces its push (P on the way back = a push's, to 100 tol) and comes
-    back unloaded."""
+    back unloaded.
+    On the symmetric branch (``follow = "symmetric"``): frictionless ends under a
+    free indenter hold nothing sideways, and the arch sways first (at dy = 0.0097);
+    until session 42 the half arch did not see it (its antisymmetric
+    determinant was zero at every state, the rigid slide)."""
     sc = {"arch": {"phi_deg": 160.0}, "ends": {"support": "frictionless"},
-          "load": {"path": [0.0, 0.35, 0.0], "indenter": "free"}, "solver": {"tol": TOL}}
+          "load": {"path": [0.0, 0.35, 0.0], "indenter": "free"},
+          "solver": {"tol": TOL, "follow": "symmetric"}}
     r = run(sc)
     assert r.status == 0, r.message
+    assert all(e["followed"] == "symmetric" for e in r.events if e["kind"] == "branch_point")
+    r.events = [e for e in r.events if e["kind"] != "branch_point"]
     kinds = [e["kind"] for e in r.events]
     # released, the contact rolls back to the tips where they leave the axis: two
     # events at one point, in an order that is round-off's (the BLAS kernels')

@@ -1290,6 +1290,38 @@ def test_a_fold_where_both_tips_come_back_together_is_a_fold_not_a_branch_point(
     assert pushed.points.rows[-1]["P"] == pytest.approx(fold["P"], abs=10 * tol * fold["P"])
 
 
+def test_the_half_arch_folds_where_its_contact_comes_back_to_its_tip_on_the_arclength_protocol():
+    """A 159.5 deg friction arch (mu = 0.276), pushed under the arclength
+    protocol (seed 475 of the variant draws): its ends slip in, and the contact
+    that rolled comes back to the tip at a fold. The half arch's cycle there was
+    read as two ends, "both" (the roll's event) and "right" (the unroll's), and
+    the run raised AttributeError (the half arch has no mirror test). Now it
+    folds, on along the released branch, the loading undone, with the cycle's
+    round taken back (no roll or unroll at the fold). Checked at two tols: the
+    fold is the full arch's, at its dy and P to 10 tol, and the quasi-static
+    push's search meets the roll there too."""
+    scene = {"arch": {"phi_deg": 159.46391226998583},
+             "ends": {"support": "friction", "mu": 0.27646248549706065},
+             "load": {"path": [0.0, 0.4656199301289121], "protocol": "arclength"}}
+    q = run({**scene, "load": {**scene["load"], "protocol": "quasistatic"},
+             "solver": {"tol": 1e-9}})
+    roll = next(e for e in q.events if e["kind"] == "rolling_contact")
+    assert roll.get("during") == "snap"
+    for tol in (1e-6, 1e-9):
+        r = run({**scene, "solver": {"tol": tol}})
+        assert r.model.startswith("half_arch")
+        assert r.status == 1, r.message
+        fold = next(e for e in r.events if e["kind"] == "fold")
+        assert fold["at"] == "contact's unroll" and fold["end"] == "both"
+        assert not [e for e in r.events if e["kind"] in ("rolling_contact", "unroll")]
+        full = run({**scene, "solver": {"tol": tol, "model": "full"}})
+        ffold = next(e for e in full.events if e["kind"] == "fold")
+        assert ffold["at"] == fold["at"] and ffold["end"] == "both"
+        for a in (ffold, roll):
+            assert a["dy"] == pytest.approx(fold["dy"], abs=10 * tol)
+            assert a["P"] == pytest.approx(fold["P"], abs=10 * tol * fold["P"])
+
+
 def test_a_sway_within_the_first_step_of_a_run_is_seen():
     """A 177.6 deg arch on soft springs (k = 0.116) under a free indenter
     (``random_scenes --focus tolerance --draw releases``, seed 132): its

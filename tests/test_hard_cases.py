@@ -225,15 +225,66 @@ def test_work_balance(phi_deg, mu):
     assert W == pytest.approx(E[-1] - E[0] + D, rel=1e-5)
 
 
-def test_no_horizontal_restraint_is_refused_before_any_solve():
-    """Found by the random-scene benchmark: frictionless ends under a free indenter leave
-    the full arch a rigid translation, and its Jacobian is singular."""
-    from elastica_bvp import load_scene
-    with pytest.raises(ValueError, match="no horizontal restraint"):
-        load_scene(scene(92, {"support": "frictionless"}, [0, 0.3],
-                         load={"offset": -0.09, "indenter": "free"}))
-    # the symmetric half arch is restrained by its symmetry: allowed
-    load_scene(scene(92, {"support": "frictionless"}, [0, 0.3], load={"indenter": "free"}))
+def _loose(phi, path, tol, ends=None, **load):
+    return {"arch": {"phi_deg": phi}, "ends": ends or {"support": "frictionless"},
+            "load": {"path": path, "indenter": "free", **load}, "solver": {"tol": tol}}
+
+
+def _first_branch_point(sc):
+    r = run(sc)
+    return next(e for e in r.events if e["kind"] == "branch_point"), r
+
+
+def test_frictionless_ends_under_a_free_indenter_sway_where_soft_springs_tend_to():
+    """Frictionless ends under a free indenter: nothing holds the arch sideways,
+    and on the half arch the free indenter's row (Q = 0) was the ends' own
+    (f_x = 0) again. Its antisymmetric determinant was zero at every state (the
+    rigid slide), so a 150 deg arch's sway at dy = 0.0166 went unseen and the
+    run went on along the symmetric branch (found in session 42). The slide is
+    now fixed by holding the load point, Q = 0 following from the balance.
+    Checked against ends on springs of k = 1e-4 and 2e-4, whose equations hold
+    the slide themselves: their branch points, extrapolated to k = 0 (the
+    remainder is O(k^2), 1e-11 here), are the frictionless arch's to 10 tol;
+    the full arch, by its bordered determinant, finds the same point."""
+    tol = 1e-9
+    sc = _loose(150.0, [0.0, 0.03], tol)
+    bp, r = _first_branch_point(sc)
+    assert r.model.startswith("half_arch")
+    assert any("rigid slide" in x for x in r.effects["included"])
+    near = [_first_branch_point({**sc, "ends": {"support": "spring", "k": k}})[0]
+            for k in (1e-4, 2e-4)]
+    for q in ("dy", "P"):
+        assert 2 * near[0][q] - near[1][q] == pytest.approx(bp[q], abs=10 * tol * max(1.0, bp[q]))
+    full, _ = _first_branch_point({**sc, "solver": {"tol": tol, "model": "full"}})
+    assert full["dy"] == pytest.approx(bp["dy"], abs=10 * tol)
+    assert full["P"] == pytest.approx(bp["P"], abs=10 * tol * bp["P"])
+
+
+def test_no_horizontal_restraint_is_fixed_by_holding_the_load_point():
+    """Off centre, frictionless ends under a free indenter (refused before
+    session 42: the full arch's Jacobian had the rigid slide as a null
+    direction): the load point is held where it starts, and Q = 0 follows from
+    the arch's horizontal balance, to round-off. Checked: P at the waypoint is
+    the limit of ends on springs as k -> 0 (2 P(k) - P(2k), k = 1e-4, to 10
+    tol); the held indenter, which is then the same problem, gives the same
+    events and P, on one foot too (a 150 deg arch lifts an end and snaps)."""
+    tol = 1e-9
+    sc = _loose(100.0, [0.0, 0.5], tol, offset=0.1)
+    r = run(sc)
+    assert r.status == 0, r.message
+    assert np.max(np.abs(r.points["Q"])) <= tol
+    assert np.ptp(r.points["x_p"]) <= tol     # the gauge, held to the corrector's tol
+    P = [run({**sc, "ends": {"support": "spring", "k": k}}).points["P"][-1] for k in (1e-4, 2e-4)]
+    assert 2 * P[0] - P[1] == pytest.approx(r.points["P"][-1], abs=10 * tol * r.points["P"][-1])
+    deep = _loose(150.0, [0.0, 0.5], 1e-8, offset=0.1)
+    free, held = run(deep), run({**deep, "load": {**deep["load"], "indenter": "held"}})
+    kinds = [(e["kind"], e.get("end")) for e in free.events]
+    assert ("lift_off", "left") in kinds and any(k == "fold" for k, _ in kinds)
+    assert kinds == [(e["kind"], e.get("end")) for e in held.events]
+    assert free.status == held.status
+    for a, b in zip(free.events, held.events):
+        assert a["dy"] == pytest.approx(b["dy"], abs=1e-7)
+        assert a["P"] == pytest.approx(b["P"], abs=1e-7 * max(1.0, b["P"]))
 
 
 def _hanging(method, path):
@@ -1380,13 +1431,17 @@ def test_two_contacts_met_at_one_point_are_both_said_at_every_tol():
     Checked against shooting (a second method, which follows both): its roll of
     both tails and its tips' touch are located within 100 tol of collocation's
     stop in dy; and at the stop the tips stand on the axis and the end's tangent
-    lies along the substrate, to 100 tol."""
+    lies along the substrate, to 100 tol. The arch sways first (dy = 0.0168:
+    nothing holds it sideways); it is followed on its symmetric branch
+    (``follow = "symmetric"``)."""
     scene = {"arch": {"phi_deg": 149.74460663609548}, "ends": {"support": "frictionless"},
              "load": {"path": [0.0, 0.497011993190234, 0.13662156619058277],
                       "indenter": "free"}}
     for tol in (1e-6, 1e-9):
-        r = honest(run({**scene, "solver": {"method": "collocation", "tol": tol}}), tol)
+        r = honest(run({**scene, "solver": {"method": "collocation", "tol": tol,
+                                            "follow": "symmetric"}}), tol)
         assert r.status == 2, r.message
+        r.events = [e for e in r.events if e["kind"] != "branch_point"]
         assert {e["kind"] for e in r.events} == {"self_contact", "substrate_contact"}
         assert len({e["dy"] for e in r.events}) == 1
         assert "the arch touches itself" in r.message.lower()
@@ -1396,8 +1451,9 @@ def test_two_contacts_met_at_one_point_are_both_said_at_every_tol():
         obs = p.observe(u)
         assert abs(x[0]) <= 100 * tol and abs(z[0]) <= 100 * tol      # the tip, on the axis
         assert abs(math.sin(obs["theta_end_right"])) <= 100 * tol
-        shot = run({**scene, "solver": {"method": "shooting", "tol": tol}})
-        roll, touch = shot.events[:2]
+        shot = run({**scene, "solver": {"method": "shooting", "tol": tol,
+                                        "follow": "symmetric"}})
+        roll, touch = [e for e in shot.events if e["kind"] != "branch_point"][:2]
         assert (roll["kind"], roll["end"], touch["kind"]) == ("rolling_contact", "both",
                                                                "self_contact")
         for e in (roll, touch):

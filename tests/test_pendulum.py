@@ -245,8 +245,11 @@ def test_rolled_ends_agree_with_integrated_shots(phi, ends, load, tol):
     """Rolled tails and touching tips, every shot and shape integrated (a random
     sweep's scenes: under shots = "integrate" the zero-length tail of a roll that
     starts at the tip crashed the shape's integration). The two shot methods give
-    the same events and the same path to tol."""
-    scene = {"arch": {"phi_deg": phi}, "ends": ends, "load": load, "solver": {"tol": tol}}
+    the same events and the same path to tol. The frictionless arch under a free
+    indenter sways first (dy = 0.0226): it is followed on its symmetric branch
+    (``follow = "symmetric"``), where its ends roll."""
+    scene = {"arch": {"phi_deg": phi}, "ends": ends, "load": load,
+             "solver": {"tol": tol, "follow": "symmetric"}}
     a = run(scene)
     b = run({**scene, "solver": {**scene["solver"], "shots": "integrate"}})
     assert a.status == b.status == 0, b.message

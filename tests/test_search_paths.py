@@ -201,10 +201,12 @@ def test_touching_tips_whose_push_returns_to_zero_over_overlapping_tails_stop():
     folds until its tips touch on the axis, and is pushed on them; the push between
     the tips then returns to zero with the free tails overlapping, and no hold of
     one tip on the other's tail goes on with the loading. The stop (status 2) lies
-    where the tips' push, extrapolated from the rows before, reaches zero."""
+    where the tips' push, extrapolated from the rows before, reaches zero. The
+    arch sways first (dy = 0.0086: nothing holds it sideways); it is followed on
+    its symmetric branch (``follow = "symmetric"``)."""
     scene = {"arch": {"phi_deg": 161.58876977655555}, "ends": {"support": "frictionless"},
              "load": {"path": [0.0, 0.4407080031664484], "indenter": "free"},
-             "solver": {"tol": 1e-8}}
+             "solver": {"tol": 1e-8, "follow": "symmetric"}}
     r = run(scene)
     assert r.status == 2, r.message
     assert "free tails would still overlap" in r.message

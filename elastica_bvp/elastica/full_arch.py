@@ -187,11 +187,25 @@ class FullArch(ArchModel):
         a symmetric scene's mirror-symmetric state (``slide_gauge`` set there). The
         two friction forces then balance by symmetry (Q = 0 is the symmetric state's
         own), and the one equation that fixed nothing (the slide) is replaced by one
-        that fixes it."""
+        that fixes it. Also where nothing holds the arch sideways at all (``loose``),
+        held where it started."""
         m = self.modes
-        return (self.slide_gauge is not None and self.indenter == "free"
-                and m["left"] == m["right"] and m["left"] in ("slip_out", "slip_in")
-                and not self.substrate_contacts and self.lifted_end is None)
+        return self.loose or (
+            self.slide_gauge is not None and self.indenter == "free"
+            and m["left"] == m["right"] and m["left"] in ("slip_out", "slip_in")
+            and not self.substrate_contacts and self.lifted_end is None)
+
+    @property
+    def loose(self) -> bool:
+        """Whether nothing holds the arch sideways: a free indenter and both ends
+        with f_x = 0 (frictionless, or on springs of k = 0). Its sideways slide is
+        then a rigid motion that changes no force: the load point is held where it
+        started (``x_p0``), and Q = 0 follows from the ends' f_x = 0 and the
+        arch's horizontal balance, so no equation is lost and the sway's
+        singularity is the free indenter's own."""
+        return self.indenter == "free" and all(
+            self.supports[e].kind == "frictionless"
+            or (self.supports[e].kind == "spring" and self.supports[e].k == 0.0) for e in ENDS)
 
     def indenter_equation(self, obs, g):
         """The indenter's row: held, x_p at its start; free, Q = 0; gauged, x_p at
@@ -199,7 +213,8 @@ class FullArch(ArchModel):
         if self.indenter == "held":
             return obs["x_p"] - self.x_p0, g["x_p"]
         if self.gauged:
-            return obs["x_p"] - self.slide_gauge, g["x_p"]
+            at = self.x_p0 if self.slide_gauge is None else self.slide_gauge
+            return obs["x_p"] - at, g["x_p"]
         return -obs["Q"], -g["Q"]
 
     @property
@@ -370,11 +385,13 @@ class FullArch(ArchModel):
 
         Only under a held indenter: it holds the load point in x, so the arch on
         one foot keeps its balance. A free indenter pushes down only, and an arch
-        on one foot would tip over it: no quasi-static path goes on there. Only a
+        on one foot would tip over it: no quasi-static path goes on there. Where
+        nothing holds the arch sideways (``loose``) the held indenter's Q is zero
+        too, and the two are one problem, up to the slide: the path goes on. Only a
         unilateral end whose tip stands on the substrate (no rolling contact),
         while the other end is down. A lifted spring end's tip is still pulled by
         its spring (``supports.Support.condition``): its rod carries (f_x, 0)."""
-        return (self.indenter == "held" and self.lifted_end is None
+        return ((self.indenter == "held" or self.loose) and self.lifted_end is None
                 and self.supports[end].kind in ("friction", "frictionless", "spring")
                 and end not in self.rolling_ends and self.seg[end].free == "theta")
 

@@ -254,11 +254,18 @@ class HalfArch(ArchModel):
         gg = {"fx_right": np.array([0.0, 1.0, 0.0, 0.0]), "fy_right": np.array([0.0, 0.0, 1.0, 0.0]),
               "dx_right": np.append(-d0[2], 1.0) + (np.eye(4)[0] if self._anchored else 0.0)}
         _, dh = self.end_condition("right", obs, gg)
-        ind = np.array([0.0, 0.0, 0.0, 1.0]) if self.indenter == "held" else gg["fx_right"]
+        # Where the end's own condition is f_x = 0 (frictionless, or a spring of
+        # k = 0), a free indenter's Q = 0 is that row again: nothing holds the
+        # arch sideways, its rigid slide is a null vector at every state, and the
+        # determinant was zero all along, so a sway went unseen (a 150 deg
+        # frictionless arch swayed at dy = 0.0166 and the run went on
+        # symmetric). The load point held fixes the slide, and Q = 0 follows
+        # from the arch's horizontal balance: the sway is the free indenter's.
+        held = self.indenter == "held" or not np.any(dh[[0, 2, 3]])
+        ind = np.array([0.0, 0.0, 0.0, 1.0]) if held else gg["fx_right"]
         A = np.vstack([np.append(d0[1], 0.0), np.append(d0[3], 0.0), dh, ind])
         cs = np.array([self.ang, self.fh, self.f, self.a])
-        rs = np.array([1.0, self.a, self.horizontal_scale("right"),
-                       self.a if self.indenter == "held" else self.fh])
+        rs = np.array([1.0, self.a, self.horizontal_scale("right"), self.a if held else self.fh])
         return A * cs / rs[:, None], cs
 
     def antisymmetric_det(self, u) -> float:
