@@ -282,17 +282,33 @@ class FrictionRules:
                 choices.append([(end, "stuck")] + [(end, s) for s in self._on_edge(prob, obs, end)])
         hint = np.zeros(len(u))
         hint[-1] = d
-        for combo in itertools.product(*choices):
-            changes = {e: m for e, m in combo if m != prob.modes[e]}
-            anchors = {e: obs[f"dx_{e}"] for e, m in changes.items() if m == "stuck"}
-            p = prob.with_modes(changes, anchors) if changes else prob
-            try:
-                t = tangent(p, u, hint / p.scale)
-            except np.linalg.LinAlgError:
-                continue            # this combination has no regular path here
-            for sign in (1, -1):
-                if self._consistent(p, u, sign * t):
-                    yield p, sign * t, changes
+        combos = list(itertools.product(*choices))
+        groups = [combos]
+        if (len(choices) == 2 and prob.modes["left"] == prob.modes["right"]
+                and self._symmetric_state(prob, u)):
+            # a symmetric scene's mirror-symmetric state on the full arch: the
+            # mode sets that treat both ends alike first, the half arch's; only
+            # where none obeys friction the others. By fewest changes alone, one
+            # end stuck at a fold of a 159.5 deg arch's unroll (mu = 0.276) where
+            # the half arch stuck both, and the full arch's path went asymmetric
+            alike = [c for c in combos if c[0][1] == c[1][1]]
+            groups = [alike, [c for c in combos if c[0][1] != c[1][1]]]
+        for group in groups:
+            found = False
+            for combo in group:
+                changes = {e: m for e, m in combo if m != prob.modes[e]}
+                anchors = {e: obs[f"dx_{e}"] for e, m in changes.items() if m == "stuck"}
+                p = prob.with_modes(changes, anchors) if changes else prob
+                try:
+                    t = tangent(p, u, hint / p.scale)
+                except np.linalg.LinAlgError:
+                    continue            # this combination has no regular path here
+                for sign in (1, -1):
+                    if self._consistent(p, u, sign * t):
+                        found = True
+                        yield p, sign * t, changes
+            if found:
+                return
 
     def _depart(self, prob, u, end, slip, **extra):
         """A stuck end whose friction margin ``slip`` reached zero at u: it slips that

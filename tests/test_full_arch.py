@@ -1299,7 +1299,9 @@ def test_the_half_arch_folds_where_its_contact_comes_back_to_its_tip_on_the_arcl
     folds, on along the released branch, the loading undone, with the cycle's
     round taken back (no roll or unroll at the fold). Checked at two tols: the
     fold is the full arch's, at its dy and P to 10 tol, and the quasi-static
-    push's search meets the roll there too."""
+    push's search meets the roll there too. On the full arch both ends stick at
+    the fold and slip again together, as the half arch's one end does (by the
+    fewest changes alone, one end stuck there and the path went asymmetric)."""
     scene = {"arch": {"phi_deg": 159.46391226998583},
              "ends": {"support": "friction", "mu": 0.27646248549706065},
              "load": {"path": [0.0, 0.4656199301289121], "protocol": "arclength"}}
@@ -1320,6 +1322,19 @@ def test_the_half_arch_folds_where_its_contact_comes_back_to_its_tip_on_the_arcl
         for a in (ffold, roll):
             assert a["dy"] == pytest.approx(fold["dy"], abs=10 * tol)
             assert a["P"] == pytest.approx(fold["P"], abs=10 * tol * fold["P"])
+        # the full arch's two ends at one point are the half arch's "both"
+        paired, ev = [], [e for e in full.events if e["kind"] != "lift_off"]
+        while ev:
+            e = ev.pop(0)
+            if ev and e.get("end") == "left" and ev[0].get("end") == "right" \
+                    and ev[0]["kind"] == e["kind"] and ev[0]["dy"] == e["dy"]:
+                e = {**ev.pop(0), "end": "both"}
+            paired.append(e)
+        half = [e for e in r.events if e["kind"] != "lift_off"]
+        assert [(e["kind"], e["end"]) for e in paired] == [(e["kind"], e["end"]) for e in half]
+        for a, b in zip(paired, half):
+            assert a["dy"] == pytest.approx(b["dy"], abs=10 * tol)
+            assert a["P"] == pytest.approx(b["P"], abs=10 * tol * max(1.0, b["P"]))
 
 
 def test_a_sway_within_the_first_step_of_a_run_is_seen():
