@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .elastica.arch import recast
 from .elastica.full_arch import SYMMETRIC_STATE, FullArch
 from .elastica.full_arch_collocation import FullArchCollocation
 from .elastica.supports import slip_sign
@@ -262,7 +263,12 @@ class BranchRules:
         regular (``symmetry_rows``), and located by the determinant at fixed
         control (``state_det``). None where either fails."""
         if full.method != "shooting":
-            return None
+            if not isinstance(full, FullArchCollocation):
+                return None
+            # by shooting, the same unknowns: collocation's path met the point
+            # only to the width of the event's zone (2.8e-7 in dy at tol 1e-8 on
+            # an 85.2 deg hinged arch's release, 28 tol), and the row says its method
+            full = recast(full, FullArch)
         try:
             out = newton_at_control(full, full.symmetrized(u / full.scale) * full.scale,
                                     u[-1], self.tol)

@@ -1337,6 +1337,32 @@ def test_the_half_arch_folds_where_its_contact_comes_back_to_its_tip_on_the_arcl
             assert a["P"] == pytest.approx(b["P"], abs=10 * tol * max(1.0, b["P"]))
 
 
+def test_a_collocated_sways_return_is_its_branch_point_on_either_model():
+    """An 85.2 deg hinged arch under a free indenter, collocated at tol 1e-8,
+    pushed past its sidesway point and released (seed 457 of ``--focus
+    models``): the sway comes back to its branch point. On the collocated full
+    arch the rejoin was the point the path met, within the event's zone: 2.8e-7
+    past the branch point in dy (28 tol) where the run began on the half arch.
+    It is now located by shooting on the symmetric states, the same unknowns
+    (``_branch_point_on_full``). Checked: on both models the rejoin is the
+    push's branch point, which the half arch's antisymmetric determinant
+    located, to 10 tol in dy and P."""
+    tol = 1e-8
+    scene = {"arch": {"phi_deg": 85.18391004327134}, "ends": {"support": "pinned"},
+             "load": {"path": [0.0, 0.18131513813993475, 0.04763477396326855],
+                      "indenter": "free"},
+             "solver": {"tol": tol, "method": "collocation"}}
+    push = next(e for e in run(scene).events if e["kind"] == "branch_point")
+    for model in ("auto", "full"):
+        r = run({**scene, "solver": {**scene["solver"], "model": model}})
+        assert r.status == 0, r.message
+        back = [e for e in r.events if e["kind"] == "branch_point" and e.get("rejoined")]
+        assert len(back) == 1
+        assert back[0]["dy"] == pytest.approx(push["dy"], abs=10 * tol)
+        assert back[0]["P"] == pytest.approx(push["P"], abs=10 * tol * push["P"])
+        assert r.points["residual"].max() <= tol
+
+
 def test_a_sway_within_the_first_step_of_a_run_is_seen():
     """A 177.6 deg arch on soft springs (k = 0.116) under a free indenter
     (``random_scenes --focus tolerance --draw releases``, seed 132): its
