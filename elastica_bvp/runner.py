@@ -13,7 +13,7 @@ from .chain.model import Chain
 from .elastica.full_arch import FullArch
 from .elastica.full_arch_collocation import FullArchCollocation
 from .elastica.half_arch import HalfArch, HalfArchCollocation
-from .elastica.supports import Support
+from .elastica.supports import Support, holds_nothing_sideways
 from .handoff import back_to_exact, continue_on_chain, dead_end
 from .protocol import Driver
 from .result import Points, Result
@@ -57,8 +57,7 @@ def build_model(scene):
                     "shots: DOP853 with variational equations (solver.shots = 'integrate')")
     excluded = []
     # nothing holds the arch sideways: held and free indenters are one problem
-    loose = scene.indenter == "free" and all(
-        s.kind == "frictionless" or (s.kind == "spring" and s.k == 0.0) for s in sups.values())
+    loose = scene.indenter == "free" and all(map(holds_nothing_sideways, sups.values()))
     ends = ("left", "right") if not half else ("both",)
     feet_held_down = False    # an end that could lift, where collocation cannot follow it
     for label in ends:

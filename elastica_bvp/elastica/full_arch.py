@@ -52,6 +52,7 @@ from . import ode
 from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap, recast,
                    rolled_substrate_gap, smallest, substrate_gap, with_dips)
 from .self_gap import FLAT, TOUCH_DEPTH, Arm, arms_gap, flat_gap
+from .supports import holds_nothing_sideways
 
 ENDS = ("left", "right")
 # Multiple shooting: where a piece of rod amplifies a change of its start state more
@@ -204,8 +205,7 @@ class FullArch(ArchModel):
         arch's horizontal balance, so no equation is lost and the sway's
         singularity is the free indenter's own."""
         return self.indenter == "free" and all(
-            self.supports[e].kind == "frictionless"
-            or (self.supports[e].kind == "spring" and self.supports[e].k == 0.0) for e in ENDS)
+            holds_nothing_sideways(self.supports[e]) for e in ENDS)
 
     def indenter_equation(self, obs, g):
         """The indenter's row: held, x_p at its start; free, Q = 0; gauged, x_p at

@@ -59,6 +59,7 @@ from . import ode
 from .arch import (ArchModel, Segment, along_substrate, lying_substrate_gap,
                    rolled_substrate_gap, smallest, substrate_gap, with_dips)
 from .collocated import Collocated, first_mesh
+from .supports import holds_nothing_sideways
 
 
 def _simpson(f, s):
@@ -254,14 +255,14 @@ class HalfArch(ArchModel):
         gg = {"fx_right": np.array([0.0, 1.0, 0.0, 0.0]), "fy_right": np.array([0.0, 0.0, 1.0, 0.0]),
               "dx_right": np.append(-d0[2], 1.0) + (np.eye(4)[0] if self._anchored else 0.0)}
         _, dh = self.end_condition("right", obs, gg)
-        # Where the end's own condition is f_x = 0 (frictionless, or a spring of
-        # k = 0), a free indenter's Q = 0 is that row again: nothing holds the
-        # arch sideways, its rigid slide is a null vector at every state, and the
-        # determinant was zero all along, so a sway went unseen (a 150 deg
-        # frictionless arch swayed at dy = 0.0166 and the run went on
+        # Where the ends carry no horizontal force (frictionless, or a spring of
+        # k = 0), a free indenter holds nothing sideways: the arch's rigid slide
+        # is a null vector at every state (Q = 0 was the end's f_x = 0 again),
+        # and the determinant was zero all along, so a sway went unseen (a 150
+        # deg frictionless arch swayed at dy = 0.0166 and the run went on
         # symmetric). The load point held fixes the slide, and Q = 0 follows
         # from the arch's horizontal balance: the sway is the free indenter's.
-        held = self.indenter == "held" or not np.any(dh[[0, 2, 3]])
+        held = self.indenter == "held" or holds_nothing_sideways(self.support)
         ind = np.array([0.0, 0.0, 0.0, 1.0]) if held else gg["fx_right"]
         A = np.vstack([np.append(d0[1], 0.0), np.append(d0[3], 0.0), dh, ind])
         cs = np.array([self.ang, self.fh, self.f, self.a])

@@ -84,6 +84,13 @@ def departure(support, slip: str) -> str:
     return slip if support.has_friction else "free"
 
 
+def holds_nothing_sideways(support) -> bool:
+    """Whether the end carries no horizontal force in any mode: frictionless, or
+    on a spring of k = 0. Two such ends under a free indenter leave the arch's
+    sideways slide free (``FullArch.loose``)."""
+    return support.kind == "frictionless" or (support.kind == "spring" and support.k == 0.0)
+
+
 def slip_sign(mode: str) -> int:
     """+1 for outward slip, -1 for inward, 0 otherwise."""
     return {"slip_out": 1, "slip_in": -1}.get(mode, 0)

@@ -229,14 +229,19 @@ def newton(problem, u_pred, t, tol):
     return floor
 
 
+def _scaled_singular_values(problem, u):
+    """The singular values of the scaled Jacobian at u, largest first."""
+    _, J = problem.residual_jacobian(u)
+    return np.linalg.svd(J * np.asarray(problem.scale, dtype=float)
+                         / np.asarray(problem.residual_scale, dtype=float)[:, None],
+                         compute_uv=False)
+
+
 def singular_to(problem, u, tol, floor=SINGULAR):
     """Whether the scaled Jacobian at u is singular to what is known of it: its
     smallest singular value at most max(floor, 100 tol) times its largest (u is
     located to tol, so a smaller one is no evidence of a regular point)."""
-    _, J = problem.residual_jacobian(u)
-    sv = np.linalg.svd(J * np.asarray(problem.scale, dtype=float)
-                       / np.asarray(problem.residual_scale, dtype=float)[:, None],
-                       compute_uv=False)
+    sv = _scaled_singular_values(problem, u)
     return bool(sv[-1] <= max(floor, 100 * tol) * sv[0])
 
 
@@ -247,10 +252,7 @@ def kernel_is_two(problem, u, tol):
     values together, does not pass this as it passes ``singular_to``'s ratio to
     the largest: at a limit point at P = 132 the two smallest were 9e-5 and
     7e-3 of the largest; at a branch point located to tol 1e-7, 5e-8 and 1e-2."""
-    _, J = problem.residual_jacobian(u)
-    sv = np.linalg.svd(J * np.asarray(problem.scale, dtype=float)
-                       / np.asarray(problem.residual_scale, dtype=float)[:, None],
-                       compute_uv=False)
+    sv = _scaled_singular_values(problem, u)
     return bool(len(sv) > 1 and sv[-1] <= 100 * tol * sv[-2])
 
 
