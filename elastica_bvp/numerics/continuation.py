@@ -247,13 +247,17 @@ def singular_to(problem, u, tol, floor=SINGULAR):
 
 def kernel_is_two(problem, u, tol):
     """Whether the scaled Jacobian at u has a two-dimensional kernel to what is
-    known of it (a branch point): its smallest singular value at most 100 tol
-    times the next. The ill-conditioning of large forces, which shrinks the small
-    values together, does not pass this as it passes ``singular_to``'s ratio to
-    the largest: at a limit point at P = 132 the two smallest were 9e-5 and
-    7e-3 of the largest; at a branch point located to tol 1e-7, 5e-8 and 1e-2."""
+    known of it (a branch point): its smallest singular value at most
+    max(SINGULAR, 100 tol) times the next, the floor ``singular_to``'s. The
+    ill-conditioning of large forces, which shrinks the small values together,
+    does not pass this as it passes ``singular_to``'s ratio to the largest: at
+    a limit point at P = 132 the two smallest were 9e-5 and 7e-3 of the
+    largest (1e-2 apart); at a branch point met by its fold, 2e-8 and 1e-2 at
+    every tol from 1e-6 to 1e-9 (2e-6 apart: the point is that sharp, not
+    sharper, whatever the tol; at 1e-9 with other BLAS kernels the fold was
+    located first)."""
     sv = _scaled_singular_values(problem, u)
-    return bool(len(sv) > 1 and sv[-1] <= 100 * tol * sv[-2])
+    return bool(len(sv) > 1 and sv[-1] <= max(SINGULAR, 100 * tol) * sv[-2])
 
 
 def corrected(problem, u_pred, t, tol):
