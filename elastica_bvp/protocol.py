@@ -216,7 +216,9 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
             # (gauged, the pair's only null direction was the slide, which the gauge
             # fixes: a sway would need the antisymmetric problem singular beyond it,
             # two conditions on a one-parameter path, and the half arch's
-            # antisymmetric determinant is identically zero there too)
+            # antisymmetric determinant is identically zero there too; a loose
+            # arch's gauge fixes the rigid slide alone, and its sways are the
+            # free indenter's own)
             ev.append(Event("branch_point", lambda u, t: bordered_det(prob, u, t), 0,
                             scale_free=True))
         return ev
@@ -632,7 +634,8 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
         bordered determinant vanish together, and which is located first is
         the tol's. It is the branch point (``_branch``): a 165.3 deg hinged arch
         off centre, under a free indenter, met fold, limit point and branch
-        point there at tol 1e-7, and the branch point alone at 1e-6 and 1e-9."""
+        point there at tol 1e-7 (and at 1e-9 with SkylakeX or Prescott BLAS
+        kernels), and the branch point alone at 1e-6."""
         return (not prob.symmetric and hasattr(prob, "bifurcation_mode")
                 and kernel_is_two(prob, u, self.tol))
 
