@@ -116,7 +116,7 @@ class FullArch(ArchModel):
         self.scale = np.array([ang, fhw, fw, ang, fhw, fw, a] + mids + [self.lam_scale])
         self.residual_scale = np.array([
             ang, 1.0, fw if self.lifted_end else a, self.lam_scale, self.horizontal_scale("right"),
-            self.horizontal_scale("left"), a if self.indenter == "held" or self.gauged else fh]
+            self.horizontal_scale("left"), self.indenter_scale]
             + mids)
 
     def undeformed(self):
@@ -206,6 +206,12 @@ class FullArch(ArchModel):
         singularity is the free indenter's own."""
         return self.indenter == "free" and all(
             holds_nothing_sideways(self.supports[e]) for e in ENDS)
+
+    @property
+    def indenter_scale(self) -> float:
+        """The indenter's row's natural size (``indenter_equation``): a length
+        where it holds the load point (held, gauged), a force where Q = 0."""
+        return self.a if self.indenter == "held" or self.gauged else self.fh
 
     def indenter_equation(self, obs, g):
         """The indenter's row: held, x_p at its start; free, Q = 0; gauged, x_p at

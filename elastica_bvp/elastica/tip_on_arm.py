@@ -75,7 +75,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
         self.scale = np.array(scale)
         self.residual_scale = np.array([
             ang, 1.0, a, self.lam_scale, self.horizontal_scale("right"),
-            self.horizontal_scale("left"), a if self.indenter == "held" or self.gauged else fh,
+            self.horizontal_scale("left"), self.indenter_scale,
             ang, a, a])
 
     # -- the transitions -----------------------------------------------------------

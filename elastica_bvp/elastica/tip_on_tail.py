@@ -132,7 +132,7 @@ class FullArchTipOnTail(FullArch):
         self.scale = np.array([ang, fh, f, ang, fh, f, a, ang, fh, ang, a, self.lam_scale])
         self.residual_scale = np.array([
             ang, 1.0, a, self.lam_scale, self.horizontal_scale("right"),
-            self.horizontal_scale("left"), a if self.indenter == "held" or self.gauged else fh,
+            self.horizontal_scale("left"), self.indenter_scale,
             ang, ang, a, a])
 
     # -- the transitions -----------------------------------------------------------
