@@ -223,6 +223,11 @@ def back_to_exact(scene, sim, z, dy, sups):
             return None, None, (f"the chain's {end} end lies on the substrate, which the "
                                 f"hand-back builds only beside a hinge")
     x_p = model.x_p0 + (row["x_p"] - sim.z0[sim.c].real if scene.indenter == "free" else 0.0)
+    if model.loose:
+        # nothing holds this arch sideways, and its model holds the load point
+        # where it stands: where the chain has slid it (a rigid slide, which
+        # changes no force), not where the push began
+        model.slide_gauge = x_p
     u0 = np.array([_end_angle(z, "right"), row["fx_right"], row["fy_right"],
                    _end_angle(z, "left"), row["fx_left"], row["fy_left"], x_p, dy])
     a = sim.chain.a

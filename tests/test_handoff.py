@@ -549,3 +549,53 @@ def test_a_search_that_meets_a_contact_on_a_path_breaking_friction_is_a_dead_end
     a, b = r.points.rows[-1], landed.points.rows[-1]
     assert a["dy"] == pytest.approx(b["dy"], abs=1e-12)
     assert a["P"] == pytest.approx(b["P"], abs=10 * 1e-8 * b["P"])
+
+
+LOOSE = {"arch": {"phi_deg": 120}, "ends": {"support": "frictionless"},
+         "load": {"path": [0.0, 0.2, 0.21], "indenter": "free"},
+         "solver": {"tol": 1e-8, "model": "full"}}
+
+
+def test_a_chain_slid_sideways_is_handed_back_where_it_stands_when_nothing_holds_it():
+    """Frictionless ends under a free indenter: nothing holds the arch sideways, so
+    a rigid slide changes no force, and the model fixes it by holding the load
+    point where it stands. The chain may have slid the arch anywhere on its way.
+    Lay the chain on the exact state at dy = 0.2, slide it 3 node spacings, relax
+    it, and hand it back: the exact state must stand where the chain does (x_p the
+    chain's), with the unslid exact run's P to 10 tol, Q = 0 to tol, and its shape
+    the chain's; pushed on to 0.21 from there, its P is the exact run's again and
+    the load point stays put. (Held at the push's start, as it had been, the hand-
+    back found the unslid state and declined it: a node 3 a from the shape.)"""
+    from elastica_bvp.handoff import SHAPE_MATCH, back_to_exact
+    from elastica_bvp.numerics.continuation import newton_at_control
+    from elastica_bvp.runner import _support
+    tol = LOOSE["solver"]["tol"]
+    r = run(LOOSE)
+    assert r.status == 0 and r.events == [], r.message
+    rows = r.points.rows
+    (i,) = [k for k, row in enumerate(rows) if abs(row["dy"] - 0.2) < 1e-12]
+    (j,) = [k for k, row in enumerate(rows) if abs(row["dy"] - 0.21) < 1e-12]
+    model, u = r._states[i]
+    scene = load_scene(dict(LOOSE, solver={"dead_end": "chain", "tol": tol}, chain={"nodes": 41}))
+    sim = ChainRun(scene, Options(**scene.chain))
+    x, y = model.shape(u, 4001)
+    z, _, relaxed = sim.relax(sim.configuration(x, y, 0.2, 0.0, _standing(rows[i])) + 3 * sim.chain.a, 0.2)
+    assert relaxed
+    rest = np.zeros(sim.chain.n, dtype=complex)
+    F, N = sim._forces(z, rest)
+    sim._last = (F, N, np.zeros(sim.chain.n), sim._dmin)      # as after a time step
+    sim.record(z, rest, 0.2)
+    chain_x_p = sim.rows[-1]["x_p"] - sim.z0[sim.c].real
+    assert chain_x_p == pytest.approx(3 * sim.chain.a, abs=0.1 * sim.chain.a)   # it is slid
+    m, v, ev = back_to_exact(scene, sim, z, 0.2, {e: _support(getattr(scene, e)) for e in ("left", "right")})
+    assert m is not None, ev
+    o = m.observe(v)
+    assert o["x_p"] - m.x_p0 == pytest.approx(chain_x_p, abs=tol)
+    assert ev["P"] == pytest.approx(rows[i]["P"], rel=10 * tol)
+    assert abs(o["Q"]) <= tol * max(1.0, ev["P"]) and ev["residual"] <= tol
+    assert ev["shape_distance"] <= SHAPE_MATCH * sim.chain.a
+    on = newton_at_control(m.with_modes(), v, 0.21, tol)
+    assert on is not None
+    o = m.observe(on[0])
+    assert o["P"] == pytest.approx(rows[j]["P"], rel=10 * tol)
+    assert o["x_p"] - m.x_p0 == pytest.approx(chain_x_p, abs=tol)

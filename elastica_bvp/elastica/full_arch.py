@@ -88,7 +88,8 @@ class FullArch(ArchModel):
     # A symmetric scene under a free indenter, both ends slipping alike from a
     # mirror-symmetric state: nothing fixes the arch's sideways slide (its Jacobian
     # has that null direction), and symmetry fixes it, as the half arch's does. The
-    # friction rules set the load point's abscissa held there (``gauged``).
+    # friction rules set the load point's abscissa held there (``gauged``). A
+    # ``loose`` arch is held at x_p0, or where the chain hands it back (handoff.py).
     slide_gauge = None
     pieces = 1                        # shots per end: > 1 is multiple shooting
     force_scale = 0.0                 # the forces' working scale, if above f and fh
