@@ -24,14 +24,15 @@ control, the arclength protocol, collocation, or integrated shots (a quarter
 each, at random). ``--focus tolerance`` draws as ``all`` (or as ``--draw`` says:
 ``offcentre``, ``pinned``, ``releases``, ``variants``) and runs each scene at tol
 1e-6 and at 1e-9: unexplained too where the two disagree (status, the events
-and their order, or an event's dy or P by more than 100 times the looser tol;
+and their order, an event's dy or P by more than 100 times the looser tol, or
+where both reach their last waypoint, dy or P there: ``_ends_apart``;
 events at one point in any order, a transition undone there not counted, a dead
 end's own search not compared, and a landing the looser tol cannot resolve not
 counted: ``_unresolved_landings``). ``--focus models`` draws symmetric scenes (as
 ``all``, ``releases`` or ``variants`` do, a third each, centred) and runs each on
 the half arch (the default) and on the full arch (``solver.model = "full"``):
-unexplained too where the two disagree (status, events, or an event's dy or P by
-more than 100 tol; the full arch's left and right at one point are the half
+unexplained too where the two disagree (status, events, an event's dy or P by
+more than 100 tol, or dy or P at the last waypoint both reach; the full arch's left and right at one point are the half
 arch's "both"). A difference the docs state is counted apart: the full arch's
 stop where the two tips meet, which only the half arch holds touching (said in
 the full arch's message); so is a refusal of the full arch alone (until session
@@ -246,6 +247,22 @@ def _disagreement(first, second, tol) -> str:
     return "events apart by more than {:g} tol: {}".format(SAME_TO, far[:2]) if far else ""
 
 
+def _ends_apart(first, second, tol) -> str:
+    """Why two runs that both reached their last waypoint (status 0), each ``one``'s
+    output, end apart: dy or P there by more than SAME_TO tol (P relative to
+    max(1, |P|); one of them is the waypoint's own control). Events alone leave
+    the end unchecked: a run with no event, or none after the last waypoint's
+    turn, could end on another branch unseen. Not read where either run went through the chain (its P is the
+    dynamics')."""
+    if first["status"] != 0 or second["status"] != 0 or first["handoffs"] or second["handoffs"]:
+        return ""
+    (dy_a, P_a), (dy_b, P_b) = first["end"], second["end"]
+    if abs(dy_a - dy_b) > SAME_TO * tol \
+            or abs(P_a - P_b) > SAME_TO * tol * max(1.0, abs(P_b)):
+        return f"the last waypoint's point apart: (dy, P) = ({dy_a:.9g}, {P_a:.9g}), ({dy_b:.9g}, {P_b:.9g})"
+    return ""
+
+
 def one_at_two_tols(scene):
     """``--focus tolerance``: the scene at tol 1e-6 and at 1e-9. Explained when each
     run is (``one``) and they agree: the same status, the same events in the same
@@ -264,7 +281,8 @@ def one_at_two_tols(scene):
         # end for the chain): the search's own path is no answer, only where it began
         a, b = _before_last_search(a), _before_last_search(b)
     why = _disagreement((loose["status"], a, f"at tol {tol:g}"),
-                        (tight["status"], b, f"at {TOLERANCES[1]:g}"), tol)
+                        (tight["status"], b, f"at {TOLERANCES[1]:g}"), tol) \
+        or _ends_apart(loose, tight, tol)
     return {**tight, "verdict": "unexplained" if why else "explained", "why": why,
             "seconds": loose["seconds"] + tight["seconds"], "scene": scene}
 
@@ -314,7 +332,7 @@ def one_on_both_models(scene):
         # round-off's)
         a, b = _before_last_search(a), _before_last_search(b)
     why = _disagreement((half["status"], a, "on the half arch"),
-                        (full["status"], b, "on the full"), tol)
+                        (full["status"], b, "on the full"), tol) or _ends_apart(half, full, tol)
     if (why and full["status"] == 2 and b and b[-1][0] == "self_contact"
             and len(a) >= len(b) and a[len(b) - 1][0] == "self_contact"
             and abs(a[len(b) - 1][2] - b[-1][2]) <= SAME_TO * tol
@@ -354,6 +372,9 @@ def one(scene):
             "last_event": kinds[-1] if kinds else "", "handoffs": kinds.count("handoff"),
             "handbacks": kinds.count("handback"),
             "dead_end": DEAD_END in r.message,
+            # where the run ended, for the foci that compare two runs (_ends_apart)
+            "end": (float(r.points["dy"][-1]), float(r.points["P"][-1]))
+            if len(r.points["dy"]) else None,
             "events": [(e["kind"], e.get("end", ""), e["dy"], e["P"], e.get("during", ""))
                        for e in r.events],
             "declined": [e["reason"] for e in r.events if e["kind"] == "handback_declined"],
