@@ -191,6 +191,18 @@ class ContactRules:
         self._event("lift_off", lifted, v, end=end, followed=True)
         return lifted, v, t
 
+    def _lifting(self, prob, u, end) -> list:
+        """The ends that leave the substrate where a run or search stops at ``end``'s
+        lift-off: ``end``; on the full arch with no load on it (P = 0, as ``_lift``
+        reads it) also the other end, where it is unilateral and still down, since
+        its f_y = P - f_y(end) is zero there too. The half arch's one end already
+        stands for both; the full arch had named the end located first."""
+        if prob.symmetric or prob.observe(u)["P"] > 100 * self.tol * prob.f:
+            return [end]
+        other = "left" if end == "right" else "right"
+        down = prob.supports[other].unilateral and getattr(prob, "lifted_end", None) != other
+        return [end, other] if down else [end]
+
     @staticmethod
     def _beyond_the_feet(prob, u) -> str:
         """Where the load point lies beyond a foot, as a sentence: the first push then

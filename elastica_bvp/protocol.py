@@ -561,7 +561,8 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
                             if self.status is not None:
                                 return prob, u
                         break
-                    self._event("lift_off", prob, u, end=end)
+                    for e in self._lifting(prob, u, end):
+                        self._event("lift_off", prob, u, end=e)
                     self.status = 1
                     self.message = TERMINATION_MESSAGES[1] + v
                     return prob, u

@@ -55,7 +55,7 @@ class SnapSearch:
     the friction rules ``_oriented``, ``_others_stick``,
     ``_path_obeys_friction``, ``_friction_offence``, ``_end_forces``, ``_rate`` and
     ``_fallback``; from the contact rules ``_contact_transition``, ``_entering``,
-    ``_lift``, ``_contact_stop``, ``_overlap_stop``, ``_margins``,
+    ``_lift``, ``_lifting``, ``_contact_stop``, ``_overlap_stop``, ``_margins``,
     ``_geometry_key``, ``_tips_meet``, ``_tails_would_overlap`` and
     ``_ends_symmetric``; from the branch rules ``_back_at_branch``,
     ``_rejoin_symmetric`` and ``_sway_unstable``."""
@@ -474,8 +474,10 @@ class SnapSearch:
                         switched = True
                         break
                     # beyond, the end would pull on the substrate: no state on is a landing
-                    self._event("lift_off", prob, v, end=end, during="snap")
-                    where = ends_named(self._end_label(prob, end))
+                    lifting = self._lifting(prob, v, end)
+                    for e in lifting:
+                        self._event("lift_off", prob, v, end=e, during="snap")
+                    where = ends_named("both" if len(lifting) == 2 else self._end_label(prob, end))
                     self._no_landing(f"The jump from control {lam_star:.6g} reaches fy = 0 "
                                      f"at {where} (dy = {prob.observe(v)['dy']:.6g}) before "
                                      "any landing: the path on would pull on the substrate."

@@ -2249,18 +2249,19 @@ def test_both_ends_of_a_symmetric_full_arch_slip_together_under_a_held_indenter(
     snapped). Both ends slipping, the symmetric path, obeys friction too and is
     the half arch's. Now the mirror end slips with its end. Independent check:
     the full arch asked for gives the half arch's events (its left and right at
-    one point taken as one) at the half arch's dy and P to 10 tol, up to the
-    snap that ends both runs (-2), and the full arch's state at its largest P
-    is symmetric (x_p = 0, the two ends' slides equal)."""
+    one point taken as one) at the half arch's dy and P to 10 tol, through the
+    snap's search that ends both runs (-2) where both feet lift at P = 0 (the
+    full arch had named only the end located first), and the full arch's state
+    at its largest P is symmetric (x_p = 0, the two ends' slides equal)."""
     scene = sc(171.76679438246958, {"support": "friction", "mu": 0.35596600718095417},
                [0.0, 59.80260399743915], control="force", tol=tol)
     half = run(scene)
     full = run({**scene, "solver": {"tol": tol, "model": "full"}})
     assert half.status == full.status == -2
-    a = [e for e in _paired(half.events, tol) if e[0] != "lift_off"]
-    b = [e for e in _paired(full.events, tol) if e[0] != "lift_off"]
+    a, b = _paired(half.events, tol), _paired(full.events, tol)
     assert [e[:2] for e in a] == [e[:2] for e in b] == [
-        ("stick_to_slip", "both"), ("rolling_contact", "both"), ("unroll", "both")]
+        ("stick_to_slip", "both"), ("rolling_contact", "both"), ("unroll", "both"),
+        ("lift_off", "both")]
     assert a[0][3] == pytest.approx(2.863, abs=1e-3)
     for ea, eb in zip(a, b):
         assert eb[2] == pytest.approx(ea[2], abs=10 * tol)
