@@ -32,13 +32,14 @@ counted: ``_unresolved_landings``). ``--focus models`` draws symmetric scenes (a
 ``all``, ``releases`` or ``variants`` do, a third each, centred) and runs each on
 the half arch (the default) and on the full arch (``solver.model = "full"``):
 unexplained too where the two disagree (status, events, an event's dy or P by
-more than 100 tol, or dy or P at the last waypoint both reach; the full arch's left and right at one point are the half
-arch's "both"). A difference the docs state is counted apart: the full arch's
-stop where the two tips meet, which only the half arch holds touching (said in
-the full arch's message); so is a refusal of the full arch alone (until session
-42 it refused frictionless ends under a free indenter, which now run on both).
-A scene that takes longer than
-``--timeout`` seconds counts as unexplained (a run must never loop without end).
+more than 100 tol, or dy or P at the last waypoint both reach; the full arch's
+left and right at one point are the half arch's "both"). A difference the
+docs state is counted apart: the full arch's stop where the two tips meet,
+which only the half arch holds touching (said in the full arch's message); so
+is a refusal of the full arch alone (until session 42 it refused frictionless
+ends under a free indenter, which now run on both). A scene that takes longer
+than ``--timeout`` seconds counts as unexplained (a run must never loop without
+end).
 ``--dead-end chain`` runs every scene with ``solver.dead_end = "chain"``: the dead
 ends (-2, -4, -5) go on through the chain and, where it lands, back on the exact
 elastica; the table then also counts the hand-offs and hand-backs. Residuals are
@@ -252,14 +253,15 @@ def _ends_apart(first, second, tol) -> str:
     output, end apart: dy or P there by more than SAME_TO tol (P relative to
     max(1, |P|); one of them is the waypoint's own control). Events alone leave
     the end unchecked: a run with no event, or none after the last waypoint's
-    turn, could end on another branch unseen. Not read where either run went through the chain (its P is the
-    dynamics')."""
+    turn, could end on another branch unseen. Not read where either run went
+    through the chain (its P is the dynamics')."""
     if first["status"] != 0 or second["status"] != 0 or first["handoffs"] or second["handoffs"]:
         return ""
     (dy_a, P_a), (dy_b, P_b) = first["end"], second["end"]
     if abs(dy_a - dy_b) > SAME_TO * tol \
             or abs(P_a - P_b) > SAME_TO * tol * max(1.0, abs(P_b)):
-        return f"the last waypoint's point apart: (dy, P) = ({dy_a:.9g}, {P_a:.9g}), ({dy_b:.9g}, {P_b:.9g})"
+        return (f"the last waypoint's point apart: (dy, P) = ({dy_a:.9g}, {P_a:.9g}), "
+                f"({dy_b:.9g}, {P_b:.9g})")
     return ""
 
 
