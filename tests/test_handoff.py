@@ -301,17 +301,18 @@ def deep_exact():
     return r
 
 
-def _chain_on(r, dy, nodes=41):
-    """A chain laid on run r's exact state at dy and relaxed, at rest, with its row:
-    (scene, sim, z, the exact row, the ends' supports)."""
+def _chain_on(r, dy, nodes=41, spec=DEEP, slid=0.0):
+    """A chain laid on run r's exact state at dy (run r of scene ``spec``), slid
+    sideways by ``slid``, and relaxed, at rest, with its row: (scene, sim, z, the
+    exact row, the ends' supports)."""
     from elastica_bvp.runner import _support
     (i,) = [k for k, row in enumerate(r.points.rows) if abs(row["dy"] - dy) < 1e-9]
     row, (model, u) = r.points.rows[i], r._states[i]
-    scene = load_scene(dict(DEEP, solver={"dead_end": "chain", "tol": 1e-8},
+    scene = load_scene(dict(spec, solver={"dead_end": "chain", "tol": 1e-8},
                             chain={"nodes": nodes}))
     sim = ChainRun(scene, Options(**scene.chain))
     x, y = model.shape(u, 4001)
-    z = sim.configuration(x, y, row["dy"], 0.0, _standing(row))
+    z = sim.configuration(x, y, row["dy"], 0.0, _standing(row)) + slid
     z, _, relaxed = sim.relax(z, row["dy"])
     assert relaxed
     rest = np.zeros(nodes, dtype=complex)
@@ -568,34 +569,24 @@ def test_a_chain_slid_sideways_is_handed_back_where_it_stands_when_nothing_holds
     back found the unslid state and declined it: a node 3 a from the shape.)"""
     from elastica_bvp.handoff import SHAPE_MATCH, back_to_exact
     from elastica_bvp.numerics.continuation import newton_at_control
-    from elastica_bvp.runner import _support
     tol = LOOSE["solver"]["tol"]
     r = run(LOOSE)
     assert r.status == 0 and r.events == [], r.message
-    rows = r.points.rows
-    (i,) = [k for k, row in enumerate(rows) if abs(row["dy"] - 0.2) < 1e-12]
-    (j,) = [k for k, row in enumerate(rows) if abs(row["dy"] - 0.21) < 1e-12]
-    model, u = r._states[i]
-    scene = load_scene(dict(LOOSE, solver={"dead_end": "chain", "tol": tol}, chain={"nodes": 41}))
-    sim = ChainRun(scene, Options(**scene.chain))
-    x, y = model.shape(u, 4001)
-    z, _, relaxed = sim.relax(sim.configuration(x, y, 0.2, 0.0, _standing(rows[i])) + 3 * sim.chain.a, 0.2)
-    assert relaxed
-    rest = np.zeros(sim.chain.n, dtype=complex)
-    F, N = sim._forces(z, rest)
-    sim._last = (F, N, np.zeros(sim.chain.n), sim._dmin)      # as after a time step
-    sim.record(z, rest, 0.2)
+    (j,) = [k for k, row in enumerate(r.points.rows) if abs(row["dy"] - 0.21) < 1e-12]
+    a = 2.0 / 40                                   # the spacing of 41 nodes over 2 L
+    scene, sim, z, row, sups = _chain_on(r, 0.2, spec=LOOSE, slid=3 * a)
+    assert sim.chain.a == pytest.approx(a)
     chain_x_p = sim.rows[-1]["x_p"] - sim.z0[sim.c].real
-    assert chain_x_p == pytest.approx(3 * sim.chain.a, abs=0.1 * sim.chain.a)   # it is slid
-    m, v, ev = back_to_exact(scene, sim, z, 0.2, {e: _support(getattr(scene, e)) for e in ("left", "right")})
+    assert chain_x_p == pytest.approx(3 * a, abs=0.1 * a)        # it stays slid
+    m, v, ev = back_to_exact(scene, sim, z, 0.2, sups)
     assert m is not None, ev
     o = m.observe(v)
     assert o["x_p"] - m.x_p0 == pytest.approx(chain_x_p, abs=tol)
-    assert ev["P"] == pytest.approx(rows[i]["P"], rel=10 * tol)
+    assert ev["P"] == pytest.approx(row["P"], rel=10 * tol)
     assert abs(o["Q"]) <= tol * max(1.0, ev["P"]) and ev["residual"] <= tol
     assert ev["shape_distance"] <= SHAPE_MATCH * sim.chain.a
     on = newton_at_control(m.with_modes(), v, 0.21, tol)
     assert on is not None
     o = m.observe(on[0])
-    assert o["P"] == pytest.approx(rows[j]["P"], rel=10 * tol)
+    assert o["P"] == pytest.approx(r.points.rows[j]["P"], rel=10 * tol)
     assert o["x_p"] - m.x_p0 == pytest.approx(chain_x_p, abs=tol)
