@@ -191,17 +191,17 @@ class ContactRules:
         self._event("lift_off", lifted, v, end=end, followed=True)
         return lifted, v, t
 
-    def _lifting(self, prob, u, end) -> list:
+    def _lifting(self, prob, u, t, end) -> list:
         """The ends that leave the substrate where a run or search stops at ``end``'s
-        lift-off: ``end``; on the full arch with no load on it (P = 0, as ``_lift``
-        reads it) also the other end, where it is unilateral and still down, since
-        its f_y = P - f_y(end) is zero there too. The half arch's one end already
-        stands for both; the full arch had named the end located first."""
-        if prob.symmetric or prob.observe(u)["P"] > 100 * self.tol * prob.f:
-            return [end]
+        lift-off, going along t: ``end``, and on the full arch the other end too
+        where it lifts at the same point (``_lifts_here``). With no load on the
+        arch, its f_y = P - f_y(end) is zero there too: where the load falls to
+        zero both feet leave together (the half arch's one end stands for both;
+        the full arch had named the end located first), but as a push begins with
+        the load point beyond a foot, that foot's f_y rises and it stays."""
         other = "left" if end == "right" else "right"
-        down = prob.supports[other].unilateral and getattr(prob, "lifted_end", None) != other
-        return [end, other] if down else [end]
+        both = not prob.symmetric and self._lifts_here(prob, u, t, other)
+        return [end, other] if both else [end]
 
     @staticmethod
     def _beyond_the_feet(prob, u) -> str:

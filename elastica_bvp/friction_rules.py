@@ -52,12 +52,15 @@ class FrictionRules:
         the lift-off came first.) On paths and on searches alike."""
         if kind not in ("slip_out", "slip_in"):
             return kind
-        sup = prob.supports[end]
-        if not sup.unilateral or prob.modes[end] == "lifted":
-            return kind
+        return "lift_off" if self._lifts_here(prob, u, t, end) else kind
+
+    def _lifts_here(self, prob, u, t, end) -> bool:
+        """Whether a unilateral end still down leaves the substrate at u: its f_y's
+        root within 100 tol of u in scaled arclength, f_y falling along t."""
+        if not prob.supports[end].unilateral or prob.modes[end] == "lifted":
+            return False
         rate = self._rate(prob, u, t, f"fy_{end}")
-        lifts = rate < 0 and abs(prob.observe(u)[f"fy_{end}"]) <= -100 * self.tol * rate
-        return "lift_off" if lifts else kind
+        return rate < 0 and abs(prob.observe(u)[f"fy_{end}"]) <= -100 * self.tol * rate
 
     @staticmethod
     def _end_forces(obs, end):

@@ -561,7 +561,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
                             if self.status is not None:
                                 return prob, u
                         break
-                    for e in self._lifting(prob, u, end):
+                    for e in self._lifting(prob, u, st.point.tangent, end):
                         self._event("lift_off", prob, u, end=e)
                     self.status = 1
                     self.message = TERMINATION_MESSAGES[1] + v

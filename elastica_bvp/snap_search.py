@@ -474,7 +474,7 @@ class SnapSearch:
                         switched = True
                         break
                     # beyond, the end would pull on the substrate: no state on is a landing
-                    lifting = self._lifting(prob, v, end)
+                    lifting = self._lifting(prob, v, st.point.tangent, end)
                     for e in lifting:
                         self._event("lift_off", prob, v, end=e, during="snap")
                     where = ends_named("both" if len(lifting) == 2 else self._end_label(prob, end))

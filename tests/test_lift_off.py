@@ -334,7 +334,8 @@ def test_a_load_beyond_a_foot_lifts_the_far_end_as_the_push_begins(offset):
     needs the far end to pull once the load point lies beyond that foot: at 150 deg
     the feet stand at x = +-R sin(Phi) = +-R/2, and the load point at R sin(e/R),
     beyond them from e/R = pi/6 = 0.5236. There the far end lifts at dy = 0 and the
-    run says why, in the scene's own numbers; just inside, the arch is pushed first."""
+    run says why, in the scene's own numbers; the near end, its f_y zero there too
+    but rising, does not lift. Just inside, the arch is pushed first."""
     phi = np.radians(150.0)
     r = run({"arch": {"phi_deg": 150.0}, "ends": {"support": "friction", "mu": 0.3},
              "load": {"path": [0.0, 0.1], "offset": offset, "indenter": "free"},
@@ -343,6 +344,8 @@ def test_a_load_beyond_a_foot_lifts_the_far_end_as_the_push_begins(offset):
     near, far = ("right", "left") if offset > 0 else ("left", "right")
     lift = next(e for e in r.events if e["kind"] == "lift_off")
     assert r.status == 1 and lift["end"] == far
+    # the near foot takes the push: its f_y rises from zero, and it stays down
+    assert [e["end"] for e in r.events if e["kind"] == "lift_off"] == [far]
     assert max(r.points["residual"]) <= TOL
     if abs(np.sin(offset)) > np.sin(phi):           # beyond the near foot
         assert lift["dy"] == pytest.approx(0.0, abs=TOL) and lift["P"] <= 100 * TOL
