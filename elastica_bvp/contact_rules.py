@@ -313,11 +313,16 @@ class ContactRules:
                 # it goes on through, the other end switched too. A search goes on so
                 # whichever way the control then moves, as through any transition: it
                 # had gone back and retraced itself to its start (-2, a 155.1 deg
-                # spring arch under force control, its tips reached together)
+                # spring arch under force control, its tips reached together). So
+                # does a path under the arclength protocol, which follows the curve,
+                # not the control: with one end switched alone at the pair's fold,
+                # the other's slip reversed and stuck, the modes parted, and the
+                # transitions went round (-5; a 164.3 deg friction arch, mu = 0.30,
+                # where the half arch folds)
                 arrived = True
                 continue
             tp = self._entering(p, v, toward if t is None or not search else np.sign(t[-1]))
-            if tp[-1] * toward > 0 or (arrived and search):
+            if tp[-1] * toward > 0 or (arrived and (search or not self.jumps)):
                 if not enter:
                     sway = self._sway_at_release(p, v, toward, geometry, search)
                     if sway is not None:

@@ -2302,3 +2302,31 @@ def test_both_models_of_a_symmetric_scene_take_the_same_sway(scene):
     for a, b in zip(half.events, full.events):
         assert a["dy"] == pytest.approx(b["dy"], abs=10 * tol)
         assert a["P"] == pytest.approx(b["P"], abs=10 * tol * max(1.0, b["P"]))
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_both_contacts_of_a_symmetric_full_arch_fold_together_on_the_arclength_protocol(tol):
+    """A 164.3 deg friction arch (mu = 0.304; seed 464 of the models sweep) pushed
+    under the arclength protocol: its ends slip in, and at dy = 0.0855621 both
+    tips come down and their contacts roll, at the point where the rolled
+    branch folds back into the tips' own. The half arch folds there, the
+    loading undone, and follows the curve back to P = 0, where both feet lift.
+    The full arch unrolled one end alone: the other end's slip then reversed
+    and stuck, the pair's modes parted, and the transitions went round (-5) at
+    every tol. Now a path under the arclength protocol, like a search, goes on
+    through the pair's switch with the other end switched too, and the full arch
+    asked for gives the half arch's status and events (its left and right at
+    one point taken as one), each at the half arch's dy and P to 10 tol."""
+    scene = sc(164.3212686720411, {"support": "friction", "mu": 0.3036051090505031},
+               [0.0, 0.4820793266488298], protocol="arclength", tol=tol)
+    half = run(scene)
+    full = run({**scene, "solver": {"tol": tol, "model": "full"}})
+    assert half.status == full.status == 1, (half.message, full.message)
+    a, b = _paired(half.events, tol), _paired(full.events, tol)
+    assert [e[:2] for e in a] == [e[:2] for e in b] == [
+        ("stick_to_slip", "both"), ("fold", "both"), ("slip_to_stick", "both"),
+        ("stick_to_slip", "both"), ("lift_off", "both")]
+    assert a[1][2] == pytest.approx(0.0855621, abs=1e-6)
+    for ea, eb in zip(a, b):
+        assert eb[2] == pytest.approx(ea[2], abs=10 * tol)
+        assert eb[3] == pytest.approx(ea[3], abs=10 * tol * max(1.0, ea[3]))
