@@ -45,6 +45,7 @@ from .elastica.full_arch import FullArch
 from .elastica.rod_on_substrate import FullArchRodOnSubstrate
 from .elastica.spring_tail import FullArchSpringTipsTouching
 from .elastica.spring_tip_on_arm import FullArchSpringTipOnArm
+from .elastica.supports import other_end
 from .elastica.tip_on_arm import FullArchTipOnArm
 from .elastica.tip_on_tail import FullArchTipOnTail
 from . import snap_search
@@ -199,7 +200,7 @@ class ContactRules:
         zero both feet leave together (the half arch's one end stands for both;
         the full arch had named the end located first), but as a push begins with
         the load point beyond a foot, that foot's f_y rises and it stays."""
-        other = "left" if end == "right" else "right"
+        other = other_end(end)
         both = not prob.symmetric and self._lifts_here(prob, u, t, other)
         return [end, other] if both else [end]
 

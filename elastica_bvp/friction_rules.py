@@ -25,7 +25,7 @@ import itertools
 
 import numpy as np
 
-from .elastica.supports import departure, slip_sign
+from .elastica.supports import departure, other_end, slip_sign
 from .numerics.continuation import singular_to, tangent
 
 RATE_EPS = 1e-7    # a rate this small (per unit scaled arclength) counts as zero
@@ -157,7 +157,7 @@ class FrictionRules:
         rate problem (a 171.8 deg arch, mu = 0.36, under force control: the left
         end slipped, rolled, and snapped at P = 3.23) where the symmetric one,
         both ends slipping, obeys friction too and is the half arch's."""
-        other = "left" if end == "right" else "right"
+        other = other_end(end)
         if (prob.symmetric or not getattr(prob, "symmetric_scene", False)
                 or prob.modes.get(other) != "stuck" or not prob.supports[other].has_friction
                 or slip not in self._on_edge(prob, obs, other)

@@ -49,7 +49,7 @@ from .tip_contact_rules import TipContactRules
 from .friction_rules import FrictionRules
 from .snap_search import SnapSearch
 from .elastica.arch import verifies_in_batch, verify_many
-from .elastica.supports import slip_sign, state_name
+from .elastica.supports import other_end, slip_sign, state_name
 from .numerics.continuation import (Continuation, ContinuationError, Event, bordered_det,
                                    correct_at_control, kernel_is_two, tangent)
 from .status import MAX_STEPS, TERMINATION_MESSAGES, ends_named   # status codes, scipy style
@@ -328,7 +328,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
         landing by the left end at tol 1e-6 and by the right at 1e-9."""
         if prob.symmetric:
             return []
-        other = "left" if end == "right" else "right"
+        other = other_end(end)
         if (prob.modes[other] != prob.modes[end]           # slipping the same way
                 or not self._symmetric_state(prob, u)):
             return []

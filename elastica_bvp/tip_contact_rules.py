@@ -27,6 +27,7 @@ from __future__ import annotations
 from .contact_rules import describe_contact
 from .elastica.ends_touching import HalfArchEndsTouching
 from .elastica.full_arch import ENDS, FullArch
+from .elastica.supports import other_end
 from .elastica.tip_on_arm import FullArchTipOnArm
 from .elastica.tip_on_tail import IDX, FullArchTipOnTail, arcs_from_load, at_tip
 from .friction_rules import RATE_EPS
@@ -190,7 +191,7 @@ class TipContactRules:
             return ("The two tips meet; the full arch does not follow touching tips (the "
                     "half arch does, on a symmetric scene).")
         end = tips[0]
-        other = "left" if end == "right" else "right"
+        other = other_end(end)
         if end not in full.rolling_ends:
             on = ("end's rolled tail" if other in full.rolling_ends
                   and s_from[other] > float(u[IDX[other]]) else "arm")

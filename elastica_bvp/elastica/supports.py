@@ -91,6 +91,11 @@ def holds_nothing_sideways(support) -> bool:
     return support.kind == "frictionless" or (support.kind == "spring" and support.k == 0.0)
 
 
+def other_end(end: str) -> str:
+    """The full arch's other end: 'left' for 'right', and back."""
+    return "left" if end == "right" else "right"
+
+
 def slip_sign(mode: str) -> int:
     """+1 for outward slip, -1 for inward, 0 otherwise."""
     return {"slip_out": 1, "slip_in": -1}.get(mode, 0)

@@ -39,6 +39,7 @@ import numpy as np
 from . import jets, ode
 from .arch import Segment, recast
 from .full_arch import FullArch
+from .supports import other_end
 from .tip_on_tail import (IDX, FullArchTipOnTail, _tangent, _to_frame, arcs_from_load, at_tip,
                           side_before)
 
@@ -94,7 +95,7 @@ class FullArchTipOnArm(FullArchTipOnTail):
         s_from = arcs_from_load(full, where)
         springs = frozenset(getattr(full, "spring_tails", ()))
         for toucher in sorted(rolled):
-            other = "left" if toucher == "right" else "right"
+            other = other_end(toucher)
             if other in full.lying_ends or full.modes[other] == "lifted":
                 continue            # a lying or lifted other end: not this geometry
             if springs != cls._spring_tails(toucher):

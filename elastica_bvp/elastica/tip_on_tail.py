@@ -42,6 +42,7 @@ from . import jets
 from .arch import Segment, recast, rolled_substrate_gap, smallest, with_dips
 from .full_arch import ENDS, FullArch
 from .self_gap import Arm, arms_gap
+from .supports import other_end
 
 IDX = {"right": 0, "left": 3}
 # The toucher's rod within this arc length of its tip is left out of the self gap:
@@ -114,7 +115,7 @@ class FullArchTipOnTail(FullArch):
 
     @property
     def other(self):
-        return "left" if self.toucher == "right" else "right"
+        return other_end(self.toucher)
 
     @property
     def symmetric_scene(self) -> bool:
