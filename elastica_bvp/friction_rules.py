@@ -62,6 +62,36 @@ class FrictionRules:
         rate = self._rate(prob, u, t, f"fy_{end}")
         return rate < 0 and abs(prob.observe(u)[f"fy_{end}"]) <= -100 * self.tol * rate
 
+    def _limit_at_branch_point(self, prob, u, t, kind, end):
+        """(kind, end) of a path event, or a stuck end's friction limit where the
+        event is the full arch's branch point and that limit's root lies within
+        100 tol of u in scaled arclength, the margin falling along t.
+
+        Under a free indenter with one end slipping, the path's Jacobian is
+        singular where the other end reaches its friction limit: there both ends
+        are on their cones' edges with Q = 0, the pair that has no regular path
+        (the -4 stop), and the bordered determinant changes sign at the limit's
+        root (to 1e-11 in dy by shooting, a 96.6 deg arch at mu = 0.55). Which
+        of the two is located first is the tol's and the method's: by
+        collocation a 96.6 deg arch at mu = 0.590 located the branch point 2.5e-7
+        in dy (25 tol) short of the limit, and the half arch's run searched on
+        from it as from a sway, stopping -2 where the full arch stopped -4."""
+        if (kind != "branch_point" or prob.symmetric or getattr(prob, "indenter", None) != "free"
+                or not any(slip_sign(prob.modes[e]) for e in prob.ends)):
+            return kind, end
+        obs = prob.observe(u)
+        for e in prob.ends:
+            sup = prob.supports[e]
+            if prob.modes[e] != "stuck" or not sup.has_friction:
+                continue
+            margin = sup.friction_margin(self._end_forces(obs, e))
+            r_fx, r_fy = (self._rate(prob, u, t, f"{f}_{e}") for f in ("fx", "fy"))
+            for slip in self._slips(prob):
+                rate = sup.mu * r_fy + (r_fx if slip == "slip_out" else -r_fx)
+                if rate < 0 and abs(margin[slip]) <= -100 * self.tol * rate:
+                    return slip, e
+        return kind, end
+
     @staticmethod
     def _end_forces(obs, end):
         return {"fx": obs[f"fx_{end}"], "fy": obs[f"fy_{end}"]}

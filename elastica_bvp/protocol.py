@@ -487,6 +487,7 @@ class Driver(SnapSearch, FrictionRules, ContactRules, TipContactRules, RodContac
                     return prob, self._onto_waypoint(prob, u, target, st.point.tangent)
                 if kind in PATH_EVENTS:
                     kind, end = self._rod_ends_here(prob, u, kind, end)
+                    kind, end = self._limit_at_branch_point(prob, u, t_before, kind, end)
                 kind = self._limit_or_lift(kind, prob, u, st.point.tangent, end)
                 if kind in ("slip_out", "slip_in"):
                     if self._at_waypoint(prob, u, target):

@@ -14,7 +14,8 @@ from scipy.integrate import simpson
 from elastica_bvp import linear, run
 from elastica_bvp.elastica.ends_touching import HalfArchEndsTouching
 from elastica_bvp.elastica.rod_on_substrate import FullArchRodOnSubstrate
-from elastica_bvp.numerics.continuation import Continuation, ContinuationError, newton, tangent
+from elastica_bvp.numerics.continuation import (Continuation, ContinuationError, newton,
+                                               newton_at_control, tangent)
 from elastica_bvp.status import TERMINATION_MESSAGES
 
 NUMERIC = ("dy", "P", "fx", "fy", "dx", "residual", "fx_left", "fx_right", "fy_left",
@@ -483,6 +484,62 @@ def test_a_friction_limit_met_at_a_branch_point_is_taken_first(tol):
     assert [(e["kind"], e.get("end")) for e in r.events] == [
         ("branch_point", None), ("stick_to_slip", "left"), ("stick_to_slip", "right")]
     assert_on_both_cones(r, r.points.rows[-1], mu, tol, equal_loads=False)
+
+
+def _root_on_grid(f, lams):
+    """The root of f between the two grid points where it changes sign, by a
+    secant (f is smooth there: the error is O(h^2))."""
+    vals = [f(lam) for lam in lams]
+    k = next(k for k in range(len(vals) - 1) if np.sign(vals[k]) != np.sign(vals[k + 1]))
+    return lams[k] - vals[k] * (lams[k + 1] - lams[k]) / (vals[k + 1] - vals[k])
+
+
+def test_a_friction_limit_a_collocated_branch_point_falls_short_of_is_taken_too():
+    """96.6 deg, mu = 0.590, centred, free indenter, collocated at tol 1e-8
+    (models seed 468): as above, the arch sways, its left end slips, and the
+    right end's friction limit lies where the bordered determinant changes sign.
+    By collocation the branch point was located 2.5e-7 in dy (25 tol) short of
+    the limit, so the limit had not fired with it: the half arch's run (full
+    since its sway) searched on from the branch point as from a sway and ended
+    in a rigid slide (-2), the full arch asked for stopped on its path (-4).
+    The limit within 100 tol of a branch point of this kind is now taken there.
+
+    Checked against shooting: on the one-slip path (left slipping, right stuck)
+    the determinant at fixed control and the right end's margin have one root,
+    to tol, and the collocated stop lies within sqrt(tol) of it (a singular
+    point moved by a residual of O(tol) moves by O(sqrt(tol))). Both models stop
+    -4 with the same events, to 10 tol; at the stop both ends are on their cones."""
+    mu, tol = 0.5902630774224734, 1e-8
+    scene = {"arch": {"phi_deg": 96.64644714199117}, "ends": {"support": "friction", "mu": mu},
+             "load": {"path": [0.0, 0.33139136869308444, 0.11293670771711961],
+                      "indenter": "free"}, "solver": {"tol": tol}}
+    ref = run(scene)                                      # by shooting
+    lim = ref.events[-1]["dy"]
+    p, u = [st for st in ref._states if st[0].modes == {"left": "slip_out", "right": "stuck"}
+            and st[1][-1] < lim - 1e-5][-1]
+    # a grid about the limit, off its root (where the one-slip system is singular)
+    lams = lim + (np.arange(-5, 6) + 0.37) * 1e-6
+    guess, states = u, []
+    for lam in lams:
+        guess = newton_at_control(p, guess, lam, tol)[0]
+        states.append(guess)
+    margin = {lam: mu * p.observe(v)["fy_right"] + p.observe(v)["fx_right"]
+              for lam, v in zip(lams, states)}
+    det = {lam: p.state_det(v) for lam, v in zip(lams, states)}
+    at_limit = _root_on_grid(margin.get, lams)
+    assert _root_on_grid(det.get, lams) == pytest.approx(at_limit, abs=10 * tol)
+    runs = []
+    for model in ("half", "full"):
+        r = run({**scene, "solver": {"tol": tol, "method": "collocation", "model": model}})
+        assert r.status == -4 and "holds nothing horizontally" in r.message, r.message
+        assert [(e["kind"], e.get("end")) for e in r.events] == [
+            ("branch_point", None), ("stick_to_slip", "left"), ("stick_to_slip", "right")]
+        assert r.events[-1]["dy"] == pytest.approx(at_limit, abs=np.sqrt(tol))
+        assert_on_both_cones(r, r.points.rows[-1], mu, tol)
+        runs.append(r.events)
+    for eh, ef in zip(*runs):
+        assert eh["dy"] == pytest.approx(ef["dy"], abs=10 * tol)
+        assert eh["P"] == pytest.approx(ef["P"], abs=10 * tol * max(1.0, abs(ef["P"])))
 
 
 @pytest.mark.parametrize("protocol", ["quasistatic", "arclength"])
