@@ -311,12 +311,33 @@ def _paired(events, tol):
     return out
 
 
+def _off_symmetry(r) -> float:
+    """How far a symmetric scene's run strays off the symmetric states before it
+    leaves them: the largest |Q| (relative to max(1, |P|)) and |x_p| on its rows
+    up to its first followed branch point (all rows where none is). By symmetry
+    both are zero there; the half arch has them so by construction, the full
+    arch only by its solution. Not read past a hand-off (the chain's rows)."""
+    n = len(r.points)
+    for e in r.events:
+        if e["kind"] == "handoff":
+            return 0.0
+        if e["kind"] == "branch_point" and e.get("followed") != "symmetric":
+            n = next((i + 1 for i, row in enumerate(r.points.rows)
+                      if row["dy"] == e["dy"] and row["P"] == e["P"]), n)
+            break
+    rows = r.points.rows[:n]
+    return max([abs(row.get("Q") or 0.0) / max(1.0, abs(row["P"])) for row in rows]
+               + [abs(row.get("x_p") or 0.0) for row in rows] + [0.0])
+
+
 def one_on_both_models(scene):
     """``--focus models``: a symmetric scene on the half arch (solver.model =
     'auto') and on the full arch ('full'). Explained when each run is (``one``)
     and they agree: the same status and events (the full arch's left and right at
-    one point paired, ``_paired``), each event's dy and P within SAME_TO tol. A
-    refusal of the full arch alone is counted as such (its message names why)."""
+    one point paired, ``_paired``), each event's dy and P within SAME_TO tol, and
+    the full arch's Q and x_p within SAME_TO tol of zero until it leaves the
+    symmetric states (``_off_symmetry``). A refusal of the full arch alone is
+    counted as such (its message names why)."""
     tol = scene["solver"]["tol"]
     half, full = (one({**scene, "solver": {**scene["solver"], "model": m}})
                   for m in ("auto", "full"))
@@ -335,6 +356,9 @@ def one_on_both_models(scene):
         a, b = _before_last_search(a), _before_last_search(b)
     why = _disagreement((half["status"], a, "on the half arch"),
                         (full["status"], b, "on the full"), tol) or _ends_apart(half, full, tol)
+    if not why and full["off_symmetry"] > SAME_TO * tol:
+        why = (f"the full arch's Q or x_p {full['off_symmetry']:.2e} off zero before it "
+               "leaves the symmetric states")
     if (why and full["status"] == 2 and b and b[-1][0] == "self_contact"
             and len(a) >= len(b) and a[len(b) - 1][0] == "self_contact"
             and abs(a[len(b) - 1][2] - b[-1][2]) <= SAME_TO * tol
@@ -374,6 +398,8 @@ def one(scene):
             "last_event": kinds[-1] if kinds else "", "handoffs": kinds.count("handoff"),
             "handbacks": kinds.count("handback"),
             "dead_end": DEAD_END in r.message,
+            # for the models focus: the full arch's Q and x_p on its symmetric rows
+            "off_symmetry": _off_symmetry(r),
             # where the run ended, for the foci that compare two runs (_ends_apart)
             "end": (float(r.points["dy"][-1]), float(r.points["P"][-1]))
             if len(r.points["dy"]) else None,

@@ -2330,3 +2330,38 @@ def test_both_contacts_of_a_symmetric_full_arch_fold_together_on_the_arclength_p
     for ea, eb in zip(a, b):
         assert eb[2] == pytest.approx(ea[2], abs=10 * tol)
         assert eb[3] == pytest.approx(ea[3], abs=10 * tol * max(1.0, ea[3]))
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_a_symmetric_full_arch_does_not_step_across_a_neck_that_a_sway_hides(tol):
+    """A 120.0 deg friction arch (mu = 0.230, held indenter; seed 472 of the models
+    sweep): both ends slip out from the start, and near dy = 0.037 the slip
+    speeds up into the knee of P's maximum (dy = 0.0428). A stiffer branch, which
+    comes from ends slid far inwards, passes that close. The full arch's step
+    went from dy = 0.028 across to it (dy = 0.046), at every tol; along it the
+    ends moved back while said to slip out, and the run stopped -2 at 0.146. The
+    neck guard reads det [J; t], which on the full arch is the symmetric block's
+    times the antisymmetric one's, and across that step both flip. The guard
+    now reads the symmetric block too (the half arch's det [J; t]).
+
+    Checked against the half arch (its events, with the full arch's left and
+    right at one point as one, at its dy and P to 10 tol, and its end there),
+    and against the friction law on the full arch's own rows: an end said to
+    slip out never moves in (by more than tol)."""
+    scene = sc(119.96411411113174, {"support": "friction", "mu": 0.2302719020571229},
+               [0.0, 0.28462167817473194], tol=tol)
+    half = run(scene)
+    full = run({**scene, "solver": {"tol": tol, "model": "full"}})
+    assert half.status == full.status == 0, (half.message, full.message)
+    a, b = _paired(half.events, tol), _paired(full.events, tol)
+    assert [e[:2] for e in a] == [e[:2] for e in b] == [
+        ("stick_to_slip", "both"), ("limit_point", None), ("limit_point", None)]
+    for ea, eb in zip(a, b):
+        assert eb[2] == pytest.approx(ea[2], abs=10 * tol)
+        assert eb[3] == pytest.approx(ea[3], abs=10 * tol * max(1.0, ea[3]))
+    assert full.points["P"][-1] == pytest.approx(half.points["P"][-1],
+                                                 abs=10 * tol * half.points["P"][-1])
+    for end in ("left", "right"):
+        dx, state = full.points[f"dx_{end}"], full.points[f"state_{end}"]
+        slipping = [i for i in range(1, len(dx)) if state[i] == state[i - 1] == "slip_out"]
+        assert slipping and min(dx[i] - dx[i - 1] for i in slipping) >= -tol

@@ -166,6 +166,16 @@ def bordered_det(problem, u, t):
     return float(np.linalg.det(A))
 
 
+def neck_dets(problem, u, t):
+    """Determinants whose signs are each constant along a branch (``_left_branch``):
+    det [J; t], and what the problem adds (``problem.neck_dets``). A product of
+    two that flip together keeps its sign: a symmetric full arch's det [J; t] is
+    its symmetric block's times its antisymmetric one's, and a step that jumped
+    across a neck onto a branch past a sway flips both."""
+    own = getattr(problem, "neck_dets", None)
+    return (bordered_det(problem, u, t),) + (tuple(own(u, t)) if own else ())
+
+
 def newton(problem, u_pred, t, tol):
     """Newton on [G(u); t.(u - u_pred)/scale] = 0 (t: unit tangent, scaled).
 
@@ -459,7 +469,8 @@ class Continuation:
                     return True
         if self.ds <= self.neck_floor:
             return False
-        if det_base and np.sign(bordered_det(self.p, new.u, new.tangent)) == -det_base:
+        if any(d and np.sign(g) == -d
+               for d, g in zip(det_base, neck_dets(self.p, new.u, new.tangent))):
             return True
         for (g0, _), g1, slope in zip(at_base, g_new, slopes or ()):
             if g0 != 0.0 and np.sign(g0 + slope * self.ds) == -np.sign(g0) \
@@ -479,9 +490,9 @@ class Continuation:
             before, ds_before = self._last_rates
             slopes = [(g - gb) / ds_before for g, gb in zip(rates, before)]
         # a base on a branch point (located there: det ~ 0) has no side to keep
-        det_base = bordered_det(self.p, base.u, base.tangent) if self.neck_floor < np.inf \
-            else 0.0
-        det_base = np.sign(det_base) if abs(det_base) > 100 * self.tol else 0.0
+        det_base = neck_dets(self.p, base.u, base.tangent) if self.neck_floor < np.inf \
+            else ()
+        det_base = [np.sign(g) if abs(g) > 100 * self.tol else 0.0 for g in det_base]
         while True:
             if self.ds < self.ds_min:
                 raise ContinuationError(
