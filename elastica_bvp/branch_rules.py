@@ -33,6 +33,9 @@ from .numerics.continuation import (correct_at_control, newton, newton_at_contro
 # scaled distances along the new direction, off the branch point: the first that
 # Newton converges from
 BRANCH_OFFSETS = (1e-3, 4e-3, 1.6e-2)
+# scaled distances on from that step, along its tangent, where the control's rate
+# there is round-off's (``_clear_of_vertex``)
+VERTEX_PROBES = (5e-3, 1e-2, 2e-2, 4e-2)
 MIRROR_KEY = 1e-6       # a mode's load-point component below this (unit mode) is round-off
 VERTEX_EPS = 1e-2       # scaled sway amplitude below which a sway branch is at its branch point
 JUMP_RETRIES = 40       # steps taken back for branch jumps, per run
@@ -183,8 +186,33 @@ class BranchRules:
             # a scene with no mirror image of its own: where the sway comes back,
             # _rejoin_left knows the point by this
             self._left = self._left + (_BranchLeft(self._signature(full, uf), uf.copy(), w),)
-        return (*self._step_off(full, uf, w, "Could not switch branch at the branch point."),
-                None)
+        return (*self._clear_of_vertex(*self._step_off(
+            full, uf, w, "Could not switch branch at the branch point.")), None)
+
+    def _clear_of_vertex(self, prob, u, t):
+        """The step off a branch point (prob, u, t), or a point further along the
+        branch where the control's rate is clear of zero (RATE_EPS): which way the
+        branch goes, with the loading or against it (a snap), is read from that
+        rate's sign, and a path or a search starts from it. A pitchfork's sway
+        leaves its vertex with no rate in the control, and where the vertex is
+        flat to higher order the rate stays at round-off a step off: a 138.1 deg
+        arch on springs under a free indenter, whose dy grows as the sway's
+        amplitude to the fourth, had -4e-8 there at every tol. So it was taken
+        for a snap, and at tol 1e-8 the search's first step met the rate's root
+        as a fold at the vertex, rejoined the symmetric branch and followed it,
+        unstable, to the substrate. Probed along t by corrector steps
+        (VERTEX_PROBES); where none is clear, the step off as it was."""
+        if t is None or abs(t[-1]) > RATE_EPS:
+            return prob, u, t
+        for sigma in VERTEX_PROBES:
+            out = newton(prob, u + sigma * t * prob.scale, t, self.tol)
+            if out is None:
+                break
+            t1 = tangent(prob, out[0], t)
+            if abs(t1[-1]) > RATE_EPS:
+                self._record(prob, out[0], info={"newton_iters": out[1]})
+                return prob, out[0], t1
+        return prob, u, t
 
     @staticmethod
     def _arrived_along_mode(prob, u, t_before, w) -> bool:

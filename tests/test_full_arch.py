@@ -2365,3 +2365,44 @@ def test_a_symmetric_full_arch_does_not_step_across_a_neck_that_a_sway_hides(tol
         dx, state = full.points[f"dx_{end}"], full.points[f"state_{end}"]
         slipping = [i for i in range(1, len(dx)) if state[i] == state[i - 1] == "slip_out"]
         assert slipping and min(dx[i] - dx[i - 1] for i in slipping) >= -tol
+
+
+def _sway_run(tol):
+    return run(sc(138.09812244779468, {"support": "spring", "k": 2.891579003651061},
+                  [0.0, 0.3047521929428019, 0.020959164505827826], indenter="free", tol=tol))
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8])
+def test_a_sway_whose_vertex_is_flat_is_followed_the_way_it_goes(tol):
+    """A 138.1 deg arch on springs (k = 2.89) under a free indenter (release seed
+    516 of the tolerance sweep) sways at dy = 0.036033, where dy along the sway
+    grows as its amplitude to the fourth: a step off the vertex has a control
+    rate of -4e-8, round-off's sign, at every tol. It was taken for a snap (the
+    branch turning back), whose search followed the sway at tol 1e-6 and ended
+    where the left foot lifts (-2), but at 1e-8 met the rate's root as a fold
+    at the vertex, rejoined the symmetric branch and followed it, unstable, to
+    the substrate (2). The way the branch goes is now read where the rate is
+    clear of round-off, a little further along.
+
+    Checked: the same events at tol 1e-6, 1e-8 and 1e-9 (dy, P to 100 times
+    the looser tol); along the sway the load point's dy never falls (by more
+    than tol), so it is a quasi-static path, not a jump; the sway is quartic at
+    its vertex (log-log slope of dy - dy* against x_p within 0.3 of 4 over
+    x_p in [5e-3, 5e-2]); and the left foot's f_y is zero where it lifts."""
+    ref, r = _sway_run(1e-9), _sway_run(tol)
+    assert r.status == ref.status == 1, r.message
+    assert [(e["kind"], e.get("end")) for e in r.events] == [
+        (e["kind"], e.get("end")) for e in ref.events] == [
+        ("branch_point", None), ("lift_off", "left")]
+    for a, b in zip(r.events, ref.events):
+        assert a["dy"] == pytest.approx(b["dy"], abs=100 * tol)
+        assert a["P"] == pytest.approx(b["P"], abs=100 * tol * b["P"])
+    rows = [row for row in r.points.rows if row["model"] == "full"]
+    dy = np.array([row["dy"] for row in rows])
+    assert np.all(np.diff(dy) >= -tol)
+    x_p = np.array([abs(row["x_p"]) for row in rows])
+    near = (x_p >= 5e-3) & (x_p <= 5e-2)
+    assert near.sum() >= 3
+    slope = np.polyfit(np.log(x_p[near]), np.log(dy[near] - r.events[0]["dy"]), 1)[0]
+    assert slope == pytest.approx(4.0, abs=0.3)
+    assert abs(rows[-1]["fy_left"]) <= 100 * tol * max(1.0, rows[-1]["P"])
