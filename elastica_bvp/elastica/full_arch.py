@@ -331,23 +331,21 @@ class FullArch(ArchModel):
         symmetric branch, O(1) along a sidesway mode."""
         return float(np.linalg.norm(self._antisymmetric(t)) / np.linalg.norm(t))
 
-    def neck_dets(self, u, t):
+    def neck_parts(self, u, t):
         """On a symmetric branch (``symmetry_rows``' test) of a plain full arch: the
-        half arch's det [J; t], its symmetric block's sign, for the continuation's
-        neck guard (``continuation.neck_dets``). There the full arch's own
-        det [J; t] is that block's times the antisymmetric one's, and a step that
-        jumps across a neck onto a branch past a sway flips both: a 120.0 deg
-        friction arch (mu = 0.230, held) stepped from its slipping branch before
-        the knee of its P maximum onto a stiffer branch, which comes from ends
-        slid far inwards, unseen at every tol, where the half arch halved its
-        step. Elsewhere nothing."""
+        half arch's (problem, state, tangent), its symmetric block, whose
+        det [J; t] the continuation's neck guard reads too
+        (``continuation.neck_dets``). There the full arch's own det [J; t] is
+        that block's times the antisymmetric one's, and a step that jumps across
+        a neck onto a branch past a sway flips both: a 120.0 deg friction arch
+        (mu = 0.230, held) stepped from its slipping branch before the knee of
+        its P maximum onto a stiffer branch, which comes from ends slid far
+        inwards, unseen at every tol, where the half arch halved its step.
+        Elsewhere none."""
         if t is None or self.antisymmetric_part(t) > SYMMETRIC_TANGENT:
             return ()
         half = self.to_half(u, t, SYMMETRIC_STATE)
-        if half is None:
-            return ()
-        from ..numerics.continuation import bordered_det
-        return (bordered_det(*half),)
+        return () if half is None else (half,)
 
     def state_det(self, u) -> float:
         """det of the scaled Jacobian at fixed control (every column but the

@@ -168,12 +168,14 @@ def bordered_det(problem, u, t):
 
 def neck_dets(problem, u, t):
     """Determinants whose signs are each constant along a branch (``_left_branch``):
-    det [J; t], and what the problem adds (``problem.neck_dets``). A product of
-    two that flip together keeps its sign: a symmetric full arch's det [J; t] is
-    its symmetric block's times its antisymmetric one's, and a step that jumped
-    across a neck onto a branch past a sway flips both."""
-    own = getattr(problem, "neck_dets", None)
-    return (bordered_det(problem, u, t),) + (tuple(own(u, t)) if own else ())
+    det [J; t], and that of each part the problem names (``problem.neck_parts``:
+    (problem, state, tangent) triples). A product of two that flip together
+    keeps its sign: a symmetric full arch's det [J; t] is its symmetric block's
+    times its antisymmetric one's, and a step that jumped across a neck onto a
+    branch past a sway flips both."""
+    parts = getattr(problem, "neck_parts", None)
+    return (bordered_det(problem, u, t),) + tuple(
+        bordered_det(*part) for part in (parts(u, t) if parts else ()))
 
 
 def newton(problem, u_pred, t, tol):
