@@ -54,8 +54,9 @@ class _BranchLeft:
 
 class BranchRules:
     """Needs from the host: ``tol``, ``follow``, ``status``, ``message``, ``points``,
-    ``models_used``, ``_event``, ``_record``, ``_rate``, ``_oriented`` and
-    ``_margin_rate`` (friction_rules.py) and ``stall_message`` (status -1's)."""
+    ``models_used``, ``_event``, ``_record``, ``_end_events``, ``_rate``,
+    ``_oriented`` and ``_margin_rate`` (friction_rules.py) and ``stall_message``
+    (status -1's)."""
 
     _jumps = 0           # branch jumps taken back so far in this run
     _left = ()           # the branch points of asymmetric scenes left so far (_BranchLeft)
@@ -201,14 +202,20 @@ class BranchRules:
         for a snap, and at tol 1e-8 the search's first step met the rate's root
         as a fold at the vertex, rejoined the symmetric branch and followed it,
         unstable, to the substrate. Probed along t by corrector steps
-        (VERTEX_PROBES); where none is clear, the step off as it was."""
+        (VERTEX_PROBES); where none is clear, or an end's or a contact's event
+        changes sign on the way (the probe does not locate it), the step off as
+        it was."""
         if t is None or abs(t[-1]) > RATE_EPS:
             return prob, u, t
+        guards = [e for e in self._end_events(prob) if not e.name.startswith("branch")]
+        signs = [np.sign(e.fn(u, t)) for e in guards]
         for sigma in VERTEX_PROBES:
             out = newton(prob, u + sigma * t * prob.scale, t, self.tol)
             if out is None:
                 break
             t1 = tangent(prob, out[0], t)
+            if [np.sign(e.fn(out[0], t1)) for e in guards] != signs:
+                break
             if abs(t1[-1]) > RATE_EPS:
                 self._record(prob, out[0], info={"newton_iters": out[1]})
                 return prob, out[0], t1

@@ -2406,3 +2406,23 @@ def test_a_sway_whose_vertex_is_flat_is_followed_the_way_it_goes(tol):
     slope = np.polyfit(np.log(x_p[near]), np.log(dy[near] - r.events[0]["dy"]), 1)[0]
     assert slope == pytest.approx(4.0, abs=0.3)
     assert abs(rows[-1]["fy_left"]) <= 100 * tol * max(1.0, rows[-1]["P"])
+
+
+def test_a_probe_off_a_flat_vertex_does_not_step_over_an_end_s_event(monkeypatch):
+    """The probe along a flat sway (above) is a corrector step that locates no
+    event. Forced here to one long probe (0.7 in scaled arclength), it lands past
+    the left foot's lift-off, where f_y = -2.6: taken, the run went on from a
+    state that pulls on the substrate and ended at its waypoint (status 0).
+    Where an end's or a contact's event changes sign on the way, the step off
+    stays as it was (the search then finds the lift-off, -2). Checked: no row
+    of the path pulls on the substrate (f_y >= -tol), and the lift-off is found
+    where the run at tol 1e-9 finds it, to 100 tol."""
+    import elastica_bvp.branch_rules as branch_rules
+    tol = 1e-6
+    lift = _sway_run(1e-9).events[-1]
+    monkeypatch.setattr(branch_rules, "VERTEX_PROBES", (0.7,))
+    r = _sway_run(tol)
+    assert min(r.points["fy_left"]) >= -tol and min(r.points["fy_right"]) >= -tol
+    found = [e for e in r.events if e["kind"] == "lift_off"]
+    assert found and found[0]["end"] == "left"
+    assert found[0]["dy"] == pytest.approx(lift["dy"], abs=100 * tol)
