@@ -508,7 +508,8 @@ def test_a_friction_limit_a_collocated_branch_point_falls_short_of_is_taken_too(
     the determinant at fixed control and the right end's margin have one root,
     to tol, and the collocated stop lies within sqrt(tol) of it (a singular
     point moved by a residual of O(tol) moves by O(sqrt(tol))). Both models stop
-    -4 with the same events, to 10 tol; at the stop both ends are on their cones."""
+    -4 with the same events, to 10 tol (the stop, singular, to sqrt(tol)); at
+    the stop both ends are on their cones."""
     mu, tol = 0.5902630774224734, 1e-8
     scene = {"arch": {"phi_deg": 96.64644714199117}, "ends": {"support": "friction", "mu": mu},
              "load": {"path": [0.0, 0.33139136869308444, 0.11293670771711961],
@@ -537,9 +538,12 @@ def test_a_friction_limit_a_collocated_branch_point_falls_short_of_is_taken_too(
         assert r.events[-1]["dy"] == pytest.approx(at_limit, abs=np.sqrt(tol))
         assert_on_both_cones(r, r.points.rows[-1], mu, tol)
         runs.append(r.events)
-    for eh, ef in zip(*runs):
-        assert eh["dy"] == pytest.approx(ef["dy"], abs=10 * tol)
-        assert eh["P"] == pytest.approx(ef["P"], abs=10 * tol * max(1.0, abs(ef["P"])))
+    for k, (eh, ef) in enumerate(zip(*runs)):
+        # the stop is a singular point: there a state is known to O(sqrt(tol))
+        # (the two models' stops were 1.6e-6 apart in P with SkylakeX kernels)
+        err = np.sqrt(tol) if k == len(runs[0]) - 1 else 10 * tol
+        assert eh["dy"] == pytest.approx(ef["dy"], abs=err)
+        assert eh["P"] == pytest.approx(ef["P"], abs=err * max(1.0, abs(ef["P"])))
 
 
 @pytest.mark.parametrize("protocol", ["quasistatic", "arclength"])
