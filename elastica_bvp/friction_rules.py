@@ -59,8 +59,13 @@ class FrictionRules:
         root within 100 tol of u in scaled arclength, f_y falling along t."""
         if not prob.supports[end].unilateral or prob.modes[end] == "lifted":
             return False
-        rate = self._rate(prob, u, t, f"fy_{end}")
-        return rate < 0 and abs(prob.observe(u)[f"fy_{end}"]) <= -100 * self.tol * rate
+        name = f"fy_{end}"
+        return self._root_here(prob.observe(u)[name], self._rate(prob, u, t, name))
+
+    def _root_here(self, value, rate) -> bool:
+        """Whether a quantity falling along the path (its rate per unit scaled
+        arclength) has its root within 100 tol of here."""
+        return rate < 0 and abs(value) <= -100 * self.tol * rate
 
     def _limit_at_branch_point(self, prob, u, t, kind, end):
         """(kind, end) of a path event, or a stuck end's friction limit where the
@@ -85,10 +90,9 @@ class FrictionRules:
             if prob.modes[e] != "stuck" or not sup.has_friction:
                 continue
             margin = sup.friction_margin(self._end_forces(obs, e))
-            r_fx, r_fy = (self._rate(prob, u, t, f"{f}_{e}") for f in ("fx", "fy"))
+            rate = self._margin_rate(prob, t, e)
             for slip in self._slips(prob):
-                rate = sup.mu * r_fy + (r_fx if slip == "slip_out" else -r_fx)
-                if rate < 0 and abs(margin[slip]) <= -100 * self.tol * rate:
+                if self._root_here(margin[slip], rate[slip]):
                     return slip, e
         return kind, end
 
